@@ -1,0 +1,57 @@
+# sbdem: MPI domain-decomposed DEM for the split-bottom ring shear cell.
+cmake_minimum_required(VERSION 3.25)
+project(sbdem VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+
+option(SBDEM_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
+option(SBDEM_BUILD_TESTS "Build the test suite" ON)
+option(SBDEM_BUILD_BENCHMARKS "Build the Google Benchmark kernels" ON)
+
+# Bitwise reproducibility across rank counts needs IEEE arithmetic: no fast-math,
+# no FMA contraction that a compiler may apply differently in two code paths.
+set(SBDEM_CXX_FLAGS -Wall -Wextra -Wpedantic -Wshadow -ffp-contract=off)
+if(SBDEM_NATIVE)
+  list(APPEND SBDEM_CXX_FLAGS -march=native)
+endif()
+
+find_package(MPI REQUIRED COMPONENTS C CXX)
+set(HDF5_PREFER_PARALLEL TRUE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "sbdem needs a parallel HDF5 (Debian: libhdf5-openmpi-dev); found a serial one")
+endif()
+find_package(METIS REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(toml11 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+file(GLOB_RECURSE SBDEM_LIB_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+list(FILTER SBDEM_LIB_SOURCES EXCLUDE REGEX ".*/app/main\\.cpp$")
+add_library(sbdem_core STATIC ${SBDEM_LIB_SOURCES})
+target_include_directories(sbdem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(sbdem_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+target_compile_options(sbdem_core PUBLIC ${SBDEM_CXX_FLAGS})
+target_compile_definitions(sbdem_core PUBLIC SBDEM_VERSION="${PROJECT_VERSION}" ${HDF5_DEFINITIONS})
+target_link_libraries(sbdem_core PUBLIC MPI::MPI_CXX ${HDF5_C_LIBRARIES} METIS::METIS
+                      Eigen3::Eigen toml11::toml11 CLI11::CLI11)
+
+add_executable(sbdem src/app/main.cpp)
+target_link_libraries(sbdem PRIVATE sbdem_core)
+
+if(SBDEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SBDEM_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()
