@@ -38,7 +38,8 @@ add_library(sbdem_core STATIC ${SBDEM_LIB_SOURCES})
 target_include_directories(sbdem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(sbdem_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_options(sbdem_core PUBLIC ${SBDEM_CXX_FLAGS})
-target_compile_definitions(sbdem_core PUBLIC SBDEM_VERSION="${PROJECT_VERSION}" ${HDF5_DEFINITIONS})
+target_compile_definitions(sbdem_core PUBLIC SBDEM_VERSION="${PROJECT_VERSION}" OMPI_SKIP_MPICXX=1
+                           MPICH_SKIP_MPICXX=1 ${HDF5_DEFINITIONS})
 target_link_libraries(sbdem_core PUBLIC MPI::MPI_CXX ${HDF5_C_LIBRARIES} METIS::METIS
                       Eigen3::Eigen toml11::toml11 CLI11::CLI11)
 

@@ -1,0 +1,43 @@
+// From a validated Scene to the engine: derived parameters (SPEC sections 2 and 4: masses,
+// eta_n, contact times, dt, time scales, dimensionless numbers) and the initial particles and
+// walls of a scene of kind "particles".
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "sbdem/app/simulation.hpp"
+#include "sbdem/io/scene.hpp"
+
+namespace sbdem {
+
+struct DerivedParameters {
+  double radius_mean_m, radius_min_m, radius_max_m;
+  double mass_mean_kg, mass_min_kg;
+  double reduced_mass_kg;        // m_mean / 2
+  ContactParams contact;         // k_n, eta_n, k_t, eta_t, mu_p
+  double contact_time_s;         // t_c of a pair of mean particles
+  double contact_time_min_s;     // t_c of the smallest pair (same eta_n)
+  double dt_s;                   // t_c / dt_fraction
+  double steps_per_contact_min;  // t_c(smallest pair) / dt
+  double gravity_m_s2;           // |g|
+  double omega_rad_s;            // drive rate of the rotating part (split_bottom)
+  double skin_m;
+  // Time scales and dimensionless numbers of SPEC section 4.
+  double T_k_s, T_eta_s, T_g_s, T_omega_s, kappa_g, kappa;
+  double duration_s;             // simulated time of the run
+  std::int64_t steps;            // steps of the run
+};
+
+// Throws InputError (naming material.restitution / material.stiffness) for an overdamped pair.
+DerivedParameters derive_parameters(const Scene& scene);
+
+EngineConfig engine_config(const Scene& scene, const DerivedParameters& d);
+
+struct InitialState {
+  ParticleStore particles;
+  std::vector<Wall> walls;
+};
+// Particles (ids = list order) and plane walls of a scene of kind "particles".
+InitialState particles_scene_state(const Scene& scene);
+
+}  // namespace sbdem

@@ -1,0 +1,102 @@
+// The engine: particle store, contact lists, walls and the time step that ties them.
+//
+// step() = kick+drift, prescribed motion, (rebuild when any particle moved more than half
+// the skin, agreed over all ranks), predict, ghost refresh, contact forces, final kick.
+// The physics variant (frictional or not) is chosen once per phase through a member
+// function pointer to a template instantiation; nothing is decided per contact.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "sbdem/contact/contact_params.hpp"
+#include "sbdem/contact/pair_forces.hpp"
+#include "sbdem/domain/domain.hpp"
+#include "sbdem/geometry/walls.hpp"
+#include "sbdem/geometry/wedge.hpp"
+#include "sbdem/integrate/verlet.hpp"
+#include "sbdem/neighbors/pair_list.hpp"
+#include "sbdem/particles/particle_store.hpp"
+
+namespace sbdem {
+
+struct EngineConfig {
+  ContactParams contact;
+  double dt_s = 0.0;
+  double skin_m = 0.0;
+  Vec3 gravity_m_s2;
+  bool friction = true;           // tangential springs and Coulomb sliding on
+  double sector_degrees = 360.0;  // periodic wedge angle (360: no seam)
+};
+
+struct Energies {  // global (summed over ranks), J
+  double kinetic_translational = 0.0;
+  double kinetic_rotational = 0.0;
+  double potential_gravity = 0.0;  // -m g . x
+  double elastic = 0.0;            // springs of the contacts: k_n d^2/2 + k_t xi^2/2
+  double total() const {
+    return kinetic_translational + kinetic_rotational + potential_gravity + elastic;
+  }
+};
+
+struct ContactStats {  // global
+  std::int64_t pair_contacts = 0;
+  std::int64_t wall_contacts = 0;
+  double max_overlap_m = 0.0;
+};
+
+class Simulation {
+ public:
+  Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
+             std::vector<Wall> walls);
+
+  void step();
+  void run_steps(std::int64_t n);
+  // Switch friction on or off (off drops all springs: a frictionless phase keeps none).
+  void set_friction(bool on);
+  // Start the prescribed rotation now: rotating particles' anchors are their positions.
+  void start_drive(double omega_rad_s);
+  void set_walls(std::vector<Wall> walls);
+
+  Energies energies() const;
+  ContactStats contact_stats() const;
+
+  const ParticleStore& particles() const { return ps_; }
+  ParticleStore& particles() { return ps_; }
+  const PairList& pairs() const { return pairs_; }
+  const std::vector<Wall>& walls() const { return walls_; }
+  const std::vector<WallContacts>& wall_contacts() const { return wall_contacts_; }
+  const EngineConfig& config() const { return cfg_; }
+  const Domain& domain() const { return domain_; }
+  double time() const { return time_s_; }
+  std::int64_t step_count() const { return step_; }
+  std::int64_t rebuild_count() const { return rebuilds_; }
+  const Drive& drive() const { return drive_; }
+  void set_time(double t_s, std::int64_t step) { time_s_ = t_s, step_ = step; }
+
+  // Forces of the current state without advancing springs (after a state change).
+  void recompute_forces();
+
+ private:
+  template <bool kFriction>
+  void compute_forces(double spring_dt_s);
+  bool needs_rebuild() const;
+  void rebuild();
+  void select_kernel();
+
+  EngineConfig cfg_;
+  WedgeTransform wedge_;
+  Domain domain_;
+  ParticleStore ps_;
+  PairList pairs_;
+  std::vector<Wall> walls_;
+  std::vector<WallContacts> wall_contacts_;
+  Drive drive_;
+  double max_radius_m_ = 0.0;
+  double time_s_ = 0.0;
+  std::int64_t step_ = 0;
+  std::int64_t rebuilds_ = 0;
+  void (Simulation::*force_pass_)(double) = nullptr;
+};
+
+}  // namespace sbdem

@@ -1,0 +1,29 @@
+// Parameters of the frictional Hookean (linear spring-dashpot) contact law, derived once
+// per run from the user's stiffness k_n and normal restitution e of a pair of mean
+// particles (SPEC section 2):
+//   eta_n = -2 ln(e) sqrt(m_r k_n / (pi^2 + ln(e)^2)),   m_r = m_mean / 2,
+//   t_c   = pi / sqrt(k_n/m_r - (eta_n / (2 m_r))^2).
+// The same eta_n (absolute damping) acts on every pair and on particle-wall contacts.
+#pragma once
+#include <string>
+
+namespace sbdem {
+
+struct ContactParams {
+  double k_n = 0.0;    // N/m, normal spring stiffness
+  double eta_n = 0.0;  // kg/s, normal dashpot coefficient
+  double k_t = 0.0;    // N/m, tangential spring stiffness
+  double eta_t = 0.0;  // kg/s, tangential dashpot coefficient
+  double mu_p = 0.0;   // 1, Coulomb friction coefficient between particles (and walls)
+};
+
+// eta_n for a pair of reduced mass m_r with stiffness k_n and restitution e in (0, 1].
+double damping_from_restitution(double k_n, double e, double reduced_mass_kg);
+// Contact duration of the damped oscillator; returns a NaN when the pair is overdamped.
+double contact_time(double k_n, double eta_n, double reduced_mass_kg);
+// Normal restitution of the damped oscillator (exp(-eta t_c / (2 m_r))).
+double restitution_of(double k_n, double eta_n, double reduced_mass_kg);
+// Mass of a sphere of radius a and density rho.
+double sphere_mass(double radius_m, double density_kg_m3);
+
+}  // namespace sbdem

@@ -1,0 +1,116 @@
+// The scene as the engine sees it: every key of the scene file (SPEC section 7), parsed,
+// defaulted and validated. Produced only by io/scene_file.cpp (TOML), consumed by app/.
+// All quantities SI; every member states its unit.
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sbdem/core/vec3.hpp"
+
+namespace sbdem {
+
+// Bad input: the message names the file, the key and what is wrong. Exit code 2.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class SceneKind { split_bottom, particles };
+
+struct MaterialSpec {
+  double density_kg_m3 = 2000.0;
+  double stiffness_N_m = 100.0;             // k_n
+  double restitution = 0.875;               // e of a pair of mean particles, in (0, 1]
+  double friction = 0.01;                   // mu_p
+  double tangential_stiffness_ratio = 2.0 / 7.0;  // k_t / k_n
+  double tangential_damping_ratio = 0.25;         // eta_t / eta_n
+};
+
+struct TimeSpec {
+  double dt_fraction = 50.0;                   // dt = t_c / dt_fraction
+  std::optional<double> duration_s;            // simulated time to run
+  std::optional<double> rotation_degrees;      // split_bottom: run length as rotation angle
+  std::optional<std::int64_t> steps;           // run exactly this many steps (overrides both)
+  bool allow_unstable_dt = false;              // accept dt above the stability bound
+};
+
+struct GeometrySpec {  // split_bottom cell (defaults: the published quarter cell)
+  double r_inner_m = 0.01467;
+  double r_split_m = 0.085;
+  double r_outer_m = 0.110;
+  double sector_degrees = 90.0;
+  double rotation_hz = 0.01;   // Omega / 2 pi, 1/s
+  double fill_height_m = 0.040;
+};
+
+struct ParticleEntry {  // one explicit particle of kind "particles"
+  Vec3 position_m;
+  Vec3 velocity_m_s;
+  Vec3 angular_velocity_rad_s;
+  double radius_m = 0.0;
+  bool fixed = false;
+};
+
+struct ParticlesSpec {
+  double radius_mean_m = 1.1e-3;
+  double radius_ratio = 2.0;                // a_max / a_min
+  std::optional<std::int64_t> count;        // generated packings: number of spheres
+  std::vector<ParticleEntry> list;          // kind "particles"
+};
+
+struct WallEntry {  // kind "particles": [[walls]]
+  std::string kind = "plane";  // "plane" (more kinds later)
+  Vec3 point_m;
+  Vec3 normal;                 // unit after validation, points into the particle side
+  Vec3 velocity_m_s;
+};
+
+struct NeighborSpec {
+  double skin_fraction = 0.2;  // Verlet skin as a fraction of the mean diameter
+};
+
+struct AveragingSpec {
+  bool enabled = false;         // true when the scene has an [averaging] section
+  double dr_m = 0.0, dz_m = 0.0;
+  double start_degrees = 30.0;
+  double interval_s = 0.0;      // simulated time between samples
+};
+
+struct OutputSpec {
+  double snapshot_interval_s = 0.0;    // 0: only the final state
+  double checkpoint_interval_s = 0.0;  // 0: only at the end
+};
+
+struct ParallelSpec {
+  std::string decomposition = "sectors";  // "sectors" | "metis"
+};
+
+struct Scene {
+  std::string source_path;  // file it was read from ("<string>" for in-memory scenes)
+  std::string source_text;  // the TOML as run (after --set overrides), echoed into outputs
+  SceneKind kind = SceneKind::particles;
+  std::uint64_t seed = 1;
+  MaterialSpec material;
+  Vec3 gravity_m_s2{0.0, 0.0, -9.81};
+  TimeSpec time;
+  GeometrySpec geometry;
+  ParticlesSpec particles;
+  std::vector<WallEntry> walls;
+  NeighborSpec neighbors;
+  AveragingSpec averaging;
+  OutputSpec output;
+  ParallelSpec parallel;
+  std::vector<std::string> warnings;  // non-fatal notes from validation ("FILE: key: reason")
+};
+
+// Parse and validate a scene file; overrides are "section.key=value" (TOML value syntax).
+// Throws InputError naming the file, the key and the reason.
+Scene read_scene_file(const std::string& path, const std::vector<std::string>& overrides = {});
+// The same from TOML text (tests, and sweep tools); source_name is used in messages.
+Scene parse_scene(const std::string& toml_text, const std::string& source_name,
+                  const std::vector<std::string>& overrides = {});
+
+}  // namespace sbdem

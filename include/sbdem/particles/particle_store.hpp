@@ -1,0 +1,69 @@
+// The one particle store: structure of arrays, owned particles first (indices
+// [0, n_owned)), ghosts after ([n_owned, size())). Every particle carries a global id.
+//
+// The list of per-particle fields is declared once, in SBDEM_PARTICLE_STATE_FIELDS; ghost
+// packing, migration, checkpoints and HDF5 output iterate over that list, so adding a field
+// cannot miss a path. Work arrays (forces, torques) are not state and are not in the list.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <algorithm>
+#include <vector>
+
+#include "sbdem/core/vec3.hpp"
+
+namespace sbdem {
+
+// How a particle moves. Free particles are integrated; the others have prescribed motion.
+enum class Motion : std::uint8_t {
+  free = 0,      // integrated with the contact, wall and gravity forces
+  fixed = 1,     // never moves (static glued particle or a fixed particle of a scene)
+  rotating = 2,  // glued to a part rotating rigidly about z at the drive rate Omega
+};
+
+// X(type, name, unit/meaning). State that defines a particle and must travel with it.
+#define SBDEM_PARTICLE_STATE_FIELDS(X)                                                   \
+  X(std::int64_t, id, "global id, unique, stable for the whole run")                     \
+  X(Vec3, position, "m, centre position")                                                \
+  X(Vec3, velocity, "m/s, centre velocity")                                              \
+  X(Vec3, angular_velocity, "rad/s")                                                     \
+  X(double, radius, "m")                                                                 \
+  X(double, mass, "kg")                                                                  \
+  X(std::uint8_t, motion, "Motion enum")                                                 \
+  X(Vec3, anchor, "m, position at rotation angle 0 (rotating particles), else unused")   \
+  X(Vec3, position_at_rebuild, "m, position at the last neighbour-list rebuild")
+
+struct ParticleStore {
+#define SBDEM_DECLARE_FIELD(type, name, doc) std::vector<type> name;
+  SBDEM_PARTICLE_STATE_FIELDS(SBDEM_DECLARE_FIELD)
+#undef SBDEM_DECLARE_FIELD
+
+  // Work arrays, sized like the state, not communicated as state.
+  std::vector<Vec3> force;          // N, total force of the current step
+  std::vector<Vec3> torque;         // N m, total torque of the current step
+  std::vector<Vec3> accel_prev;     // m/s^2, acceleration of the previous step (predictor)
+  std::vector<Vec3> ang_accel_prev; // rad/s^2
+  std::vector<Vec3> velocity_pred;  // m/s, velocity predicted at t+dt (dashpots)
+  std::vector<Vec3> angular_velocity_pred;  // rad/s, predicted at t+dt
+
+  std::size_t n_owned = 0;  // particles [0, n_owned) are owned by this rank
+
+  std::size_t size() const { return id.size(); }
+  std::size_t n_ghost() const { return size() - n_owned; }
+
+  // Append one particle (as owned if no ghosts exist yet); returns its local index.
+  std::size_t push_back(std::int64_t gid, Vec3 x, Vec3 v, Vec3 w, double radius_m,
+                        double mass_kg, Motion motion_kind);
+  // Resize every field (state and work) to n entries.
+  void resize(std::size_t n);
+  // Drop all ghosts: size() becomes n_owned.
+  void drop_ghosts() { resize(n_owned); }
+  // Reorder entries [0, perm.size()) so that new index k holds old index perm[k].
+  void permute(const std::vector<std::size_t>& perm);
+  // Copy entry src onto entry dst (all state fields).
+  void copy_entry(std::size_t dst, std::size_t src);
+  // Bytes of memory held per particle by the store (state plus work arrays).
+  static std::size_t bytes_per_particle();
+};
+
+}  // namespace sbdem

@@ -1,0 +1,107 @@
+// Derived parameters and the initial state of explicit-particle scenes.
+#include "sbdem/app/setup.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+namespace sbdem {
+
+namespace {
+void radius_range(const Scene& s, DerivedParameters& d) {
+  d.radius_mean_m = s.particles.radius_mean_m;
+  if (s.kind == SceneKind::particles && !s.particles.list.empty()) {
+    d.radius_min_m = d.radius_max_m = s.particles.list.front().radius_m;
+    for (const auto& p : s.particles.list) {
+      d.radius_min_m = std::min(d.radius_min_m, p.radius_m);
+      d.radius_max_m = std::max(d.radius_max_m, p.radius_m);
+    }
+    return;
+  }
+  d.radius_min_m = 2.0 * d.radius_mean_m / (1.0 + s.particles.radius_ratio);
+  d.radius_max_m = s.particles.radius_ratio * d.radius_min_m;
+}
+
+void run_length(const Scene& s, DerivedParameters& d) {
+  if (s.time.steps) {
+    d.steps = *s.time.steps;
+    d.duration_s = static_cast<double>(d.steps) * d.dt_s;
+    return;
+  }
+  double duration = 0.0;
+  if (s.time.duration_s) {
+    duration = *s.time.duration_s;
+  } else if (s.kind == SceneKind::split_bottom && s.geometry.rotation_hz > 0.0) {
+    duration = s.time.rotation_degrees.value_or(180.0) / 360.0 / s.geometry.rotation_hz;
+  }
+  d.steps = static_cast<std::int64_t>(std::ceil(duration / d.dt_s - 1e-9));
+  d.duration_s = static_cast<double>(d.steps) * d.dt_s;
+}
+}  // namespace
+
+DerivedParameters derive_parameters(const Scene& s) {
+  DerivedParameters d{};
+  radius_range(s, d);
+  const double rho = s.material.density_kg_m3;
+  d.mass_mean_kg = sphere_mass(d.radius_mean_m, rho);
+  d.mass_min_kg = sphere_mass(d.radius_min_m, rho);
+  d.reduced_mass_kg = 0.5 * d.mass_mean_kg;
+  ContactParams& c = d.contact;
+  c.k_n = s.material.stiffness_N_m;
+  c.eta_n = damping_from_restitution(c.k_n, s.material.restitution, d.reduced_mass_kg);
+  c.k_t = s.material.tangential_stiffness_ratio * c.k_n;
+  c.eta_t = s.material.tangential_damping_ratio * c.eta_n;
+  c.mu_p = s.material.friction;
+  d.contact_time_s = contact_time(c.k_n, c.eta_n, d.reduced_mass_kg);
+  d.contact_time_min_s = contact_time(c.k_n, c.eta_n, 0.5 * d.mass_min_kg);
+  if (!std::isfinite(d.contact_time_s) || !std::isfinite(d.contact_time_min_s)) {
+    std::ostringstream m;
+    m << s.source_path << ": material.restitution, material.stiffness: the smallest pair is "
+      << "overdamped (no real contact time) with eta_n = " << c.eta_n << " kg/s";
+    throw InputError(m.str());
+  }
+  d.dt_s = d.contact_time_s / s.time.dt_fraction;
+  d.steps_per_contact_min = d.contact_time_min_s / d.dt_s;
+  d.gravity_m_s2 = norm(s.gravity_m_s2);
+  d.omega_rad_s = s.kind == SceneKind::split_bottom ? 2.0 * std::numbers::pi * s.geometry.rotation_hz : 0.0;
+  d.skin_m = s.neighbors.skin_fraction * 2.0 * d.radius_mean_m;
+  const double diameter = 2.0 * d.radius_mean_m;
+  const double inf = std::numeric_limits<double>::infinity();
+  d.T_k_s = std::sqrt(d.mass_mean_kg / c.k_n);
+  d.T_eta_s = c.eta_n > 0.0 ? d.mass_mean_kg / c.eta_n : inf;
+  d.T_g_s = d.gravity_m_s2 > 0.0 ? std::sqrt(diameter / d.gravity_m_s2) : inf;
+  d.T_omega_s = d.omega_rad_s > 0.0 ? 2.0 * std::numbers::pi / d.omega_rad_s : inf;
+  d.kappa_g = d.T_k_s / d.T_g_s;
+  d.kappa = d.kappa_g * d.kappa_g;
+  run_length(s, d);
+  return d;
+}
+
+EngineConfig engine_config(const Scene& s, const DerivedParameters& d) {
+  EngineConfig e;
+  e.contact = d.contact;
+  e.dt_s = d.dt_s;
+  e.skin_m = d.skin_m;
+  e.gravity_m_s2 = s.gravity_m_s2;
+  e.friction = s.material.friction > 0.0;
+  e.sector_degrees = s.kind == SceneKind::split_bottom ? s.geometry.sector_degrees : 360.0;
+  return e;
+}
+
+InitialState particles_scene_state(const Scene& s) {
+  InitialState st;
+  const double rho = s.material.density_kg_m3;
+  std::int64_t gid = 0;
+  for (const ParticleEntry& p : s.particles.list) {
+    const Motion m = p.fixed ? Motion::fixed : Motion::free;
+    const Vec3 v = p.fixed ? Vec3{} : p.velocity_m_s;
+    const Vec3 w = p.fixed ? Vec3{} : p.angular_velocity_rad_s;
+    st.particles.push_back(gid++, p.position_m, v, w, p.radius_m, sphere_mass(p.radius_m, rho), m);
+  }
+  for (const WallEntry& w : s.walls) st.walls.push_back(PlaneWall{w.point_m, w.normal, w.velocity_m_s});
+  return st;
+}
+
+}  // namespace sbdem

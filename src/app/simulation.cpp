@@ -1,0 +1,191 @@
+// The engine's step and its rebuild pipeline (archive springs, wrap and sort, ghosts,
+// pair and wall lists, restore springs by key).
+#include "sbdem/app/simulation.hpp"
+
+#include <algorithm>
+#include <unordered_map>
+
+namespace sbdem {
+
+Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
+                       std::vector<Wall> walls)
+    : cfg_(cfg),
+      wedge_(cfg.sector_degrees),
+      domain_(comm, wedge_),
+      ps_(std::move(particles)),
+      walls_(std::move(walls)),
+      wall_contacts_(walls_.size()) {
+  double a_max = 0.0;
+  for (std::size_t k = 0; k < ps_.n_owned; ++k) a_max = std::max(a_max, ps_.radius[k]);
+  max_radius_m_ = domain_.max(a_max);
+  select_kernel();
+  rebuild();
+  recompute_forces();
+}
+
+void Simulation::select_kernel() {
+  force_pass_ = cfg_.friction ? &Simulation::compute_forces<true>
+                              : &Simulation::compute_forces<false>;
+}
+
+void Simulation::set_friction(bool on) {
+  cfg_.friction = on;
+  if (!on) {
+    std::fill(pairs_.spring.begin(), pairs_.spring.end(), Vec3{});
+    for (auto& wc : wall_contacts_) std::fill(wc.spring.begin(), wc.spring.end(), Vec3{});
+  }
+  select_kernel();
+}
+
+void Simulation::set_walls(std::vector<Wall> walls) {
+  walls_ = std::move(walls);
+  wall_contacts_.assign(walls_.size(), WallContacts{});
+  rebuild();
+}
+
+void Simulation::start_drive(double omega_rad_s) {
+  drive_ = Drive{omega_rad_s, time_s_};
+  for (std::size_t k = 0; k < ps_.n_owned; ++k) ps_.anchor[k] = ps_.position[k];
+  prescribe_motion(ps_, time_s_, drive_);
+  recompute_forces();
+}
+
+void Simulation::recompute_forces() {
+  for (std::size_t k = 0; k < ps_.n_owned; ++k) {
+    ps_.velocity_pred[k] = ps_.velocity[k];
+    ps_.angular_velocity_pred[k] = ps_.angular_velocity[k];
+  }
+  domain_.update_ghosts(ps_);
+  (this->*force_pass_)(0.0);
+  initial_accelerations(ps_, cfg_.gravity_m_s2);
+}
+
+void Simulation::step() {
+  kick_drift(ps_, cfg_.dt_s);
+  time_s_ += cfg_.dt_s;
+  ++step_;
+  prescribe_motion(ps_, time_s_, drive_);
+  if (needs_rebuild()) rebuild();
+  predict_velocities(ps_, cfg_.dt_s);
+  domain_.update_ghosts(ps_);
+  (this->*force_pass_)(cfg_.dt_s);
+  final_kick(ps_, cfg_.dt_s, cfg_.gravity_m_s2);
+}
+
+void Simulation::run_steps(std::int64_t n) {
+  for (std::int64_t s = 0; s < n; ++s) step();
+}
+
+template <bool kFriction>
+void Simulation::compute_forces(double spring_dt_s) {
+  compute_pair_forces<kFriction>(cfg_.contact, spring_dt_s, wedge_, ps_, pairs_);
+  gather_pair_forces(pairs_, ps_);
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    add_wall_forces<kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_);
+}
+
+bool Simulation::needs_rebuild() const {
+  const double limit2 = 0.25 * cfg_.skin_m * cfg_.skin_m;
+  bool moved = false;
+  for (std::size_t k = 0; k < ps_.n_owned && !moved; ++k)
+    moved = norm2(ps_.position[k] - ps_.position_at_rebuild[k]) > limit2;
+  return domain_.any(moved);
+}
+
+namespace {
+// Re-express archived springs after wraps: a wrapped lower-id particle rotates its frame
+// (and the spring with it); either wrap changes the pair's relative image.
+void apply_wraps(const std::vector<WrapRecord>& wraps, const WedgeTransform& wedge,
+                 SpringArchive& pairs, std::vector<WallSpringArchive>& walls) {
+  if (wraps.empty()) return;
+  std::unordered_map<std::int64_t, int> img;
+  for (const auto& w : wraps) img[w.id] = w.image;
+  auto wrap_of = [&](std::int64_t id) {
+    auto it = img.find(id);
+    return it == img.end() ? 0 : it->second;
+  };
+  std::vector<std::pair<PairKey, Vec3>> kept;
+  for (std::size_t e = 0; e < pairs.keys.size(); ++e) {
+    PairKey k = pairs.keys[e];
+    const int w_lo = wrap_of(k.lo), w_hi = wrap_of(k.hi);
+    const int image = k.image + w_lo - w_hi;
+    if (image < -1 || image > 1) continue;
+    k.image = static_cast<std::int8_t>(image);
+    kept.push_back({k, wedge.apply(w_lo, pairs.springs[e])});
+  }
+  std::sort(kept.begin(), kept.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  pairs.keys.clear();
+  pairs.springs.clear();
+  for (auto& e : kept) {
+    pairs.keys.push_back(e.first);
+    pairs.springs.push_back(e.second);
+  }
+  for (auto& wa : walls)
+    for (std::size_t e = 0; e < wa.ids.size(); ++e) wa.springs[e] = wedge.apply(wrap_of(wa.ids[e]), wa.springs[e]);
+}
+}  // namespace
+
+void Simulation::rebuild() {
+  SpringArchive pair_springs = archive_springs(ps_, pairs_);
+  std::vector<WallSpringArchive> wall_springs;
+  for (const auto& wc : wall_contacts_) wall_springs.push_back(archive_wall_springs(ps_, wc));
+  const double range = 2.0 * max_radius_m_ + cfg_.skin_m;
+  const std::vector<WrapRecord> wraps = domain_.rebuild(ps_, range);
+  apply_wraps(wraps, wedge_, pair_springs, wall_springs);
+  for (std::size_t k = 0; k < ps_.n_owned; ++k) ps_.position_at_rebuild[k] = ps_.position[k];
+  const NeighborSettings ns{cfg_.skin_m, max_radius_m_};
+  build_pair_list(ps_, domain_.bin_position(), domain_.image_shift(), ns, pair_springs, pairs_);
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    build_wall_contacts(walls_[w], ps_, cfg_.skin_m, wall_springs[w], wall_contacts_[w]);
+  ++rebuilds_;
+}
+
+Energies Simulation::energies() const {
+  Energies e;
+  for (std::size_t k = 0; k < ps_.n_owned; ++k) {
+    if (ps_.motion[k] != static_cast<std::uint8_t>(Motion::free)) continue;
+    const double m = ps_.mass[k];
+    e.kinetic_translational += 0.5 * m * norm2(ps_.velocity[k]);
+    e.kinetic_rotational += 0.5 * 0.4 * m * ps_.radius[k] * ps_.radius[k] * norm2(ps_.angular_velocity[k]);
+    e.potential_gravity -= m * dot(cfg_.gravity_m_s2, ps_.position[k]);
+  }
+  const ContactParams& c = cfg_.contact;
+  for (std::size_t q = 0; q < pairs_.size(); ++q) {
+    const std::uint32_t i = pairs_.first[q], j = pairs_.second[q];
+    if (i >= ps_.n_owned) continue;  // counted by the rank that owns the lower id
+    const Vec3 xj = wedge_.apply(pairs_.image[q], ps_.position[j]);
+    const double overlap = ps_.radius[i] + ps_.radius[j] - norm(ps_.position[i] - xj);
+    if (overlap > 0.0) e.elastic += 0.5 * c.k_n * overlap * overlap + 0.5 * c.k_t * norm2(pairs_.spring[q]);
+  }
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    const WallContacts& wc = wall_contacts_[w];
+    for (std::size_t q = 0; q < wc.particle.size(); ++q) {
+      const std::uint32_t i = wc.particle[q];
+      const double overlap = ps_.radius[i] - std::visit([&](const auto& wl) { return wl.hit(ps_.position[i]).gap_m; }, walls_[w]);
+      if (overlap > 0.0) e.elastic += 0.5 * c.k_n * overlap * overlap + 0.5 * c.k_t * norm2(wc.spring[q]);
+    }
+  }
+  return {domain_.sum(e.kinetic_translational), domain_.sum(e.kinetic_rotational),
+          domain_.sum(e.potential_gravity), domain_.sum(e.elastic)};
+}
+
+ContactStats Simulation::contact_stats() const {
+  ContactStats s;
+  for (std::size_t q = 0; q < pairs_.size(); ++q) {
+    const std::uint32_t i = pairs_.first[q], j = pairs_.second[q];
+    if (i >= ps_.n_owned) continue;
+    const Vec3 xj = wedge_.apply(pairs_.image[q], ps_.position[j]);
+    const double overlap = ps_.radius[i] + ps_.radius[j] - norm(ps_.position[i] - xj);
+    if (overlap > 0.0) ++s.pair_contacts, s.max_overlap_m = std::max(s.max_overlap_m, overlap);
+  }
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    const WallContacts& wc = wall_contacts_[w];
+    for (std::uint32_t i : wc.particle) {
+      const double overlap = ps_.radius[i] - std::visit([&](const auto& wl) { return wl.hit(ps_.position[i]).gap_m; }, walls_[w]);
+      if (overlap > 0.0) ++s.wall_contacts, s.max_overlap_m = std::max(s.max_overlap_m, overlap);
+    }
+  }
+  return {domain_.sum(s.pair_contacts), domain_.sum(s.wall_contacts), domain_.max(s.max_overlap_m)};
+}
+
+}  // namespace sbdem

@@ -1,0 +1,78 @@
+// Particle store operations: every state field is visited through the one field list, so a
+// new field is resized, permuted and copied without touching this file.
+#include "sbdem/particles/particle_store.hpp"
+
+namespace sbdem {
+
+std::size_t ParticleStore::push_back(std::int64_t gid, Vec3 x, Vec3 v, Vec3 w, double radius_m,
+                                     double mass_kg, Motion motion_kind) {
+  const std::size_t k = size();
+  resize(k + 1);
+  id[k] = gid;
+  position[k] = x;
+  velocity[k] = v;
+  angular_velocity[k] = w;
+  radius[k] = radius_m;
+  mass[k] = mass_kg;
+  motion[k] = static_cast<std::uint8_t>(motion_kind);
+  anchor[k] = x;
+  position_at_rebuild[k] = x;
+  if (n_owned == k) n_owned = k + 1;
+  return k;
+}
+
+void ParticleStore::resize(std::size_t n) {
+#define SBDEM_RESIZE_FIELD(type, name, doc) name.resize(n);
+  SBDEM_PARTICLE_STATE_FIELDS(SBDEM_RESIZE_FIELD)
+#undef SBDEM_RESIZE_FIELD
+  force.resize(n);
+  torque.resize(n);
+  accel_prev.resize(n);
+  ang_accel_prev.resize(n);
+  velocity_pred.resize(n);
+  angular_velocity_pred.resize(n);
+  if (n_owned > n) n_owned = n;
+}
+
+namespace {
+template <class T>
+void permute_array(std::vector<T>& a, const std::vector<std::size_t>& perm) {
+  std::vector<T> out(perm.size());
+  for (std::size_t k = 0; k < perm.size(); ++k) out[k] = a[perm[k]];
+  std::copy(out.begin(), out.end(), a.begin());
+}
+}  // namespace
+
+void ParticleStore::permute(const std::vector<std::size_t>& perm) {
+#define SBDEM_PERMUTE_FIELD(type, name, doc) permute_array(name, perm);
+  SBDEM_PARTICLE_STATE_FIELDS(SBDEM_PERMUTE_FIELD)
+#undef SBDEM_PERMUTE_FIELD
+  permute_array(force, perm);
+  permute_array(torque, perm);
+  permute_array(accel_prev, perm);
+  permute_array(ang_accel_prev, perm);
+  permute_array(velocity_pred, perm);
+  permute_array(angular_velocity_pred, perm);
+}
+
+void ParticleStore::copy_entry(std::size_t dst, std::size_t src) {
+#define SBDEM_COPY_FIELD(type, name, doc) name[dst] = name[src];
+  SBDEM_PARTICLE_STATE_FIELDS(SBDEM_COPY_FIELD)
+#undef SBDEM_COPY_FIELD
+  force[dst] = force[src];
+  torque[dst] = torque[src];
+  accel_prev[dst] = accel_prev[src];
+  ang_accel_prev[dst] = ang_accel_prev[src];
+  velocity_pred[dst] = velocity_pred[src];
+  angular_velocity_pred[dst] = angular_velocity_pred[src];
+}
+
+std::size_t ParticleStore::bytes_per_particle() {
+  std::size_t bytes = 6 * sizeof(Vec3);
+#define SBDEM_FIELD_BYTES(type, name, doc) bytes += sizeof(type);
+  SBDEM_PARTICLE_STATE_FIELDS(SBDEM_FIELD_BYTES)
+#undef SBDEM_FIELD_BYTES
+  return bytes;
+}
+
+}  // namespace sbdem
