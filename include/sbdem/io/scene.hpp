@@ -84,6 +84,14 @@ struct OutputSpec {
   double checkpoint_interval_s = 0.0;  // 0: only at the end
 };
 
+struct PreparationSpec {  // split_bottom: fill, settle, glue (SPEC section 3)
+  double settle_ke_fraction = 1e-4;  // settled when mean KE per particle < this * m g d
+  double settle_max_s = 5.0;         // simulated seconds of settling at most
+  double shell_radii = 2.0;          // glued wall shells, thickness in mean radii
+  double fill_fraction = 0.6;        // packing fraction assumed when sizing by fill_height
+  std::string packing;               // prepared packing (prepared.h5) to start shearing from
+};
+
 struct ParallelSpec {
   std::string decomposition = "sectors";  // "sectors" | "metis"
 };
@@ -103,6 +111,7 @@ struct Scene {
   AveragingSpec averaging;
   OutputSpec output;
   ParallelSpec parallel;
+  PreparationSpec preparation;
   std::vector<std::string> warnings;  // non-fatal notes from validation ("FILE: key: reason")
 };
 

@@ -1,0 +1,48 @@
+// sbdem command line: sbdem run|check|info SCENE.toml [--set section.key=value]... [--out DIR]
+// [--restart FILE]. MPI is initialised here and nowhere else; every rank parses the same
+// arguments, only rank 0 prints.
+#include <mpi.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "sbdem/app/commands.hpp"
+
+namespace {
+void add_scene_options(CLI::App* cmd, sbdem::CommandOptions& opt) {
+  cmd->add_option("scene", opt.scene_path, "scene file (TOML)")->required();
+  cmd->add_option("--set", opt.overrides, "override a scene key: section.key=value (repeatable)");
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  CLI::App app{"sbdem: DEM of a split-bottom ring shear cell (MPI, toroidal averages in HDF5)"};
+  app.require_subcommand(1);
+  sbdem::CommandOptions opt;
+  CLI::App* run = app.add_subcommand("run", "run a scene");
+  add_scene_options(run, opt);
+  run->add_option("--out", opt.out_dir, "output directory (default out/<scene name>)");
+  run->add_option("--restart", opt.restart_path, "continue from this checkpoint.h5");
+  run->add_flag("--quiet", opt.quiet, "no progress lines");
+  CLI::App* check = app.add_subcommand("check", "validate a scene file and exit");
+  add_scene_options(check, opt);
+  CLI::App* info = app.add_subcommand("info", "derived parameters, time scales, cost estimate");
+  add_scene_options(info, opt);
+  int code = 0;
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    code = rank == 0 ? app.exit(e) : (e.get_exit_code() == 0 ? 0 : 2);
+    if (code != 0) code = 2;
+    MPI_Finalize();
+    return code;
+  }
+  if (*run) code = sbdem::run_command(MPI_COMM_WORLD, opt);
+  if (*check) code = sbdem::check_command(MPI_COMM_WORLD, opt);
+  if (*info) code = sbdem::info_command(MPI_COMM_WORLD, opt);
+  MPI_Finalize();
+  return code;
+}

@@ -1,0 +1,62 @@
+// The info page and the JSON blocks of run.json, both from DerivedParameters.
+#include "sbdem/app/report.hpp"
+
+#include <cmath>
+
+namespace sbdem {
+
+double memory_per_particle_bytes() {
+  const double pairs_per_particle = 7.0;   // listed pairs (contacts and skin) per particle
+  const double pair_bytes = 2 * 4 + 1 + sizeof(Vec3) + 4 * sizeof(Vec3) + 2 * 4;  // list, spring, sides, rows
+  const double ghost_share = 0.2;          // ghosts per owned particle at moderate rank counts
+  return (1.0 + ghost_share) * ParticleStore::bytes_per_particle() + pairs_per_particle * pair_bytes;
+}
+
+JsonValue parameters_json(const Scene& s, const DerivedParameters& d) {
+  JsonValue j = JsonValue::object();
+  j.set("density_kg_m3", s.material.density_kg_m3);
+  j.set("radius_mean_m", d.radius_mean_m).set("radius_min_m", d.radius_min_m);
+  j.set("radius_max_m", d.radius_max_m).set("mass_mean_kg", d.mass_mean_kg);
+  j.set("k_n_N_m", d.contact.k_n).set("eta_n_kg_s", d.contact.eta_n);
+  j.set("k_t_N_m", d.contact.k_t).set("eta_t_kg_s", d.contact.eta_t);
+  j.set("mu_p", d.contact.mu_p).set("restitution", s.material.restitution);
+  j.set("t_c_s", d.contact_time_s).set("t_c_smallest_pair_s", d.contact_time_min_s);
+  j.set("dt_s", d.dt_s).set("dt_fraction", s.time.dt_fraction);
+  j.set("steps_per_contact_smallest_pair", d.steps_per_contact_min);
+  j.set("skin_m", d.skin_m).set("gravity_m_s2", d.gravity_m_s2).set("omega_rad_s", d.omega_rad_s);
+  j.set("T_k_s", d.T_k_s).set("T_eta_s", d.T_eta_s).set("T_g_s", d.T_g_s);
+  j.set("T_Omega_s", d.T_omega_s).set("kappa_g", d.kappa_g).set("kappa", d.kappa);
+  j.set("steps", d.steps).set("duration_s", d.duration_s);
+  return j;
+}
+
+JsonValue energies_json(const Energies& e) {
+  JsonValue j = JsonValue::object();
+  j.set("kinetic_translational_J", e.kinetic_translational);
+  j.set("kinetic_rotational_J", e.kinetic_rotational);
+  j.set("potential_gravity_J", e.potential_gravity);
+  j.set("elastic_J", e.elastic).set("total_J", e.total());
+  return j;
+}
+
+void print_info(const Scene& s, const DerivedParameters& d, std::FILE* out) {
+  std::fprintf(out, "scene            %s (%s)\n", s.source_path.c_str(),
+               s.kind == SceneKind::split_bottom ? "split_bottom" : "particles");
+  std::fprintf(out, "radii            mean %.4g m, min %.4g m, max %.4g m\n", d.radius_mean_m,
+               d.radius_min_m, d.radius_max_m);
+  std::fprintf(out, "masses           mean %.4g kg, smallest %.4g kg\n", d.mass_mean_kg, d.mass_min_kg);
+  std::fprintf(out, "contact          k_n %.4g N/m, eta_n %.4g kg/s, k_t %.4g N/m, eta_t %.4g kg/s, mu_p %.4g\n",
+               d.contact.k_n, d.contact.eta_n, d.contact.k_t, d.contact.eta_t, d.contact.mu_p);
+  std::fprintf(out, "contact time     t_c %.4g s (mean pair), %.4g s (smallest pair)\n",
+               d.contact_time_s, d.contact_time_min_s);
+  std::fprintf(out, "time step        dt %.4g s = t_c/%g; %.1f steps per contact of the smallest pair\n",
+               d.dt_s, s.time.dt_fraction, d.steps_per_contact_min);
+  std::fprintf(out, "time scales      T_k %.4g s, T_eta %.4g s, T_g %.4g s, T_Omega %.4g s\n",
+               d.T_k_s, d.T_eta_s, d.T_g_s, d.T_omega_s);
+  std::fprintf(out, "dimensionless    kappa_g = T_k/T_g = %.4g, kappa = m g/(k_n d) = %.4g\n",
+               d.kappa_g, d.kappa);
+  std::fprintf(out, "run              %lld steps, %.4g s simulated\n",
+               static_cast<long long>(d.steps), d.duration_s);
+}
+
+}  // namespace sbdem

@@ -1,0 +1,81 @@
+// Split-bottom cell: walls, lattice fill and glued shells (see the header).
+#include "sbdem/geometry/split_bottom.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "sbdem/contact/contact_params.hpp"
+
+namespace sbdem {
+
+std::vector<Wall> split_bottom_walls(const GeometrySpec& g, double omega_rad_s) {
+  return {CylinderWall{g.r_inner_m, false, 0.0}, CylinderWall{g.r_outer_m, true, omega_rad_s},
+          SplitBottomWall{0.0, g.r_split_m, omega_rad_s}};
+}
+
+double hashed_uniform(std::uint64_t seed, std::int64_t id, std::uint64_t stream) {
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(id) * 0xBF58476D1CE4E5B9ull +
+                    stream * 0x94D049BB133111EBull;
+  for (int round = 0; round < 2; ++round) {
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+  }
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
+}
+
+std::int64_t split_bottom_count(const Scene& s, double a_min, double a_max) {
+  if (s.particles.count) return *s.particles.count;
+  const GeometrySpec& g = s.geometry;
+  const double wedge = g.sector_degrees * std::numbers::pi / 180.0;
+  const double volume = 0.5 * wedge * (g.r_outer_m * g.r_outer_m - g.r_inner_m * g.r_inner_m) * g.fill_height_m;
+  // Mean sphere volume for radii uniform in [a_min, a_max]: <a^3> = (a_max^4 - a_min^4) / (4 (a_max - a_min)).
+  const double mean_a3 = a_max > a_min ? (std::pow(a_max, 4) - std::pow(a_min, 4)) / (4.0 * (a_max - a_min))
+                                       : a_min * a_min * a_min;
+  const double particle_volume = 4.0 / 3.0 * std::numbers::pi * mean_a3;
+  return static_cast<std::int64_t>(std::llround(s.preparation.fill_fraction * volume / particle_volume));
+}
+
+ParticleStore fill_split_bottom(const Scene& s, double a_min, double a_max, std::int64_t count) {
+  const GeometrySpec& g = s.geometry;
+  const double wedge = g.sector_degrees * std::numbers::pi / 180.0;
+  const double spacing = 2.1 * a_max, margin = 1.05 * a_max, jitter = 0.02 * a_max;
+  ParticleStore ps;
+  std::int64_t id = 0;
+  for (int layer = 0; id < count; ++layer) {
+    const double z = margin + layer * spacing;
+    for (double r = g.r_inner_m + margin; r <= g.r_outer_m - margin && id < count; r += spacing) {
+      const long sites = static_cast<long>(std::floor(wedge * r / (1.02 * spacing)));
+      for (long k = 0; k < sites && id < count; ++k, ++id) {
+        const double theta = (k + 0.5) * wedge / static_cast<double>(sites);
+        const double radius = a_min + (a_max - a_min) * hashed_uniform(s.seed, id, 1);
+        const Vec3 x{r * std::cos(theta) + jitter * (2.0 * hashed_uniform(s.seed, id, 2) - 1.0),
+                     r * std::sin(theta) + jitter * (2.0 * hashed_uniform(s.seed, id, 3) - 1.0),
+                     z + jitter * (2.0 * hashed_uniform(s.seed, id, 4) - 1.0)};
+        ps.push_back(id, x, {}, {}, radius, sphere_mass(radius, s.material.density_kg_m3), Motion::free);
+      }
+    }
+  }
+  return ps;
+}
+
+GlueCounts glue_wall_shells(ParticleStore& ps, const GeometrySpec& g, double shell_m) {
+  GlueCounts c;
+  for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    const Vec3 x = ps.position[k];
+    const double r = std::sqrt(x.x * x.x + x.y * x.y);
+    Motion m = Motion::free;
+    if (r - g.r_inner_m < shell_m) m = Motion::fixed, ++c.inner;
+    else if (g.r_outer_m - r < shell_m) m = Motion::rotating, ++c.outer;
+    else if (x.z < shell_m && r < g.r_split_m) m = Motion::fixed, ++c.bottom_static;
+    else if (x.z < shell_m) m = Motion::rotating, ++c.bottom_rotating;
+    if (m == Motion::free) continue;
+    ps.motion[k] = static_cast<std::uint8_t>(m);
+    ps.velocity[k] = ps.angular_velocity[k] = Vec3{};
+    ps.accel_prev[k] = ps.ang_accel_prev[k] = Vec3{};
+  }
+  return c;
+}
+
+}  // namespace sbdem
