@@ -1,8 +1,7 @@
 // Linked cells over the bounding box of all local particles (owned and ghosts), cell edge at
 // least the largest interaction range 2 a_max + skin, then a 27-cell stencil search that
-// keeps each pair once from its lower-id side. Duplicates (two ghost copies of one pair) are
-// removed by key, seam pairs are moved behind plain ones, and incidence rows are sorted by
-// partner id.
+// keeps each pair once from its lower-id side (per pair of local copies); seam pairs are
+// moved behind plain ones, and incidence rows are sorted by partner id.
 #include "sbdem/neighbors/pair_list.hpp"
 
 #include <algorithm>
@@ -69,6 +68,8 @@ void fill_grid(CellGrid& g, const std::vector<Vec3>& points, std::size_t n) {
   for (std::size_t k = 0; k < n; ++k) g.items[fill[cell_of[k]]++] = static_cast<std::uint32_t>(k);
 }
 
+constexpr std::uint8_t kFree = static_cast<std::uint8_t>(Motion::free);
+
 struct Candidate {
   std::uint32_t first, second;
   std::int8_t image;
@@ -83,6 +84,7 @@ std::vector<Candidate> find_candidates(const ParticleStore& ps, const std::vecto
   out.reserve(8 * n);
   for (std::size_t k = 0; k < n; ++k) {
     const Vec3 xk = pos[k];
+    const bool free_k = ps.motion[k] == kFree;
     const int ix = g.clampi((xk.x - g.origin.x) / g.cell, g.nx);
     const int iy = g.clampi((xk.y - g.origin.y) / g.cell, g.ny);
     const int iz = g.clampi((xk.z - g.origin.z) / g.cell, g.nz);
@@ -99,6 +101,7 @@ std::vector<Candidate> find_candidates(const ParticleStore& ps, const std::vecto
           for (std::uint32_t s = g.start[c]; s < g.start[c + 1]; ++s) {
             const std::uint32_t j = g.items[s];
             if (ps.id[j] <= ps.id[k] || (k >= ps.n_owned && j >= ps.n_owned)) continue;
+            if (!free_k && ps.motion[j] != kFree) continue;  // prescribed against prescribed
             const double reach = ps.radius[k] + ps.radius[j] + cfg.skin_m;
             if (norm2(xk - pos[j]) >= reach * reach) continue;
             out.push_back({static_cast<std::uint32_t>(k), j,
@@ -115,21 +118,11 @@ PairKey key_of(const ParticleStore& ps, const Candidate& c) {
   return {ps.id[c.first], ps.id[c.second], c.image};
 }
 
-// Keep one copy of each key (ghost images can present one pair twice), plain pairs first.
-void canonicalise(const ParticleStore& ps, std::vector<Candidate>& cands, bool has_images) {
-  if (has_images) {
-    std::stable_sort(cands.begin(), cands.end(), [&](const Candidate& a, const Candidate& b) {
-      return key_of(ps, a) < key_of(ps, b);
-    });
-    cands.erase(std::unique(cands.begin(), cands.end(),
-                            [&](const Candidate& a, const Candidate& b) {
-                              return key_of(ps, a) == key_of(ps, b);
-                            }),
-                cands.end());
-    std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
-      return std::tie(a.first, a.second) < std::tie(b.first, b.second);
-    });
-  }
+// Plain pairs first, seam pairs after. A pair seen through two copies (owned a with the
+// image of b, and the image of a with owned b) is kept twice on purpose: each copy feeds the
+// row of its owned member, both are computed in the same canonical frame, so both sides get
+// the same bits (as for pairs across a rank boundary).
+void order_plain_first(std::vector<Candidate>& cands) {
   std::stable_partition(cands.begin(), cands.end(), [](const Candidate& c) { return c.image == 0; });
 }
 
@@ -176,9 +169,7 @@ void build_pair_list(const ParticleStore& ps, const std::vector<Vec3>& bin_posit
   CellGrid grid = make_grid(bin_position, n, 2.0 * cfg.max_radius_m + cfg.skin_m);
   fill_grid(grid, bin_position, n);
   std::vector<Candidate> cands = find_candidates(ps, bin_position, image_shift, cfg, grid);
-  const bool has_images =
-      std::any_of(image_shift.begin(), image_shift.begin() + n, [](std::int8_t s) { return s != 0; });
-  canonicalise(ps, cands, has_images);
+  order_plain_first(cands);
   const std::size_t np = cands.size();
   list.first.resize(np);
   list.second.resize(np);
@@ -208,6 +199,10 @@ SpringArchive archive_springs(const ParticleStore& ps, const PairList& list) {
     entries.push_back({{ps.id[list.first[p]], ps.id[list.second[p]], list.image[p]}, list.spring[p]});
   std::sort(entries.begin(), entries.end(),
             [](const auto& x, const auto& y) { return x.first < y.first; });
+  // Two copies of one pair carry the same spring bits: keep one.
+  entries.erase(std::unique(entries.begin(), entries.end(),
+                            [](const auto& x, const auto& y) { return x.first == y.first; }),
+                entries.end());
   for (auto& e : entries) {
     a.keys.push_back(e.first);
     a.springs.push_back(e.second);
