@@ -122,7 +122,7 @@ JsonValue packing_report(const RunContext& ctx, const Simulation& sim, const Glu
   double zmax = 0.0, volume = 0.0;
   for (std::size_t k = 0; k < ps.n_owned; ++k) zmax = std::max(zmax, ps.position[k].z + ps.radius[k]);
   zmax = sim.domain().max(zmax);
-  // Bulk region: away from the walls by the shell and from the surface by two diameters.
+  // Bulk region: away from the walls by twice the glued shell, from the surface by two diameters.
   const double shell = 2.0 * ctx.derived.radius_mean_m * ctx.scene.preparation.shell_radii;
   const double r0 = g.r_inner_m + shell, r1 = g.r_outer_m - shell, z0 = shell, z1 = zmax - 4.0 * ctx.derived.radius_mean_m;
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
