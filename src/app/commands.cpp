@@ -90,7 +90,10 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
     RunContext ctx{comm, p->scene, p->derived, out_dir, opt.quiet};
     run_scene(ctx);
   } catch (const InputError& e) {
-    if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
+    const std::string msg = e.what();
+    const std::string& file = p->scene.source_path;
+    const std::string named = msg.rfind(file, 0) == 0 ? msg : file + ": " + msg;
+    if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", named.c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sbdem: run-time failure on rank %d: %s\n", rank_of(comm), e.what());

@@ -11,16 +11,30 @@ Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore par
                        std::vector<Wall> walls)
     : cfg_(cfg),
       wedge_(cfg.sector_degrees),
-      domain_(comm, wedge_),
+      domain_(comm, wedge_, cfg.decomposition, 2.0 * global_max_radius(comm, particles) + cfg.skin_m),
       ps_(std::move(particles)),
       walls_(std::move(walls)),
       wall_contacts_(walls_.size()) {
-  double a_max = 0.0;
-  for (std::size_t k = 0; k < ps_.n_owned; ++k) a_max = std::max(a_max, ps_.radius[k]);
-  max_radius_m_ = domain_.max(a_max);
+  max_radius_m_ = global_max_radius(comm, ps_);
   select_kernel();
+  domain_.partition(ps_);
+  domain_.discard_foreign(ps_);
+  n_total_ = domain_.sum(static_cast<std::int64_t>(ps_.n_owned));
   rebuild();
   recompute_forces();
+}
+
+double Simulation::global_max_radius(MPI_Comm comm, const ParticleStore& ps) {
+  double a_max = 0.0;
+  for (std::size_t k = 0; k < ps.n_owned; ++k) a_max = std::max(a_max, ps.radius[k]);
+  MPI_Allreduce(MPI_IN_PLACE, &a_max, 1, MPI_DOUBLE, MPI_MAX, comm);
+  return a_max;
+}
+
+void Simulation::repartition() {
+  ps_.drop_ghosts();
+  domain_.partition(ps_);
+  rebuild();
 }
 
 void Simulation::select_kernel() {
@@ -129,10 +143,14 @@ void Simulation::rebuild() {
   SpringArchive pair_springs = archive_springs(ps_, pairs_);
   std::vector<WallSpringArchive> wall_springs;
   for (const auto& wc : wall_contacts_) wall_springs.push_back(archive_wall_springs(ps_, wc));
-  const double range = 2.0 * max_radius_m_ + cfg_.skin_m;
-  const std::vector<WrapRecord> wraps = domain_.rebuild(ps_, range);
+  ps_.drop_ghosts();
+  const std::vector<WrapRecord> wraps = domain_.wrap_owned(ps_);
   apply_wraps(wraps, wedge_, pair_springs, wall_springs);
+  domain_.migrate(ps_, pair_springs, wall_springs);
+  domain_.check_count(ps_, n_total_);
+  ps_.permute(spatial_order(ps_, domain_.range()));
   for (std::size_t k = 0; k < ps_.n_owned; ++k) ps_.position_at_rebuild[k] = ps_.position[k];
+  domain_.make_ghosts(ps_);
   const NeighborSettings ns{cfg_.skin_m, max_radius_m_};
   build_pair_list(ps_, domain_.bin_position(), domain_.image_shift(), ns, pair_springs, pairs_);
   for (std::size_t w = 0; w < walls_.size(); ++w)

@@ -141,6 +141,20 @@ WallSpringArchive archive_wall_springs(const ParticleStore& ps, const WallContac
   return a;
 }
 
+void merge_wall_springs(WallSpringArchive& archive, std::vector<std::pair<std::int64_t, Vec3>>& extra) {
+  if (extra.empty()) return;
+  for (std::size_t e = 0; e < archive.ids.size(); ++e) extra.push_back({archive.ids[e], archive.springs[e]});
+  std::sort(extra.begin(), extra.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  extra.erase(std::unique(extra.begin(), extra.end(), [](const auto& a, const auto& b) { return a.first == b.first; }),
+              extra.end());
+  archive.ids.clear();
+  archive.springs.clear();
+  for (auto& e : extra) {
+    archive.ids.push_back(e.first);
+    archive.springs.push_back(e.second);
+  }
+}
+
 template void compute_pair_forces<true>(const ContactParams&, double, const WedgeTransform&,
                                         const ParticleStore&, PairList&);
 template void compute_pair_forces<false>(const ContactParams&, double, const WedgeTransform&,

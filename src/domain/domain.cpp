@@ -1,28 +1,52 @@
-// Single-rank decomposition with the periodic seam: ghosts are rotated images of the owned
-// particles near theta = 0 (image +1, placed beyond Theta) and near theta = Theta (image -1).
-// The ghost stores the source's real state; only its binning position is rotated.
+// Ghost exchange and migration over MPI on top of an ownership map (see the header).
+// Messages: byte buffers per peer rank; counts go through MPI_Alltoall on rebuild steps,
+// payloads through MPI_Alltoallv (rebuilds) or point-to-point to the planned peers (steps).
+// Sends to oneself (the periodic seam of a single sector) use the same buffers.
 #include "sbdem/domain/domain.hpp"
 
+#include <algorithm>
 #include <cmath>
-#include <numbers>
+#include <cstring>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
 
-#include "sbdem/neighbors/pair_list.hpp"
+#include "sbdem/io/scene.hpp"
 
 namespace sbdem {
 
-Domain::Domain(MPI_Comm comm, const WedgeTransform& wedge) : comm_(comm), wedge_(wedge) {
-  MPI_Comm_rank(comm_, &rank_);
-  MPI_Comm_size(comm_, &size_);
+namespace {
+
+using Bytes = std::vector<unsigned char>;
+
+template <class T>
+void put(Bytes& b, const T& v) {
+  const auto* p = reinterpret_cast<const unsigned char*>(&v);
+  b.insert(b.end(), p, p + sizeof(T));
+}
+template <class T>
+T get(const unsigned char*& p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  p += sizeof(T);
+  return v;
 }
 
-namespace {
-// Distance from x to the half-plane through the z axis at azimuth alpha (points at most
-// 90 degrees away from it; beyond that the axis distance r).
-double distance_to_half_plane(Vec3 x, double alpha) {
-  const double r = std::sqrt(x.x * x.x + x.y * x.y);
-  const double along = std::cos(alpha) * x.x + std::sin(alpha) * x.y;
-  if (along <= 0.0) return r;
-  return std::fabs(-std::sin(alpha) * x.x + std::cos(alpha) * x.y);
+// Exchange one byte buffer per peer (all ranks), returning what each peer sent us.
+std::vector<Bytes> exchange_all(MPI_Comm comm, const std::vector<Bytes>& out) {
+  const int n = static_cast<int>(out.size());
+  std::vector<int> send_count(n), recv_count(n), sdispl(n + 1, 0), rdispl(n + 1, 0);
+  for (int q = 0; q < n; ++q) send_count[q] = static_cast<int>(out[q].size());
+  MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm);
+  for (int q = 0; q < n; ++q) sdispl[q + 1] = sdispl[q] + send_count[q], rdispl[q + 1] = rdispl[q] + recv_count[q];
+  Bytes send(static_cast<std::size_t>(sdispl[n])), recv(static_cast<std::size_t>(rdispl[n]));
+  for (int q = 0; q < n; ++q) std::copy(out[q].begin(), out[q].end(), send.begin() + sdispl[q]);
+  MPI_Alltoallv(send.data(), send_count.data(), sdispl.data(), MPI_BYTE, recv.data(), recv_count.data(),
+                rdispl.data(), MPI_BYTE, comm);
+  std::vector<Bytes> in(n);
+  for (int q = 0; q < n; ++q) in[q].assign(recv.begin() + rdispl[q], recv.begin() + rdispl[q + 1]);
+  return in;
 }
 
 void rotate_state(ParticleStore& ps, std::size_t k, const WedgeTransform& w, int img) {
@@ -30,63 +54,290 @@ void rotate_state(ParticleStore& ps, std::size_t k, const WedgeTransform& w, int
   ps.velocity[k] = w.apply(img, ps.velocity[k]);
   ps.angular_velocity[k] = w.apply(img, ps.angular_velocity[k]);
   ps.anchor[k] = w.apply(img, ps.anchor[k]);
+  ps.position_at_rebuild[k] = w.apply(img, ps.position_at_rebuild[k]);
   ps.accel_prev[k] = w.apply(img, ps.accel_prev[k]);
   ps.ang_accel_prev[k] = w.apply(img, ps.ang_accel_prev[k]);
-  ps.position_at_rebuild[k] = ps.position[k];
 }
+
+CellMap::Grid cell_grid(MPI_Comm comm, const ParticleStore& ps, const WedgeTransform& wedge, double range) {
+  double lo[3] = {1e300, 1e300, 0.0}, hi[3] = {-1e300, -1e300, 0.0};  // r, z
+  for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    const Vec3 x = ps.position[k];
+    const double r = std::sqrt(x.x * x.x + x.y * x.y);
+    lo[0] = std::min(lo[0], r), hi[0] = std::max(hi[0], r);
+    lo[1] = std::min(lo[1], x.z), hi[1] = std::max(hi[1], x.z);
+  }
+  MPI_Allreduce(MPI_IN_PLACE, lo, 2, MPI_DOUBLE, MPI_MIN, comm);
+  MPI_Allreduce(MPI_IN_PLACE, hi, 2, MPI_DOUBLE, MPI_MAX, comm);
+  CellMap::Grid g;
+  g.theta_span = wedge.has_seam() ? wedge.sector_rad() : 2.0 * M_PI;
+  g.r_lo = lo[0], g.r_hi = std::max(hi[0], lo[0] + range), g.z_lo = lo[1], g.z_hi = std::max(hi[1], lo[1] + range);
+  g.n_r = std::max(1, static_cast<int>((g.r_hi - g.r_lo) / range));
+  g.n_z = std::max(1, static_cast<int>((g.z_hi - g.z_lo) / range));
+  g.n_theta = std::max(1, static_cast<int>(g.theta_span * g.r_lo / range));
+  if (g.n_theta == 2) g.n_theta = 1;  // two theta cells would be neighbours on both sides
+  return g;
+}
+
 }  // namespace
 
-std::vector<WrapRecord> Domain::rebuild(ParticleStore& ps, double range_m) {
-  ps.drop_ghosts();
-  std::vector<WrapRecord> wraps;
+std::string sectors_limit_message(int n_ranks, int max_ranks) {
+  std::ostringstream m;
+  m << "parallel.decomposition: \"sectors\" cannot run on " << n_ranks << " ranks: a sector must be at "
+    << "least one interaction range wide at the innermost particle, which allows at most " << max_ranks
+    << " ranks here; run on " << max_ranks << " ranks or fewer, or set decomposition = \"metis\"";
+  return m.str();
+}
+
+Domain::Domain(MPI_Comm comm, const WedgeTransform& wedge, DecompositionKind kind, double range_m)
+    : comm_(comm), wedge_(wedge), kind_(kind), range_m_(range_m) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+}
+
+void Domain::partition(const ParticleStore& ps) {
+  map_.clear();
+  if (kind_ == DecompositionKind::sectors) {
+    double r_min = 1e300;
+    for (std::size_t k = 0; k < ps.n_owned; ++k) r_min = std::min(r_min, std::hypot(ps.position[k].x, ps.position[k].y));
+    MPI_Allreduce(MPI_IN_PLACE, &r_min, 1, MPI_DOUBLE, MPI_MIN, comm_);
+    const int max_ranks = SectorMap::max_ranks(wedge_, r_min, range_m_);
+    if (size_ > max_ranks) throw InputError(sectors_limit_message(size_, max_ranks));
+    map_.emplace_back(SectorMap(wedge_, size_));
+    return;
+  }
+  const CellMap::Grid g = cell_grid(comm_, ps, wedge_, range_m_);
+  CellMap probe(wedge_, g, std::vector<int>(static_cast<std::size_t>(g.n_theta) * g.n_r * g.n_z, 0));
+  std::vector<std::int64_t> weight(static_cast<std::size_t>(g.n_theta) * g.n_r * g.n_z, 0);
+  for (std::size_t k = 0; k < ps.n_owned; ++k) ++weight[probe.cell_of(ps.position[k])];
+  MPI_Allreduce(MPI_IN_PLACE, weight.data(), static_cast<int>(weight.size()), MPI_INT64_T, MPI_SUM, comm_);
+  std::vector<int> part(weight.size(), 0);
+  if (rank_ == 0) part = partition_cells(g, true, weight, size_);
+  MPI_Bcast(part.data(), static_cast<int>(part.size()), MPI_INT, 0, comm_);
+  map_.emplace_back(CellMap(wedge_, g, std::move(part)));
+}
+
+void Domain::discard_foreign(ParticleStore& ps) const {
+  std::vector<bool> drop(ps.n_owned);
+  for (std::size_t k = 0; k < ps.n_owned; ++k) drop[k] = owner(ps.position[k]) != rank_;
+  ps.remove_owned(drop);
+}
+
+int Domain::owner(Vec3 x) const {
+  return std::visit([&](const auto& m) { return m.owner(x); }, map_.front());
+}
+
+void Domain::ghost_targets(Vec3 x, std::vector<GhostTarget>& out) const {
+  out.clear();
+  std::visit([&](const auto& m) { m.ghost_targets(x, rank_, range_m_, out); }, map_.front());
+}
+
+std::vector<WrapRecord> Domain::wrap_owned(ParticleStore& ps) const {
+  Bytes mine;
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
     const int img = wedge_.wrap_image(ps.position[k]);
     if (img == 0) continue;
     rotate_state(ps, k, wedge_, img);
-    wraps.push_back({ps.id[k], img});
+    put(mine, ps.id[k]);
+    put(mine, img);
   }
-  ps.permute(spatial_order(ps, range_m));
-  ghost_source_.clear();
-  image_shift_.assign(ps.n_owned, 0);
-  if (wedge_.has_seam()) make_seam_ghosts(ps, range_m);
-  refresh_bin_positions(ps);
+  int my_bytes = static_cast<int>(mine.size());
+  std::vector<int> counts(size_), displ(size_ + 1, 0);
+  MPI_Allgather(&my_bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  for (int q = 0; q < size_; ++q) displ[q + 1] = displ[q] + counts[q];
+  Bytes all(static_cast<std::size_t>(displ[size_]));
+  MPI_Allgatherv(mine.data(), my_bytes, MPI_BYTE, all.data(), counts.data(), displ.data(), MPI_BYTE, comm_);
+  std::vector<WrapRecord> wraps;
+  for (const unsigned char* p = all.data(); p < all.data() + all.size();) {
+    const auto id = get<std::int64_t>(p);
+    wraps.push_back({id, get<int>(p)});
+  }
   return wraps;
 }
 
-void Domain::make_seam_ghosts(ParticleStore& ps, double range_m) {
-  const std::size_t n = ps.n_owned;
-  for (std::size_t k = 0; k < n; ++k) {
-    const Vec3 x = ps.position[k];
-    if (distance_to_half_plane(x, 0.0) < range_m) {  // near theta = 0: image beyond Theta
-      ghost_source_.push_back(static_cast<std::uint32_t>(k));
-      image_shift_.push_back(+1);
-    }
-    if (distance_to_half_plane(x, wedge_.sector_rad()) < range_m) {  // near Theta: below 0
-      ghost_source_.push_back(static_cast<std::uint32_t>(k));
-      image_shift_.push_back(-1);
+void Domain::migrate(ParticleStore& ps, SpringArchive& pairs, std::vector<WallSpringArchive>& walls) const {
+  if (size_ == 1) return;
+  std::vector<Bytes> out(size_);
+  std::vector<bool> leaving(ps.n_owned, false);
+  std::unordered_map<std::int64_t, int> dest;
+  const std::size_t sb = ParticleStore::state_bytes();
+  for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    const int q = owner(ps.position[k]);
+    if (q == rank_) continue;
+    leaving[k] = true;
+    dest[ps.id[k]] = q;
+    const std::size_t at = out[q].size();
+    out[q].resize(at + sb + 1);
+    out[q][at] = 'P';
+    ps.pack_state(k, out[q].data() + at + 1);
+  }
+  auto dest_of = [&](std::int64_t id) { auto it = dest.find(id); return it == dest.end() ? -1 : it->second; };
+  for (std::size_t e = 0; e < pairs.keys.size(); ++e) {
+    const int q_lo = dest_of(pairs.keys[e].lo), q_hi = dest_of(pairs.keys[e].hi);
+    for (int q : {q_lo, q_hi == q_lo ? -1 : q_hi}) {
+      if (q < 0) continue;
+      out[q].push_back('S');
+      put(out[q], pairs.keys[e]);
+      put(out[q], pairs.springs[e]);
     }
   }
-  ps.resize(n + ghost_source_.size());
-  for (std::size_t g = 0; g < ghost_source_.size(); ++g) ps.copy_entry(n + g, ghost_source_[g]);
+  for (std::size_t w = 0; w < walls.size(); ++w)
+    for (std::size_t e = 0; e < walls[w].ids.size(); ++e) {
+      const int q = dest_of(walls[w].ids[e]);
+      if (q < 0) continue;
+      out[q].push_back('W');
+      put(out[q], static_cast<std::int32_t>(w));
+      put(out[q], walls[w].ids[e]);
+      put(out[q], walls[w].springs[e]);
+    }
+  ps.remove_owned(leaving);
+  const std::vector<Bytes> in = exchange_all(comm_, out);
+  std::vector<std::pair<PairKey, Vec3>> new_pairs;
+  std::vector<std::vector<std::pair<std::int64_t, Vec3>>> new_walls(walls.size());
+  for (const Bytes& msg : in) {
+    for (const unsigned char* p = msg.data(); p < msg.data() + msg.size();) {
+      const unsigned char tag = *p++;
+      if (tag == 'P') {
+        const std::size_t k = ps.size();
+        ps.resize(k + 1);
+        ps.n_owned = k + 1;
+        ps.unpack_state(k, p);
+        p += sb;
+      } else if (tag == 'S') {
+        const auto key = get<PairKey>(p);
+        new_pairs.push_back({key, get<Vec3>(p)});
+      } else {
+        const auto w = static_cast<std::size_t>(get<std::int32_t>(p));
+        const auto id = get<std::int64_t>(p);
+        new_walls[w].push_back({id, get<Vec3>(p)});
+      }
+    }
+  }
+  merge_springs(pairs, new_pairs);
+  for (std::size_t w = 0; w < walls.size(); ++w) merge_wall_springs(walls[w], new_walls[w]);
 }
 
-void Domain::refresh_bin_positions(const ParticleStore& ps) {
-  image_shift_.resize(ps.size(), 0);
+void Domain::check_count(const ParticleStore& ps, std::int64_t n_total) const {
+  std::uint64_t sums[3] = {ps.n_owned, 0, 0};
+  for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    const auto id = static_cast<std::uint64_t>(ps.id[k]);
+    sums[1] += id, sums[2] += id * id;
+  }
+  MPI_Allreduce(MPI_IN_PLACE, sums, 3, MPI_UINT64_T, MPI_SUM, comm_);
+  // Closed forms of sum id and sum id^2 over 0..N-1, modulo 2^64 like the sums above.
+  const auto n128 = static_cast<unsigned __int128>(n_total);
+  const std::uint64_t expect[3] = {static_cast<std::uint64_t>(n_total),
+                                   static_cast<std::uint64_t>(n128 * (n128 - 1) / 2),
+                                   static_cast<std::uint64_t>((n128 - 1) * n128 * (2 * n128 - 1) / 6)};
+  if (sums[0] == expect[0] && sums[1] == expect[1] && sums[2] == expect[2]) return;
+  // Diagnostic path: gather every owned id with its rank and position on rank 0.
+  std::vector<std::int64_t> mine;
+  for (std::size_t k = 0; k < ps.n_owned; ++k) mine.push_back(ps.id[k]);
+  int n = static_cast<int>(mine.size());
+  std::vector<int> counts(size_), displ(size_ + 1, 0);
+  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  for (int q = 0; q < size_; ++q) displ[q + 1] = displ[q] + counts[q];
+  std::vector<std::int64_t> all(static_cast<std::size_t>(displ[size_]));
+  MPI_Allgatherv(mine.data(), n, MPI_INT64_T, all.data(), counts.data(), displ.data(), MPI_INT64_T, comm_);
+  std::ostringstream m;
+  m << "particle count check failed: " << sums[0] << " particles owned, " << n_total << " expected;";
+  std::unordered_map<std::int64_t, std::vector<int>> where;
+  for (int q = 0; q < size_; ++q)
+    for (int e = displ[q]; e < displ[q + 1]; ++e) where[all[e]].push_back(q);
+  int shown = 0;
+  for (std::int64_t id = 0; id < n_total && shown < 10; ++id) {
+    auto it = where.find(id);
+    if (it == where.end()) m << " id " << id << " lost;", ++shown;
+    else if (it->second.size() > 1) {
+      m << " id " << id << " owned by ranks";
+      for (int q : it->second) m << " " << q;
+      m << ";", ++shown;
+    }
+  }
+  throw std::runtime_error(m.str());
+}
+
+void Domain::make_ghosts(ParticleStore& ps) {
+  send_index_.assign(size_, {});
+  send_image_.assign(size_, {});
+  std::vector<GhostTarget> targets;
+  for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    ghost_targets(ps.position[k], targets);
+    for (const GhostTarget& t : targets) {
+      send_index_[t.rank].push_back(static_cast<std::uint32_t>(k));
+      send_image_[t.rank].push_back(static_cast<std::int8_t>(t.image));
+    }
+  }
+  const std::size_t sb = ParticleStore::state_bytes();
+  std::vector<Bytes> out(size_);
+  for (int q = 0; q < size_; ++q) {
+    out[q].resize(send_index_[q].size() * (sb + 1));
+    for (std::size_t e = 0; e < send_index_[q].size(); ++e) {
+      unsigned char* p = out[q].data() + e * (sb + 1);
+      ps.pack_state(send_index_[q][e], p);
+      p[sb] = static_cast<unsigned char>(send_image_[q][e]);
+    }
+  }
+  const std::vector<Bytes> in = exchange_all(comm_, out);
+  recv_count_.assign(size_, 0);
+  recv_offset_.assign(size_, 0);
+  std::size_t next = ps.n_owned;
+  image_shift_.assign(ps.n_owned, 0);
+  for (int q = 0; q < size_; ++q) {
+    recv_count_[q] = static_cast<int>(in[q].size() / (sb + 1));
+    recv_offset_[q] = static_cast<int>(next);
+    ps.resize(next + recv_count_[q]);
+    for (int e = 0; e < recv_count_[q]; ++e) {
+      const unsigned char* p = in[q].data() + static_cast<std::size_t>(e) * (sb + 1);
+      ps.unpack_state(next + e, p);
+      image_shift_.push_back(static_cast<std::int8_t>(p[sb]));
+    }
+    next += recv_count_[q];
+  }
   bin_position_.resize(ps.size());
-  for (std::size_t k = 0; k < ps.size(); ++k)
-    bin_position_[k] = wedge_.apply(image_shift_[k], ps.position[k]);
+  for (std::size_t k = 0; k < ps.size(); ++k) bin_position_[k] = wedge_.apply(image_shift_[k], ps.position[k]);
 }
 
 void Domain::update_ghosts(ParticleStore& ps) const {
-  const std::size_t n = ps.n_owned;
-  for (std::size_t g = 0; g < ghost_source_.size(); ++g) {
-    const std::size_t src = ghost_source_[g];
-    ps.position[n + g] = ps.position[src];
-    ps.velocity[n + g] = ps.velocity[src];
-    ps.angular_velocity[n + g] = ps.angular_velocity[src];
-    ps.velocity_pred[n + g] = ps.velocity_pred[src];
-    ps.angular_velocity_pred[n + g] = ps.angular_velocity_pred[src];
+  constexpr std::size_t kVecs = 5, kBytes = kVecs * sizeof(Vec3);
+  std::vector<Bytes> out(size_), in(size_);
+  std::vector<MPI_Request> req;
+  for (int q = 0; q < size_; ++q) {
+    in[q].resize(static_cast<std::size_t>(recv_count_[q]) * kBytes);
+    if (recv_count_[q] > 0 && q != rank_) {
+      req.emplace_back();
+      MPI_Irecv(in[q].data(), static_cast<int>(in[q].size()), MPI_BYTE, q, 7, comm_, &req.back());
+    }
   }
+  for (int q = 0; q < size_; ++q) {
+    Bytes& b = out[q];
+    b.resize(send_index_[q].size() * kBytes);
+    Vec3* v = reinterpret_cast<Vec3*>(b.data());
+    for (std::uint32_t k : send_index_[q]) {
+      *v++ = ps.position[k], *v++ = ps.velocity[k], *v++ = ps.angular_velocity[k];
+      *v++ = ps.velocity_pred[k], *v++ = ps.angular_velocity_pred[k];
+    }
+    if (q == rank_) in[q] = b;
+    else if (!b.empty()) {
+      req.emplace_back();
+      MPI_Isend(b.data(), static_cast<int>(b.size()), MPI_BYTE, q, 7, comm_, &req.back());
+    }
+  }
+  MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
+  for (int q = 0; q < size_; ++q) {
+    const Vec3* v = reinterpret_cast<const Vec3*>(in[q].data());
+    for (int e = 0; e < recv_count_[q]; ++e) {
+      const std::size_t k = static_cast<std::size_t>(recv_offset_[q] + e);
+      ps.position[k] = *v++, ps.velocity[k] = *v++, ps.angular_velocity[k] = *v++;
+      ps.velocity_pred[k] = *v++, ps.angular_velocity_pred[k] = *v++;
+    }
+  }
+}
+
+std::int64_t Domain::ghost_bytes_per_step() const {
+  std::int64_t n = 0;
+  for (const auto& s : send_index_) n += static_cast<std::int64_t>(s.size());
+  return n * 5 * static_cast<std::int64_t>(sizeof(Vec3));
 }
 
 double Domain::sum(double v) const {

@@ -210,6 +210,20 @@ SpringArchive archive_springs(const ParticleStore& ps, const PairList& list) {
   return a;
 }
 
+void merge_springs(SpringArchive& archive, std::vector<std::pair<PairKey, Vec3>>& extra) {
+  if (extra.empty()) return;
+  for (std::size_t e = 0; e < archive.keys.size(); ++e) extra.push_back({archive.keys[e], archive.springs[e]});
+  std::sort(extra.begin(), extra.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  extra.erase(std::unique(extra.begin(), extra.end(), [](const auto& x, const auto& y) { return x.first == y.first; }),
+              extra.end());
+  archive.keys.clear();
+  archive.springs.clear();
+  for (auto& e : extra) {
+    archive.keys.push_back(e.first);
+    archive.springs.push_back(e.second);
+  }
+}
+
 std::vector<std::size_t> spatial_order(const ParticleStore& ps, double cell_size_m) {
   const std::size_t n = ps.n_owned;
   CellGrid g = make_grid(ps.position, n, cell_size_m);

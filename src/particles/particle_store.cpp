@@ -2,6 +2,8 @@
 // new field is resized, permuted and copied without touching this file.
 #include "sbdem/particles/particle_store.hpp"
 
+#include <cstring>
+
 namespace sbdem {
 
 std::size_t ParticleStore::push_back(std::int64_t gid, Vec3 x, Vec3 v, Vec3 w, double radius_m,
@@ -27,8 +29,6 @@ void ParticleStore::resize(std::size_t n) {
 #undef SBDEM_RESIZE_FIELD
   force.resize(n);
   torque.resize(n);
-  accel_prev.resize(n);
-  ang_accel_prev.resize(n);
   velocity_pred.resize(n);
   angular_velocity_pred.resize(n);
   if (n_owned > n) n_owned = n;
@@ -49,8 +49,6 @@ void ParticleStore::permute(const std::vector<std::size_t>& perm) {
 #undef SBDEM_PERMUTE_FIELD
   permute_array(force, perm);
   permute_array(torque, perm);
-  permute_array(accel_prev, perm);
-  permute_array(ang_accel_prev, perm);
   permute_array(velocity_pred, perm);
   permute_array(angular_velocity_pred, perm);
 }
@@ -61,18 +59,51 @@ void ParticleStore::copy_entry(std::size_t dst, std::size_t src) {
 #undef SBDEM_COPY_FIELD
   force[dst] = force[src];
   torque[dst] = torque[src];
-  accel_prev[dst] = accel_prev[src];
-  ang_accel_prev[dst] = ang_accel_prev[src];
   velocity_pred[dst] = velocity_pred[src];
   angular_velocity_pred[dst] = angular_velocity_pred[src];
 }
 
 std::size_t ParticleStore::bytes_per_particle() {
-  std::size_t bytes = 6 * sizeof(Vec3);
+  std::size_t bytes = 4 * sizeof(Vec3);
 #define SBDEM_FIELD_BYTES(type, name, doc) bytes += sizeof(type);
   SBDEM_PARTICLE_STATE_FIELDS(SBDEM_FIELD_BYTES)
 #undef SBDEM_FIELD_BYTES
   return bytes;
+}
+
+std::size_t ParticleStore::state_bytes() {
+  std::size_t bytes = 0;
+#define SBDEM_FIELD_BYTES(type, name, doc) bytes += sizeof(type);
+  SBDEM_PARTICLE_STATE_FIELDS(SBDEM_FIELD_BYTES)
+#undef SBDEM_FIELD_BYTES
+  return bytes;
+}
+
+void ParticleStore::pack_state(std::size_t k, unsigned char* out) const {
+#define SBDEM_PACK_FIELD(type, name, doc)     \
+  std::memcpy(out, &name[k], sizeof(type)); \
+  out += sizeof(type);
+  SBDEM_PARTICLE_STATE_FIELDS(SBDEM_PACK_FIELD)
+#undef SBDEM_PACK_FIELD
+}
+
+void ParticleStore::unpack_state(std::size_t k, const unsigned char* in) {
+#define SBDEM_UNPACK_FIELD(type, name, doc)  \
+  std::memcpy(&name[k], in, sizeof(type)); \
+  in += sizeof(type);
+  SBDEM_PARTICLE_STATE_FIELDS(SBDEM_UNPACK_FIELD)
+#undef SBDEM_UNPACK_FIELD
+}
+
+void ParticleStore::remove_owned(const std::vector<bool>& drop) {
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < n_owned; ++k) {
+    if (drop[k]) continue;
+    if (kept != k) copy_entry(kept, k);
+    ++kept;
+  }
+  n_owned = kept;
+  resize(kept);
 }
 
 }  // namespace sbdem

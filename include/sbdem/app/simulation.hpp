@@ -27,6 +27,7 @@ struct EngineConfig {
   Vec3 gravity_m_s2;
   bool friction = true;           // tangential springs and Coulomb sliding on
   double sector_degrees = 360.0;  // periodic wedge angle (360: no seam)
+  DecompositionKind decomposition = DecompositionKind::sectors;
 };
 
 struct Energies {  // global (summed over ranks), J
@@ -47,6 +48,7 @@ struct ContactStats {  // global
 
 class Simulation {
  public:
+  // Every rank passes the same full initial particle set; each keeps what it owns.
   Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
              std::vector<Wall> walls);
 
@@ -76,6 +78,9 @@ class Simulation {
 
   // Forces of the current state without advancing springs (after a state change).
   void recompute_forces();
+  // Collective: rebuild the ownership map from the current particles, then rebuild.
+  void repartition();
+  std::int64_t total_particles() const { return n_total_; }
 
  private:
   template <bool kFriction>
@@ -83,6 +88,7 @@ class Simulation {
   bool needs_rebuild() const;
   void rebuild();
   void select_kernel();
+  static double global_max_radius(MPI_Comm comm, const ParticleStore& ps);
 
   EngineConfig cfg_;
   WedgeTransform wedge_;
@@ -93,6 +99,7 @@ class Simulation {
   std::vector<WallContacts> wall_contacts_;
   Drive drive_;
   double max_radius_m_ = 0.0;
+  std::int64_t n_total_ = 0;
   double time_s_ = 0.0;
   std::int64_t step_ = 0;
   std::int64_t rebuilds_ = 0;

@@ -45,5 +45,7 @@ void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, Wall
 void build_wall_contacts(const Wall& wall, const ParticleStore& ps, double skin_m,
                          const WallSpringArchive& archive, WallContacts& contacts);
 WallSpringArchive archive_wall_springs(const ParticleStore& ps, const WallContacts& contacts);
+// Add springs received with migrating particles.
+void merge_wall_springs(WallSpringArchive& archive, std::vector<std::pair<std::int64_t, Vec3>>& extra);
 
 }  // namespace sbdem

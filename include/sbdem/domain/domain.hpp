@@ -1,44 +1,64 @@
 // The rank's view of the decomposition: which particles it owns, which ghosts it holds and
-// how they are refreshed. Ghosts are copies of particles owned here or elsewhere that lie
-// within interaction range of this rank's particles; a ghost across the periodic seam keeps
-// its owner's (real) coordinates and carries the wedge image that places it next to us.
-// Only this folder talks to MPI about particles.
+// how they are refreshed. Only this folder talks to MPI about particles.
 //
-// Plan on rebuild steps (wrap, migrate, choose ghosts), replay every step (copy state).
+// Ownership comes from an OwnershipMap (azimuthal sectors, or METIS parts of a cylindrical
+// cell graph); both feed the one mechanism here:
+//   rebuild steps:  wrap owned particles back into the wedge (rotating their state; every
+//                   rank learns every wrap), migrate particles that left this rank's region
+//                   with their contact springs, check the global count, then plan the ghosts
+//                   (who needs which particle under which wedge image) and send their state;
+//   every step:     replay the plan, sending positions and velocities only.
+// A ghost keeps its owner's (real) coordinates and carries the wedge image that places it
+// next to us; bin_position() gives the placed position for the neighbour search.
 #pragma once
 #include <mpi.h>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
+#include "sbdem/contact/pair_forces.hpp"
+#include "sbdem/domain/ownership.hpp"
 #include "sbdem/geometry/wedge.hpp"
+#include "sbdem/neighbors/pair_list.hpp"
 #include "sbdem/particles/particle_store.hpp"
 
 namespace sbdem {
 
 struct WrapRecord {  // a particle that was rotated back into the wedge at a rebuild
   std::int64_t id;
-  int image;         // rotation applied to its state, in wedge steps
+  int image;  // rotation applied to its state, in wedge steps
 };
+
+enum class DecompositionKind { sectors, metis };
 
 class Domain {
  public:
-  Domain(MPI_Comm comm, const WedgeTransform& wedge);
+  Domain(MPI_Comm comm, const WedgeTransform& wedge, DecompositionKind kind, double range_m);
 
   int rank() const { return rank_; }
   int size() const { return size_; }
   MPI_Comm comm() const { return comm_; }
+  double range() const { return range_m_; }
 
-  // Rebuild step: wrap owned particles into the wedge (rotating their state), sort them by
-  // cell of edge `range_m` (memory locality), then make
-  // ghosts for every particle within `range_m` of a boundary. Returns the wraps done.
-  std::vector<WrapRecord> rebuild(ParticleStore& ps, double range_m);
-  // Every step: refresh the ghosts' state from their sources (positions, velocities).
+  // Collective: (re)build the ownership map from the current particles.
+  void partition(const ParticleStore& ps);
+  // Keep only the particles this rank owns (after partition() on a full initial set that
+  // every rank built identically).
+  void discard_foreign(ParticleStore& ps) const;
+  // Collective, rebuild steps. ps must hold no ghosts. Returns every rank's wraps.
+  std::vector<WrapRecord> wrap_owned(ParticleStore& ps) const;
+  void migrate(ParticleStore& ps, SpringArchive& pairs, std::vector<WallSpringArchive>& walls) const;
+  // Throws std::runtime_error naming the lost or duplicated ids when the owned ids over all
+  // ranks are not exactly 0..n_total-1.
+  void check_count(const ParticleStore& ps, std::int64_t n_total) const;
+  void make_ghosts(ParticleStore& ps);
+  // Collective, every step: refresh the ghosts' positions and velocities from their owners.
   void update_ghosts(ParticleStore& ps) const;
 
-  // Position of each local particle in this rank's frame (ghost images rotated) and the image.
   const std::vector<Vec3>& bin_position() const { return bin_position_; }
   const std::vector<std::int8_t>& image_shift() const { return image_shift_; }
+  std::int64_t ghost_bytes_per_step() const;
 
   double sum(double v) const;
   double max(double v) const;
@@ -46,15 +66,25 @@ class Domain {
   bool any(bool v) const;
 
  private:
-  void make_seam_ghosts(ParticleStore& ps, double range_m);
-  void refresh_bin_positions(const ParticleStore& ps);
+  int owner(Vec3 x) const;
+  void ghost_targets(Vec3 x, std::vector<GhostTarget>& out) const;
 
   MPI_Comm comm_;
   int rank_ = 0, size_ = 1;
   WedgeTransform wedge_;
-  std::vector<std::uint32_t> ghost_source_;  // local index of each ghost's source (one rank)
+  DecompositionKind kind_;
+  double range_m_;
+  std::vector<OwnershipMap> map_;  // one entry once partition() ran
+  // Ghost plan: send_index[q] are local indices sent to rank q (with send_image[q]);
+  // ghosts from rank q sit at [recv_offset[q], recv_offset[q] + recv_count[q]).
+  std::vector<std::vector<std::uint32_t>> send_index_;
+  std::vector<std::vector<std::int8_t>> send_image_;
+  std::vector<int> recv_count_, recv_offset_;
   std::vector<Vec3> bin_position_;
   std::vector<std::int8_t> image_shift_;
 };
+
+// Error for a decomposition that cannot work (too many ranks): exit code 2 by the caller.
+std::string sectors_limit_message(int n_ranks, int max_ranks);
 
 }  // namespace sbdem

@@ -58,6 +58,9 @@ void build_pair_list(const ParticleStore& ps, const std::vector<Vec3>& bin_posit
 // Springs of the pairs currently in contact (non-zero spring), for the next rebuild.
 SpringArchive archive_springs(const ParticleStore& ps, const PairList& list);
 
+// Add springs received with migrating particles (a key seen twice carries the same bits).
+void merge_springs(SpringArchive& archive, std::vector<std::pair<PairKey, Vec3>>& extra);
+
 // Spatial order for owned particles: permutation sorting them by linked cell (then id).
 std::vector<std::size_t> spatial_order(const ParticleStore& ps, double cell_size_m);
 

@@ -31,7 +31,9 @@ enum class Motion : std::uint8_t {
   X(double, mass, "kg")                                                                  \
   X(std::uint8_t, motion, "Motion enum")                                                 \
   X(Vec3, anchor, "m, position at rotation angle 0 (rotating particles), else unused")   \
-  X(Vec3, position_at_rebuild, "m, position at the last neighbour-list rebuild")
+  X(Vec3, position_at_rebuild, "m, position at the last neighbour-list rebuild")           \
+  X(Vec3, accel_prev, "m/s^2, acceleration of the last force evaluation (integrator state)") \
+  X(Vec3, ang_accel_prev, "rad/s^2, angular acceleration of the last force evaluation")
 
 struct ParticleStore {
 #define SBDEM_DECLARE_FIELD(type, name, doc) std::vector<type> name;
@@ -41,8 +43,6 @@ struct ParticleStore {
   // Work arrays, sized like the state, not communicated as state.
   std::vector<Vec3> force;          // N, total force of the current step
   std::vector<Vec3> torque;         // N m, total torque of the current step
-  std::vector<Vec3> accel_prev;     // m/s^2, acceleration of the previous step (predictor)
-  std::vector<Vec3> ang_accel_prev; // rad/s^2
   std::vector<Vec3> velocity_pred;  // m/s, velocity predicted at t+dt (dashpots)
   std::vector<Vec3> angular_velocity_pred;  // rad/s, predicted at t+dt
 
@@ -64,6 +64,13 @@ struct ParticleStore {
   void copy_entry(std::size_t dst, std::size_t src);
   // Bytes of memory held per particle by the store (state plus work arrays).
   static std::size_t bytes_per_particle();
+
+  // Serialised state of one particle (every field of the list, in list order).
+  static std::size_t state_bytes();
+  void pack_state(std::size_t k, unsigned char* out) const;
+  void unpack_state(std::size_t k, const unsigned char* in);
+  // Drop owned particles whose flag is set, keeping the others in order (no ghosts present).
+  void remove_owned(const std::vector<bool>& drop);
 };
 
 }  // namespace sbdem

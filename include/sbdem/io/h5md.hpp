@@ -1,0 +1,88 @@
+// Particle snapshots in H5MD 1.1 (particles.h5) with an XDMF sidecar (particles.xdmf) for
+// ParaView. The file is created collectively with parallel HDF5 (MPI-IO driver); every
+// snapshot appends one row block along the time axis of
+//   /particles/all/{position, velocity, angular_velocity}/value  (T, N, 3) float64
+//   /particles/all/{radius, id}/value                            (T, N)    float64 / int64
+// Row n is the particle with global id n: each rank sorts its owned particles by id, cuts
+// them into runs of consecutive ids and writes one hyperslab per run, all in one collective
+// transfer (a rank owning nothing takes part with an empty selection). radius and id are
+// written at every snapshot (time dependent), so every element has the same layout. Each
+// element has step (T) int64 and time (T) float64; they are one pair of datasets, created
+// under position/ and hard-linked into the other elements, as H5MD allows.
+// After each snapshot the file is flushed and rank 0 rewrites the whole XDMF file (through a
+// temporary name and a rename), so both files are consistent after every snapshot.
+// Any HDF5 failure becomes a std::runtime_error naming the file and the operation.
+#pragma once
+#include <mpi.h>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "sbdem/core/vec3.hpp"
+#include "sbdem/particles/particle_store.hpp"
+
+namespace sbdem {
+
+class ParticleSnapshotWriter {
+ public:
+  // Collective over comm. Creates (or truncates) the HDF5 file at path and, beside it, the
+  // XDMF file xdmf_path_for(path). n_total is the number of particles N of the whole run
+  // (ids are 0..N-1). author goes into /h5md/author@name (empty: $USER of rank 0).
+  ParticleSnapshotWriter(const std::string& path, MPI_Comm comm, std::int64_t n_total,
+                         const std::string& author = "");
+  ~ParticleSnapshotWriter();  // close(), errors swallowed; collective, so before MPI_Finalize
+  ParticleSnapshotWriter(const ParticleSnapshotWriter&) = delete;
+  ParticleSnapshotWriter& operator=(const ParticleSnapshotWriter&) = delete;
+
+  // Collective. Appends the owned particles [0, store.n_owned) as snapshot number
+  // snapshots_written(). Throws on every rank, before writing anything, if the owned ids
+  // over all ranks are not each of 0..N-1 exactly once (checked with one all-reduce: count,
+  // range, duplicates on a rank, and sums of id and id^2 for an id owned by two ranks).
+  void write(const ParticleStore& store, std::int64_t step, double time_s);
+  // Collective, idempotent: closes the HDF5 file. The XDMF file is already complete.
+  void close();
+
+  std::int64_t snapshots_written() const;
+  const std::string& path() const;
+  const std::string& xdmf_path() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// "DIR/particles.h5" -> "DIR/particles.xdmf" (a path not ending in .h5 gets .xdmf appended).
+std::string xdmf_path_for(const std::string& h5_path);
+
+// One snapshot read back, rows in global id order (row n is the particle with id n).
+struct ParticleSnapshot {
+  std::int64_t step = 0;      // integration step of the snapshot
+  double time_s = 0.0;        // s, simulated time of the snapshot
+  std::vector<std::int64_t> id;
+  std::vector<Vec3> position;          // m
+  std::vector<Vec3> velocity;          // m/s
+  std::vector<Vec3> angular_velocity;  // rad/s
+  std::vector<double> radius;          // m
+};
+
+// The /h5md metadata and the box description of a particles file.
+struct H5mdInfo {
+  std::array<int, 2> version{};  // H5MD version, {1, 1}
+  std::string author;
+  std::string creator;
+  std::string creator_version;
+  int box_dimension = 0;
+  std::vector<std::string> box_boundary;
+};
+
+// Serial readers (any one rank; the file must not be open for writing). Each throws
+// std::runtime_error naming the file and what is wrong (missing dataset, bad shape, index).
+std::int64_t count_snapshots(const std::string& path);
+std::int64_t count_particles(const std::string& path);
+ParticleSnapshot read_snapshot(const std::string& path, std::int64_t snapshot_index);
+H5mdInfo read_h5md_info(const std::string& path);
+
+}  // namespace sbdem

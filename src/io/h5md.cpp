@@ -1,0 +1,766 @@
+// H5MD particle snapshots with parallel HDF5 (see h5md.hpp for the layout).
+// Writing a snapshot: (1) sort the owned particles by id and check, with one all-reduce,
+// that the ranks together own each id 0..N-1 once; (2) extend every dataset by one row
+// block (collective); (3) for each element pack the owned values in id order and write them
+// in one collective H5Dwrite whose file selection is the union of the runs of consecutive
+// ids; the packed buffer matches because HDF5 walks a hyperslab union in row-major order;
+// (4) rank 0 writes step and time; (5) flush, then rank 0 rewrites the XDMF sidecar.
+// Every HDF5 call is checked; a failure throws std::runtime_error with the file, the
+// operation and the innermost message of the HDF5 error stack (automatic printing is off).
+#include "sbdem/io/h5md.hpp"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <numeric>
+#include <stdexcept>
+#include <utility>
+
+#include "sbdem/io/json.hpp"
+
+#ifndef SBDEM_VERSION
+#define SBDEM_VERSION "unknown"
+#endif
+
+namespace sbdem {
+
+namespace {
+
+// ---------------------------------------------------------------- errors
+
+herr_t keep_innermost(unsigned n, const H5E_error2_t* err, void* data) {
+  auto* detail = static_cast<std::string*>(data);
+  if (n == 0 && err->desc != nullptr) *detail = err->desc;
+  return 0;
+}
+
+[[noreturn]] void h5_fail(const std::string& path, const std::string& what) {
+  std::string detail;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &detail);
+  H5Eclear2(H5E_DEFAULT);
+  std::string msg = path + ": HDF5 could not " + what;
+  if (!detail.empty()) msg += " (" + detail + ")";
+  throw std::runtime_error(msg);
+}
+
+template <class T>
+T h5_check(T status, const std::string& path, const std::string& what) {
+  if (status < 0) h5_fail(path, what);
+  return status;
+}
+
+void silence_hdf5_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+// ---------------------------------------------------------------- handles
+
+// Owns one HDF5 identifier and closes it with the matching H5?close.
+class H5Id {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  H5Id() = default;
+  H5Id(hid_t id, Closer closer) : id_(id), closer_(closer) {}
+  H5Id(H5Id&& o) noexcept : id_(std::exchange(o.id_, -1)), closer_(o.closer_) {}
+  H5Id& operator=(H5Id&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = std::exchange(o.id_, -1);
+      closer_ = o.closer_;
+    }
+    return *this;
+  }
+  ~H5Id() { reset(); }
+  hid_t get() const { return id_; }
+  // Closes now; returns the HDF5 status (0 if nothing was open).
+  herr_t reset() {
+    herr_t status = 0;
+    if (id_ >= 0 && closer_ != nullptr) status = closer_(id_);
+    id_ = -1;
+    return status;
+  }
+
+ private:
+  hid_t id_ = -1;
+  Closer closer_ = nullptr;
+};
+
+H5Id checked(hid_t id, H5Id::Closer closer, const std::string& path, const std::string& what) {
+  return H5Id(h5_check(id, path, what), closer);
+}
+
+H5Id simple_space(const std::vector<hsize_t>& dims, const std::vector<hsize_t>& maxdims,
+                  const std::string& path) {
+  return checked(H5Screate_simple(static_cast<int>(dims.size()), dims.data(),
+                                  maxdims.empty() ? nullptr : maxdims.data()),
+                 H5Sclose, path, "create a dataspace");
+}
+
+H5Id make_group(hid_t parent, const std::string& name, const std::string& path) {
+  return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                 H5Gclose, path, "create group " + name);
+}
+
+// ---------------------------------------------------------------- attributes
+
+// Fixed-length, null-terminated ASCII strings: a 1-D array, or a scalar when scalar is set.
+void write_strings_attr(hid_t obj, const std::string& name, const std::vector<std::string>& v,
+                        bool scalar, const std::string& path) {
+  std::size_t width = 1;
+  for (const std::string& s : v) width = std::max(width, s.size() + 1);
+  std::string buf(width * v.size(), '\0');
+  for (std::size_t i = 0; i < v.size(); ++i) buf.replace(i * width, v[i].size(), v[i]);
+  const std::string what = "write attribute " + name;
+  H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, what);
+  h5_check(H5Tset_size(type.get(), width), path, what);
+  h5_check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), path, what);
+  H5Id space = scalar ? checked(H5Screate(H5S_SCALAR), H5Sclose, path, what)
+                      : simple_space({v.size()}, {}, path);
+  H5Id attr = checked(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
+                                 H5P_DEFAULT),
+                      H5Aclose, path, what);
+  h5_check(H5Awrite(attr.get(), type.get(), buf.data()), path, what);
+}
+
+void write_string_attr(hid_t obj, const std::string& name, const std::string& value,
+                       const std::string& path) {
+  write_strings_attr(obj, name, {value}, true, path);
+}
+
+// int32 attribute: a 1-D array, or a scalar when scalar is set (then v has one entry).
+void write_ints_attr(hid_t obj, const std::string& name, const std::vector<int>& v, bool scalar,
+                     const std::string& path) {
+  const std::string what = "write attribute " + name;
+  H5Id space = scalar ? checked(H5Screate(H5S_SCALAR), H5Sclose, path, what)
+                      : simple_space({v.size()}, {}, path);
+  H5Id attr = checked(H5Acreate2(obj, name.c_str(), H5T_STD_I32LE, space.get(), H5P_DEFAULT,
+                                 H5P_DEFAULT),
+                      H5Aclose, path, what);
+  h5_check(H5Awrite(attr.get(), H5T_NATIVE_INT, v.data()), path, what);
+}
+
+// ---------------------------------------------------------------- layout
+
+// One per-particle H5MD element: /particles/all/NAME/value of shape (T, N) or (T, N, 3).
+struct ElementSpec {
+  const char* name;
+  int ncomp;         // 1 (scalar per particle) or 3 (vector)
+  bool is_integer;   // int64 instead of float64
+  const char* unit;  // H5MD unit attribute of value ("" for none)
+};
+
+constexpr ElementSpec kElements[] = {
+    {"position", 3, false, "m"},
+    {"velocity", 3, false, "m s-1"},
+    {"angular_velocity", 3, false, "rad s-1"},
+    {"radius", 1, false, "m"},
+    {"id", 1, true, ""},
+};
+constexpr std::size_t kNumElements = sizeof(kElements) / sizeof(kElements[0]);
+constexpr hsize_t kChunkBytes = 1 << 20;   // target size of one value chunk
+constexpr hsize_t kTimeChunk = 1024;       // snapshots per chunk of step and time
+constexpr std::size_t kMaxHyperslabs = 64;  // more runs than this: a point selection
+
+std::string element_path(const ElementSpec& e, const char* leaf) {
+  return std::string("/particles/all/") + e.name + "/" + leaf;
+}
+
+// Trailing (per-snapshot) dimensions of an element's value: {N} or {N, 3}.
+std::vector<hsize_t> row_shape(const ElementSpec& e, std::int64_t n_total) {
+  std::vector<hsize_t> shape{static_cast<hsize_t>(n_total)};
+  if (e.ncomp > 1) shape.push_back(static_cast<hsize_t>(e.ncomp));
+  return shape;
+}
+
+// A dataset (0, row...) extendible along its first axis, chunked (time_chunk, rows...).
+H5Id create_series(hid_t file, const std::string& name, hid_t type,
+                   const std::vector<hsize_t>& row, hsize_t time_chunk,
+                   const std::string& path) {
+  std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{time_chunk};
+  for (const hsize_t d : row) {
+    dims.push_back(d);
+    maxdims.push_back(std::max<hsize_t>(d, 1));  // a chunk needs a non-zero extent
+  }
+  if (!row.empty()) {  // about kChunkBytes of particle rows per chunk
+    const hsize_t row_bytes = 8 * (row.size() > 1 ? row[1] : 1);
+    chunk.push_back(std::clamp<hsize_t>(kChunkBytes / row_bytes, 1, maxdims[1]));
+  }
+  if (row.size() > 1) chunk.push_back(row[1]);
+  const std::string what = "create dataset " + name;
+  H5Id space = simple_space(dims, maxdims, path);
+  H5Id dcpl = checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, what);
+  h5_check(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()), path, what);
+  h5_check(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER), path, what);
+  return checked(H5Dcreate2(file, name.c_str(), type, space.get(), H5P_DEFAULT, dcpl.get(),
+                            H5P_DEFAULT),
+                 H5Dclose, path, what);
+}
+
+void write_h5md_metadata(hid_t file, const std::string& author, const std::string& path) {
+  H5Id h5md = make_group(file, "h5md", path);
+  write_ints_attr(h5md.get(), "version", {1, 1}, false, path);
+  H5Id author_group = make_group(h5md.get(), "author", path);
+  write_string_attr(author_group.get(), "name", author, path);
+  H5Id creator = make_group(h5md.get(), "creator", path);
+  write_string_attr(creator.get(), "name", "sbdem", path);
+  write_string_attr(creator.get(), "version", SBDEM_VERSION, path);
+}
+
+void write_box(hid_t all, const std::string& path) {
+  H5Id box = make_group(all, "box", path);
+  write_ints_attr(box.get(), "dimension", {3}, true, path);
+  write_strings_attr(box.get(), "boundary", {"none", "none", "none"}, false, path);
+}
+
+// ---------------------------------------------------------------- selections
+
+struct Run {
+  std::int64_t first;  // first id of the run
+  std::int64_t count;  // number of consecutive ids
+};
+
+// Every value of the rows in runs at snapshot t, in increasing (id, component) order.
+void select_points(hid_t space, std::int64_t t, int ncomp, const std::vector<Run>& runs,
+                   const std::string& path) {
+  std::vector<hsize_t> coords;
+  for (const Run& r : runs)
+    for (std::int64_t id = r.first; id < r.first + r.count; ++id)
+      for (int c = 0; c < ncomp; ++c) {
+        coords.push_back(static_cast<hsize_t>(t));
+        coords.push_back(static_cast<hsize_t>(id));
+        if (ncomp > 1) coords.push_back(static_cast<hsize_t>(c));
+      }
+  const std::size_t rank = ncomp > 1 ? 3 : 2;
+  h5_check(H5Sselect_elements(space, H5S_SELECT_SET, coords.size() / rank, coords.data()), path,
+           "select the rows of this rank (points)");
+}
+
+// The owned particles of one rank in id order, and their ids cut into consecutive runs.
+struct OwnedLayout {
+  std::vector<std::size_t> order;  // local indices sorted by id
+  std::vector<Run> runs;
+  std::int64_t n_bad = 0;          // ids out of [0, N) or repeated on this rank
+  std::uint64_t id_sum = 0;        // sum of ids and of squared ids, modulo 2^64 (a checksum
+  std::uint64_t id_sq_sum = 0;     // that catches an id owned by two ranks)
+};
+
+// {sum of n for n < count, sum of n^2 for n < count}, modulo 2^64 like the per-rank sums.
+std::pair<std::uint64_t, std::uint64_t> id_sums_of_all(std::int64_t count) {
+  const auto n = static_cast<std::uint64_t>(count);
+  if (n == 0) return {0, 0};
+  std::uint64_t a = n - 1, b = n, c = 2 * n - 1;  // sum = a b / 2, squares = a b c / 6
+  (a % 2 == 0 ? a : b) /= 2;
+  const std::uint64_t sum = a * b;
+  (a % 3 == 0 ? a : (b % 3 == 0 ? b : c)) /= 3;
+  return {sum, a * b * c};
+}
+
+OwnedLayout owned_layout(const ParticleStore& store, std::int64_t n_total) {
+  OwnedLayout L;
+  L.order.resize(store.n_owned);
+  std::iota(L.order.begin(), L.order.end(), std::size_t{0});
+  std::sort(L.order.begin(), L.order.end(),
+            [&](std::size_t a, std::size_t b) { return store.id[a] < store.id[b]; });
+  std::int64_t prev = -1;
+  for (const std::size_t k : L.order) {
+    const std::int64_t id = store.id[k];
+    if (id < 0 || id >= n_total || id == prev) ++L.n_bad;
+    L.id_sum += static_cast<std::uint64_t>(id);
+    L.id_sq_sum += static_cast<std::uint64_t>(id) * static_cast<std::uint64_t>(id);
+    if (!L.runs.empty() && id == prev + 1) ++L.runs.back().count;
+    else L.runs.push_back({id, 1});
+    prev = id;
+  }
+  return L;
+}
+
+// Selects the rows of snapshot t listed by runs: a union of one hyperslab per run when the
+// runs are few, else a point selection (HDF5 1.10 builds a union of k hyperslabs in a time
+// that grows faster than k^2, a point list in linear time). Either way the selected values
+// are visited in increasing id order, the order of the packed buffer.
+void select_runs(hid_t space, std::int64_t t, int ncomp, const std::vector<Run>& runs,
+                 const std::string& path) {
+  if (runs.size() > kMaxHyperslabs) return select_points(space, t, ncomp, runs, path);
+  const std::string what = "select the rows of this rank";
+  h5_check(H5Sselect_none(space), path, what);
+  std::vector<hsize_t> start{static_cast<hsize_t>(t), 0, 0}, count{1, 0, 3};
+  for (const Run& r : runs) {
+    start[1] = static_cast<hsize_t>(r.first);
+    count[1] = static_cast<hsize_t>(r.count);
+    count[2] = static_cast<hsize_t>(ncomp);
+    h5_check(H5Sselect_hyperslab(space, H5S_SELECT_OR, start.data(), nullptr, count.data(),
+                                 nullptr),
+             path, what);
+  }
+}
+
+// A 1-D memory space of n values (an empty selection when n is 0).
+H5Id memory_space(std::size_t n, const std::string& path) {
+  H5Id space = simple_space({std::max<hsize_t>(n, 1)}, {}, path);
+  if (n == 0) h5_check(H5Sselect_none(space.get()), path, "select nothing in memory");
+  return space;
+}
+
+std::vector<double> pack(const std::vector<Vec3>& field, const std::vector<std::size_t>& order) {
+  std::vector<double> out;
+  out.reserve(3 * order.size());
+  for (const std::size_t k : order) out.insert(out.end(), {field[k].x, field[k].y, field[k].z});
+  return out;
+}
+
+template <class T>
+std::vector<T> pack(const std::vector<T>& field, const std::vector<std::size_t>& order) {
+  std::vector<T> out;
+  out.reserve(order.size());
+  for (const std::size_t k : order) out.push_back(field[k]);
+  return out;
+}
+
+// ---------------------------------------------------------------- XDMF
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string base_name(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+// A HyperSlab DataItem: row block t of /particles/all/NAME/value (T, N[, 3]).
+std::string xdmf_slab(const std::string& h5_name, const ElementSpec& e, std::int64_t t,
+                      std::int64_t n_snap, std::int64_t n, const std::string& pad) {
+  const std::string N = std::to_string(n), T = std::to_string(n_snap), ts = std::to_string(t);
+  const bool vec = e.ncomp > 1;
+  const std::string result = vec ? "1 " + N + " 3" : "1 " + N;
+  const std::string select = vec ? ts + " 0 0  1 1 1  1 " + N + " 3" : ts + " 0  1 1  1 " + N;
+  const std::string source = T + " " + N + (vec ? " 3" : "");
+  const std::string number = e.is_integer ? "Int" : "Float";
+  return pad + "<DataItem ItemType=\"HyperSlab\" Type=\"HyperSlab\" Dimensions=\"" + result +
+         "\">\n" + pad + "  <DataItem Dimensions=\"3 " + (vec ? "3" : "2") +
+         "\" Format=\"XML\">" + select + "</DataItem>\n" + pad +
+         "  <DataItem Dimensions=\"" + source + "\" NumberType=\"" + number +
+         "\" Precision=\"8\" Format=\"HDF\">" + xml_escape(h5_name) + ":" +
+         element_path(e, "value") + "</DataItem>\n" + pad + "</DataItem>\n";
+}
+
+std::string xdmf_grid(const std::string& h5_name, std::int64_t t, std::int64_t n_snap,
+                      std::int64_t n, std::pair<std::int64_t, double> step_time) {
+  const std::string pad = "          ";
+  std::string g = "      <Grid Name=\"step_" + std::to_string(step_time.first) +
+                  "\" GridType=\"Uniform\">\n";
+  g += "        <Time Value=\"" + json_number(step_time.second) + "\"/>\n";
+  g += "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + std::to_string(n) +
+       "\" NodesPerElement=\"1\"/>\n";
+  g += "        <Geometry GeometryType=\"XYZ\">\n" +
+       xdmf_slab(h5_name, kElements[0], t, n_snap, n, pad) + "        </Geometry>\n";
+  for (std::size_t k = 1; k < kNumElements; ++k) {
+    const ElementSpec& e = kElements[k];
+    g += std::string("        <Attribute Name=\"") + e.name + "\" AttributeType=\"" +
+         (e.ncomp > 1 ? "Vector" : "Scalar") + "\" Center=\"Node\">\n" +
+         xdmf_slab(h5_name, e, t, n_snap, n, pad) + "        </Attribute>\n";
+  }
+  return g + "      </Grid>\n";
+}
+
+std::string xdmf_document(const std::string& h5_name, std::int64_t n,
+                          const std::vector<std::pair<std::int64_t, double>>& history) {
+  const auto n_snap = static_cast<std::int64_t>(history.size());
+  std::string doc = "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n";
+  doc += "<Xdmf Version=\"3.0\">\n  <Domain>\n";
+  doc += "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (std::int64_t t = 0; t < n_snap; ++t)
+    doc += xdmf_grid(h5_name, t, n_snap, n, history[static_cast<std::size_t>(t)]);
+  return doc + "    </Grid>\n  </Domain>\n</Xdmf>\n";
+}
+
+// ---------------------------------------------------------------- MPI helpers
+
+void broadcast_string(std::string& s, MPI_Comm comm) {
+  unsigned long long len = s.size();
+  MPI_Bcast(&len, 1, MPI_UNSIGNED_LONG_LONG, 0, comm);
+  s.resize(len);
+  MPI_Bcast(s.data(), static_cast<int>(len), MPI_CHAR, 0, comm);
+}
+
+std::string default_author() {
+  const char* user = std::getenv("USER");
+  return user != nullptr && *user != '\0' ? user : "unknown";
+}
+
+}  // namespace
+
+// ================================================================ writer
+
+struct ParticleSnapshotWriter::Impl {
+  std::string path, xdmf_path;
+  MPI_Comm comm = MPI_COMM_NULL;
+  int rank = 0;
+  std::int64_t n_total = 0;
+  H5Id file, dxpl, step_ds, time_ds;  // step_ds, time_ds: the shared series
+  std::vector<H5Id> values;  // one per kElements entry
+  std::vector<std::pair<std::int64_t, double>> history;  // (step, time s) of each snapshot
+
+  void open_file();
+  void create_layout();
+  void extend(std::int64_t n_snap);
+  template <class T>
+  void write_rows(std::size_t element, const std::vector<T>& buf, hid_t mem_type,
+                  const std::vector<Run>& runs);
+  template <class T>
+  void write_root_value(hid_t dset, T value, hid_t mem_type, const char* what);
+  void check_ownership(const OwnedLayout& L, std::int64_t snapshot_step) const;
+  void flush_and_publish();
+};
+
+void ParticleSnapshotWriter::Impl::open_file() {
+  const std::string what = "create the file (parallel, MPI-IO)";
+  H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, what);
+  h5_check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), path, what);
+  h5_check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
+  h5_check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, what);
+  h5_check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
+  file = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose, path,
+                 what);
+  dxpl = checked(H5Pcreate(H5P_DATASET_XFER), H5Pclose, path, "create a transfer list");
+  h5_check(H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE), path, "set collective transfers");
+}
+
+void ParticleSnapshotWriter::Impl::create_layout() {
+  H5Id particles = make_group(file.get(), "particles", path);
+  H5Id all = make_group(particles.get(), "all", path);
+  write_box(all.get(), path);
+  for (const ElementSpec& e : kElements) {
+    H5Id group = make_group(all.get(), e.name, path);
+    const hid_t type = e.is_integer ? H5T_STD_I64LE : H5T_IEEE_F64LE;
+    values.push_back(create_series(file.get(), element_path(e, "value"), type,
+                                   row_shape(e, n_total), 1, path));
+    if (*e.unit != '\0') write_string_attr(values.back().get(), "unit", e.unit, path);
+  }
+  step_ds = create_series(file.get(), element_path(kElements[0], "step"), H5T_STD_I64LE, {},
+                       kTimeChunk, path);
+  time_ds = create_series(file.get(), element_path(kElements[0], "time"), H5T_IEEE_F64LE, {},
+                       kTimeChunk, path);
+  write_string_attr(time_ds.get(), "unit", "s", path);
+  for (std::size_t k = 1; k < kNumElements; ++k)
+    for (const char* leaf : {"step", "time"})
+      h5_check(H5Lcreate_hard(file.get(), element_path(kElements[0], leaf).c_str(), file.get(),
+                              element_path(kElements[k], leaf).c_str(), H5P_DEFAULT,
+                              H5P_DEFAULT),
+               path, "link " + element_path(kElements[k], leaf));
+}
+
+void ParticleSnapshotWriter::Impl::extend(std::int64_t n_snap) {
+  const auto t = static_cast<hsize_t>(n_snap);
+  for (std::size_t k = 0; k < kNumElements; ++k) {
+    std::vector<hsize_t> dims{t};
+    for (const hsize_t d : row_shape(kElements[k], n_total)) dims.push_back(d);
+    h5_check(H5Dset_extent(values[k].get(), dims.data()), path,
+             "extend " + element_path(kElements[k], "value"));
+  }
+  h5_check(H5Dset_extent(step_ds.get(), &t), path, "extend the step dataset");
+  h5_check(H5Dset_extent(time_ds.get(), &t), path, "extend the time dataset");
+}
+
+template <class T>
+void ParticleSnapshotWriter::Impl::write_rows(std::size_t element, const std::vector<T>& buf,
+                                              hid_t mem_type, const std::vector<Run>& runs) {
+  const ElementSpec& e = kElements[element];
+  const std::string what = "write " + element_path(e, "value");
+  const hid_t dset = values[element].get();
+  H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
+  select_runs(fspace.get(), static_cast<std::int64_t>(history.size()), e.ncomp, runs, path);
+  H5Id mspace = memory_space(buf.size(), path);
+  const T dummy{};
+  h5_check(H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), dxpl.get(),
+                    buf.empty() ? &dummy : buf.data()),
+           path, what);
+}
+
+// Writes element t = history.size() of a 1-D series from rank 0 (the others select nothing).
+template <class T>
+void ParticleSnapshotWriter::Impl::write_root_value(hid_t dset, T value, hid_t mem_type,
+                                                    const char* what) {
+  H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
+  H5Id mspace = memory_space(rank == 0 ? 1 : 0, path);
+  const hsize_t start = history.size(), count = 1;
+  if (rank == 0)
+    h5_check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, &start, nullptr, &count, nullptr),
+             path, what);
+  else
+    h5_check(H5Sselect_none(fspace.get()), path, what);
+  h5_check(H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), dxpl.get(), &value), path, what);
+}
+
+void ParticleSnapshotWriter::Impl::check_ownership(const OwnedLayout& L,
+                                                   std::int64_t snapshot_step) const {
+  std::uint64_t sums[4] = {L.order.size(), static_cast<std::uint64_t>(L.n_bad), L.id_sum,
+                           L.id_sq_sum};
+  MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_UINT64_T, MPI_SUM, comm);
+  const auto [sum, sq_sum] = id_sums_of_all(n_total);
+  if (sums[0] == static_cast<std::uint64_t>(n_total) && sums[1] == 0 && sums[2] == sum &&
+      sums[3] == sq_sum)
+    return;
+  throw std::runtime_error(path + ": snapshot at step " + std::to_string(snapshot_step) +
+                           ": the ranks own " + std::to_string(sums[0]) + " particles, " +
+                           std::to_string(sums[1]) + " of them with an id out of range or " +
+                           "repeated on a rank; expected each id 0.." +
+                           std::to_string(n_total - 1) + " exactly once");
+}
+
+// Flushes the HDF5 file, then rank 0 rewrites the XDMF file; a failure throws on every rank.
+void ParticleSnapshotWriter::Impl::flush_and_publish() {
+  h5_check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), path, "flush the file");
+  std::string error;
+  if (rank == 0) {
+    try {
+      write_text_file_atomic(xdmf_path, xdmf_document(base_name(path), n_total, history));
+    } catch (const std::exception& ex) {
+      error = ex.what();
+    }
+  }
+  broadcast_string(error, comm);
+  if (!error.empty()) throw std::runtime_error(error);
+}
+
+ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, MPI_Comm comm,
+                                               std::int64_t n_total, const std::string& author)
+    : impl_(std::make_unique<Impl>()) {
+  if (n_total < 0) throw std::invalid_argument(path + ": negative particle count");
+  Impl& I = *impl_;
+  I.path = path;
+  I.xdmf_path = xdmf_path_for(path);
+  I.n_total = n_total;
+  MPI_Comm_dup(comm, &I.comm);
+  MPI_Comm_rank(I.comm, &I.rank);
+  std::string who = author.empty() ? default_author() : author;
+  broadcast_string(who, I.comm);  // attribute data must agree on every rank
+  silence_hdf5_errors();
+  I.open_file();
+  write_h5md_metadata(I.file.get(), who, path);
+  I.create_layout();
+  I.flush_and_publish();
+}
+
+ParticleSnapshotWriter::~ParticleSnapshotWriter() {
+  try {
+    close();
+  } catch (...) {
+  }
+}
+
+void ParticleSnapshotWriter::write(const ParticleStore& store, std::int64_t step, double time_s) {
+  Impl& I = *impl_;
+  if (I.file.get() < 0) throw std::logic_error(I.path + ": write after close");
+  const OwnedLayout L = owned_layout(store, I.n_total);
+  I.check_ownership(L, step);
+  I.extend(static_cast<std::int64_t>(I.history.size()) + 1);
+  I.write_rows(0, pack(store.position, L.order), H5T_NATIVE_DOUBLE, L.runs);
+  I.write_rows(1, pack(store.velocity, L.order), H5T_NATIVE_DOUBLE, L.runs);
+  I.write_rows(2, pack(store.angular_velocity, L.order), H5T_NATIVE_DOUBLE, L.runs);
+  I.write_rows(3, pack(store.radius, L.order), H5T_NATIVE_DOUBLE, L.runs);
+  I.write_rows(4, pack(store.id, L.order), H5T_NATIVE_INT64, L.runs);
+  I.write_root_value(I.step_ds.get(), step, H5T_NATIVE_INT64, "write the step dataset");
+  I.write_root_value(I.time_ds.get(), time_s, H5T_NATIVE_DOUBLE, "write the time dataset");
+  I.history.emplace_back(step, time_s);
+  I.flush_and_publish();
+}
+
+void ParticleSnapshotWriter::close() {
+  Impl& I = *impl_;
+  if (I.file.get() < 0) return;
+  herr_t status = 0;
+  for (H5Id& v : I.values) status = std::min(status, v.reset());
+  status = std::min({status, I.step_ds.reset(), I.time_ds.reset(), I.dxpl.reset()});
+  status = std::min(status, I.file.reset());
+  MPI_Comm_free(&I.comm);
+  h5_check(status, I.path, "close the file");
+}
+
+std::int64_t ParticleSnapshotWriter::snapshots_written() const {
+  return static_cast<std::int64_t>(impl_->history.size());
+}
+const std::string& ParticleSnapshotWriter::path() const { return impl_->path; }
+const std::string& ParticleSnapshotWriter::xdmf_path() const { return impl_->xdmf_path; }
+
+std::string xdmf_path_for(const std::string& h5_path) {
+  const std::string ext = ".h5";
+  if (h5_path.size() > ext.size() && h5_path.ends_with(ext))
+    return h5_path.substr(0, h5_path.size() - ext.size()) + ".xdmf";
+  return h5_path + ".xdmf";
+}
+
+// ================================================================ readers
+
+namespace {
+
+H5Id open_for_read(const std::string& path) {
+  silence_hdf5_errors();
+  return checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, path,
+                 "open the file for reading");
+}
+
+H5Id open_dataset(hid_t file, const std::string& name, const std::string& path) {
+  return checked(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose, path,
+                 "open dataset " + name);
+}
+
+std::vector<hsize_t> dataset_dims(hid_t dset, const std::string& name, const std::string& path) {
+  H5Id space = checked(H5Dget_space(dset), H5Sclose, path, "query the shape of " + name);
+  const int rank = h5_check(H5Sget_simple_extent_ndims(space.get()), path, "query " + name);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  h5_check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), path, "query " + name);
+  return dims;
+}
+
+// Shape (T, N) of the position element, the reference for every other element.
+std::pair<std::int64_t, std::int64_t> snapshots_and_particles(hid_t file,
+                                                              const std::string& path) {
+  const std::string name = element_path(kElements[0], "value");
+  H5Id dset = open_dataset(file, name, path);
+  const std::vector<hsize_t> dims = dataset_dims(dset.get(), name, path);
+  if (dims.size() != 3 || dims[2] != 3)
+    throw std::runtime_error(path + ": " + name + " is not of shape (T, N, 3)");
+  return {static_cast<std::int64_t>(dims[0]), static_cast<std::int64_t>(dims[1])};
+}
+
+// Reads count values starting at start (one value per row dimension) into buf.
+void read_block(hid_t dset, std::vector<hsize_t> start, std::vector<hsize_t> count, void* buf,
+                hid_t mem_type, const std::string& what, const std::string& path) {
+  H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
+  h5_check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr,
+                               count.data(), nullptr),
+           path, what);
+  hsize_t n = 1;
+  for (const hsize_t c : count) n *= c;
+  if (n == 0) return;
+  H5Id mspace = simple_space({n}, {}, path);
+  h5_check(H5Dread(dset, mem_type, mspace.get(), fspace.get(), H5P_DEFAULT, buf), path, what);
+}
+
+// Row block t of an element's value, checked to be of shape (T, N[, 3]).
+template <class T>
+std::vector<T> read_element_row(hid_t file, const ElementSpec& e, std::int64_t t,
+                                std::int64_t n_snap, std::int64_t n, hid_t mem_type,
+                                const std::string& path) {
+  const std::string name = element_path(e, "value");
+  H5Id dset = open_dataset(file, name, path);
+  std::vector<hsize_t> want{static_cast<hsize_t>(n_snap)};
+  for (const hsize_t d : row_shape(e, n)) want.push_back(d);
+  if (dataset_dims(dset.get(), name, path) != want)
+    throw std::runtime_error(path + ": " + name + " does not have the shape of position/value");
+  std::vector<hsize_t> start(want.size(), 0), count = want;
+  start[0] = static_cast<hsize_t>(t);
+  count[0] = 1;
+  std::vector<T> out(static_cast<std::size_t>(n) * static_cast<std::size_t>(e.ncomp));
+  read_block(dset.get(), start, count, out.data(), mem_type, "read " + name, path);
+  return out;
+}
+
+std::vector<Vec3> to_vec3(const std::vector<double>& flat) {
+  std::vector<Vec3> out(flat.size() / 3);
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i] = {flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]};
+  return out;
+}
+
+template <class T>
+T read_series_value(hid_t file, const char* leaf, std::int64_t t, hid_t mem_type,
+                    const std::string& path) {
+  const std::string name = element_path(kElements[0], leaf);
+  H5Id dset = open_dataset(file, name, path);
+  T value{};
+  read_block(dset.get(), {static_cast<hsize_t>(t)}, {1}, &value, mem_type, "read " + name, path);
+  return value;
+}
+
+std::vector<std::string> read_strings_attr(hid_t file, const std::string& object,
+                                           const std::string& name, const std::string& path) {
+  const std::string what = "read attribute " + object + "@" + name;
+  H5Id attr = checked(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT,
+                                      H5P_DEFAULT),
+                      H5Aclose, path, what);
+  H5Id type = checked(H5Aget_type(attr.get()), H5Tclose, path, what);
+  if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) != 0)
+    throw std::runtime_error(path + ": " + object + "@" + name + " is not a fixed-length string");
+  H5Id space = checked(H5Aget_space(attr.get()), H5Sclose, path, what);
+  const auto n = static_cast<std::size_t>(
+      h5_check(H5Sget_simple_extent_npoints(space.get()), path, what));
+  const std::size_t width = H5Tget_size(type.get());
+  std::string buf(n * width, '\0');
+  h5_check(H5Aread(attr.get(), type.get(), buf.data()), path, what);
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n; ++i) out.push_back(buf.substr(i * width, width).c_str());
+  return out;
+}
+
+std::vector<int> read_ints_attr(hid_t file, const std::string& object, const std::string& name,
+                                const std::string& path) {
+  const std::string what = "read attribute " + object + "@" + name;
+  H5Id attr = checked(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT,
+                                      H5P_DEFAULT),
+                      H5Aclose, path, what);
+  H5Id space = checked(H5Aget_space(attr.get()), H5Sclose, path, what);
+  std::vector<int> out(static_cast<std::size_t>(
+      h5_check(H5Sget_simple_extent_npoints(space.get()), path, what)));
+  h5_check(H5Aread(attr.get(), H5T_NATIVE_INT, out.data()), path, what);
+  return out;
+}
+
+}  // namespace
+
+std::int64_t count_snapshots(const std::string& path) {
+  H5Id file = open_for_read(path);
+  return snapshots_and_particles(file.get(), path).first;
+}
+
+std::int64_t count_particles(const std::string& path) {
+  H5Id file = open_for_read(path);
+  return snapshots_and_particles(file.get(), path).second;
+}
+
+ParticleSnapshot read_snapshot(const std::string& path, std::int64_t t) {
+  H5Id file = open_for_read(path);
+  const auto [n_snap, n] = snapshots_and_particles(file.get(), path);
+  if (t < 0 || t >= n_snap)
+    throw std::runtime_error(path + ": snapshot " + std::to_string(t) + " requested, the file has " +
+                             std::to_string(n_snap));
+  const hid_t f = file.get();
+  const hid_t dbl = H5T_NATIVE_DOUBLE;
+  ParticleSnapshot s;
+  s.step = read_series_value<std::int64_t>(f, "step", t, H5T_NATIVE_INT64, path);
+  s.time_s = read_series_value<double>(f, "time", t, dbl, path);
+  s.position = to_vec3(read_element_row<double>(f, kElements[0], t, n_snap, n, dbl, path));
+  s.velocity = to_vec3(read_element_row<double>(f, kElements[1], t, n_snap, n, dbl, path));
+  s.angular_velocity = to_vec3(read_element_row<double>(f, kElements[2], t, n_snap, n, dbl, path));
+  s.radius = read_element_row<double>(f, kElements[3], t, n_snap, n, dbl, path);
+  s.id = read_element_row<std::int64_t>(f, kElements[4], t, n_snap, n, H5T_NATIVE_INT64, path);
+  return s;
+}
+
+H5mdInfo read_h5md_info(const std::string& path) {
+  H5Id file = open_for_read(path);
+  const hid_t f = file.get();
+  H5mdInfo info;
+  const std::vector<int> version = read_ints_attr(f, "/h5md", "version", path);
+  if (version.size() != 2) throw std::runtime_error(path + ": /h5md@version is not of size 2");
+  info.version = {version[0], version[1]};
+  info.author = read_strings_attr(f, "/h5md/author", "name", path).at(0);
+  info.creator = read_strings_attr(f, "/h5md/creator", "name", path).at(0);
+  info.creator_version = read_strings_attr(f, "/h5md/creator", "version", path).at(0);
+  info.box_dimension = read_ints_attr(f, "/particles/all/box", "dimension", path).at(0);
+  info.box_boundary = read_strings_attr(f, "/particles/all/box", "boundary", path);
+  return info;
+}
+
+}  // namespace sbdem
