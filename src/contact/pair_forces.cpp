@@ -79,6 +79,7 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
     const double overlap = ps.radius[i] - hit.gap_m;
     if (overlap <= 0.0) {
       if constexpr (kFriction) wc.spring[q] = Vec3{};
+      wc.force[q] = Vec3{};
       continue;
     }
     ContactKinematics c;
@@ -94,6 +95,7 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
       c.w_i_half = ps.angular_velocity[i];
     }
     const ContactResult r = hooke_contact<kFriction>(p, c, dt_s, wc.spring[q]);
+    wc.force[q] = r.force_i;
     ps.force[i] += r.force_i;
     ps.torque[i] += r.torque_i;
   }
@@ -116,6 +118,7 @@ void build_wall_contacts(const Wall& wall, const ParticleStore& ps, double skin_
                          const WallSpringArchive& archive, WallContacts& contacts) {
   contacts.particle.clear();
   contacts.spring.clear();
+  contacts.force.clear();
   std::visit(
       [&](const auto& w) {
         for (std::size_t k = 0; k < ps.n_owned; ++k) {
@@ -123,6 +126,7 @@ void build_wall_contacts(const Wall& wall, const ParticleStore& ps, double skin_
           if (w.hit(ps.position[k]).gap_m >= ps.radius[k] + skin_m) continue;
           contacts.particle.push_back(static_cast<std::uint32_t>(k));
           contacts.spring.push_back(archive.ids.empty() ? Vec3{} : archive.find(ps.id[k]));
+          contacts.force.push_back(Vec3{});
         }
       },
       wall);

@@ -1,10 +1,16 @@
 // H5MD particle snapshots with parallel HDF5 (see h5md.hpp for the layout).
 // Writing a snapshot: (1) sort the owned particles by id and check, with one all-reduce,
-// that the ranks together own each id 0..N-1 once; (2) extend every dataset by one row
-// block (collective); (3) for each element pack the owned values in id order and write them
-// in one collective H5Dwrite whose file selection is the union of the runs of consecutive
-// ids; the packed buffer matches because HDF5 walks a hyperslab union in row-major order;
-// (4) rank 0 writes step and time; (5) flush, then rank 0 rewrites the XDMF sidecar.
+// that the ranks together own each id 0..N-1 once; (2) send each particle, as one 88-byte
+// row, to the rank whose block of rows holds its id (rank r of P writes the ids
+// [N r / P, N (r+1) / P)), one MPI_Alltoallv; (3) extend every dataset by one snapshot
+// (collective); (4) for each element write the block as one hyperslab in one collective
+// H5Dwrite (an empty block selects nothing); (5) rank 0 writes step and time; (6) flush,
+// then rank 0 rewrites the XDMF sidecar.
+// Why blocks: writing each rank's own rows directly needs a selection of one run of
+// consecutive ids per run, and with ids scattered over ranks (the normal case after
+// migration) HDF5 1.10 builds a union of k hyperslabs in worse than O(k^2) time and MPI-IO
+// then writes 8-byte pieces; measured on 2 ranks, 1e6 scattered particles took 16 s per
+// snapshot as points and 0.4 s as blocks.
 // Every HDF5 call is checked; a failure throws std::runtime_error with the file, the
 // operation and the innermost message of the HDF5 error stack (automatic printing is off).
 #include "sbdem/io/h5md.hpp"
@@ -144,21 +150,21 @@ void write_ints_attr(hid_t obj, const std::string& name, const std::vector<int>&
 struct ElementSpec {
   const char* name;
   int ncomp;         // 1 (scalar per particle) or 3 (vector)
-  bool is_integer;   // int64 instead of float64
+  bool is_integer;   // int64 (the id) instead of float64
+  int offset;        // first of its ncomp entries in SnapshotRow::value (float64 elements)
   const char* unit;  // H5MD unit attribute of value ("" for none)
 };
 
 constexpr ElementSpec kElements[] = {
-    {"position", 3, false, "m"},
-    {"velocity", 3, false, "m s-1"},
-    {"angular_velocity", 3, false, "rad s-1"},
-    {"radius", 1, false, "m"},
-    {"id", 1, true, ""},
+    {"position", 3, false, 0, "m"},
+    {"velocity", 3, false, 3, "m s-1"},
+    {"angular_velocity", 3, false, 6, "rad s-1"},
+    {"radius", 1, false, 9, "m"},
+    {"id", 1, true, 0, ""},
 };
 constexpr std::size_t kNumElements = sizeof(kElements) / sizeof(kElements[0]);
 constexpr hsize_t kChunkBytes = 1 << 20;   // target size of one value chunk
 constexpr hsize_t kTimeChunk = 1024;       // snapshots per chunk of step and time
-constexpr std::size_t kMaxHyperslabs = 64;  // more runs than this: a point selection
 
 std::string element_path(const ElementSpec& e, const char* leaf) {
   return std::string("/particles/all/") + e.name + "/" + leaf;
@@ -211,33 +217,29 @@ void write_box(hid_t all, const std::string& path) {
   write_strings_attr(box.get(), "boundary", {"none", "none", "none"}, false, path);
 }
 
-// ---------------------------------------------------------------- selections
+// ---------------------------------------------------------------- rows and blocks
 
-struct Run {
-  std::int64_t first;  // first id of the run
-  std::int64_t count;  // number of consecutive ids
+// One particle as written to the file; sent between ranks as bytes.
+struct SnapshotRow {
+  std::int64_t id = 0;
+  double value[10] = {};  // position xyz (m), velocity xyz (m/s), angular velocity (rad/s),
+                          // radius (m): the float64 elements at their ElementSpec::offset
 };
 
-// Every value of the rows in runs at snapshot t, in increasing (id, component) order.
-void select_points(hid_t space, std::int64_t t, int ncomp, const std::vector<Run>& runs,
-                   const std::string& path) {
-  std::vector<hsize_t> coords;
-  for (const Run& r : runs)
-    for (std::int64_t id = r.first; id < r.first + r.count; ++id)
-      for (int c = 0; c < ncomp; ++c) {
-        coords.push_back(static_cast<hsize_t>(t));
-        coords.push_back(static_cast<hsize_t>(id));
-        if (ncomp > 1) coords.push_back(static_cast<hsize_t>(c));
-      }
-  const std::size_t rank = ncomp > 1 ? 3 : 2;
-  h5_check(H5Sselect_elements(space, H5S_SELECT_SET, coords.size() / rank, coords.data()), path,
-           "select the rows of this rank (points)");
+// The rows [first, first + count) rank r of P writes: ids [N r / P, N (r+1) / P).
+struct RowBlock {
+  std::int64_t first = 0;
+  std::int64_t count = 0;
+};
+
+RowBlock row_block(std::int64_t n_total, int r, int nranks) {
+  const std::int64_t begin = n_total * r / nranks, end = n_total * (r + 1) / nranks;
+  return {begin, end - begin};
 }
 
-// The owned particles of one rank in id order, and their ids cut into consecutive runs.
+// The owned particles of one rank in id order, with what the ownership check needs.
 struct OwnedLayout {
   std::vector<std::size_t> order;  // local indices sorted by id
-  std::vector<Run> runs;
   std::int64_t n_bad = 0;          // ids out of [0, N) or repeated on this rank
   std::uint64_t id_sum = 0;        // sum of ids and of squared ids, modulo 2^64 (a checksum
   std::uint64_t id_sq_sum = 0;     // that catches an id owned by two ranks)
@@ -266,31 +268,67 @@ OwnedLayout owned_layout(const ParticleStore& store, std::int64_t n_total) {
     if (id < 0 || id >= n_total || id == prev) ++L.n_bad;
     L.id_sum += static_cast<std::uint64_t>(id);
     L.id_sq_sum += static_cast<std::uint64_t>(id) * static_cast<std::uint64_t>(id);
-    if (!L.runs.empty() && id == prev + 1) ++L.runs.back().count;
-    else L.runs.push_back({id, 1});
     prev = id;
   }
   return L;
 }
 
-// Selects the rows of snapshot t listed by runs: a union of one hyperslab per run when the
-// runs are few, else a point selection (HDF5 1.10 builds a union of k hyperslabs in a time
-// that grows faster than k^2, a point list in linear time). Either way the selected values
-// are visited in increasing id order, the order of the packed buffer.
-void select_runs(hid_t space, std::int64_t t, int ncomp, const std::vector<Run>& runs,
-                 const std::string& path) {
-  if (runs.size() > kMaxHyperslabs) return select_points(space, t, ncomp, runs, path);
-  const std::string what = "select the rows of this rank";
-  h5_check(H5Sselect_none(space), path, what);
-  std::vector<hsize_t> start{static_cast<hsize_t>(t), 0, 0}, count{1, 0, 3};
-  for (const Run& r : runs) {
-    start[1] = static_cast<hsize_t>(r.first);
-    count[1] = static_cast<hsize_t>(r.count);
-    count[2] = static_cast<hsize_t>(ncomp);
-    h5_check(H5Sselect_hyperslab(space, H5S_SELECT_OR, start.data(), nullptr, count.data(),
-                                 nullptr),
-             path, what);
+std::vector<SnapshotRow> owned_rows(const ParticleStore& store,
+                                    const std::vector<std::size_t>& order) {
+  std::vector<SnapshotRow> rows(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const std::size_t k = order[i];
+    const Vec3 x = store.position[k], v = store.velocity[k], w = store.angular_velocity[k];
+    rows[i] = {store.id[k], {x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z, store.radius[k]}};
   }
+  return rows;
+}
+
+// How many of the rows (sorted by id) fall into each rank's block.
+std::vector<int> rows_per_block(const std::vector<SnapshotRow>& rows, std::int64_t n_total,
+                                int nranks) {
+  std::vector<int> counts(static_cast<std::size_t>(nranks), 0);
+  int r = 0;
+  for (const SnapshotRow& row : rows) {
+    while (row.id >= n_total * (r + 1) / nranks) ++r;  // the end of block r
+    ++counts[static_cast<std::size_t>(r)];
+  }
+  return counts;
+}
+
+std::vector<int> exclusive_sum(const std::vector<int>& counts) {
+  std::vector<int> displs(counts.size(), 0);
+  std::exclusive_scan(counts.begin(), counts.end(), displs.begin(), 0);
+  return displs;
+}
+
+// The block's rows of snapshot t: one hyperslab, or nothing for an empty block.
+void select_block(hid_t space, std::int64_t t, int ncomp, RowBlock block,
+                  const std::string& path) {
+  const std::string what = "select the rows of this rank";
+  if (block.count == 0) {
+    h5_check(H5Sselect_none(space), path, what);
+    return;
+  }
+  const hsize_t start[3] = {static_cast<hsize_t>(t), static_cast<hsize_t>(block.first), 0};
+  const hsize_t count[3] = {1, static_cast<hsize_t>(block.count), static_cast<hsize_t>(ncomp)};
+  h5_check(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr), path,
+           what);
+}
+
+std::vector<double> float_column(const std::vector<SnapshotRow>& rows, const ElementSpec& e) {
+  std::vector<double> out;
+  out.reserve(rows.size() * static_cast<std::size_t>(e.ncomp));
+  for (const SnapshotRow& row : rows)
+    out.insert(out.end(), row.value + e.offset, row.value + e.offset + e.ncomp);
+  return out;
+}
+
+std::vector<std::int64_t> id_column(const std::vector<SnapshotRow>& rows) {
+  std::vector<std::int64_t> out;
+  out.reserve(rows.size());
+  for (const SnapshotRow& row : rows) out.push_back(row.id);
+  return out;
 }
 
 // A 1-D memory space of n values (an empty selection when n is 0).
@@ -298,21 +336,6 @@ H5Id memory_space(std::size_t n, const std::string& path) {
   H5Id space = simple_space({std::max<hsize_t>(n, 1)}, {}, path);
   if (n == 0) h5_check(H5Sselect_none(space.get()), path, "select nothing in memory");
   return space;
-}
-
-std::vector<double> pack(const std::vector<Vec3>& field, const std::vector<std::size_t>& order) {
-  std::vector<double> out;
-  out.reserve(3 * order.size());
-  for (const std::size_t k : order) out.insert(out.end(), {field[k].x, field[k].y, field[k].z});
-  return out;
-}
-
-template <class T>
-std::vector<T> pack(const std::vector<T>& field, const std::vector<std::size_t>& order) {
-  std::vector<T> out;
-  out.reserve(order.size());
-  for (const std::size_t k : order) out.push_back(field[k]);
-  return out;
 }
 
 // ---------------------------------------------------------------- XDMF
@@ -405,8 +428,10 @@ std::string default_author() {
 struct ParticleSnapshotWriter::Impl {
   std::string path, xdmf_path;
   MPI_Comm comm = MPI_COMM_NULL;
-  int rank = 0;
+  MPI_Datatype row_type = MPI_DATATYPE_NULL;  // one SnapshotRow, as bytes
+  int rank = 0, nranks = 1;
   std::int64_t n_total = 0;
+  RowBlock block;  // the rows this rank writes
   H5Id file, dxpl, step_ds, time_ds;  // step_ds, time_ds: the shared series
   std::vector<H5Id> values;  // one per kElements entry
   std::vector<std::pair<std::int64_t, double>> history;  // (step, time s) of each snapshot
@@ -414,9 +439,9 @@ struct ParticleSnapshotWriter::Impl {
   void open_file();
   void create_layout();
   void extend(std::int64_t n_snap);
+  std::vector<SnapshotRow> gather_block(const std::vector<SnapshotRow>& mine) const;
   template <class T>
-  void write_rows(std::size_t element, const std::vector<T>& buf, hid_t mem_type,
-                  const std::vector<Run>& runs);
+  void write_rows(std::size_t element, const std::vector<T>& buf, hid_t mem_type);
   template <class T>
   void write_root_value(hid_t dset, T value, hid_t mem_type, const char* what);
   void check_ownership(const OwnedLayout& L, std::int64_t snapshot_step) const;
@@ -472,14 +497,33 @@ void ParticleSnapshotWriter::Impl::extend(std::int64_t n_snap) {
   h5_check(H5Dset_extent(time_ds.get(), &t), path, "extend the time dataset");
 }
 
+// Sends each of this rank's rows (sorted by id) to the rank whose block holds it; returns
+// the rows of this rank's block, in id order.
+std::vector<SnapshotRow> ParticleSnapshotWriter::Impl::gather_block(
+    const std::vector<SnapshotRow>& mine) const {
+  const std::vector<int> send_counts = rows_per_block(mine, n_total, nranks);
+  std::vector<int> recv_counts(send_counts.size());
+  MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm);
+  const std::vector<int> send_displs = exclusive_sum(send_counts);
+  const std::vector<int> recv_displs = exclusive_sum(recv_counts);
+  std::vector<SnapshotRow> received(
+      static_cast<std::size_t>(recv_displs.back() + recv_counts.back()));
+  MPI_Alltoallv(mine.data(), send_counts.data(), send_displs.data(), row_type, received.data(),
+                recv_counts.data(), recv_displs.data(), row_type, comm);
+  std::vector<SnapshotRow> rows(static_cast<std::size_t>(block.count));
+  for (const SnapshotRow& row : received)
+    rows[static_cast<std::size_t>(row.id - block.first)] = row;
+  return rows;
+}
+
 template <class T>
 void ParticleSnapshotWriter::Impl::write_rows(std::size_t element, const std::vector<T>& buf,
-                                              hid_t mem_type, const std::vector<Run>& runs) {
+                                              hid_t mem_type) {
   const ElementSpec& e = kElements[element];
   const std::string what = "write " + element_path(e, "value");
   const hid_t dset = values[element].get();
   H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
-  select_runs(fspace.get(), static_cast<std::int64_t>(history.size()), e.ncomp, runs, path);
+  select_block(fspace.get(), static_cast<std::int64_t>(history.size()), e.ncomp, block, path);
   H5Id mspace = memory_space(buf.size(), path);
   const T dummy{};
   h5_check(H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), dxpl.get(),
@@ -543,6 +587,10 @@ ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, MPI_Comm
   I.n_total = n_total;
   MPI_Comm_dup(comm, &I.comm);
   MPI_Comm_rank(I.comm, &I.rank);
+  MPI_Comm_size(I.comm, &I.nranks);
+  I.block = row_block(n_total, I.rank, I.nranks);
+  MPI_Type_contiguous(static_cast<int>(sizeof(SnapshotRow)), MPI_BYTE, &I.row_type);
+  MPI_Type_commit(&I.row_type);
   std::string who = author.empty() ? default_author() : author;
   broadcast_string(who, I.comm);  // attribute data must agree on every rank
   silence_hdf5_errors();
@@ -564,12 +612,14 @@ void ParticleSnapshotWriter::write(const ParticleStore& store, std::int64_t step
   if (I.file.get() < 0) throw std::logic_error(I.path + ": write after close");
   const OwnedLayout L = owned_layout(store, I.n_total);
   I.check_ownership(L, step);
+  const std::vector<SnapshotRow> rows = I.gather_block(owned_rows(store, L.order));
   I.extend(static_cast<std::int64_t>(I.history.size()) + 1);
-  I.write_rows(0, pack(store.position, L.order), H5T_NATIVE_DOUBLE, L.runs);
-  I.write_rows(1, pack(store.velocity, L.order), H5T_NATIVE_DOUBLE, L.runs);
-  I.write_rows(2, pack(store.angular_velocity, L.order), H5T_NATIVE_DOUBLE, L.runs);
-  I.write_rows(3, pack(store.radius, L.order), H5T_NATIVE_DOUBLE, L.runs);
-  I.write_rows(4, pack(store.id, L.order), H5T_NATIVE_INT64, L.runs);
+  for (std::size_t k = 0; k < kNumElements; ++k) {
+    if (kElements[k].is_integer)
+      I.write_rows(k, id_column(rows), H5T_NATIVE_INT64);
+    else
+      I.write_rows(k, float_column(rows, kElements[k]), H5T_NATIVE_DOUBLE);
+  }
   I.write_root_value(I.step_ds.get(), step, H5T_NATIVE_INT64, "write the step dataset");
   I.write_root_value(I.time_ds.get(), time_s, H5T_NATIVE_DOUBLE, "write the time dataset");
   I.history.emplace_back(step, time_s);
@@ -583,6 +633,7 @@ void ParticleSnapshotWriter::close() {
   for (H5Id& v : I.values) status = std::min(status, v.reset());
   status = std::min({status, I.step_ds.reset(), I.time_ds.reset(), I.dxpl.reset()});
   status = std::min(status, I.file.reset());
+  MPI_Type_free(&I.row_type);
   MPI_Comm_free(&I.comm);
   h5_check(status, I.path, "close the file");
 }

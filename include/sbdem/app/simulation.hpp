@@ -70,6 +70,7 @@ class Simulation {
   const std::vector<WallContacts>& wall_contacts() const { return wall_contacts_; }
   const EngineConfig& config() const { return cfg_; }
   const Domain& domain() const { return domain_; }
+  const WedgeTransform& wedge() const { return wedge_; }
   double time() const { return time_s_; }
   std::int64_t step_count() const { return step_; }
   std::int64_t rebuild_count() const { return rebuilds_; }

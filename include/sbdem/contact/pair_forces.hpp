@@ -21,6 +21,7 @@ namespace sbdem {
 struct WallContacts {
   std::vector<std::uint32_t> particle;  // local index (owned)
   std::vector<Vec3> spring;             // m, tangential spring in the particle's frame
+  std::vector<Vec3> force;              // N, force of the wall on the particle (last pass)
 };
 
 // Springs of wall contacts kept across rebuilds, keyed by particle id (sorted).

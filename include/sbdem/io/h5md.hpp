@@ -3,12 +3,14 @@
 // snapshot appends one row block along the time axis of
 //   /particles/all/{position, velocity, angular_velocity}/value  (T, N, 3) float64
 //   /particles/all/{radius, id}/value                            (T, N)    float64 / int64
-// Row n is the particle with global id n: each rank sorts its owned particles by id, cuts
-// them into runs of consecutive ids and writes one hyperslab per run, all in one collective
-// transfer (a rank owning nothing takes part with an empty selection). radius and id are
-// written at every snapshot (time dependent), so every element has the same layout. Each
-// element has step (T) int64 and time (T) float64; they are one pair of datasets, created
-// under position/ and hard-linked into the other elements, as H5MD allows.
+// Row n is the particle with global id n. Each rank sorts its owned particles by id and
+// sends them to the rank that writes their rows (rank r of P writes the contiguous rows
+// [N r / P, N (r+1) / P)), so every collective write is one hyperslab per rank, however the
+// ids are scattered over the ranks (a rank with no rows takes part with an empty
+// selection). radius and id are written at every snapshot (time dependent), so every
+// element has the same layout. Each element has step (T) int64 and time (T) float64; they
+// are one pair of datasets, created under position/ and hard-linked into the other
+// elements, as H5MD allows.
 // After each snapshot the file is flushed and rank 0 rewrites the whole XDMF file (through a
 // temporary name and a rename), so both files are consistent after every snapshot.
 // Any HDF5 failure becomes a std::runtime_error naming the file and the operation.
