@@ -24,6 +24,36 @@ Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore par
   recompute_forces();
 }
 
+Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
+                       std::vector<Wall> walls, const RestartState& restart)
+    : cfg_(cfg),
+      wedge_(cfg.sector_degrees),
+      domain_(comm, wedge_, cfg.decomposition, 2.0 * global_max_radius(comm, particles) + cfg.skin_m),
+      ps_(std::move(particles)),
+      walls_(std::move(walls)),
+      wall_contacts_(walls_.size()),
+      drive_(restart.drive),
+      time_s_(restart.time_s),
+      step_(restart.step) {
+  max_radius_m_ = global_max_radius(comm, ps_);
+  select_kernel();
+  domain_.partition(ps_);
+  domain_.discard_foreign(ps_);
+  n_total_ = domain_.sum(static_cast<std::int64_t>(ps_.n_owned));
+  domain_.check_count(ps_, n_total_);
+  std::vector<WallSpringArchive> wall_springs = restart.wall_springs;
+  wall_springs.resize(walls_.size());
+  relist(restart.pair_springs, wall_springs);
+}
+
+SpringArchive Simulation::pair_springs() const { return archive_springs(ps_, pairs_); }
+
+std::vector<WallSpringArchive> Simulation::wall_springs() const {
+  std::vector<WallSpringArchive> out;
+  for (const auto& wc : wall_contacts_) out.push_back(archive_wall_springs(ps_, wc));
+  return out;
+}
+
 double Simulation::global_max_radius(MPI_Comm comm, const ParticleStore& ps) {
   double a_max = 0.0;
   for (std::size_t k = 0; k < ps.n_owned; ++k) a_max = std::max(a_max, ps.radius[k]);
@@ -148,8 +178,13 @@ void Simulation::rebuild() {
   apply_wraps(wraps, wedge_, pair_springs, wall_springs);
   domain_.migrate(ps_, pair_springs, wall_springs);
   domain_.check_count(ps_, n_total_);
-  ps_.permute(spatial_order(ps_, domain_.range()));
   for (std::size_t k = 0; k < ps_.n_owned; ++k) ps_.position_at_rebuild[k] = ps_.position[k];
+  relist(pair_springs, wall_springs);
+}
+
+void Simulation::relist(const SpringArchive& pair_springs,
+                        const std::vector<WallSpringArchive>& wall_springs) {
+  ps_.permute(spatial_order(ps_, domain_.range()));
   domain_.make_ghosts(ps_);
   const NeighborSettings ns{cfg_.skin_m, max_radius_m_};
   build_pair_list(ps_, domain_.bin_position(), domain_.image_shift(), ns, pair_springs, pairs_);

@@ -46,11 +46,30 @@ struct ContactStats {  // global
   double max_overlap_m = 0.0;
 };
 
+// What a checkpoint carries besides the particle state: springs by key, clock, drive.
+struct RestartState {
+  SpringArchive pair_springs;                   // union over ranks is fine (same bits per key)
+  std::vector<WallSpringArchive> wall_springs;  // one per wall
+  double time_s = 0.0;
+  std::int64_t step = 0;
+  Drive drive;
+};
+
 class Simulation {
  public:
   // Every rank passes the same full initial particle set; each keeps what it owns.
   Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
              std::vector<Wall> walls);
+  // Continue a run bit for bit: same full particle set on every rank (positions at rebuild
+  // and accelerations included), springs, clock and drive from a checkpoint. The lists are
+  // rebuilt without wrapping or resetting the rebuild positions, so the next rebuild comes
+  // at the same step as in the uninterrupted run.
+  Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
+             std::vector<Wall> walls, const RestartState& restart);
+
+  // This rank's springs by key (owned particles' contacts), for checkpoints.
+  SpringArchive pair_springs() const;
+  std::vector<WallSpringArchive> wall_springs() const;
 
   void step();
   void run_steps(std::int64_t n);
@@ -88,6 +107,7 @@ class Simulation {
   void compute_forces(double spring_dt_s);
   bool needs_rebuild() const;
   void rebuild();
+  void relist(const SpringArchive& pair_springs, const std::vector<WallSpringArchive>& wall_springs);
   void select_kernel();
   static double global_max_radius(MPI_Comm comm, const ParticleStore& ps);
 
