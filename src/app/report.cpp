@@ -3,7 +3,13 @@
 
 #include <cmath>
 
+#include "sbdem/geometry/split_bottom.hpp"
+
 namespace sbdem {
+
+// Speed measured on the 2-core development machine on the 37,000-sphere split-bottom packing
+// (tools/bench), per core; perfect scaling assumed beyond.
+constexpr double kMeasuredRatePerCore = 4.0e6;
 
 double memory_per_particle_bytes() {
   const double pairs_per_particle = 7.0;   // listed pairs (contacts and skin) per particle
@@ -57,6 +63,18 @@ void print_info(const Scene& s, const DerivedParameters& d, std::FILE* out) {
                d.kappa_g, d.kappa);
   std::fprintf(out, "run              %lld steps, %.4g s simulated\n",
                static_cast<long long>(d.steps), d.duration_s);
+  const double n = s.kind == SceneKind::split_bottom
+                       ? static_cast<double>(split_bottom_count(s, d.radius_min_m, d.radius_max_m))
+                       : static_cast<double>(s.particles.list.size());
+  const double work = n * static_cast<double>(d.steps);
+  std::fprintf(out, "particles        %.0f%s\n", n, s.kind == SceneKind::split_bottom && !s.particles.count
+                                                      ? " (from fill_height at the assumed packing fraction)" : "");
+  std::fprintf(out, "cost             %.3g particle-steps (shear phase; settling adds about 3.5e4 steps)\n", work);
+  std::fprintf(out, "memory           about %.0f bytes per particle, %.3g MB in all\n", memory_per_particle_bytes(),
+               n * memory_per_particle_bytes() / 1e6);
+  std::fprintf(out, "time estimate    %.3g h on 1 core, %.3g h on 2 cores, %.3g h on 64 cores (at %.2g particle-steps/s per core)\n",
+               work / kMeasuredRatePerCore / 3600.0, work / (2.0 * kMeasuredRatePerCore) / 3600.0,
+               work / (64.0 * kMeasuredRatePerCore) / 3600.0, kMeasuredRatePerCore);
 }
 
 }  // namespace sbdem

@@ -225,7 +225,8 @@ void Domain::check_count(const ParticleStore& ps, std::int64_t n_total) const {
   }
   MPI_Allreduce(MPI_IN_PLACE, sums, 3, MPI_UINT64_T, MPI_SUM, comm_);
   // Closed forms of sum id and sum id^2 over 0..N-1, modulo 2^64 like the sums above.
-  const auto n128 = static_cast<unsigned __int128>(n_total);
+  __extension__ typedef unsigned __int128 u128;
+  const auto n128 = static_cast<u128>(n_total);
   const std::uint64_t expect[3] = {static_cast<std::uint64_t>(n_total),
                                    static_cast<std::uint64_t>(n128 * (n128 - 1) / 2),
                                    static_cast<std::uint64_t>((n128 - 1) * n128 * (2 * n128 - 1) / 6)};

@@ -6,11 +6,11 @@
 // (collective); (4) for each element write the block as one hyperslab in one collective
 // H5Dwrite (an empty block selects nothing); (5) rank 0 writes step and time; (6) flush,
 // then rank 0 rewrites the XDMF sidecar.
-// Why blocks: writing each rank's own rows directly needs a selection of one run of
-// consecutive ids per run, and with ids scattered over ranks (the normal case after
-// migration) HDF5 1.10 builds a union of k hyperslabs in worse than O(k^2) time and MPI-IO
-// then writes 8-byte pieces; measured on 2 ranks, 1e6 scattered particles took 16 s per
-// snapshot as points and 0.4 s as blocks.
+// Why blocks: a rank writing its own rows needs one hyperslab per run of consecutive ids,
+// and ids are scattered over the ranks (always, after migration). HDF5 1.10 builds a union
+// of k hyperslabs in worse than O(k^2) time (16000 runs: 6 s), and even as a point
+// selection MPI-IO then writes 8-byte pieces: 1e6 particles scattered over 2 ranks took
+// 16 s per snapshot that way, about 1 s as blocks, the same as for contiguous ownership.
 // Every HDF5 call is checked; a failure throws std::runtime_error with the file, the
 // operation and the innermost message of the HDF5 error stack (automatic printing is off).
 #include "sbdem/io/h5md.hpp"
@@ -56,7 +56,9 @@ T h5_check(T status, const std::string& path, const std::string& what) {
   return status;
 }
 
-void silence_hdf5_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+void silence_hdf5_errors() {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
 
 // ---------------------------------------------------------------- handles
 
@@ -102,8 +104,8 @@ H5Id simple_space(const std::vector<hsize_t>& dims, const std::vector<hsize_t>& 
 }
 
 H5Id make_group(hid_t parent, const std::string& name, const std::string& path) {
-  return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                 H5Gclose, path, "create group " + name);
+  return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                 path, "create group " + name);
 }
 
 // ---------------------------------------------------------------- attributes
@@ -121,9 +123,9 @@ void write_strings_attr(hid_t obj, const std::string& name, const std::vector<st
   h5_check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), path, what);
   H5Id space = scalar ? checked(H5Screate(H5S_SCALAR), H5Sclose, path, what)
                       : simple_space({v.size()}, {}, path);
-  H5Id attr = checked(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                                 H5P_DEFAULT),
-                      H5Aclose, path, what);
+  H5Id attr =
+      checked(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+              H5Aclose, path, what);
   h5_check(H5Awrite(attr.get(), type.get(), buf.data()), path, what);
 }
 
@@ -138,9 +140,9 @@ void write_ints_attr(hid_t obj, const std::string& name, const std::vector<int>&
   const std::string what = "write attribute " + name;
   H5Id space = scalar ? checked(H5Screate(H5S_SCALAR), H5Sclose, path, what)
                       : simple_space({v.size()}, {}, path);
-  H5Id attr = checked(H5Acreate2(obj, name.c_str(), H5T_STD_I32LE, space.get(), H5P_DEFAULT,
-                                 H5P_DEFAULT),
-                      H5Aclose, path, what);
+  H5Id attr =
+      checked(H5Acreate2(obj, name.c_str(), H5T_STD_I32LE, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+              H5Aclose, path, what);
   h5_check(H5Awrite(attr.get(), H5T_NATIVE_INT, v.data()), path, what);
 }
 
@@ -163,8 +165,8 @@ constexpr ElementSpec kElements[] = {
     {"id", 1, true, 0, ""},
 };
 constexpr std::size_t kNumElements = sizeof(kElements) / sizeof(kElements[0]);
-constexpr hsize_t kChunkBytes = 1 << 20;   // target size of one value chunk
-constexpr hsize_t kTimeChunk = 1024;       // snapshots per chunk of step and time
+constexpr hsize_t kChunkBytes = 1 << 20;  // target size of one value chunk
+constexpr hsize_t kTimeChunk = 1024;      // snapshots per chunk of step and time
 
 std::string element_path(const ElementSpec& e, const char* leaf) {
   return std::string("/particles/all/") + e.name + "/" + leaf;
@@ -178,9 +180,8 @@ std::vector<hsize_t> row_shape(const ElementSpec& e, std::int64_t n_total) {
 }
 
 // A dataset (0, row...) extendible along its first axis, chunked (time_chunk, rows...).
-H5Id create_series(hid_t file, const std::string& name, hid_t type,
-                   const std::vector<hsize_t>& row, hsize_t time_chunk,
-                   const std::string& path) {
+H5Id create_series(hid_t file, const std::string& name, hid_t type, const std::vector<hsize_t>& row,
+                   hsize_t time_chunk, const std::string& path) {
   std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{time_chunk};
   for (const hsize_t d : row) {
     dims.push_back(d);
@@ -196,9 +197,9 @@ H5Id create_series(hid_t file, const std::string& name, hid_t type,
   H5Id dcpl = checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, what);
   h5_check(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()), path, what);
   h5_check(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER), path, what);
-  return checked(H5Dcreate2(file, name.c_str(), type, space.get(), H5P_DEFAULT, dcpl.get(),
-                            H5P_DEFAULT),
-                 H5Dclose, path, what);
+  return checked(
+      H5Dcreate2(file, name.c_str(), type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+      H5Dclose, path, what);
 }
 
 void write_h5md_metadata(hid_t file, const std::string& author, const std::string& path) {
@@ -303,8 +304,7 @@ std::vector<int> exclusive_sum(const std::vector<int>& counts) {
 }
 
 // The block's rows of snapshot t: one hyperslab, or nothing for an empty block.
-void select_block(hid_t space, std::int64_t t, int ncomp, RowBlock block,
-                  const std::string& path) {
+void select_block(hid_t space, std::int64_t t, int ncomp, RowBlock block, const std::string& path) {
   const std::string what = "select the rows of this rank";
   if (block.count == 0) {
     h5_check(H5Sselect_none(space), path, what);
@@ -312,8 +312,7 @@ void select_block(hid_t space, std::int64_t t, int ncomp, RowBlock block,
   }
   const hsize_t start[3] = {static_cast<hsize_t>(t), static_cast<hsize_t>(block.first), 0};
   const hsize_t count[3] = {1, static_cast<hsize_t>(block.count), static_cast<hsize_t>(ncomp)};
-  h5_check(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr), path,
-           what);
+  h5_check(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr), path, what);
 }
 
 std::vector<double> float_column(const std::vector<SnapshotRow>& rows, const ElementSpec& e) {
@@ -344,12 +343,23 @@ std::string xml_escape(const std::string& s) {
   std::string out;
   for (const char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -370,18 +380,17 @@ std::string xdmf_slab(const std::string& h5_name, const ElementSpec& e, std::int
   const std::string source = T + " " + N + (vec ? " 3" : "");
   const std::string number = e.is_integer ? "Int" : "Float";
   return pad + "<DataItem ItemType=\"HyperSlab\" Type=\"HyperSlab\" Dimensions=\"" + result +
-         "\">\n" + pad + "  <DataItem Dimensions=\"3 " + (vec ? "3" : "2") +
-         "\" Format=\"XML\">" + select + "</DataItem>\n" + pad +
-         "  <DataItem Dimensions=\"" + source + "\" NumberType=\"" + number +
-         "\" Precision=\"8\" Format=\"HDF\">" + xml_escape(h5_name) + ":" +
-         element_path(e, "value") + "</DataItem>\n" + pad + "</DataItem>\n";
+         "\">\n" + pad + "  <DataItem Dimensions=\"3 " + (vec ? "3" : "2") + "\" Format=\"XML\">" +
+         select + "</DataItem>\n" + pad + "  <DataItem Dimensions=\"" + source +
+         "\" NumberType=\"" + number + "\" Precision=\"8\" Format=\"HDF\">" + xml_escape(h5_name) +
+         ":" + element_path(e, "value") + "</DataItem>\n" + pad + "</DataItem>\n";
 }
 
 std::string xdmf_grid(const std::string& h5_name, std::int64_t t, std::int64_t n_snap,
                       std::int64_t n, std::pair<std::int64_t, double> step_time) {
   const std::string pad = "          ";
-  std::string g = "      <Grid Name=\"step_" + std::to_string(step_time.first) +
-                  "\" GridType=\"Uniform\">\n";
+  std::string g =
+      "      <Grid Name=\"step_" + std::to_string(step_time.first) + "\" GridType=\"Uniform\">\n";
   g += "        <Time Value=\"" + json_number(step_time.second) + "\"/>\n";
   g += "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + std::to_string(n) +
        "\" NodesPerElement=\"1\"/>\n";
@@ -431,9 +440,9 @@ struct ParticleSnapshotWriter::Impl {
   MPI_Datatype row_type = MPI_DATATYPE_NULL;  // one SnapshotRow, as bytes
   int rank = 0, nranks = 1;
   std::int64_t n_total = 0;
-  RowBlock block;  // the rows this rank writes
-  H5Id file, dxpl, step_ds, time_ds;  // step_ds, time_ds: the shared series
-  std::vector<H5Id> values;  // one per kElements entry
+  RowBlock block;                                        // the rows this rank writes
+  H5Id file, dxpl, step_ds, time_ds;                     // step_ds, time_ds: the shared series
+  std::vector<H5Id> values;                              // one per kElements entry
   std::vector<std::pair<std::int64_t, double>> history;  // (step, time s) of each snapshot
 
   void open_file();
@@ -468,20 +477,19 @@ void ParticleSnapshotWriter::Impl::create_layout() {
   for (const ElementSpec& e : kElements) {
     H5Id group = make_group(all.get(), e.name, path);
     const hid_t type = e.is_integer ? H5T_STD_I64LE : H5T_IEEE_F64LE;
-    values.push_back(create_series(file.get(), element_path(e, "value"), type,
-                                   row_shape(e, n_total), 1, path));
+    values.push_back(
+        create_series(file.get(), element_path(e, "value"), type, row_shape(e, n_total), 1, path));
     if (*e.unit != '\0') write_string_attr(values.back().get(), "unit", e.unit, path);
   }
   step_ds = create_series(file.get(), element_path(kElements[0], "step"), H5T_STD_I64LE, {},
-                       kTimeChunk, path);
+                          kTimeChunk, path);
   time_ds = create_series(file.get(), element_path(kElements[0], "time"), H5T_IEEE_F64LE, {},
-                       kTimeChunk, path);
+                          kTimeChunk, path);
   write_string_attr(time_ds.get(), "unit", "s", path);
   for (std::size_t k = 1; k < kNumElements; ++k)
     for (const char* leaf : {"step", "time"})
       h5_check(H5Lcreate_hard(file.get(), element_path(kElements[0], leaf).c_str(), file.get(),
-                              element_path(kElements[k], leaf).c_str(), H5P_DEFAULT,
-                              H5P_DEFAULT),
+                              element_path(kElements[k], leaf).c_str(), H5P_DEFAULT, H5P_DEFAULT),
                path, "link " + element_path(kElements[k], leaf));
 }
 
@@ -641,8 +649,12 @@ void ParticleSnapshotWriter::close() {
 std::int64_t ParticleSnapshotWriter::snapshots_written() const {
   return static_cast<std::int64_t>(impl_->history.size());
 }
-const std::string& ParticleSnapshotWriter::path() const { return impl_->path; }
-const std::string& ParticleSnapshotWriter::xdmf_path() const { return impl_->xdmf_path; }
+const std::string& ParticleSnapshotWriter::path() const {
+  return impl_->path;
+}
+const std::string& ParticleSnapshotWriter::xdmf_path() const {
+  return impl_->xdmf_path;
+}
 
 std::string xdmf_path_for(const std::string& h5_path) {
   const std::string ext = ".h5";
@@ -662,8 +674,7 @@ H5Id open_for_read(const std::string& path) {
 }
 
 H5Id open_dataset(hid_t file, const std::string& name, const std::string& path) {
-  return checked(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose, path,
-                 "open dataset " + name);
+  return checked(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose, path, "open dataset " + name);
 }
 
 std::vector<hsize_t> dataset_dims(hid_t dset, const std::string& name, const std::string& path) {
@@ -675,8 +686,7 @@ std::vector<hsize_t> dataset_dims(hid_t dset, const std::string& name, const std
 }
 
 // Shape (T, N) of the position element, the reference for every other element.
-std::pair<std::int64_t, std::int64_t> snapshots_and_particles(hid_t file,
-                                                              const std::string& path) {
+std::pair<std::int64_t, std::int64_t> snapshots_and_particles(hid_t file, const std::string& path) {
   const std::string name = element_path(kElements[0], "value");
   H5Id dset = open_dataset(file, name, path);
   const std::vector<hsize_t> dims = dataset_dims(dset.get(), name, path);
@@ -689,8 +699,8 @@ std::pair<std::int64_t, std::int64_t> snapshots_and_particles(hid_t file,
 void read_block(hid_t dset, std::vector<hsize_t> start, std::vector<hsize_t> count, void* buf,
                 hid_t mem_type, const std::string& what, const std::string& path) {
   H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
-  h5_check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr,
-                               count.data(), nullptr),
+  h5_check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                               nullptr),
            path, what);
   hsize_t n = 1;
   for (const hsize_t c : count) n *= c;
@@ -738,15 +748,14 @@ T read_series_value(hid_t file, const char* leaf, std::int64_t t, hid_t mem_type
 std::vector<std::string> read_strings_attr(hid_t file, const std::string& object,
                                            const std::string& name, const std::string& path) {
   const std::string what = "read attribute " + object + "@" + name;
-  H5Id attr = checked(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT,
-                                      H5P_DEFAULT),
+  H5Id attr = checked(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
                       H5Aclose, path, what);
   H5Id type = checked(H5Aget_type(attr.get()), H5Tclose, path, what);
   if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) != 0)
     throw std::runtime_error(path + ": " + object + "@" + name + " is not a fixed-length string");
   H5Id space = checked(H5Aget_space(attr.get()), H5Sclose, path, what);
-  const auto n = static_cast<std::size_t>(
-      h5_check(H5Sget_simple_extent_npoints(space.get()), path, what));
+  const auto n =
+      static_cast<std::size_t>(h5_check(H5Sget_simple_extent_npoints(space.get()), path, what));
   const std::size_t width = H5Tget_size(type.get());
   std::string buf(n * width, '\0');
   h5_check(H5Aread(attr.get(), type.get(), buf.data()), path, what);
@@ -758,12 +767,11 @@ std::vector<std::string> read_strings_attr(hid_t file, const std::string& object
 std::vector<int> read_ints_attr(hid_t file, const std::string& object, const std::string& name,
                                 const std::string& path) {
   const std::string what = "read attribute " + object + "@" + name;
-  H5Id attr = checked(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT,
-                                      H5P_DEFAULT),
+  H5Id attr = checked(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
                       H5Aclose, path, what);
   H5Id space = checked(H5Aget_space(attr.get()), H5Sclose, path, what);
-  std::vector<int> out(static_cast<std::size_t>(
-      h5_check(H5Sget_simple_extent_npoints(space.get()), path, what)));
+  std::vector<int> out(
+      static_cast<std::size_t>(h5_check(H5Sget_simple_extent_npoints(space.get()), path, what)));
   h5_check(H5Aread(attr.get(), H5T_NATIVE_INT, out.data()), path, what);
   return out;
 }
@@ -784,8 +792,8 @@ ParticleSnapshot read_snapshot(const std::string& path, std::int64_t t) {
   H5Id file = open_for_read(path);
   const auto [n_snap, n] = snapshots_and_particles(file.get(), path);
   if (t < 0 || t >= n_snap)
-    throw std::runtime_error(path + ": snapshot " + std::to_string(t) + " requested, the file has " +
-                             std::to_string(n_snap));
+    throw std::runtime_error(path + ": snapshot " + std::to_string(t) +
+                             " requested, the file has " + std::to_string(n_snap));
   const hid_t f = file.get();
   const hid_t dbl = H5T_NATIVE_DOUBLE;
   ParticleSnapshot s;

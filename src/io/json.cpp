@@ -18,13 +18,20 @@ namespace {
 
 const char* kind_name(JsonValue::Kind k) {
   switch (k) {
-    case JsonValue::Kind::null: return "null";
-    case JsonValue::Kind::boolean: return "bool";
-    case JsonValue::Kind::integer: return "integer";
-    case JsonValue::Kind::number: return "number";
-    case JsonValue::Kind::string: return "string";
-    case JsonValue::Kind::array: return "array";
-    case JsonValue::Kind::object: return "object";
+    case JsonValue::Kind::null:
+      return "null";
+    case JsonValue::Kind::boolean:
+      return "bool";
+    case JsonValue::Kind::integer:
+      return "integer";
+    case JsonValue::Kind::number:
+      return "number";
+    case JsonValue::Kind::string:
+      return "string";
+    case JsonValue::Kind::array:
+      return "array";
+    case JsonValue::Kind::object:
+      return "object";
   }
   return "unknown";
 }
@@ -50,13 +57,27 @@ std::string json_quote(std::string_view s) {
   std::string out = "\"";
   for (const char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\b': out += "\\b"; break;
-      case '\f': out += "\\f"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\b':
+        out += "\\b";
+        break;
+      case '\f':
+        out += "\\f";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -165,13 +186,25 @@ std::string JsonValue::dump(int indent) const {
 
 void JsonValue::dump_to(std::string& out, int indent, int depth) const {
   switch (kind_) {
-    case Kind::null: out += "null"; break;
-    case Kind::boolean: out += bool_ ? "true" : "false"; break;
-    case Kind::integer: out += std::to_string(int_); break;
-    case Kind::number: out += json_number(number_); break;
-    case Kind::string: out += json_quote(string_); break;
+    case Kind::null:
+      out += "null";
+      break;
+    case Kind::boolean:
+      out += bool_ ? "true" : "false";
+      break;
+    case Kind::integer:
+      out += std::to_string(int_);
+      break;
+    case Kind::number:
+      out += json_number(number_);
+      break;
+    case Kind::string:
+      out += json_quote(string_);
+      break;
     case Kind::array:
-    case Kind::object: dump_container(out, indent, depth); break;
+    case Kind::object:
+      dump_container(out, indent, depth);
+      break;
   }
 }
 

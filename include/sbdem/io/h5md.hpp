@@ -61,8 +61,8 @@ std::string xdmf_path_for(const std::string& h5_path);
 
 // One snapshot read back, rows in global id order (row n is the particle with id n).
 struct ParticleSnapshot {
-  std::int64_t step = 0;      // integration step of the snapshot
-  double time_s = 0.0;        // s, simulated time of the snapshot
+  std::int64_t step = 0;  // integration step of the snapshot
+  double time_s = 0.0;    // s, simulated time of the snapshot
   std::vector<std::int64_t> id;
   std::vector<Vec3> position;          // m
   std::vector<Vec3> velocity;          // m/s

@@ -17,6 +17,10 @@
 
 namespace sbdem {
 
+// Integers other than bool (which has its own constructor).
+template <class T>
+concept JsonInteger = std::integral<T> && !std::same_as<T, bool>;
+
 class JsonValue {
  public:
   enum class Kind { null, boolean, integer, number, string, array, object };
@@ -24,12 +28,12 @@ class JsonValue {
   JsonValue() = default;
   JsonValue(std::nullptr_t) {}
   JsonValue(bool b) : kind_(Kind::boolean), bool_(b) {}
-  template <std::integral T>
-    requires(!std::same_as<T, bool>)
+  template <JsonInteger T>
   JsonValue(T v) : kind_(Kind::integer), int_(checked_int64(v)) {}
   template <std::floating_point T>
   JsonValue(T v) : kind_(Kind::number), number_(static_cast<double>(v)) {}
   JsonValue(const char* s) : kind_(Kind::string), string_(s) {}
+  JsonValue(const void*) = delete;  // not a bool: a pointer other than a string is a mistake
   JsonValue(std::string s) : kind_(Kind::string), string_(std::move(s)) {}
   JsonValue(std::string_view s) : kind_(Kind::string), string_(s) {}
 
