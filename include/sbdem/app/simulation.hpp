@@ -57,7 +57,8 @@ struct RestartState {
 
 class Simulation {
  public:
-  // Every rank passes the same full initial particle set; each keeps what it owns.
+  // Every rank passes the same full initial particle set; each keeps what it owns. Global
+  // ids must be exactly 0..N-1 (the count check at every rebuild relies on it).
   Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
              std::vector<Wall> walls);
   // Continue a run bit for bit: same full particle set on every rank (positions at rebuild
