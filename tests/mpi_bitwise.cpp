@@ -1,0 +1,122 @@
+// The guarantee of the MPI decomposition: a run gives the same bits on any rank count.
+// A small split-bottom cell goes through the whole protocol (frictionless settling, gluing
+// of the wall shells, shear with friction and rotation, crossings of the periodic seam and
+// of rank boundaries) on all ranks of MPI_COMM_WORLD, with sectors and with METIS parts;
+// rank 0 repeats it alone on MPI_COMM_SELF. Every state field of every particle (by id) and
+// every tangential spring (by pair key) must be bitwise equal. Registered at 1-4 ranks.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <cstring>
+#include <vector>
+
+#include "sbdem/app/setup.hpp"
+#include "sbdem/geometry/split_bottom.hpp"
+
+namespace {
+
+using namespace sbdem;
+
+Scene small_cell() {
+  Scene s;
+  s.kind = SceneKind::split_bottom;
+  s.seed = 11;
+  s.geometry = {0.010, 0.030, 0.040, 90.0, 0.5, 0.010};  // fast rotation: many crossings
+  s.particles.count = 900;
+  return s;
+}
+
+struct Gathered {
+  std::vector<unsigned char> state;  // rows by id, ParticleStore::state_bytes() each
+  std::vector<PairKey> keys;
+  std::vector<Vec3> springs;
+};
+
+Gathered run(MPI_Comm comm, DecompositionKind kind) {
+  const Scene s = small_cell();
+  const DerivedParameters d = derive_parameters(s);
+  EngineConfig cfg = engine_config(s, d);
+  cfg.decomposition = kind;
+  cfg.friction = false;
+  const std::int64_t n = split_bottom_count(s, d.radius_min_m, d.radius_max_m);
+  Simulation sim(comm, cfg, fill_split_bottom(s, d.radius_min_m, d.radius_max_m, n),
+                 split_bottom_walls(s.geometry, 0.0));
+  sim.run_steps(1500);  // falling and settling, frictionless
+  glue_wall_shells(sim.particles(), s.geometry, 2.0 * d.radius_mean_m);
+  sim.set_walls(split_bottom_walls(s.geometry, d.omega_rad_s));
+  sim.set_friction(true);
+  sim.start_drive(d.omega_rad_s);
+  sim.run_steps(1500);  // shear
+  // Gather the state rows and springs to rank 0 of comm.
+  const ParticleStore& ps = sim.particles();
+  const std::size_t sb = ParticleStore::state_bytes();
+  std::vector<unsigned char> mine(ps.n_owned * sb);
+  for (std::size_t k = 0; k < ps.n_owned; ++k) ps.pack_state(k, mine.data() + k * sb);
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  auto gather = [&](const void* data, int bytes) {
+    std::vector<int> counts(size), displ(size + 1, 0);
+    MPI_Gather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+    for (int q = 0; q < size; ++q) displ[q + 1] = displ[q] + counts[q];
+    std::vector<unsigned char> all(rank == 0 ? displ[size] : 0);
+    MPI_Gatherv(data, bytes, MPI_BYTE, all.data(), counts.data(), displ.data(), MPI_BYTE, 0, comm);
+    return all;
+  };
+  Gathered g;
+  const std::vector<unsigned char> rows = gather(mine.data(), static_cast<int>(mine.size()));
+  const SpringArchive springs = sim.pair_springs();
+  std::vector<unsigned char> sp(springs.keys.size() * (sizeof(PairKey) + sizeof(Vec3)));
+  for (std::size_t e = 0; e < springs.keys.size(); ++e) {
+    std::memcpy(sp.data() + e * (sizeof(PairKey) + sizeof(Vec3)), &springs.keys[e], sizeof(PairKey));
+    std::memcpy(sp.data() + e * (sizeof(PairKey) + sizeof(Vec3)) + sizeof(PairKey), &springs.springs[e], sizeof(Vec3));
+  }
+  const std::vector<unsigned char> all_springs = gather(sp.data(), static_cast<int>(sp.size()));
+  if (rank != 0) return g;
+  g.state.resize(rows.size());
+  for (std::size_t r = 0; r < rows.size() / sb; ++r) {
+    std::int64_t id;
+    std::memcpy(&id, rows.data() + r * sb, sizeof(id));  // id is the first field of the list
+    std::memcpy(g.state.data() + static_cast<std::size_t>(id) * sb, rows.data() + r * sb, sb);
+  }
+  std::vector<std::pair<PairKey, Vec3>> entries(all_springs.size() / (sizeof(PairKey) + sizeof(Vec3)));
+  for (std::size_t e = 0; e < entries.size(); ++e) {
+    std::memcpy(&entries[e].first, all_springs.data() + e * (sizeof(PairKey) + sizeof(Vec3)), sizeof(PairKey));
+    std::memcpy(&entries[e].second, all_springs.data() + e * (sizeof(PairKey) + sizeof(Vec3)) + sizeof(PairKey),
+                sizeof(Vec3));
+  }
+  std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (std::size_t e = 0; e < entries.size(); ++e) {
+    if (e > 0 && entries[e].first == entries[e - 1].first) {  // one pair on two ranks: same bits
+      EXPECT_EQ(std::memcmp(&entries[e].second, &entries[e - 1].second, sizeof(Vec3)), 0);
+      continue;
+    }
+    g.keys.push_back(entries[e].first);
+    g.springs.push_back(entries[e].second);
+  }
+  return g;
+}
+
+void expect_same_bits(DecompositionKind kind) {
+  const Gathered world = run(MPI_COMM_WORLD, kind);
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  if (rank != 0) return;
+  const Gathered alone = run(MPI_COMM_SELF, kind);
+  ASSERT_EQ(world.state.size(), alone.state.size());
+  const std::size_t sb = ParticleStore::state_bytes();
+  std::size_t differing = 0;
+  for (std::size_t r = 0; r < world.state.size() / sb; ++r)
+    differing += std::memcmp(world.state.data() + r * sb, alone.state.data() + r * sb, sb) != 0;
+  EXPECT_EQ(differing, 0u) << "particles whose state differs from the single-rank run";
+  ASSERT_EQ(world.keys.size(), alone.keys.size());
+  EXPECT_GT(world.keys.size(), 100u) << "too few frictional contacts to test the springs";
+  EXPECT_TRUE(world.keys == alone.keys);
+  EXPECT_EQ(std::memcmp(world.springs.data(), alone.springs.data(), world.springs.size() * sizeof(Vec3)), 0);
+}
+
+TEST(Bitwise, SectorsMatchSingleRank) { expect_same_bits(DecompositionKind::sectors); }
+TEST(Bitwise, MetisMatchesSingleRank) { expect_same_bits(DecompositionKind::metis); }
+
+}  // namespace
