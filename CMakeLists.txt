@@ -31,6 +31,7 @@ find_package(METIS REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(toml11 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)
 
 file(GLOB_RECURSE SBDEM_LIB_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER SBDEM_LIB_SOURCES EXCLUDE REGEX ".*/app/main\\.cpp$")
@@ -41,7 +42,7 @@ target_compile_options(sbdem_core PUBLIC ${SBDEM_CXX_FLAGS})
 target_compile_definitions(sbdem_core PUBLIC SBDEM_VERSION="${PROJECT_VERSION}" OMPI_SKIP_MPICXX=1
                            MPICH_SKIP_MPICXX=1 ${HDF5_DEFINITIONS})
 target_link_libraries(sbdem_core PUBLIC MPI::MPI_CXX ${HDF5_C_LIBRARIES} METIS::METIS
-                      Eigen3::Eigen toml11::toml11 CLI11::CLI11)
+                      Eigen3::Eigen toml11::toml11 CLI11::CLI11 ZLIB::ZLIB)
 
 add_executable(sbdem src/app/main.cpp)
 target_link_libraries(sbdem PRIVATE sbdem_core)
