@@ -24,6 +24,27 @@ void radius_range(const Scene& s, DerivedParameters& d) {
   d.radius_max_m = s.particles.radius_ratio * d.radius_min_m;
 }
 
+// Velocity Verlet is stable for omega dt < 2. The stiffest mode is the smallest particle
+// held by about 12 contacts: omega^2 = 12 k_n / m_min (the tangential springs with the
+// rotational inertia of a sphere give the same frequency for k_t/k_n = 2/7).
+void check_time_step(const Scene& s, DerivedParameters& d) {
+  d.dt_stable_s = 2.0 / std::sqrt(12.0 * s.material.stiffness_N_m / d.mass_min_kg);
+  std::ostringstream m;
+  if (d.dt_s > d.dt_stable_s && !s.time.allow_unstable_dt) {
+    m << s.source_path << ": time.dt_fraction: dt = t_c/" << s.time.dt_fraction << " = " << d.dt_s
+      << " s is above the stability bound " << d.dt_stable_s << " s = 2/sqrt(12 k_n/m_min) of the smallest "
+      << "particle; use dt_fraction >= " << std::ceil(d.contact_time_s / d.dt_stable_s)
+      << " (50 is the default), or set time.allow_unstable_dt = true to run anyway";
+    throw InputError(m.str());
+  }
+  if (d.steps_per_contact_min < 10.0) {
+    m << s.source_path << ": time.dt_fraction: dt = " << d.dt_s << " s resolves the contact of the smallest pair (t_c = "
+      << d.contact_time_min_s << " s) with only " << d.steps_per_contact_min
+      << " steps (fewer than 10): restitution and contact forces of small particles lose accuracy";
+    d.warnings.push_back(m.str());
+  }
+}
+
 void run_length(const Scene& s, DerivedParameters& d) {
   if (s.time.steps) {
     d.steps = *s.time.steps;
@@ -64,6 +85,7 @@ DerivedParameters derive_parameters(const Scene& s) {
   }
   d.dt_s = d.contact_time_s / s.time.dt_fraction;
   d.steps_per_contact_min = d.contact_time_min_s / d.dt_s;
+  check_time_step(s, d);
   d.gravity_m_s2 = norm(s.gravity_m_s2);
   d.omega_rad_s = s.kind == SceneKind::split_bottom ? 2.0 * std::numbers::pi * s.geometry.rotation_hz : 0.0;
   d.skin_m = s.neighbors.skin_fraction * 2.0 * d.radius_mean_m;

@@ -3,6 +3,7 @@
 // walls of a scene of kind "particles".
 #pragma once
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "sbdem/app/simulation.hpp"
@@ -26,9 +27,13 @@ struct DerivedParameters {
   double T_k_s, T_eta_s, T_g_s, T_omega_s, kappa_g, kappa;
   double duration_s;             // simulated time of the run
   std::int64_t steps;            // steps of the run
+  double dt_stable_s;            // stability bound of the explicit scheme (see derive_parameters)
+  std::vector<std::string> warnings;  // "FILE: KEY: reason" notes that do not stop the run
 };
 
-// Throws InputError (naming material.restitution / material.stiffness) for an overdamped pair.
+// Throws InputError (naming material.restitution / material.stiffness) for an overdamped pair,
+// and (naming time.dt_fraction) for dt above the stability bound unless the scene sets
+// time.allow_unstable_dt. Warns when dt exceeds t_c/10 of the smallest pair.
 DerivedParameters derive_parameters(const Scene& scene);
 
 EngineConfig engine_config(const Scene& scene, const DerivedParameters& d);

@@ -1,0 +1,46 @@
+// Run-time guards (exit 1 with a diagnostic, the last checkpoint kept): a NaN or infinity in
+// any particle state, an overlap above a hard fraction of the mean diameter (a warning above a
+// softer one), or a particle escaping the cell. Checks are collective: every rank checks its
+// own particles, one all-reduce decides, and the diagnostic of the first failing rank (step,
+// particle id, position, velocity, contact partners) is broadcast so every rank throws the same
+// message.
+#pragma once
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sbdem/app/setup.hpp"
+#include "sbdem/app/simulation.hpp"
+
+namespace sbdem {
+
+class RunFailure : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct GuardLimits {
+  double overlap_warn_fraction = 0.05;  // of the mean diameter: warn once
+  double overlap_stop_fraction = 0.25;  // of the mean diameter: stop
+  bool bounded = false;                 // cell bounds known (split_bottom)
+  double r_min_m = 0.0, r_max_m = 0.0, z_min_m = 0.0, z_max_m = 0.0;
+};
+
+GuardLimits guard_limits(const Scene& scene, const DerivedParameters& d);
+
+class StateGuard {
+ public:
+  StateGuard(const GuardLimits& limits, double mean_diameter_m);
+  // Collective. Throws RunFailure on a bad state; returns warnings to print (rank 0).
+  std::vector<std::string> check(const Simulation& sim);
+  double max_overlap_fraction() const { return max_overlap_fraction_; }
+
+ private:
+  std::string first_bad_particle(const Simulation& sim) const;
+  GuardLimits limits_;
+  double diameter_m_;
+  bool warned_overlap_ = false;
+  double max_overlap_fraction_ = 0.0;
+};
+
+}  // namespace sbdem
