@@ -1,6 +1,10 @@
 // run, check and info: prolog (scene, parameters, initial state), loop (steps with progress
 // and snapshots), epilog (final snapshot, run.json). Bad input is caught before anything is
 // written; a run-time failure on any rank aborts the whole job with its diagnostic.
+// run --restart FILE reads the checkpoint on every rank (all ranks agree on any error) and
+// checks it continues this scene; the output directory may then already hold the run. A
+// split_bottom scene with [preparation] packing reads that packing the same way (relative
+// paths are taken from the current directory). A bad file is bad input: exit 2.
 #include "sbdem/app/commands.hpp"
 
 #include <chrono>
@@ -11,6 +15,7 @@
 
 #include "sbdem/app/report.hpp"
 #include "sbdem/app/setup.hpp"
+#include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
 #include "sbdem/io/json.hpp"
 #include "sbdem/io/scene.hpp"
@@ -60,6 +65,59 @@ void check_out_dir(const std::string& dir, const std::string& scene_path) {
                      ": already holds a run (run.json); choose another directory");
 }
 
+// Reads a checkpoint on every rank; any rank's failure is every rank's (the lowest failing
+// rank's message is thrown everywhere as an InputError).
+Checkpoint read_everywhere(MPI_Comm comm, const std::string& path) {
+  Checkpoint c;
+  std::string error;
+  try {
+    c = read_checkpoint(path);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  int size = 1;
+  MPI_Comm_size(comm, &size);
+  int failing = error.empty() ? size : rank_of(comm);
+  MPI_Allreduce(MPI_IN_PLACE, &failing, 1, MPI_INT, MPI_MIN, comm);
+  if (failing == size) return c;
+  unsigned long long len = error.size();
+  MPI_Bcast(&len, 1, MPI_UNSIGNED_LONG_LONG, failing, comm);
+  error.resize(len);
+  MPI_Bcast(error.data(), static_cast<int>(len), MPI_CHAR, failing, comm);
+  throw InputError(error);
+}
+
+// The checkpoint of --restart and the packing of [preparation] packing, validated.
+struct StartFiles {
+  std::optional<Checkpoint> restart;
+  std::optional<Checkpoint> packing;
+};
+
+StartFiles read_start_files(MPI_Comm comm, const CommandOptions& opt, const Scene& scene) {
+  StartFiles f;
+  if (!opt.restart_path.empty()) {
+    try {
+      f.restart = read_everywhere(comm, opt.restart_path);
+    } catch (const InputError& e) {
+      throw InputError(std::string("--restart: ") + e.what());
+    }
+    const std::string why = restart_mismatch(scene, *f.restart);
+    if (!why.empty())
+      throw InputError("--restart " + opt.restart_path + ": cannot continue " + scene.source_path + ": " + why);
+    return f;  // the packing (if any) was used when the run began
+  }
+  const std::string& packing = scene.preparation.packing;
+  if (scene.kind != SceneKind::split_bottom || packing.empty()) return f;
+  try {
+    f.packing = read_everywhere(comm, packing);
+  } catch (const InputError& e) {
+    throw InputError(scene.source_path + ": preparation.packing: " + e.what());
+  }
+  const std::string why = packing_mismatch(scene, *f.packing);
+  if (!why.empty()) throw InputError(scene.source_path + ": preparation.packing: " + packing + ": " + why);
+  return f;
+}
+
 }  // namespace
 
 int check_command(MPI_Comm comm, const CommandOptions& opt) {
@@ -79,15 +137,24 @@ int info_command(MPI_Comm comm, const CommandOptions& opt) {
 int run_command(MPI_Comm comm, const CommandOptions& opt) {
   auto p = prepare(comm, opt);
   if (!p) return 2;
-  const std::string out_dir = opt.out_dir.empty() ? default_out_dir(opt.scene_path) : opt.out_dir;
+  std::string out_dir = opt.out_dir.empty() ? default_out_dir(opt.scene_path) : opt.out_dir;
+  if (opt.out_dir.empty() && !opt.restart_path.empty())  // continue where the checkpoint is
+    out_dir = fs::path(opt.restart_path).parent_path().empty() ? std::string(".")
+                                                               : fs::path(opt.restart_path).parent_path().string();
+  StartFiles start;
   try {
-    check_out_dir(out_dir, opt.scene_path);
+    if (opt.restart_path.empty())
+      check_out_dir(out_dir, opt.scene_path);
+    else if (fs::exists(out_dir) && !fs::is_directory(out_dir))
+      throw InputError(opt.scene_path + ": --out " + out_dir + ": exists and is not a directory");
+    start = read_start_files(comm, opt, p->scene);
   } catch (const InputError& e) {
     if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
     return 2;
   }
   try {
-    RunContext ctx{comm, p->scene, p->derived, out_dir, opt.quiet};
+    RunContext ctx{comm, p->scene, p->derived, out_dir, opt.quiet,
+                   start.restart ? &*start.restart : nullptr, start.packing ? &*start.packing : nullptr};
     run_scene(ctx);
   } catch (const InputError& e) {
     const std::string msg = e.what();

@@ -1,48 +1,143 @@
-// The run driver: prolog (initial state, outputs opened), loop (phases of steps with the
-// progress line and snapshots), epilog (final snapshot, run.json).
-// Scenes of kind "particles" have one phase; "split_bottom" has the protocol of SPEC 3:
-// settle frictionless under gravity, glue the wall shells, then shear with friction on.
+// The run driver: prolog (initial state: fresh, from a prepared packing, or from a
+// checkpoint; outputs opened), loop (phases of steps with the progress line, snapshots and
+// checkpoints), epilog (final checkpoint and snapshot, run.json).
+// Scenes of kind "particles" have one phase, "run". "split_bottom" has the protocol of
+// SPEC 3: "settle" frictionless under gravity, glue the wall shells (then prepared.h5 is
+// written), "shear" with friction on and the drive started. A run that starts from a
+// prepared packing skips fill and settle; when the packing was settled with another g or
+// k_n it first runs "resettle" (frictionless, glued particles kept, same KE criterion).
+// Every phase is resumable: a checkpoint records the phase, the step it began at and the
+// protocol numbers so far, and every cadence (KE checks, snapshots, checkpoints) counts
+// global steps from fixed origins, so a restarted run takes the same decisions at the same
+// steps as the uninterrupted one and ends at the same final step.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <numbers>
+#include <utility>
 
 #include "sbdem/app/report.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
+#include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
 
 namespace sbdem {
 
 namespace {
 
+namespace fs = std::filesystem;
+
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// Steps a phase, printing progress on rank 0 about every 2 s and writing snapshots.
+constexpr std::int64_t kSettleCheckEvery = 200;  // steps between KE checks while settling
+constexpr double kResettleMinContactTimes = 50.0;  // resettle runs at least this many t_c
+
+// Steps of a simulated-time interval (0: never).
+std::int64_t interval_steps(double interval_s, double dt_s) {
+  return interval_s > 0.0 ? std::max<std::int64_t>(1, std::llround(interval_s / dt_s)) : 0;
+}
+
+// ---------------------------------------------------------------- protocol record
+
+// What the protocol has done so far, beyond the engine state: kept in every checkpoint
+// (/protocol) so a continued run reports and decides exactly as the uninterrupted one.
+struct ProtocolRecord {
+  std::string phase = "run";          // settle | resettle | shear | run
+  std::int64_t phase_start_step = 0;  // step at which phase began
+  double phase_min_time_s = 0.0;      // settle/resettle: KE criterion counts after this time, s
+  std::vector<double> settle;    // {steps, simulated_s, ke_per_particle_J, threshold_J, settled}
+  std::vector<double> resettle;  // same layout (runs from a packing with other g or k_n)
+  std::vector<double> packing;   // {fill_height_m, packing_fraction_bulk, glued: inner, outer,
+                                 //  bottom_static, bottom_rotating}
+  std::vector<double> energy_initial;  // J {kin. transl., kin. rot., gravity, elastic} at the
+                                       // start of the main phase
+
+  NamedArrays arrays(double dt_s) const {
+    NamedArrays a{{"dt_s", {dt_s}}, {"phase_min_time_s", {phase_min_time_s}}};
+    for (const auto& [name, v] : {std::pair<const char*, const std::vector<double>&>{"settle", settle},
+                                  {"resettle", resettle}, {"packing", packing},
+                                  {"energy_initial", energy_initial}})
+      if (!v.empty()) a.emplace_back(name, v);
+    return a;
+  }
+  void restore(const Checkpoint& c) {
+    phase = c.info.phase;
+    phase_start_step = c.info.phase_start_step;
+    auto get = [&](const char* name) {
+      const std::vector<double>* v = find_array(c.protocol, name);
+      return v ? *v : std::vector<double>{};
+    };
+    const std::vector<double> t = get("phase_min_time_s");
+    phase_min_time_s = t.empty() ? 0.0 : t[0];
+    settle = get("settle");
+    resettle = get("resettle");
+    packing = get("packing");
+    energy_initial = get("energy_initial");
+  }
+};
+
+JsonValue settle_json(const std::vector<double>& s) {
+  JsonValue j = JsonValue::object();
+  j.set("steps", static_cast<std::int64_t>(s.at(0))).set("simulated_s", s.at(1));
+  j.set("ke_per_particle_J", s.at(2)).set("threshold_J", s.at(3));
+  j.set("criterion", "mean KE per particle < settle_ke_fraction * m g d");
+  j.set("settled", s.at(4) != 0.0);
+  return j;
+}
+
+JsonValue packing_json(const std::vector<double>& p) {
+  JsonValue j = JsonValue::object();
+  j.set("fill_height_m", p.at(0)).set("packing_fraction_bulk", p.at(1));
+  j.set("glued_inner", static_cast<std::int64_t>(p.at(2)));
+  j.set("glued_outer", static_cast<std::int64_t>(p.at(3)));
+  j.set("glued_bottom_static", static_cast<std::int64_t>(p.at(4)));
+  j.set("glued_bottom_rotating", static_cast<std::int64_t>(p.at(5)));
+  return j;
+}
+
+Energies energies_of(const std::vector<double>& e) {
+  if (e.size() != 4) return {};
+  return {e[0], e[1], e[2], e[3]};
+}
+
+// ---------------------------------------------------------------- stepping a phase
+
+// Steps a phase, printing progress on rank 0 about every 2 s, writing snapshots and
+// checkpoints at their global-step cadence.
 class PhaseRunner {
  public:
-  PhaseRunner(const RunContext& ctx, Simulation& sim, ParticleSnapshotWriter& writer)
-      : ctx_(ctx), sim_(sim), writer_(writer) {
-    const double interval = ctx.scene.output.snapshot_interval_s;
-    snapshot_every_ = interval > 0.0 ? std::max<std::int64_t>(1, std::llround(interval / sim.config().dt_s)) : 0;
+  PhaseRunner(const RunContext& ctx, Simulation& sim, ParticleSnapshotWriter& writer,
+              std::function<void()> checkpoint)
+      : ctx_(ctx), sim_(sim), writer_(writer), checkpoint_(std::move(checkpoint)) {
+    snapshot_every_ = interval_steps(ctx.scene.output.snapshot_interval_s, sim.config().dt_s);
+    checkpoint_every_ = interval_steps(ctx.scene.output.checkpoint_interval_s, sim.config().dt_s);
     MPI_Comm_rank(ctx.comm, &rank_);
   }
-  // Runs n steps (or until stop() says so, checked every check_every steps).
+  // Steps until end_step, or until stop() says so; stop() is asked every check_every steps
+  // counted from origin_step. A checkpoint is not written at the step where stop() ends the
+  // phase (that state continues in the next phase, which a restart must not skip).
   template <class Stop>
-  void run(const char* phase, std::int64_t n, std::int64_t check_every, Stop stop) {
+  void run(const char* phase, std::int64_t end_step, std::int64_t origin_step,
+           std::int64_t check_every, Stop stop) {
     const auto t0 = Clock::now();
     const std::int64_t start = sim_.step_count();
-    for (std::int64_t s = 1; s <= n; ++s) {
+    while (sim_.step_count() < end_step) {
       sim_.step();
-      if (snapshot_every_ > 0 && sim_.step_count() % snapshot_every_ == 0) snapshot();
-      if (s % check_every == 0 && stop()) break;
-      if (s % 50 == 0 && progress_due()) print_progress(phase, sim_.step_count() - start, n, t0);
+      const std::int64_t step = sim_.step_count();
+      if (snapshot_every_ > 0 && step % snapshot_every_ == 0) snapshot();
+      if (check_every > 0 && (step - origin_step) % check_every == 0 && stop()) break;
+      if (checkpoint_every_ > 0 && step % checkpoint_every_ == 0) checkpoint_();
+      if (ctx_.interrupt_at_step >= 0 && step >= ctx_.interrupt_at_step) interrupt();
+      if ((step - start) % 50 == 0 && progress_due()) print_progress(phase, step - start, end_step - start, t0);
     }
-    particle_steps_ += static_cast<double>(sim_.step_count() - start) * static_cast<double>(n_total());
+    particle_steps_ += static_cast<double>(sim_.step_count() - start) * static_cast<double>(sim_.total_particles());
   }
   void snapshot() {
     if (writer_.snapshots_written() > 0 && last_snapshot_step_ == sim_.step_count()) return;
@@ -50,10 +145,13 @@ class PhaseRunner {
     last_snapshot_step_ = sim_.step_count();
   }
   double particle_steps() const { return particle_steps_; }
-  std::int64_t n_total() const { return n_total_; }
-  void set_total(std::int64_t n) { n_total_ = n; }
 
  private:
+  [[noreturn]] void interrupt() {
+    checkpoint_();
+    writer_.close();
+    throw RunInterrupted("run interrupted after step " + std::to_string(sim_.step_count()));
+  }
   bool progress_due() {
     int due = 0;
     if (rank_ == 0 && !ctx_.quiet && seconds_since(last_print_) > 2.0) due = 1;
@@ -76,47 +174,64 @@ class PhaseRunner {
   const RunContext& ctx_;
   Simulation& sim_;
   ParticleSnapshotWriter& writer_;
+  std::function<void()> checkpoint_;
   std::int64_t snapshot_every_ = 0;
+  std::int64_t checkpoint_every_ = 0;
   std::int64_t last_snapshot_step_ = -1;
-  std::int64_t n_total_ = 0;
   double particle_steps_ = 0.0;
   int rank_ = 0;
   Clock::time_point last_print_ = Clock::now();
 };
 
-std::int64_t global_count(MPI_Comm comm, const ParticleStore& ps) {
-  std::int64_t n = static_cast<std::int64_t>(ps.n_owned), total = 0;
-  MPI_Allreduce(&n, &total, 1, MPI_INT64_T, MPI_SUM, comm);
-  return total;
+// ---------------------------------------------------------------- initial states
+
+// Engine setup of a phase: friction, walls (the rotating ones move at omega).
+EngineConfig phase_config(const RunContext& ctx, bool friction) {
+  EngineConfig cfg = engine_config(ctx.scene, ctx.derived);
+  cfg.friction = friction;
+  return cfg;
 }
 
-// Settle frictionless under gravity until the mean kinetic energy per particle is below
-// settle_ke_fraction * m g d (after at least the free-fall time from the top of the fill).
-JsonValue settle(const RunContext& ctx, Simulation& sim, PhaseRunner& runner) {
+std::vector<Wall> phase_walls(const RunContext& ctx, double omega_rad_s) {
+  if (ctx.scene.kind == SceneKind::particles) return particles_scene_state(ctx.scene).walls;
+  return split_bottom_walls(ctx.scene.geometry, omega_rad_s);
+}
+
+std::unique_ptr<Simulation> fresh_simulation(const RunContext& ctx) {
+  if (ctx.scene.kind == SceneKind::particles) {
+    InitialState st = particles_scene_state(ctx.scene);
+    return std::make_unique<Simulation>(ctx.comm, phase_config(ctx, ctx.scene.material.friction > 0.0),
+                                        std::move(st.particles), std::move(st.walls));
+  }
   const DerivedParameters& d = ctx.derived;
-  const PreparationSpec& prep = ctx.scene.preparation;
-  const double threshold = prep.settle_ke_fraction * d.mass_mean_kg * d.gravity_m_s2 * 2.0 * d.radius_mean_m;
-  double top = 0.0;
-  for (std::size_t k = 0; k < sim.particles().n_owned; ++k) top = std::max(top, sim.particles().position[k].z);
-  const double fall_s = d.gravity_m_s2 > 0 ? std::sqrt(2.0 * sim.domain().max(top) / d.gravity_m_s2) : 0.0;
-  const auto n_total = static_cast<double>(runner.n_total());
-  double ke_per_particle = 0.0;
-  auto settled = [&]() {
-    ke_per_particle = sim.energies().kinetic_translational / n_total;
-    return sim.time() > fall_s && ke_per_particle < threshold;
-  };
-  const auto max_steps = static_cast<std::int64_t>(std::ceil(prep.settle_max_s / d.dt_s));
-  runner.run("settle", max_steps, 200, settled);
-  JsonValue j = JsonValue::object();
-  j.set("steps", sim.step_count()).set("simulated_s", sim.time());
-  j.set("ke_per_particle_J", ke_per_particle).set("threshold_J", threshold);
-  j.set("criterion", "mean KE per particle < settle_ke_fraction * m g d");
-  j.set("settled", ke_per_particle < threshold);
-  return j;
+  const std::int64_t count = split_bottom_count(ctx.scene, d.radius_min_m, d.radius_max_m);
+  ParticleStore ps = fill_split_bottom(ctx.scene, d.radius_min_m, d.radius_max_m, count);
+  return std::make_unique<Simulation>(ctx.comm, phase_config(ctx, false), std::move(ps), phase_walls(ctx, 0.0));
+}
+
+// The engine continuing a checkpoint (or a packing) with the given friction and walls. No
+// force is recomputed: the stored accelerations and springs are the state.
+std::unique_ptr<Simulation> continued_simulation(const RunContext& ctx, const Checkpoint& c,
+                                                 bool friction, double walls_omega_rad_s) {
+  RestartState rs;
+  rs.pair_springs = c.springs.pairs;
+  rs.wall_springs = c.springs.walls;
+  rs.time_s = c.info.time_s;
+  rs.step = c.info.step;
+  rs.drive = Drive{c.info.drive_omega_rad_s, c.info.drive_start_time_s};
+  return std::make_unique<Simulation>(ctx.comm, phase_config(ctx, friction), c.particles,
+                                      phase_walls(ctx, walls_omega_rad_s), rs);
+}
+
+// Did the packing's own scene settle under other gravity or stiffness than this scene?
+bool packing_needs_resettle(const RunContext& ctx, const Checkpoint& packing) {
+  const Scene own = parse_scene(packing.info.scene_text, packing.path + ":/run/scene");
+  const Vec3 g0 = own.gravity_m_s2, g1 = ctx.scene.gravity_m_s2;
+  return !(g0 == g1) || own.material.stiffness_N_m != ctx.scene.material.stiffness_N_m;
 }
 
 // Packing fraction of the free particles below the fill height (over the wedge annulus).
-JsonValue packing_report(const RunContext& ctx, const Simulation& sim, const GlueCounts& glued) {
+std::vector<double> packing_numbers(const RunContext& ctx, const Simulation& sim, const GlueCounts& glued) {
   const GeometrySpec& g = ctx.scene.geometry;
   const ParticleStore& ps = sim.particles();
   double zmax = 0.0, volume = 0.0;
@@ -133,90 +248,349 @@ JsonValue packing_report(const RunContext& ctx, const Simulation& sim, const Glu
   volume = sim.domain().sum(volume);
   const double wedge = g.sector_degrees * std::numbers::pi / 180.0;
   const double region = 0.5 * wedge * (r1 * r1 - r0 * r0) * std::max(0.0, z1 - z0);
-  JsonValue j = JsonValue::object();
-  j.set("fill_height_m", zmax).set("packing_fraction_bulk", region > 0 ? volume / region : 0.0);
-  j.set("glued_inner", sim.domain().sum(glued.inner)).set("glued_outer", sim.domain().sum(glued.outer));
-  j.set("glued_bottom_static", sim.domain().sum(glued.bottom_static));
-  j.set("glued_bottom_rotating", sim.domain().sum(glued.bottom_rotating));
-  return j;
+  const Domain& dm = sim.domain();
+  return {zmax, region > 0 ? volume / region : 0.0, static_cast<double>(dm.sum(glued.inner)),
+          static_cast<double>(dm.sum(glued.outer)), static_cast<double>(dm.sum(glued.bottom_static)),
+          static_cast<double>(dm.sum(glued.bottom_rotating))};
 }
 
-std::unique_ptr<Simulation> initial_simulation(const RunContext& ctx) {
-  const EngineConfig cfg = engine_config(ctx.scene, ctx.derived);
-  if (ctx.scene.kind == SceneKind::particles) {
-    InitialState st = particles_scene_state(ctx.scene);
-    return std::make_unique<Simulation>(ctx.comm, cfg, std::move(st.particles), std::move(st.walls));
+// ---------------------------------------------------------------- the driver
+
+class Driver {
+ public:
+  explicit Driver(const RunContext& ctx) : ctx_(ctx) { MPI_Comm_rank(ctx.comm, &rank_); }
+
+  void prolog();
+  void loop();
+  void epilog();
+
+ private:
+  void settle_phase(const char* name, std::vector<double>& report);
+  void glue_and_prepare();
+  void enter_shear();
+  void main_phase();
+  void write_state(const std::string& file, const std::string& phase);
+  void checkpoint();
+  void write_run_json();
+  std::string out(const std::string& name) const { return (fs::path(ctx_.out_dir) / name).string(); }
+  NamedArrays extra_arrays() const { return {}; }  // averaging: checkpoint_arrays() slot in here
+
+  const RunContext& ctx_;
+  int rank_ = 0;
+  Clock::time_point t0_ = Clock::now();
+  std::unique_ptr<Simulation> sim_;
+  std::unique_ptr<ParticleSnapshotWriter> writer_;
+  std::unique_ptr<PhaseRunner> runner_;
+  ProtocolRecord rec_;
+  std::int64_t last_checkpoint_step_ = -1;
+  bool wrote_prepared_ = false;
+};
+
+void Driver::prolog() {
+  if (rank_ == 0) fs::create_directories(ctx_.out_dir);
+  MPI_Barrier(ctx_.comm);
+  const bool split = ctx_.scene.kind == SceneKind::split_bottom;
+  std::string snapshots = "particles.h5";
+  if (ctx_.restart != nullptr) {
+    const Checkpoint& c = *ctx_.restart;
+    rec_.restore(c);
+    const bool settling = rec_.phase == "settle" || rec_.phase == "resettle" || rec_.phase == "prepared";
+    sim_ = continued_simulation(ctx_, c, c.info.friction, settling ? 0.0 : c.info.drive_omega_rad_s);
+    snapshots = "particles_restart_" + std::to_string(c.info.step) + ".h5";
+  } else if (ctx_.packing != nullptr) {
+    const Checkpoint& p = *ctx_.packing;
+    rec_.restore(p);  // its settle and packing reports; its clock continues
+    rec_.resettle.clear();
+    sim_ = continued_simulation(ctx_, p, false, 0.0);
+    if (packing_needs_resettle(ctx_, p)) {
+      rec_.phase = "resettle";
+      rec_.phase_start_step = sim_->step_count();
+      rec_.phase_min_time_s = sim_->time() + kResettleMinContactTimes * ctx_.derived.contact_time_s;
+    }
+  } else {
+    sim_ = fresh_simulation(ctx_);
+    rec_.phase = split ? "settle" : "run";
+    if (split) {  // the KE criterion counts once the top of the fill could have fallen to the bottom
+      double top = 0.0;
+      const ParticleStore& ps = sim_->particles();
+      for (std::size_t k = 0; k < ps.n_owned; ++k) top = std::max(top, ps.position[k].z);
+      const double g = ctx_.derived.gravity_m_s2;
+      rec_.phase_min_time_s = g > 0 ? std::sqrt(2.0 * sim_->domain().max(top) / g) : 0.0;
+    }
   }
-  const DerivedParameters& d = ctx.derived;
-  const std::int64_t count = split_bottom_count(ctx.scene, d.radius_min_m, d.radius_max_m);
-  ParticleStore ps = fill_split_bottom(ctx.scene, d.radius_min_m, d.radius_max_m, count);
-  EngineConfig settle_cfg = cfg;
-  settle_cfg.friction = false;
-  return std::make_unique<Simulation>(ctx.comm, settle_cfg, std::move(ps), split_bottom_walls(ctx.scene.geometry, 0.0));
+  writer_ = std::make_unique<ParticleSnapshotWriter>(out(snapshots), ctx_.comm, sim_->total_particles());
+  runner_ = std::make_unique<PhaseRunner>(ctx_, *sim_, *writer_, [this] { checkpoint(); });
+  runner_->snapshot();
 }
 
-void write_run_json(const RunContext& ctx, const Simulation& sim, const PhaseRunner& runner,
-                    const Energies& e0, double wall_s, JsonValue protocol) {
+void Driver::loop() {
+  if (rec_.phase == "settle") {
+    settle_phase("settle", rec_.settle);
+    glue_and_prepare();
+  }
+  if (rec_.phase == "resettle") {
+    settle_phase("resettle", rec_.resettle);
+    write_state(out("prepared.h5"), "prepared");
+    wrote_prepared_ = true;
+  }
+  if (rec_.phase == "resettle" || rec_.phase == "prepared" || rec_.phase == "settle") enter_shear();
+  main_phase();
+}
+
+// Frictionless settling until the mean kinetic energy per particle is below
+// settle_ke_fraction * m g d (after phase_min_time_s), or settle_max of simulated time.
+void Driver::settle_phase(const char* name, std::vector<double>& report) {
+  const DerivedParameters& d = ctx_.derived;
+  const PreparationSpec& prep = ctx_.scene.preparation;
+  const double threshold = prep.settle_ke_fraction * d.mass_mean_kg * d.gravity_m_s2 * 2.0 * d.radius_mean_m;
+  const auto n_total = static_cast<double>(sim_->total_particles());
+  auto ke_per_particle = [&] { return sim_->energies().kinetic_translational / n_total; };
+  auto settled = [&] { return sim_->time() > rec_.phase_min_time_s && ke_per_particle() < threshold; };
+  const auto max_steps = static_cast<std::int64_t>(std::ceil(prep.settle_max_s / d.dt_s));
+  runner_->run(name, rec_.phase_start_step + max_steps, rec_.phase_start_step, kSettleCheckEvery, settled);
+  const double ke = ke_per_particle();
+  report = {static_cast<double>(sim_->step_count() - rec_.phase_start_step),
+            sim_->time(), ke, threshold, ke < threshold ? 1.0 : 0.0};
+}
+
+void Driver::glue_and_prepare() {
+  const double shell = ctx_.scene.preparation.shell_radii * ctx_.derived.radius_mean_m;
+  const GlueCounts glued = glue_wall_shells(sim_->particles(), ctx_.scene.geometry, shell);
+  rec_.packing = packing_numbers(ctx_, *sim_, glued);
+  write_state(out("prepared.h5"), "prepared");
+  wrote_prepared_ = true;
+}
+
+// The shear phase begins: moving walls, friction on, the drive started now.
+void Driver::enter_shear() {
+  sim_->set_walls(phase_walls(ctx_, ctx_.derived.omega_rad_s));
+  sim_->set_friction(ctx_.scene.material.friction > 0.0);
+  sim_->start_drive(ctx_.derived.omega_rad_s);
+  rec_.phase = "shear";
+  rec_.phase_start_step = sim_->step_count();
+}
+
+void Driver::main_phase() {
+  if (rec_.energy_initial.empty()) {
+    const Energies e = sim_->energies();
+    rec_.energy_initial = {e.kinetic_translational, e.kinetic_rotational, e.potential_gravity, e.elastic};
+  }
+  runner_->run(rec_.phase.c_str(), rec_.phase_start_step + ctx_.derived.steps, rec_.phase_start_step, 0,
+               [] { return false; });
+}
+
+void Driver::write_state(const std::string& file, const std::string& phase) {
+  CheckpointInfo info;
+  info.phase = phase;
+  info.step = sim_->step_count();
+  info.time_s = sim_->time();
+  info.phase_start_step = rec_.phase_start_step;
+  info.drive_omega_rad_s = sim_->drive().omega_rad_s;
+  info.drive_start_time_s = sim_->drive().start_time_s;
+  info.friction = sim_->config().friction;
+  info.scene_text = ctx_.scene.source_text;
+  info.scene_file = ctx_.scene.source_path;
+  write_checkpoint(file, ctx_.comm, info, sim_->particles(), sim_->total_particles(),
+                   {sim_->pair_springs(), sim_->wall_springs()}, rec_.arrays(ctx_.derived.dt_s),
+                   extra_arrays());
+}
+
+void Driver::checkpoint() {
+  if (last_checkpoint_step_ == sim_->step_count()) return;
+  write_state(out("checkpoint.h5"), rec_.phase);
+  last_checkpoint_step_ = sim_->step_count();
+}
+
+void Driver::epilog() {
+  checkpoint();
+  runner_->snapshot();
+  writer_->close();
+  write_run_json();
+  if (rank_ == 0 && !ctx_.quiet)
+    std::printf("sbdem: done: %lld particles, %lld steps, %.1f s wall; outputs in %s\n",
+                static_cast<long long>(sim_->total_particles()), static_cast<long long>(sim_->step_count()),
+                seconds_since(t0_), ctx_.out_dir.c_str());
+}
+
+JsonValue protocol_json(const RunContext& ctx, const ProtocolRecord& rec) {
+  JsonValue p = JsonValue::object();
+  p.set("packing_source", ctx.scene.preparation.packing.empty() ? "settled in this run"
+                                                                 : ctx.scene.preparation.packing);
+  if (!rec.settle.empty()) p.set("settle", settle_json(rec.settle));
+  if (!rec.packing.empty()) p.set("packing", packing_json(rec.packing));
+  if (!rec.resettle.empty()) {
+    JsonValue r = settle_json(rec.resettle);
+    r.set("reason", "the packing was settled with another gravity or material.stiffness");
+    p.set("resettle", std::move(r));
+  }
+  p.set("shear_start_step", rec.phase_start_step);
+  return p;
+}
+
+void Driver::write_run_json() {
   int ranks = 1;
-  MPI_Comm_size(ctx.comm, &ranks);
+  MPI_Comm_size(ctx_.comm, &ranks);
+  const double wall_s = seconds_since(t0_);
+  const Simulation& sim = *sim_;
   const Energies e1 = sim.energies();
   const ContactStats cs = sim.contact_stats();
   JsonValue j = JsonValue::object();
-  j.set("sbdem_version", SBDEM_VERSION).set("scene_file", ctx.scene.source_path);
-  j.set("scene", ctx.scene.source_text).set("ranks", ranks).set("particles", runner.n_total());
+  j.set("sbdem_version", SBDEM_VERSION).set("scene_file", ctx_.scene.source_path);
+  j.set("scene", ctx_.scene.source_text).set("ranks", ranks).set("particles", sim.total_particles());
   j.set("steps", sim.step_count()).set("simulated_time_s", sim.time()).set("wall_seconds", wall_s);
-  j.set("particle_steps_per_second", wall_s > 0 ? runner.particle_steps() / wall_s : 0.0);
+  j.set("particle_steps_per_second", wall_s > 0 ? runner_->particle_steps() / wall_s : 0.0);
   j.set("neighbor_rebuilds", sim.rebuild_count());
-  j.set("parameters", parameters_json(ctx.scene, ctx.derived));
+  if (ctx_.restart != nullptr) {
+    JsonValue r = JsonValue::object();
+    r.set("checkpoint", ctx_.restart->path).set("step", ctx_.restart->info.step);
+    r.set("time_s", ctx_.restart->info.time_s).set("phase", ctx_.restart->info.phase);
+    r.set("snapshots", writer_->path());
+    r.set("note", "wall_seconds, particle_steps_per_second and neighbor_rebuilds count this process only");
+    j.set("restarted_from", std::move(r));
+  }
+  j.set("parameters", parameters_json(ctx_.scene, ctx_.derived));
   JsonValue energy = JsonValue::object();
-  energy.set("initial", energies_json(e0)).set("final", energies_json(e1));
+  energy.set("initial", energies_json(energies_of(rec_.energy_initial))).set("final", energies_json(e1));
   j.set("energy", std::move(energy));
   JsonValue contacts = JsonValue::object();
   contacts.set("pair_contacts", cs.pair_contacts).set("wall_contacts", cs.wall_contacts);
   contacts.set("max_overlap_m", cs.max_overlap_m);
-  contacts.set("max_overlap_over_mean_diameter", cs.max_overlap_m / (2.0 * ctx.derived.radius_mean_m));
+  contacts.set("max_overlap_over_mean_diameter", cs.max_overlap_m / (2.0 * ctx_.derived.radius_mean_m));
   j.set("contacts", std::move(contacts));
-  if (!protocol.is_null()) j.set("protocol", std::move(protocol));
-  int rank = 0;
-  MPI_Comm_rank(ctx.comm, &rank);
-  if (rank == 0) write_json_file((std::filesystem::path(ctx.out_dir) / "run.json").string(), j);
+  JsonValue files = JsonValue::object();
+  files.set("snapshots", fs::path(writer_->path()).filename().string()).set("checkpoint", "checkpoint.h5");
+  if (wrote_prepared_) files.set("prepared", "prepared.h5");
+  j.set("files", std::move(files));
+  if (ctx_.scene.kind == SceneKind::split_bottom) j.set("protocol", protocol_json(ctx_, rec_));
+  if (rank_ == 0) write_json_file(out("run.json"), j);
+}
+
+// ---------------------------------------------------------------- compatibility
+
+std::string number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+std::string vec(Vec3 v) { return "[" + number(v.x) + ", " + number(v.y) + ", " + number(v.z) + "]"; }
+
+// The keys that decide a run's trajectory, as (name, value) text.
+std::vector<std::pair<std::string, std::string>> physics_keys(const Scene& s) {
+  std::vector<std::pair<std::string, std::string>> k;
+  const MaterialSpec& m = s.material;
+  k.emplace_back("scene.kind", s.kind == SceneKind::split_bottom ? "split_bottom" : "particles");
+  k.emplace_back("scene.seed", std::to_string(s.seed));
+  k.emplace_back("material.density", number(m.density_kg_m3));
+  k.emplace_back("material.stiffness", number(m.stiffness_N_m));
+  k.emplace_back("material.restitution", number(m.restitution));
+  k.emplace_back("material.friction", number(m.friction));
+  k.emplace_back("material.tangential_stiffness_ratio", number(m.tangential_stiffness_ratio));
+  k.emplace_back("material.tangential_damping_ratio", number(m.tangential_damping_ratio));
+  k.emplace_back("gravity.g", vec(s.gravity_m_s2));
+  k.emplace_back("time.dt_fraction", number(s.time.dt_fraction));
+  const GeometrySpec& g = s.geometry;
+  k.emplace_back("geometry.r_inner", number(g.r_inner_m));
+  k.emplace_back("geometry.r_split", number(g.r_split_m));
+  k.emplace_back("geometry.r_outer", number(g.r_outer_m));
+  k.emplace_back("geometry.sector_degrees", number(g.sector_degrees));
+  k.emplace_back("geometry.rotation_hz", number(g.rotation_hz));
+  k.emplace_back("geometry.fill_height", number(g.fill_height_m));
+  k.emplace_back("particles.radius_mean", number(s.particles.radius_mean_m));
+  k.emplace_back("particles.radius_ratio", number(s.particles.radius_ratio));
+  k.emplace_back("particles.count", s.particles.count ? std::to_string(*s.particles.count) : "-");
+  for (std::size_t i = 0; i < s.particles.list.size(); ++i) {
+    const ParticleEntry& p = s.particles.list[i];
+    k.emplace_back("particles.list[" + std::to_string(i) + "]",
+                   vec(p.position_m) + vec(p.velocity_m_s) + vec(p.angular_velocity_rad_s) +
+                       number(p.radius_m) + (p.fixed ? "fixed" : ""));
+  }
+  k.emplace_back("particles.list (entries)", std::to_string(s.particles.list.size()));
+  for (std::size_t i = 0; i < s.walls.size(); ++i)
+    k.emplace_back("walls[" + std::to_string(i) + "]",
+                   s.walls[i].kind + vec(s.walls[i].point_m) + vec(s.walls[i].normal) + vec(s.walls[i].velocity_m_s));
+  k.emplace_back("walls (entries)", std::to_string(s.walls.size()));
+  k.emplace_back("neighbors.skin_fraction", number(s.neighbors.skin_fraction));
+  const PreparationSpec& p = s.preparation;
+  k.emplace_back("preparation.settle_ke_fraction", number(p.settle_ke_fraction));
+  k.emplace_back("preparation.settle_max", number(p.settle_max_s));
+  k.emplace_back("preparation.shell_radii", number(p.shell_radii));
+  k.emplace_back("preparation.fill_fraction", number(p.fill_fraction));
+  k.emplace_back("preparation.packing", p.packing);
+  return k;
+}
+
+// The checkpoint's own scene, re-read from its text.
+Scene checkpoint_scene(const Checkpoint& c) {
+  return parse_scene(c.info.scene_text, c.path + ":/run/scene");
+}
+
+std::string first_difference(const Scene& a, const Scene& b, const std::vector<std::string>& only) {
+  const auto ka = physics_keys(a), kb = physics_keys(b);
+  for (std::size_t i = 0; i < std::min(ka.size(), kb.size()); ++i) {
+    if (!only.empty() && std::find(only.begin(), only.end(), ka[i].first) == only.end()) continue;
+    if (ka[i] != kb[i])
+      return ka[i].first == kb[i].first
+                 ? ka[i].first + " is " + ka[i].second + " in the scene but " + kb[i].second + " in the file's scene"
+                 : "the scene's " + ka[i].first + " differs from the file's scene";
+  }
+  if (only.empty() && ka.size() != kb.size()) return "the particle list or walls differ from the file's scene";
+  return "";
 }
 
 }  // namespace
 
 void run_scene(const RunContext& ctx) {
-  const auto t0 = Clock::now();
-  int rank = 0;
-  MPI_Comm_rank(ctx.comm, &rank);
-  if (rank == 0) std::filesystem::create_directories(ctx.out_dir);
-  MPI_Barrier(ctx.comm);
-  std::unique_ptr<Simulation> sim = initial_simulation(ctx);
-  const std::int64_t n_total = global_count(ctx.comm, sim->particles());
-  ParticleSnapshotWriter writer((std::filesystem::path(ctx.out_dir) / "particles.h5").string(), ctx.comm, n_total);
-  PhaseRunner runner(ctx, *sim, writer);
-  runner.set_total(n_total);
-  runner.snapshot();
-  JsonValue protocol;
-  if (ctx.scene.kind == SceneKind::split_bottom) {
-    protocol = JsonValue::object();
-    protocol.set("settle", settle(ctx, *sim, runner));
-    const double shell = ctx.scene.preparation.shell_radii * ctx.derived.radius_mean_m;
-    const GlueCounts glued = glue_wall_shells(sim->particles(), ctx.scene.geometry, shell);
-    protocol.set("packing", packing_report(ctx, *sim, glued));
-    sim->set_walls(split_bottom_walls(ctx.scene.geometry, ctx.derived.omega_rad_s));
-    sim->set_friction(ctx.scene.material.friction > 0.0);
-    sim->start_drive(ctx.derived.omega_rad_s);
+  Driver driver(ctx);
+  driver.prolog();
+  driver.loop();
+  driver.epilog();
+}
+
+std::string restart_mismatch(const Scene& scene, const Checkpoint& c) {
+  const std::string& ph = c.info.phase;
+  const bool split = scene.kind == SceneKind::split_bottom;
+  if (split ? !(ph == "settle" || ph == "resettle" || ph == "prepared" || ph == "shear") : ph != "run")
+    return "its phase \"" + ph + "\" is not one a " + (split ? "split_bottom" : "particles") + " scene has";
+  Scene own;
+  try {
+    own = checkpoint_scene(c);
+  } catch (const InputError& e) {
+    return std::string("its scene does not read any more: ") + e.what();
   }
-  const Energies e0 = sim->energies();
-  runner.run(ctx.scene.kind == SceneKind::split_bottom ? "shear" : "run", ctx.derived.steps, 1 << 30,
-             [] { return false; });
-  runner.snapshot();
-  writer.close();
-  write_run_json(ctx, *sim, runner, e0, seconds_since(t0), std::move(protocol));
-  if (rank == 0 && !ctx.quiet)
-    std::printf("sbdem: done: %lld particles, %lld steps, %.1f s wall; outputs in %s\n",
-                static_cast<long long>(n_total), static_cast<long long>(sim->step_count()), seconds_since(t0),
-                ctx.out_dir.c_str());
+  std::string diff = first_difference(scene, own, {});
+  if (!diff.empty()) return diff + " (a restart continues the same run; see [preparation] packing to change physics)";
+  const std::vector<double>* dt = find_array(c.protocol, "dt_s");
+  const DerivedParameters d = derive_parameters(scene);
+  if (dt == nullptr || dt->size() != 1 || (*dt)[0] != d.dt_s)
+    return "its time step differs from the scene's dt " + number(d.dt_s) + " s";
+  if (scene.kind == SceneKind::particles && c.particles.size() != scene.particles.list.size())
+    return "it holds " + std::to_string(c.particles.size()) + " particles, the scene lists " +
+           std::to_string(scene.particles.list.size());
+  const std::size_t walls = scene.kind == SceneKind::particles ? scene.walls.size()
+                                                               : split_bottom_walls(scene.geometry, 0.0).size();
+  if (c.springs.walls.size() != walls)
+    return "it has springs for " + std::to_string(c.springs.walls.size()) + " walls, the scene has " + std::to_string(walls);
+  return "";
+}
+
+std::string packing_mismatch(const Scene& scene, const Checkpoint& c) {
+  if (scene.kind != SceneKind::split_bottom) return "only split_bottom scenes start from a prepared packing";
+  if (c.info.phase != "prepared")
+    return "it is not a prepared packing (phase \"" + c.info.phase + "\", expected \"prepared\")";
+  Scene own;
+  try {
+    own = checkpoint_scene(c);
+  } catch (const InputError& e) {
+    return std::string("its scene does not read any more: ") + e.what();
+  }
+  if (own.kind != SceneKind::split_bottom) return "it is not a split_bottom packing";
+  const std::string diff = first_difference(
+      scene, own, {"geometry.r_inner", "geometry.r_split", "geometry.r_outer", "geometry.sector_degrees",
+                   "material.density", "particles.radius_mean", "particles.radius_ratio"});
+  if (!diff.empty()) return diff + " (a packing fits only the cell and particles it was made for)";
+  if (c.springs.walls.size() != split_bottom_walls(scene.geometry, 0.0).size())
+    return "it has springs for another number of walls";
+  return "";
 }
 
 }  // namespace sbdem

@@ -68,6 +68,7 @@ GlueCounts glue_wall_shells(ParticleStore& ps, const GeometrySpec& g, double she
     Motion m = Motion::free;
     if (r - g.r_inner_m < shell_m) m = Motion::fixed, ++c.inner;
     else if (g.r_outer_m - r < shell_m) m = Motion::rotating, ++c.outer;
+    else if (x.z < shell_m && std::fabs(r - g.r_split_m) < shell_m) m = Motion::free;  // split gap
     else if (x.z < shell_m && r < g.r_split_m) m = Motion::fixed, ++c.bottom_static;
     else if (x.z < shell_m) m = Motion::rotating, ++c.bottom_rotating;
     if (m == Motion::free) continue;

@@ -3,10 +3,13 @@
 #pragma once
 #include <mpi.h>
 
+#include <cstdint>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 
 #include "sbdem/app/setup.hpp"
+#include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/json.hpp"
 #include "sbdem/io/scene.hpp"
 
@@ -18,10 +21,32 @@ struct RunContext {
   const DerivedParameters& derived;
   std::string out_dir;
   bool quiet = false;
+  // --restart: continue this checkpoint (validated against the scene by the caller). The
+  // snapshots of the continued run go to particles_restart_STEP.h5 in out_dir.
+  const Checkpoint* restart = nullptr;
+  // [preparation] packing of a split_bottom scene (when not restarting): start from this
+  // prepared packing instead of filling and settling (validated by the caller).
+  const Checkpoint* packing = nullptr;
+  // Tests: stop after this step as if the run were killed there (>= 0), after writing
+  // checkpoint.h5 of that step; run_scene then throws RunInterrupted.
+  std::int64_t interrupt_at_step = -1;
+};
+
+// Thrown by run_scene at RunContext::interrupt_at_step (on every rank).
+struct RunInterrupted : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 // Runs the scene's whole protocol and writes its outputs into ctx.out_dir.
 void run_scene(const RunContext& ctx);
+
+// Why a checkpoint cannot continue this scene ("" if it can): the scene's physics (every key
+// but [time] steps/duration/rotation_degrees, [output], [averaging] and [parallel]) must equal
+// the checkpoint's own scene, so the continuation is the same run.
+std::string restart_mismatch(const Scene& scene, const Checkpoint& c);
+// Why a prepared packing cannot be used by this scene ("" if it can): it must be a
+// split_bottom packing (phase "prepared") of the same cell geometry, density and radii.
+std::string packing_mismatch(const Scene& scene, const Checkpoint& c);
 
 // Human-readable derived parameters, time scales and cost (sbdem info).
 void print_info(const Scene& scene, const DerivedParameters& d, std::FILE* out);

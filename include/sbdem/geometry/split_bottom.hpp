@@ -32,7 +32,9 @@ struct GlueCounts {
 };
 // Glue the particles within shell_m of a wall (centre to wall surface): static at the inner
 // cylinder and the inner bottom, rotating at the outer cylinder and the outer bottom.
-// Counts are of this rank's owned particles.
+// Bottom particles within shell_m of the split stay free: a glued static particle and a
+// glued rotating one would pass through each other there and pinch the particles between
+// them (the smooth split bottom carries that gap). Counts are of this rank's owned particles.
 GlueCounts glue_wall_shells(ParticleStore& ps, const GeometrySpec& g, double shell_m);
 
 // Uniform deviate in [0, 1) from (seed, id, stream): a splitmix64 hash, rank-independent.
