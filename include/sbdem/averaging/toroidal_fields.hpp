@@ -1,0 +1,104 @@
+// From the raw per-bin sums of the toroidal averager to the fields of SPEC section 4.
+//
+// Raw sums per bin (kSum* offsets, kSumFields doubles per bin), accumulated over samples;
+// vectors and tensors in the local cylindrical basis (r, theta, z), tensors row-major 3x3:
+//   count, solid volume, mass, momentum m v (3), m v v (9)      of the free particles whose
+//                                                                centre lies in the bin
+//   contact stress sum -l F (9), fabric sum V_p n n (9)         of the contacts whose contact
+//                                                                point lies in the bin
+//   contacts                                                     of the particles in the bin
+// Beside them, per sample, each bin's mass and momentum (kSampleFields doubles per bin):
+// the kinetic stress of a sample is sum m v v - (sum m v)(sum m v)/(sum m), the fluctuations
+// about that sample's bin mean, and the second term needs the sums over all ranks.
+//
+// Derivation (derive_fields): densities divide by (samples x bin volume); the mean velocity
+// is momentum / mass; the strain rate comes from its gradients on the grid (d/dtheta = 0):
+// central differences between valid neighbours, one-sided where only one neighbour is valid;
+// the scalar invariants use Eigen's SelfAdjointEigenSolver on the symmetric part of a tensor.
+// A bin is valid when it had at least one sample, its mean particle count is at least
+// min_particles and its pressure is positive; every field is 0 in an invalid bin (never NaN),
+// and ratios with a zero denominator (1/gammadot of an unsheared bin, a shape factor of an
+// isotropic tensor) are 0 too.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "sbdem/averaging/toroidal_grid.hpp"
+
+namespace sbdem {
+
+// Offsets into one bin's raw sums.
+inline constexpr int kSumCount = 0;      // particles (samples x particles)
+inline constexpr int kSumVolume = 1;     // m^3, solid volume
+inline constexpr int kSumMass = 2;       // kg
+inline constexpr int kSumMomentum = 3;   // kg m/s, 3 components
+inline constexpr int kSumMvv = 6;        // kg m^2/s^2, 9 components
+inline constexpr int kSumContact = 15;   // N m, 9 components, -sum l F
+inline constexpr int kSumFabric = 24;    // m^3, 9 components, sum V_p n n
+inline constexpr int kSumContacts = 33;  // contacts (samples x contacts)
+inline constexpr int kSumFields = 34;
+inline constexpr int kSampleFields = 4;  // per sample: mass, momentum (3)
+
+// Material constants of the derived numbers.
+struct FieldConstants {
+  double diameter_m;     // d, mean particle diameter
+  double density_kg_m3;  // rho, particle material density (I, T_p)
+  double stiffness_N_m;  // k_n (p*)
+  double min_particles;  // valid bins: mean particle count at least this
+};
+
+// X(name, components, unit, description): every field of fields.h5 except valid.
+#define SBDEM_TOROIDAL_FIELDS(X)                                                                   \
+  X(nu, 1, "1",                                                                                    \
+    "volume fraction: solid volume of the free particles centred in the bin / bin volume")         \
+  X(density, 1, "kg/m^3",                                                                          \
+    "mass density: mass of the free particles centred in the bin / bin volume")                    \
+  X(n_particles, 1, "1", "mean number of free particles centred in the bin per sample")            \
+  X(coordination, 1, "1",                                                                          \
+    "contacts per free particle (particle, glued-particle and wall contacts)")                     \
+  X(velocity, 3, "m/s", "mass-weighted mean velocity (v_r, v_theta, v_z)")                         \
+  X(angular_velocity, 1, "rad/s", "v_theta / r at the bin centre")                                 \
+  X(stress_kinetic, 9, "Pa", "kinetic stress sum m v' v' / V, v' about the sample's bin mean")     \
+  X(stress_contact, 9, "Pa",                                                                       \
+    "contact stress -sum l F / V, binned by contact point, compression positive")                  \
+  X(stress, 9, "Pa", "total stress sigma = stress_kinetic + stress_contact")                       \
+  X(fabric, 9, "1", "fabric sum V_p n n / V, binned by contact point")                             \
+  X(strain_rate, 9, "1/s", "strain-rate tensor from gradients of the mean velocity, d/dtheta = 0") \
+  X(p, 1, "Pa", "pressure tr(sigma)/3")                                                            \
+  X(p_kinetic, 1, "Pa", "kinetic pressure tr(stress_kinetic)/3")                                   \
+  X(tau, 1, "Pa", "shear stress sigma_dev")                                                        \
+  X(mu, 1, "1", "macroscopic friction tau / p")                                                    \
+  X(gammadot, 1, "1/s", "shear rate e_dev of the strain-rate tensor")                              \
+  X(I, 1, "1", "inertial number gammadot d / sqrt(p / rho)")                                       \
+  X(I_k, 1, "1", "inertial number with the kinetic pressure: gammadot d / sqrt(p_kinetic / rho)")  \
+  X(p_star, 1, "1", "local compressibility p d / k_n")                                             \
+  X(F_v, 1, "1", "isotropic fabric tr(F)/3")                                                       \
+  X(F_dev, 1, "1", "deviatoric fabric F_dev")                                                      \
+  X(contact_number_density, 1, "1", "contact number density 3 F_v")                                \
+  X(stress_shape, 1, "1", "stress deviator shape factor sigma2 / sigma1")                          \
+  X(fabric_shape, 1, "1", "fabric deviator shape factor F2 / F1")                                  \
+  X(T_gammadot, 1, "s", "shear time scale 1 / gammadot (0 where gammadot = 0)")                    \
+  X(T_p, 1, "s", "pressure time scale d sqrt(rho / p)")
+
+struct FieldValues {
+#define SBDEM_DECLARE_TOROIDAL_FIELD(name, ncomp, unit, doc) std::vector<double> name;
+  SBDEM_TOROIDAL_FIELDS(SBDEM_DECLARE_TOROIDAL_FIELD)
+#undef SBDEM_DECLARE_TOROIDAL_FIELD
+  std::vector<std::uint8_t> valid;  // per bin
+};
+
+// Volumetric mean Q_v = tr Q / 3 and, of the deviator's sorted eigenvalues Q1 >= Q2 >= Q3,
+// Q_dev = sqrt(((Q1-Q2)^2 + (Q2-Q3)^2 + (Q3-Q1)^2)/6) and the shape factor Q2/Q1 (0 if Q1 = 0),
+// of the symmetric part of the row-major 3x3 tensor q.
+struct TensorInvariants {
+  double mean, dev, shape;
+};
+TensorInvariants tensor_invariants(const double* q);
+
+// Fields from raw sums (n_bins x kSumFields) and the sum over samples of each bin's
+// (sum m v)(sum m v)/(sum m) (n_bins x 9), over n_samples samples.
+FieldValues derive_fields(const ToroidalGrid& grid, const FieldConstants& c,
+                          const std::vector<double>& sums,
+                          const std::vector<double>& kinetic_mean_flow, double n_samples);
+
+}  // namespace sbdem
