@@ -44,7 +44,8 @@ std::optional<Prepared> prepare(MPI_Comm comm, const CommandOptions& opt) {
     p.scene = read_scene_file(opt.scene_path, opt.overrides);
     p.derived = derive_parameters(p.scene);
     if (rank_of(comm) == 0)
-      for (const auto& w : p.scene.warnings) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+      for (const auto& w : p.scene.warnings)
+        std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
     return p;
   } catch (const InputError& e) {
     if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
@@ -103,7 +104,8 @@ StartFiles read_start_files(MPI_Comm comm, const CommandOptions& opt, const Scen
     }
     const std::string why = restart_mismatch(scene, *f.restart);
     if (!why.empty())
-      throw InputError("--restart " + opt.restart_path + ": cannot continue " + scene.source_path + ": " + why);
+      throw InputError("--restart " + opt.restart_path + ": cannot continue " + scene.source_path +
+                       ": " + why);
     return f;  // the packing (if any) was used when the run began
   }
   const std::string& packing = scene.preparation.packing;
@@ -114,7 +116,8 @@ StartFiles read_start_files(MPI_Comm comm, const CommandOptions& opt, const Scen
     throw InputError(scene.source_path + ": preparation.packing: " + e.what());
   }
   const std::string why = packing_mismatch(scene, *f.packing);
-  if (!why.empty()) throw InputError(scene.source_path + ": preparation.packing: " + packing + ": " + why);
+  if (!why.empty())
+    throw InputError(scene.source_path + ": preparation.packing: " + packing + ": " + why);
   return f;
 }
 
@@ -123,6 +126,12 @@ StartFiles read_start_files(MPI_Comm comm, const CommandOptions& opt, const Scen
 int check_command(MPI_Comm comm, const CommandOptions& opt) {
   auto p = prepare(comm, opt);
   if (!p) return 2;
+  try {
+    read_start_files(comm, CommandOptions{}, p->scene);  // the prepared packing, if named
+  } catch (const InputError& e) {
+    if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
+    return 2;
+  }
   if (rank_of(comm) == 0) std::printf("%s: ok\n", opt.scene_path.c_str());
   return 0;
 }
@@ -139,8 +148,9 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
   if (!p) return 2;
   std::string out_dir = opt.out_dir.empty() ? default_out_dir(opt.scene_path) : opt.out_dir;
   if (opt.out_dir.empty() && !opt.restart_path.empty())  // continue where the checkpoint is
-    out_dir = fs::path(opt.restart_path).parent_path().empty() ? std::string(".")
-                                                               : fs::path(opt.restart_path).parent_path().string();
+    out_dir = fs::path(opt.restart_path).parent_path().empty()
+                  ? std::string(".")
+                  : fs::path(opt.restart_path).parent_path().string();
   StartFiles start;
   try {
     if (opt.restart_path.empty())
@@ -153,8 +163,13 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
     return 2;
   }
   try {
-    RunContext ctx{comm, p->scene, p->derived, out_dir, opt.quiet,
-                   start.restart ? &*start.restart : nullptr, start.packing ? &*start.packing : nullptr};
+    RunContext ctx{comm,
+                   p->scene,
+                   p->derived,
+                   out_dir,
+                   opt.quiet,
+                   start.restart ? &*start.restart : nullptr,
+                   start.packing ? &*start.packing : nullptr};
     run_scene(ctx);
   } catch (const InputError& e) {
     const std::string msg = e.what();

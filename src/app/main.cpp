@@ -24,11 +24,13 @@ int main(int argc, char** argv) {
   sbdem::CommandOptions opt;
   CLI::App* run = app.add_subcommand("run", "run a scene");
   add_scene_options(run, opt);
-  run->add_option("--out", opt.out_dir,
-                  "output directory (default out/<scene name>; with --restart, the checkpoint's directory)");
-  run->add_option("--restart", opt.restart_path,
-                  "continue the run of this checkpoint.h5 bit for bit, up to the scene's last step; "
-                  "snapshots go to particles_restart_STEP.h5, checkpoint.h5 and run.json are rewritten");
+  run->add_option(
+      "--out", opt.out_dir,
+      "output directory (default out/<scene name>; with --restart, the checkpoint's directory)");
+  run->add_option(
+      "--restart", opt.restart_path,
+      "continue the run of this checkpoint.h5 bit for bit, up to the scene's last step; "
+      "snapshots go to particles_restart_STEP.h5, checkpoint.h5 and run.json are rewritten");
   run->add_flag("--quiet", opt.quiet, "no progress lines");
   CLI::App* check = app.add_subcommand("check", "validate a scene file and exit");
   add_scene_options(check, opt);

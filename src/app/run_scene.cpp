@@ -10,6 +10,11 @@
 // protocol numbers so far, and every cadence (KE checks, snapshots, checkpoints) counts
 // global steps from fixed origins, so a restarted run takes the same decisions at the same
 // steps as the uninterrupted one and ends at the same final step.
+// Outputs: checkpoint.h5 every [output] checkpoint_interval of simulated time in every phase
+// and at the end; prepared.h5 after glue (or after resettle); particles.h5 (a restarted run
+// writes particles_restart_STEP.h5 instead, STEP the checkpoint's step, leaving the earlier
+// snapshot files as they are); run.json at the end (rewritten by a restart, with
+// "restarted_from"). Averaging accumulators go into checkpoints through extra_arrays().
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -36,7 +41,7 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-constexpr std::int64_t kSettleCheckEvery = 200;  // steps between KE checks while settling
+constexpr std::int64_t kSettleCheckEvery = 200;    // steps between KE checks while settling
 constexpr double kResettleMinContactTimes = 50.0;  // resettle runs at least this many t_c
 
 // Steps of a simulated-time interval (0: never).
@@ -61,9 +66,11 @@ struct ProtocolRecord {
 
   NamedArrays arrays(double dt_s) const {
     NamedArrays a{{"dt_s", {dt_s}}, {"phase_min_time_s", {phase_min_time_s}}};
-    for (const auto& [name, v] : {std::pair<const char*, const std::vector<double>&>{"settle", settle},
-                                  {"resettle", resettle}, {"packing", packing},
-                                  {"energy_initial", energy_initial}})
+    for (const auto& [name, v] :
+         {std::pair<const char*, const std::vector<double>&>{"settle", settle},
+          {"resettle", resettle},
+          {"packing", packing},
+          {"energy_initial", energy_initial}})
       if (!v.empty()) a.emplace_back(name, v);
     return a;
   }
@@ -135,9 +142,11 @@ class PhaseRunner {
       if (check_every > 0 && (step - origin_step) % check_every == 0 && stop()) break;
       if (checkpoint_every_ > 0 && step % checkpoint_every_ == 0) checkpoint_();
       if (ctx_.interrupt_at_step >= 0 && step >= ctx_.interrupt_at_step) interrupt();
-      if ((step - start) % 50 == 0 && progress_due()) print_progress(phase, step - start, end_step - start, t0);
+      if ((step - start) % 50 == 0 && progress_due())
+        print_progress(phase, step - start, end_step - start, t0);
     }
-    particle_steps_ += static_cast<double>(sim_.step_count() - start) * static_cast<double>(sim_.total_particles());
+    particle_steps_ += static_cast<double>(sim_.step_count() - start) *
+                       static_cast<double>(sim_.total_particles());
   }
   void snapshot() {
     if (writer_.snapshots_written() > 0 && last_snapshot_step_ == sim_.step_count()) return;
@@ -165,9 +174,9 @@ class PhaseRunner {
     const double wall = seconds_since(t0), rate = static_cast<double>(done) / wall;
     const double eta = rate > 0 ? static_cast<double>(n - done) / rate : 0.0;
     const double phi = sim_.drive().angle_rad(sim_.time()) * 180.0 / std::numbers::pi;
-    std::printf("[%s] step %lld/%lld  phi %.2f deg  t %.5g s  %.0f steps/s  ETA %.0f s  KE %.4g J\n",
-                phase, static_cast<long long>(done), static_cast<long long>(n), phi, sim_.time(), rate,
-                eta, ke);
+    std::printf(
+        "[%s] step %lld/%lld  phi %.2f deg  t %.5g s  %.0f steps/s  ETA %.0f s  KE %.4g J\n", phase,
+        static_cast<long long>(done), static_cast<long long>(n), phi, sim_.time(), rate, eta, ke);
     std::fflush(stdout);
   }
 
@@ -200,13 +209,15 @@ std::vector<Wall> phase_walls(const RunContext& ctx, double omega_rad_s) {
 std::unique_ptr<Simulation> fresh_simulation(const RunContext& ctx) {
   if (ctx.scene.kind == SceneKind::particles) {
     InitialState st = particles_scene_state(ctx.scene);
-    return std::make_unique<Simulation>(ctx.comm, phase_config(ctx, ctx.scene.material.friction > 0.0),
+    return std::make_unique<Simulation>(ctx.comm,
+                                        phase_config(ctx, ctx.scene.material.friction > 0.0),
                                         std::move(st.particles), std::move(st.walls));
   }
   const DerivedParameters& d = ctx.derived;
   const std::int64_t count = split_bottom_count(ctx.scene, d.radius_min_m, d.radius_max_m);
   ParticleStore ps = fill_split_bottom(ctx.scene, d.radius_min_m, d.radius_max_m, count);
-  return std::make_unique<Simulation>(ctx.comm, phase_config(ctx, false), std::move(ps), phase_walls(ctx, 0.0));
+  return std::make_unique<Simulation>(ctx.comm, phase_config(ctx, false), std::move(ps),
+                                      phase_walls(ctx, 0.0));
 }
 
 // The engine continuing a checkpoint (or a packing) with the given friction and walls. No
@@ -231,26 +242,33 @@ bool packing_needs_resettle(const RunContext& ctx, const Checkpoint& packing) {
 }
 
 // Packing fraction of the free particles below the fill height (over the wedge annulus).
-std::vector<double> packing_numbers(const RunContext& ctx, const Simulation& sim, const GlueCounts& glued) {
+std::vector<double> packing_numbers(const RunContext& ctx, const Simulation& sim,
+                                    const GlueCounts& glued) {
   const GeometrySpec& g = ctx.scene.geometry;
   const ParticleStore& ps = sim.particles();
   double zmax = 0.0, volume = 0.0;
-  for (std::size_t k = 0; k < ps.n_owned; ++k) zmax = std::max(zmax, ps.position[k].z + ps.radius[k]);
+  for (std::size_t k = 0; k < ps.n_owned; ++k)
+    zmax = std::max(zmax, ps.position[k].z + ps.radius[k]);
   zmax = sim.domain().max(zmax);
   // Bulk region: away from the walls by twice the glued shell, from the surface by two diameters.
   const double shell = 2.0 * ctx.derived.radius_mean_m * ctx.scene.preparation.shell_radii;
-  const double r0 = g.r_inner_m + shell, r1 = g.r_outer_m - shell, z0 = shell, z1 = zmax - 4.0 * ctx.derived.radius_mean_m;
+  const double r0 = g.r_inner_m + shell, r1 = g.r_outer_m - shell, z0 = shell,
+               z1 = zmax - 4.0 * ctx.derived.radius_mean_m;
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
     const Vec3 x = ps.position[k];
     const double r = std::hypot(x.x, x.y);
-    if (r > r0 && r < r1 && x.z > z0 && x.z < z1) volume += 4.0 / 3.0 * std::numbers::pi * std::pow(ps.radius[k], 3);
+    if (r > r0 && r < r1 && x.z > z0 && x.z < z1)
+      volume += 4.0 / 3.0 * std::numbers::pi * std::pow(ps.radius[k], 3);
   }
   volume = sim.domain().sum(volume);
   const double wedge = g.sector_degrees * std::numbers::pi / 180.0;
   const double region = 0.5 * wedge * (r1 * r1 - r0 * r0) * std::max(0.0, z1 - z0);
   const Domain& dm = sim.domain();
-  return {zmax, region > 0 ? volume / region : 0.0, static_cast<double>(dm.sum(glued.inner)),
-          static_cast<double>(dm.sum(glued.outer)), static_cast<double>(dm.sum(glued.bottom_static)),
+  return {zmax,
+          region > 0 ? volume / region : 0.0,
+          static_cast<double>(dm.sum(glued.inner)),
+          static_cast<double>(dm.sum(glued.outer)),
+          static_cast<double>(dm.sum(glued.bottom_static)),
           static_cast<double>(dm.sum(glued.bottom_rotating))};
 }
 
@@ -265,6 +283,9 @@ class Driver {
   void epilog();
 
  private:
+  void start_from_checkpoint(const Checkpoint& c);
+  void start_from_packing(const Checkpoint& p);
+  void start_fresh();
   void settle_phase(const char* name, std::vector<double>& report);
   void glue_and_prepare();
   void enter_shear();
@@ -272,7 +293,9 @@ class Driver {
   void write_state(const std::string& file, const std::string& phase);
   void checkpoint();
   void write_run_json();
-  std::string out(const std::string& name) const { return (fs::path(ctx_.out_dir) / name).string(); }
+  std::string out(const std::string& name) const {
+    return (fs::path(ctx_.out_dir) / name).string();
+  }
   NamedArrays extra_arrays() const { return {}; }  // averaging: checkpoint_arrays() slot in here
 
   const RunContext& ctx_;
@@ -289,51 +312,73 @@ class Driver {
 void Driver::prolog() {
   if (rank_ == 0) fs::create_directories(ctx_.out_dir);
   MPI_Barrier(ctx_.comm);
-  const bool split = ctx_.scene.kind == SceneKind::split_bottom;
   std::string snapshots = "particles.h5";
   if (ctx_.restart != nullptr) {
-    const Checkpoint& c = *ctx_.restart;
-    rec_.restore(c);
-    const bool settling = rec_.phase == "settle" || rec_.phase == "resettle" || rec_.phase == "prepared";
-    sim_ = continued_simulation(ctx_, c, c.info.friction, settling ? 0.0 : c.info.drive_omega_rad_s);
-    snapshots = "particles_restart_" + std::to_string(c.info.step) + ".h5";
+    start_from_checkpoint(*ctx_.restart);
+    snapshots = "particles_restart_" + std::to_string(ctx_.restart->info.step) + ".h5";
   } else if (ctx_.packing != nullptr) {
-    const Checkpoint& p = *ctx_.packing;
-    rec_.restore(p);  // its settle and packing reports; its clock continues
-    rec_.resettle.clear();
-    sim_ = continued_simulation(ctx_, p, false, 0.0);
-    if (packing_needs_resettle(ctx_, p)) {
-      rec_.phase = "resettle";
-      rec_.phase_start_step = sim_->step_count();
-      rec_.phase_min_time_s = sim_->time() + kResettleMinContactTimes * ctx_.derived.contact_time_s;
-    }
+    start_from_packing(*ctx_.packing);
   } else {
-    sim_ = fresh_simulation(ctx_);
-    rec_.phase = split ? "settle" : "run";
-    if (split) {  // the KE criterion counts once the top of the fill could have fallen to the bottom
-      double top = 0.0;
-      const ParticleStore& ps = sim_->particles();
-      for (std::size_t k = 0; k < ps.n_owned; ++k) top = std::max(top, ps.position[k].z);
-      const double g = ctx_.derived.gravity_m_s2;
-      rec_.phase_min_time_s = g > 0 ? std::sqrt(2.0 * sim_->domain().max(top) / g) : 0.0;
-    }
+    start_fresh();
   }
-  writer_ = std::make_unique<ParticleSnapshotWriter>(out(snapshots), ctx_.comm, sim_->total_particles());
+  writer_ =
+      std::make_unique<ParticleSnapshotWriter>(out(snapshots), ctx_.comm, sim_->total_particles());
   runner_ = std::make_unique<PhaseRunner>(ctx_, *sim_, *writer_, [this] { checkpoint(); });
   runner_->snapshot();
 }
 
+// --restart: the engine, the phase and the protocol numbers of the checkpoint. While
+// settling (and at the prepared packing) the walls stand still.
+void Driver::start_from_checkpoint(const Checkpoint& c) {
+  rec_.restore(c);
+  const bool settling =
+      rec_.phase == "settle" || rec_.phase == "resettle" || rec_.phase == "prepared";
+  sim_ = continued_simulation(ctx_, c, c.info.friction, settling ? 0.0 : c.info.drive_omega_rad_s);
+}
+
+// [preparation] packing: the packing's particles, clock and reports; a re-settling phase
+// first when it was settled under another g or k_n.
+void Driver::start_from_packing(const Checkpoint& p) {
+  rec_.restore(p);
+  rec_.resettle.clear();
+  sim_ = continued_simulation(ctx_, p, false, 0.0);
+  if (!packing_needs_resettle(ctx_, p)) return;  // phase "prepared": shear starts at once
+  rec_.phase = "resettle";
+  rec_.phase_start_step = sim_->step_count();
+  rec_.phase_min_time_s = sim_->time() + kResettleMinContactTimes * ctx_.derived.contact_time_s;
+}
+
+// A new run: the scene's particles, or the filled cell about to settle. The settling KE
+// criterion counts once the top of the fill could have fallen to the bottom.
+void Driver::start_fresh() {
+  sim_ = fresh_simulation(ctx_);
+  if (ctx_.scene.kind != SceneKind::split_bottom) {
+    rec_.phase = "run";
+    return;
+  }
+  rec_.phase = "settle";
+  double top = 0.0;
+  const ParticleStore& ps = sim_->particles();
+  for (std::size_t k = 0; k < ps.n_owned; ++k) top = std::max(top, ps.position[k].z);
+  const double g = ctx_.derived.gravity_m_s2;
+  rec_.phase_min_time_s = g > 0 ? std::sqrt(2.0 * sim_->domain().max(top) / g) : 0.0;
+}
+
+// settle -> glue (prepared.h5) -> shear, or resettle (prepared.h5) -> shear, or prepared ->
+// shear, or the main phase alone; a restart enters this chain at its checkpoint's phase.
 void Driver::loop() {
   if (rec_.phase == "settle") {
     settle_phase("settle", rec_.settle);
     glue_and_prepare();
-  }
-  if (rec_.phase == "resettle") {
+    enter_shear();
+  } else if (rec_.phase == "resettle") {
     settle_phase("resettle", rec_.resettle);
     write_state(out("prepared.h5"), "prepared");
     wrote_prepared_ = true;
+    enter_shear();
+  } else if (rec_.phase == "prepared") {
+    enter_shear();
   }
-  if (rec_.phase == "resettle" || rec_.phase == "prepared" || rec_.phase == "settle") enter_shear();
   main_phase();
 }
 
@@ -342,15 +387,19 @@ void Driver::loop() {
 void Driver::settle_phase(const char* name, std::vector<double>& report) {
   const DerivedParameters& d = ctx_.derived;
   const PreparationSpec& prep = ctx_.scene.preparation;
-  const double threshold = prep.settle_ke_fraction * d.mass_mean_kg * d.gravity_m_s2 * 2.0 * d.radius_mean_m;
+  const double threshold =
+      prep.settle_ke_fraction * d.mass_mean_kg * d.gravity_m_s2 * 2.0 * d.radius_mean_m;
   const auto n_total = static_cast<double>(sim_->total_particles());
   auto ke_per_particle = [&] { return sim_->energies().kinetic_translational / n_total; };
-  auto settled = [&] { return sim_->time() > rec_.phase_min_time_s && ke_per_particle() < threshold; };
+  auto settled = [&] {
+    return sim_->time() > rec_.phase_min_time_s && ke_per_particle() < threshold;
+  };
   const auto max_steps = static_cast<std::int64_t>(std::ceil(prep.settle_max_s / d.dt_s));
-  runner_->run(name, rec_.phase_start_step + max_steps, rec_.phase_start_step, kSettleCheckEvery, settled);
+  runner_->run(name, rec_.phase_start_step + max_steps, rec_.phase_start_step, kSettleCheckEvery,
+               settled);
   const double ke = ke_per_particle();
-  report = {static_cast<double>(sim_->step_count() - rec_.phase_start_step),
-            sim_->time(), ke, threshold, ke < threshold ? 1.0 : 0.0};
+  report = {static_cast<double>(sim_->step_count() - rec_.phase_start_step), sim_->time(), ke,
+            threshold, ke < threshold ? 1.0 : 0.0};
 }
 
 void Driver::glue_and_prepare() {
@@ -373,10 +422,11 @@ void Driver::enter_shear() {
 void Driver::main_phase() {
   if (rec_.energy_initial.empty()) {
     const Energies e = sim_->energies();
-    rec_.energy_initial = {e.kinetic_translational, e.kinetic_rotational, e.potential_gravity, e.elastic};
+    rec_.energy_initial = {e.kinetic_translational, e.kinetic_rotational, e.potential_gravity,
+                           e.elastic};
   }
-  runner_->run(rec_.phase.c_str(), rec_.phase_start_step + ctx_.derived.steps, rec_.phase_start_step, 0,
-               [] { return false; });
+  runner_->run(rec_.phase.c_str(), rec_.phase_start_step + ctx_.derived.steps,
+               rec_.phase_start_step, 0, [] { return false; });
 }
 
 void Driver::write_state(const std::string& file, const std::string& phase) {
@@ -408,14 +458,15 @@ void Driver::epilog() {
   write_run_json();
   if (rank_ == 0 && !ctx_.quiet)
     std::printf("sbdem: done: %lld particles, %lld steps, %.1f s wall; outputs in %s\n",
-                static_cast<long long>(sim_->total_particles()), static_cast<long long>(sim_->step_count()),
-                seconds_since(t0_), ctx_.out_dir.c_str());
+                static_cast<long long>(sim_->total_particles()),
+                static_cast<long long>(sim_->step_count()), seconds_since(t0_),
+                ctx_.out_dir.c_str());
 }
 
 JsonValue protocol_json(const RunContext& ctx, const ProtocolRecord& rec) {
   JsonValue p = JsonValue::object();
   p.set("packing_source", ctx.scene.preparation.packing.empty() ? "settled in this run"
-                                                                 : ctx.scene.preparation.packing);
+                                                                : ctx.scene.preparation.packing);
   if (!rec.settle.empty()) p.set("settle", settle_json(rec.settle));
   if (!rec.packing.empty()) p.set("packing", packing_json(rec.packing));
   if (!rec.resettle.empty()) {
@@ -436,7 +487,9 @@ void Driver::write_run_json() {
   const ContactStats cs = sim.contact_stats();
   JsonValue j = JsonValue::object();
   j.set("sbdem_version", SBDEM_VERSION).set("scene_file", ctx_.scene.source_path);
-  j.set("scene", ctx_.scene.source_text).set("ranks", ranks).set("particles", sim.total_particles());
+  j.set("scene", ctx_.scene.source_text)
+      .set("ranks", ranks)
+      .set("particles", sim.total_particles());
   j.set("steps", sim.step_count()).set("simulated_time_s", sim.time()).set("wall_seconds", wall_s);
   j.set("particle_steps_per_second", wall_s > 0 ? runner_->particle_steps() / wall_s : 0.0);
   j.set("neighbor_rebuilds", sim.rebuild_count());
@@ -445,20 +498,24 @@ void Driver::write_run_json() {
     r.set("checkpoint", ctx_.restart->path).set("step", ctx_.restart->info.step);
     r.set("time_s", ctx_.restart->info.time_s).set("phase", ctx_.restart->info.phase);
     r.set("snapshots", writer_->path());
-    r.set("note", "wall_seconds, particle_steps_per_second and neighbor_rebuilds count this process only");
+    r.set("note",
+          "wall_seconds, particle_steps_per_second and neighbor_rebuilds count this process only");
     j.set("restarted_from", std::move(r));
   }
   j.set("parameters", parameters_json(ctx_.scene, ctx_.derived));
   JsonValue energy = JsonValue::object();
-  energy.set("initial", energies_json(energies_of(rec_.energy_initial))).set("final", energies_json(e1));
+  energy.set("initial", energies_json(energies_of(rec_.energy_initial)))
+      .set("final", energies_json(e1));
   j.set("energy", std::move(energy));
   JsonValue contacts = JsonValue::object();
   contacts.set("pair_contacts", cs.pair_contacts).set("wall_contacts", cs.wall_contacts);
   contacts.set("max_overlap_m", cs.max_overlap_m);
-  contacts.set("max_overlap_over_mean_diameter", cs.max_overlap_m / (2.0 * ctx_.derived.radius_mean_m));
+  contacts.set("max_overlap_over_mean_diameter",
+               cs.max_overlap_m / (2.0 * ctx_.derived.radius_mean_m));
   j.set("contacts", std::move(contacts));
   JsonValue files = JsonValue::object();
-  files.set("snapshots", fs::path(writer_->path()).filename().string()).set("checkpoint", "checkpoint.h5");
+  files.set("snapshots", fs::path(writer_->path()).filename().string())
+      .set("checkpoint", "checkpoint.h5");
   if (wrote_prepared_) files.set("prepared", "prepared.h5");
   j.set("files", std::move(files));
   if (ctx_.scene.kind == SceneKind::split_bottom) j.set("protocol", protocol_json(ctx_, rec_));
@@ -472,7 +529,9 @@ std::string number(double v) {
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
 }
-std::string vec(Vec3 v) { return "[" + number(v.x) + ", " + number(v.y) + ", " + number(v.z) + "]"; }
+std::string vec(Vec3 v) {
+  return "[" + number(v.x) + ", " + number(v.y) + ", " + number(v.z) + "]";
+}
 
 // The keys that decide a run's trajectory, as (name, value) text.
 std::vector<std::pair<std::string, std::string>> physics_keys(const Scene& s) {
@@ -506,8 +565,9 @@ std::vector<std::pair<std::string, std::string>> physics_keys(const Scene& s) {
   }
   k.emplace_back("particles.list (entries)", std::to_string(s.particles.list.size()));
   for (std::size_t i = 0; i < s.walls.size(); ++i)
-    k.emplace_back("walls[" + std::to_string(i) + "]",
-                   s.walls[i].kind + vec(s.walls[i].point_m) + vec(s.walls[i].normal) + vec(s.walls[i].velocity_m_s));
+    k.emplace_back("walls[" + std::to_string(i) + "]", s.walls[i].kind + vec(s.walls[i].point_m) +
+                                                           vec(s.walls[i].normal) +
+                                                           vec(s.walls[i].velocity_m_s));
   k.emplace_back("walls (entries)", std::to_string(s.walls.size()));
   k.emplace_back("neighbors.skin_fraction", number(s.neighbors.skin_fraction));
   const PreparationSpec& p = s.preparation;
@@ -530,10 +590,12 @@ std::string first_difference(const Scene& a, const Scene& b, const std::vector<s
     if (!only.empty() && std::find(only.begin(), only.end(), ka[i].first) == only.end()) continue;
     if (ka[i] != kb[i])
       return ka[i].first == kb[i].first
-                 ? ka[i].first + " is " + ka[i].second + " in the scene but " + kb[i].second + " in the file's scene"
+                 ? ka[i].first + " is " + ka[i].second + " in the scene but " + kb[i].second +
+                       " in the file's scene"
                  : "the scene's " + ka[i].first + " differs from the file's scene";
   }
-  if (only.empty() && ka.size() != kb.size()) return "the particle list or walls differ from the file's scene";
+  if (only.empty() && ka.size() != kb.size())
+    return "the particle list or walls differ from the file's scene";
   return "";
 }
 
@@ -549,8 +611,10 @@ void run_scene(const RunContext& ctx) {
 std::string restart_mismatch(const Scene& scene, const Checkpoint& c) {
   const std::string& ph = c.info.phase;
   const bool split = scene.kind == SceneKind::split_bottom;
-  if (split ? !(ph == "settle" || ph == "resettle" || ph == "prepared" || ph == "shear") : ph != "run")
-    return "its phase \"" + ph + "\" is not one a " + (split ? "split_bottom" : "particles") + " scene has";
+  if (split ? !(ph == "settle" || ph == "resettle" || ph == "prepared" || ph == "shear")
+            : ph != "run")
+    return "its phase \"" + ph + "\" is not one a " + (split ? "split_bottom" : "particles") +
+           " scene has";
   Scene own;
   try {
     own = checkpoint_scene(c);
@@ -558,7 +622,9 @@ std::string restart_mismatch(const Scene& scene, const Checkpoint& c) {
     return std::string("its scene does not read any more: ") + e.what();
   }
   std::string diff = first_difference(scene, own, {});
-  if (!diff.empty()) return diff + " (a restart continues the same run; see [preparation] packing to change physics)";
+  if (!diff.empty())
+    return diff +
+           " (a restart continues the same run; see [preparation] packing to change physics)";
   const std::vector<double>* dt = find_array(c.protocol, "dt_s");
   const DerivedParameters d = derive_parameters(scene);
   if (dt == nullptr || dt->size() != 1 || (*dt)[0] != d.dt_s)
@@ -566,15 +632,18 @@ std::string restart_mismatch(const Scene& scene, const Checkpoint& c) {
   if (scene.kind == SceneKind::particles && c.particles.size() != scene.particles.list.size())
     return "it holds " + std::to_string(c.particles.size()) + " particles, the scene lists " +
            std::to_string(scene.particles.list.size());
-  const std::size_t walls = scene.kind == SceneKind::particles ? scene.walls.size()
-                                                               : split_bottom_walls(scene.geometry, 0.0).size();
+  const std::size_t walls = scene.kind == SceneKind::particles
+                                ? scene.walls.size()
+                                : split_bottom_walls(scene.geometry, 0.0).size();
   if (c.springs.walls.size() != walls)
-    return "it has springs for " + std::to_string(c.springs.walls.size()) + " walls, the scene has " + std::to_string(walls);
+    return "it has springs for " + std::to_string(c.springs.walls.size()) +
+           " walls, the scene has " + std::to_string(walls);
   return "";
 }
 
 std::string packing_mismatch(const Scene& scene, const Checkpoint& c) {
-  if (scene.kind != SceneKind::split_bottom) return "only split_bottom scenes start from a prepared packing";
+  if (scene.kind != SceneKind::split_bottom)
+    return "only split_bottom scenes start from a prepared packing";
   if (c.info.phase != "prepared")
     return "it is not a prepared packing (phase \"" + c.info.phase + "\", expected \"prepared\")";
   Scene own;
@@ -585,8 +654,9 @@ std::string packing_mismatch(const Scene& scene, const Checkpoint& c) {
   }
   if (own.kind != SceneKind::split_bottom) return "it is not a split_bottom packing";
   const std::string diff = first_difference(
-      scene, own, {"geometry.r_inner", "geometry.r_split", "geometry.r_outer", "geometry.sector_degrees",
-                   "material.density", "particles.radius_mean", "particles.radius_ratio"});
+      scene, own,
+      {"geometry.r_inner", "geometry.r_split", "geometry.r_outer", "geometry.sector_degrees",
+       "material.density", "particles.radius_mean", "particles.radius_ratio"});
   if (!diff.empty()) return diff + " (a packing fits only the cell and particles it was made for)";
   if (c.springs.walls.size() != split_bottom_walls(scene.geometry, 0.0).size())
     return "it has springs for another number of walls";

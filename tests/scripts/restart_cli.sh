@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# sbdem run --restart continues a run bit for bit through the command line: "run to the end"
+# against "run to step n (--set time.steps), then --restart checkpoint.h5 to the end", on
+# 1 -> 2 ranks (restarting in the first run's directory, the default) and 2 -> 3 ranks (into
+# another --out). The final checkpoints must have the same /@state_checksum, a hash of the
+# bytes of every particle state field, every spring, the clock and the drive; h5diff then
+# also reports no difference in /particles and /springs. The continued run writes its
+# snapshots to particles_restart_STEP.h5 and rewrites run.json, which names the checkpoint.
+set -uo pipefail
+: "${SBDEM_BIN:?}" "${SBDEM_MPIRUN:?}"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+command -v h5dump >/dev/null || fail "h5dump not found (Debian package hdf5-tools)"
+
+attr() { h5dump -a "$2" "$1" | awk '/\(0\)/{print $2}'; }  # attr FILE /path@name-as-path
+same_state() {  # same_state REF OTHER
+  local a b
+  a=$(attr "$1" /state_checksum) b=$(attr "$2" /state_checksum)
+  [[ -n "$a" && "$a" == "$b" ]] || {
+    h5diff -r "$1" "$2" /particles /particles | grep -v "^0 differences" | head -20 >&2
+    fail "$2: state differs from $1 (state_checksum $b vs $a)"
+  }
+  h5diff -q "$1" "$2" /particles /particles || fail "h5diff: /particles differ ($2)"
+  h5diff -q "$1" "$2" /springs /springs || fail "h5diff: /springs differ ($2)"
+}
+
+rm -rf ref b c && cat > cell.toml <<'TOML'
+[scene]
+kind = "split_bottom"
+seed = 7
+[geometry]
+r_inner = 0.010
+r_split = 0.030
+r_outer = 0.040
+sector_degrees = 90.0
+rotation_hz = 0.1
+fill_height = 0.012
+[preparation]
+settle_max = 0.02
+[time]
+steps = 400
+[output]
+snapshot_interval = 0.002
+TOML
+
+"$SBDEM_BIN" run cell.toml --out ref --quiet || fail "reference run failed"
+
+# 1 -> 2 ranks, continuing in the first run's directory.
+"$SBDEM_BIN" run cell.toml --out b --quiet --set time.steps=150 || fail "first part (b) failed"
+step=$(attr b/checkpoint.h5 /run/step)
+"$SBDEM_MPIRUN" -np 2 "$SBDEM_BIN" run cell.toml --restart b/checkpoint.h5 --quiet ||
+  fail "restart of b on 2 ranks failed"
+same_state ref/checkpoint.h5 b/checkpoint.h5
+[[ -f b/particles_restart_$step.h5 && -f b/particles_restart_$step.xdmf ]] ||
+  fail "b/particles_restart_$step.h5 (and .xdmf) not written"
+grep -q '"restarted_from"' b/run.json || fail "b/run.json was not rewritten by the restart"
+grep -q '"ranks": 2' b/run.json || fail "b/run.json does not report the restart's 2 ranks"
+[[ "$(grep -m1 '"steps"' b/run.json)" == "$(grep -m1 '"steps"' ref/run.json)" ]] ||
+  fail "the continued run did not end at the reference's final step"
+[[ ! -e b/checkpoint.h5.tmp ]] || fail "b/checkpoint.h5.tmp left behind"
+
+# 2 -> 3 ranks, into another output directory; the first run's directory is left as it was.
+"$SBDEM_MPIRUN" -np 2 "$SBDEM_BIN" run cell.toml --out c --quiet --set time.steps=90 ||
+  fail "first part (c) failed"
+sum_before=$(md5sum c/checkpoint.h5 c/run.json)
+"$SBDEM_MPIRUN" -np 3 "$SBDEM_BIN" run cell.toml --restart c/checkpoint.h5 --out c3 --quiet ||
+  fail "restart of c on 3 ranks failed"
+same_state ref/checkpoint.h5 c3/checkpoint.h5
+[[ "$(md5sum c/checkpoint.h5 c/run.json)" == "$sum_before" ]] || fail "the restart changed c/"
+
+# A scene that is not the checkpoint's run is refused (exit 2, nothing written).
+out=$("$SBDEM_BIN" run cell.toml --restart ref/checkpoint.h5 --out d --set material.friction=0.5 2>&1)
+rc=$?
+[[ $rc -eq 2 ]] || fail "restart with other physics exited $rc, expected 2: $out"
+grep -q "material.friction" <<<"$out" || fail "the refusal does not name material.friction: $out"
+[[ ! -e d ]] || fail "a refused restart wrote d/"
+echo "restart_cli: ok (1->2 and 2->3 ranks bitwise equal to the uninterrupted run)"
