@@ -43,9 +43,13 @@ std::optional<Prepared> prepare(MPI_Comm comm, const CommandOptions& opt) {
     Prepared p;
     p.scene = read_scene_file(opt.scene_path, opt.overrides);
     p.derived = derive_parameters(p.scene);
-    if (rank_of(comm) == 0)
-      for (const auto& w : p.scene.warnings)
-        std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+    int ranks = 1;
+    MPI_Comm_size(comm, &ranks);
+    check_memory(p.scene, p.derived, ranks);
+    if (rank_of(comm) == 0) {
+      for (const auto& w : p.scene.warnings) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+      for (const auto& w : p.derived.warnings) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+    }
     return p;
   } catch (const InputError& e) {
     if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());

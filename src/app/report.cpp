@@ -63,9 +63,7 @@ void print_info(const Scene& s, const DerivedParameters& d, std::FILE* out) {
                d.kappa_g, d.kappa);
   std::fprintf(out, "run              %lld steps, %.4g s simulated\n",
                static_cast<long long>(d.steps), d.duration_s);
-  const double n = s.kind == SceneKind::split_bottom
-                       ? static_cast<double>(split_bottom_count(s, d.radius_min_m, d.radius_max_m))
-                       : static_cast<double>(s.particles.list.size());
+  const double n = scene_particle_count(s, d);
   const double work = n * static_cast<double>(d.steps);
   std::fprintf(out, "particles        %.0f%s\n", n, s.kind == SceneKind::split_bottom && !s.particles.count
                                                       ? " (from fill_height at the assumed packing fraction)" : "");

@@ -6,6 +6,10 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <unistd.h>
+
+#include "sbdem/app/report.hpp"
+#include "sbdem/geometry/split_bottom.hpp"
 
 namespace sbdem {
 
@@ -62,9 +66,24 @@ void run_length(const Scene& s, DerivedParameters& d) {
 }
 }  // namespace
 
+// The cell must hold particles: an annulus a few particles wide, a fill a few layers deep.
+void check_cell_fits(const Scene& s, const DerivedParameters& d) {
+  if (s.kind != SceneKind::split_bottom) return;
+  const GeometrySpec& g = s.geometry;
+  std::ostringstream m;
+  if (!(g.r_outer_m - g.r_inner_m >= 4.0 * d.radius_max_m))
+    m << s.source_path << ": geometry.r_outer, geometry.r_inner: the annulus is " << g.r_outer_m - g.r_inner_m
+      << " m wide, narrower than two of the largest particles (" << 4.0 * d.radius_max_m << " m)";
+  else if (!(g.fill_height_m >= 2.0 * d.radius_max_m) || !std::isfinite(g.fill_height_m))
+    m << s.source_path << ": geometry.fill_height: " << g.fill_height_m
+      << " m does not hold one layer of the largest particles (" << 2.0 * d.radius_max_m << " m)";
+  if (!m.str().empty()) throw InputError(m.str());
+}
+
 DerivedParameters derive_parameters(const Scene& s) {
   DerivedParameters d{};
   radius_range(s, d);
+  check_cell_fits(s, d);
   const double rho = s.material.density_kg_m3;
   d.mass_mean_kg = sphere_mass(d.radius_mean_m, rho);
   d.mass_min_kg = sphere_mass(d.radius_min_m, rho);
@@ -99,6 +118,25 @@ DerivedParameters derive_parameters(const Scene& s) {
   d.kappa = d.kappa_g * d.kappa_g;
   run_length(s, d);
   return d;
+}
+
+double scene_particle_count(const Scene& s, const DerivedParameters& d) {
+  if (s.kind == SceneKind::particles) return static_cast<double>(s.particles.list.size());
+  return split_bottom_count_estimate(s, d.radius_min_m, d.radius_max_m);
+}
+
+void check_memory(const Scene& s, const DerivedParameters& d, int ranks) {
+  const double n = scene_particle_count(s, d);
+  const double machine = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
+  // Every rank builds the initial set before keeping its share: the full set must fit once.
+  const double need = n * (static_cast<double>(ParticleStore::bytes_per_particle()) +
+                           memory_per_particle_bytes() / std::max(1, ranks));
+  if (std::isfinite(need) && need < 0.8 * machine) return;
+  std::ostringstream m;
+  m << s.source_path << ": " << (s.particles.count ? "particles.count" : "geometry.fill_height") << ": " << n
+    << " particles need about " << need / 1e9 << " GB per rank, more than this machine's " << machine / 1e9
+    << " GB; use fewer particles or more ranks on more nodes";
+  throw InputError(m.str());
 }
 
 EngineConfig engine_config(const Scene& s, const DerivedParameters& d) {

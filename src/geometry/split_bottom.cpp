@@ -27,6 +27,11 @@ double hashed_uniform(std::uint64_t seed, std::int64_t id, std::uint64_t stream)
 
 std::int64_t split_bottom_count(const Scene& s, double a_min, double a_max) {
   if (s.particles.count) return *s.particles.count;
+  return static_cast<std::int64_t>(std::llround(split_bottom_count_estimate(s, a_min, a_max)));
+}
+
+double split_bottom_count_estimate(const Scene& s, double a_min, double a_max) {
+  if (s.particles.count) return static_cast<double>(*s.particles.count);
   const GeometrySpec& g = s.geometry;
   const double wedge = g.sector_degrees * std::numbers::pi / 180.0;
   const double volume = 0.5 * wedge * (g.r_outer_m * g.r_outer_m - g.r_inner_m * g.r_inner_m) * g.fill_height_m;
@@ -34,7 +39,7 @@ std::int64_t split_bottom_count(const Scene& s, double a_min, double a_max) {
   const double mean_a3 = a_max > a_min ? (std::pow(a_max, 4) - std::pow(a_min, 4)) / (4.0 * (a_max - a_min))
                                        : a_min * a_min * a_min;
   const double particle_volume = 4.0 / 3.0 * std::numbers::pi * mean_a3;
-  return static_cast<std::int64_t>(std::llround(s.preparation.fill_fraction * volume / particle_volume));
+  return s.preparation.fill_fraction * volume / particle_volume;
 }
 
 ParticleStore fill_split_bottom(const Scene& s, double a_min, double a_max, std::int64_t count) {

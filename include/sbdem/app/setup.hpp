@@ -36,6 +36,13 @@ struct DerivedParameters {
 // time.allow_unstable_dt. Warns when dt exceeds t_c/10 of the smallest pair.
 DerivedParameters derive_parameters(const Scene& scene);
 
+// Refuses (InputError naming particles.count or geometry.fill_height) a run whose particles
+// need more memory per rank than this machine has.
+void check_memory(const Scene& scene, const DerivedParameters& d, int ranks);
+
+// Number of particles the scene will hold (explicit list, count, or from the fill height).
+double scene_particle_count(const Scene& scene, const DerivedParameters& d);
+
 EngineConfig engine_config(const Scene& scene, const DerivedParameters& d);
 
 struct InitialState {

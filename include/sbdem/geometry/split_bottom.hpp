@@ -21,6 +21,8 @@ std::vector<Wall> split_bottom_walls(const GeometrySpec& g, double omega_rad_s);
 
 // Number of particles: [particles] count, or the fill height at the assumed packing fraction.
 std::int64_t split_bottom_count(const Scene& s, double radius_min_m, double radius_max_m);
+// The same as a real number (no overflow for absurd scenes, which check_memory refuses).
+double split_bottom_count_estimate(const Scene& s, double radius_min_m, double radius_max_m);
 
 // The initial loose lattice packing (all particles free, at rest), ids 0..count-1.
 ParticleStore fill_split_bottom(const Scene& s, double radius_min_m, double radius_max_m,
