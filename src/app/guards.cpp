@@ -81,7 +81,7 @@ std::string StateGuard::first_bad_particle(const Simulation& sim) const {
   return {};
 }
 
-std::vector<std::string> StateGuard::check(const Simulation& sim) {
+std::vector<std::string> StateGuard::check(const Simulation& sim, bool warn) {
   const MPI_Comm comm = sim.domain().comm();
   const std::string bad = first_message(comm, first_bad_particle(sim));
   if (!bad.empty()) throw RunFailure(bad);
@@ -96,7 +96,7 @@ std::vector<std::string> StateGuard::check(const Simulation& sim) {
       << "material.stiffness or lower gravity.g) or particles are trapped between moving walls";
     throw RunFailure(m.str());
   }
-  if (now > limits_.overlap_warn_fraction && !warned_overlap_) {
+  if (warn && now > limits_.overlap_warn_fraction && !warned_overlap_) {
     warned_overlap_ = true;
     std::ostringstream m;
     m << "step " << sim.step_count() << ": largest overlap " << now * 100.0 << " % of the mean diameter (above "

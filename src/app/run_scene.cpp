@@ -25,7 +25,9 @@
 #include <numbers>
 #include <utility>
 
+#include "sbdem/app/guards.hpp"
 #include "sbdem/app/report.hpp"
+#include "sbdem/averaging/toroidal.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
@@ -42,6 +44,7 @@ double seconds_since(Clock::time_point t0) {
 }
 
 constexpr std::int64_t kSettleCheckEvery = 200;    // steps between KE checks while settling
+constexpr std::int64_t kGuardEvery = 200;          // steps between state guard checks
 constexpr double kResettleMinContactTimes = 50.0;  // resettle runs at least this many t_c
 
 // Steps of a simulated-time interval (0: never).
@@ -121,8 +124,12 @@ Energies energies_of(const std::vector<double>& e) {
 class PhaseRunner {
  public:
   PhaseRunner(const RunContext& ctx, Simulation& sim, ParticleSnapshotWriter& writer,
-              std::function<void()> checkpoint)
-      : ctx_(ctx), sim_(sim), writer_(writer), checkpoint_(std::move(checkpoint)) {
+              std::function<void()> checkpoint, std::function<void()> after_step)
+      : ctx_(ctx),
+        sim_(sim),
+        writer_(writer),
+        checkpoint_(std::move(checkpoint)),
+        after_step_(std::move(after_step)) {
     snapshot_every_ = interval_steps(ctx.scene.output.snapshot_interval_s, sim.config().dt_s);
     checkpoint_every_ = interval_steps(ctx.scene.output.checkpoint_interval_s, sim.config().dt_s);
     MPI_Comm_rank(ctx.comm, &rank_);
@@ -138,6 +145,7 @@ class PhaseRunner {
     while (sim_.step_count() < end_step) {
       sim_.step();
       const std::int64_t step = sim_.step_count();
+      after_step_();
       if (snapshot_every_ > 0 && step % snapshot_every_ == 0) snapshot();
       if (check_every > 0 && (step - origin_step) % check_every == 0 && stop()) break;
       if (checkpoint_every_ > 0 && step % checkpoint_every_ == 0) checkpoint_();
@@ -184,6 +192,7 @@ class PhaseRunner {
   Simulation& sim_;
   ParticleSnapshotWriter& writer_;
   std::function<void()> checkpoint_;
+  std::function<void()> after_step_;  // averaging samples and state guards
   std::int64_t snapshot_every_ = 0;
   std::int64_t checkpoint_every_ = 0;
   std::int64_t last_snapshot_step_ = -1;
@@ -296,7 +305,10 @@ class Driver {
   std::string out(const std::string& name) const {
     return (fs::path(ctx_.out_dir) / name).string();
   }
-  NamedArrays extra_arrays() const { return {}; }  // averaging: checkpoint_arrays() slot in here
+  NamedArrays extra_arrays() const;
+  void after_step();
+  void start_averaging();
+  void write_fields();
 
   const RunContext& ctx_;
   int rank_ = 0;
@@ -304,6 +316,9 @@ class Driver {
   std::unique_ptr<Simulation> sim_;
   std::unique_ptr<ParticleSnapshotWriter> writer_;
   std::unique_ptr<PhaseRunner> runner_;
+  std::unique_ptr<ToroidalAverager> avg_;  // only when the scene asks for fields
+  std::int64_t sample_every_ = 0;
+  std::unique_ptr<StateGuard> guard_;
   ProtocolRecord rec_;
   std::int64_t last_checkpoint_step_ = -1;
   bool wrote_prepared_ = false;
@@ -323,8 +338,68 @@ void Driver::prolog() {
   }
   writer_ =
       std::make_unique<ParticleSnapshotWriter>(out(snapshots), ctx_.comm, sim_->total_particles());
-  runner_ = std::make_unique<PhaseRunner>(ctx_, *sim_, *writer_, [this] { checkpoint(); });
+  guard_ = std::make_unique<StateGuard>(guard_limits(ctx_.scene, ctx_.derived), 2.0 * ctx_.derived.radius_mean_m);
+  runner_ = std::make_unique<PhaseRunner>(
+      ctx_, *sim_, *writer_, [this] { checkpoint(); }, [this] { after_step(); });
+  if (rec_.phase == "shear" || rec_.phase == "run") start_averaging();  // restart into it
   runner_->snapshot();
+}
+
+// Every step: a sample for the fields when due, and the state guards every kGuardEvery steps.
+void Driver::after_step() {
+  const std::int64_t step = sim_->step_count();
+  if (avg_ && (step - rec_.phase_start_step) % sample_every_ == 0) {
+    const double phi_deg = sim_->drive().angle_rad(sim_->time()) * 180.0 / std::numbers::pi;
+    if (sim_->drive().omega_rad_s == 0.0 || phi_deg >= ctx_.scene.averaging.start_degrees) avg_->sample(*sim_);
+  }
+  if (step % kGuardEvery != 0) return;
+  const bool main = rec_.phase == "shear" || rec_.phase == "run";
+  for (const std::string& w : guard_->check(*sim_, main))
+    if (rank_ == 0) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+}
+
+// The averager of the main phase, when the scene has an [averaging] section: the grid spans
+// the cell (or the particles' radii for kind "particles") up to the top of the free particles.
+void Driver::start_averaging() {
+  const AveragingSpec& a = ctx_.scene.averaging;
+  if (!a.enabled || avg_) return;
+  const ParticleStore& ps = sim_->particles();
+  double top = 0.0, r_lo = 1e300, r_hi = 0.0;
+  for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    if (ps.motion[k] != static_cast<std::uint8_t>(Motion::free)) continue;
+    top = std::max(top, ps.position[k].z + ps.radius[k]);
+    const double r = std::hypot(ps.position[k].x, ps.position[k].y);
+    r_lo = std::min(r_lo, r - ps.radius[k]), r_hi = std::max(r_hi, r + ps.radius[k]);
+  }
+  AveragerConfig c;
+  const bool cell = ctx_.scene.kind == SceneKind::split_bottom;
+  c.r_inner_m = cell ? ctx_.scene.geometry.r_inner_m : std::max(0.0, -sim_->domain().max(-r_lo));
+  c.r_outer_m = cell ? ctx_.scene.geometry.r_outer_m : sim_->domain().max(r_hi);
+  c.sector_degrees = cell ? ctx_.scene.geometry.sector_degrees : 360.0;
+  c.dr_m = a.dr_m, c.dz_m = a.dz_m;
+  c.z_top_m = sim_->domain().max(top) + 2.0 * a.dz_m;
+  c.diameter_mean_m = 2.0 * ctx_.derived.radius_mean_m;
+  c.density_kg_m3 = ctx_.scene.material.density_kg_m3;
+  c.stiffness_N_m = ctx_.scene.material.stiffness_N_m;
+  avg_ = std::make_unique<ToroidalAverager>(c);
+  sample_every_ = std::max<std::int64_t>(1, interval_steps(a.interval_s, ctx_.derived.dt_s));
+  if (ctx_.restart != nullptr && !ctx_.restart->extra.empty()) avg_->restore(ctx_.restart->extra, ctx_.comm);
+}
+
+NamedArrays Driver::extra_arrays() const {
+  return avg_ ? avg_->checkpoint_arrays(ctx_.comm) : NamedArrays{};
+}
+
+void Driver::write_fields() {
+  if (!avg_) return;
+  const DerivedParameters& d = ctx_.derived;
+  avg_->write(out("fields.h5"), ctx_.comm,
+              {{"scene", ctx_.scene.source_text}, {"scene_file", ctx_.scene.source_path},
+               {"sbdem_version", SBDEM_VERSION}},
+              {{"T_k_s", d.T_k_s}, {"T_eta_s", d.T_eta_s}, {"t_c_s", d.contact_time_s}, {"T_g_s", d.T_g_s},
+               {"T_omega_s", d.T_omega_s}, {"kappa_g", d.kappa_g}, {"kappa", d.kappa}, {"dt_s", d.dt_s},
+               {"steps", static_cast<double>(sim_->step_count())}, {"omega_rad_s", d.omega_rad_s},
+               {"gravity_m_s2", d.gravity_m_s2}});
 }
 
 // --restart: the engine, the phase and the protocol numbers of the checkpoint. While
@@ -420,6 +495,7 @@ void Driver::enter_shear() {
 }
 
 void Driver::main_phase() {
+  start_averaging();
   if (rec_.energy_initial.empty()) {
     const Energies e = sim_->energies();
     rec_.energy_initial = {e.kinetic_translational, e.kinetic_rotational, e.potential_gravity,
@@ -455,6 +531,7 @@ void Driver::epilog() {
   checkpoint();
   runner_->snapshot();
   writer_->close();
+  write_fields();
   write_run_json();
   if (rank_ == 0 && !ctx_.quiet)
     std::printf("sbdem: done: %lld particles, %lld steps, %.1f s wall; outputs in %s\n",

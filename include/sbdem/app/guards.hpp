@@ -31,8 +31,9 @@ GuardLimits guard_limits(const Scene& scene, const DerivedParameters& d);
 class StateGuard {
  public:
   StateGuard(const GuardLimits& limits, double mean_diameter_m);
-  // Collective. Throws RunFailure on a bad state; returns warnings to print (rank 0).
-  std::vector<std::string> check(const Simulation& sim);
+  // Collective. Throws RunFailure on a bad state; returns warnings to print (rank 0) when
+  // warn is set (the falling fill of a settling phase overlaps more than a settled bed).
+  std::vector<std::string> check(const Simulation& sim, bool warn = true);
   double max_overlap_fraction() const { return max_overlap_fraction_; }
 
  private:
