@@ -1,0 +1,216 @@
+"""Reading a run's toroidal averages (fields.h5) and its run.json.
+
+fields.h5 (SPEC section 7): /grid/{r, z, r_edges, z_edges}; /fields/NAME of shape (nr, nz)
+scalars, (nr, nz, 3) vectors, (nr, nz, 3, 3) tensors (a flat (nr, nz, 9) is accepted too),
+NAME_stderr beside them; /fields/valid (uint8); root attributes with the scene and numbers.
+"""
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+SCALARS = ("nu", "density", "p", "tau", "mu", "gammadot", "I", "I_k", "p_star", "F_v", "F_dev",
+           "angular_velocity", "coordination", "n_particles", "p_kinetic")
+
+
+class Run:
+    """One run directory: run.json numbers and the fields of fields.h5 (None if absent)."""
+
+    def __init__(self, directory, name=None):
+        self.dir = Path(directory)
+        self.name = name or self.dir.name
+        self.run_json = _read_json(self.dir / "run.json") or {}
+        self.point = _read_json(self.dir / "point.json") or {}
+        self.fields = {}
+        self.attrs = {}
+        self.r = self.z = self.r_edges = self.z_edges = None
+        self.valid = None
+        self.error = None
+        path = self.dir / "fields.h5"
+        if not path.exists():
+            self.error = "no fields.h5"
+            return
+        try:
+            with h5py.File(path, "r") as f:
+                g = f["grid"]
+                self.r = np.asarray(g["r"], dtype=float)
+                self.z = np.asarray(g["z"], dtype=float)
+                self.r_edges = np.asarray(g["r_edges"], dtype=float) if "r_edges" in g else _edges(self.r)
+                self.z_edges = np.asarray(g["z_edges"], dtype=float) if "z_edges" in g else _edges(self.z)
+                for name, ds in f["fields"].items():
+                    a = np.asarray(ds)
+                    if a.ndim == 3 and a.shape[2] == 9:
+                        a = a.reshape(a.shape[0], a.shape[1], 3, 3)
+                    self.fields[name] = a
+                for k, v in f.attrs.items():
+                    if isinstance(v, bytes):
+                        v = v.decode(errors="replace")
+                    elif isinstance(v, np.generic):
+                        v = v.item()
+                    self.attrs[k] = v
+        except (OSError, KeyError) as e:
+            self.error = f"fields.h5 unreadable: {e}"
+            self.fields = {}
+            return
+        nr, nz = len(self.r), len(self.z)
+        v = self.fields.pop("valid", None)
+        self.valid = (np.asarray(v) != 0) if v is not None else np.ones((nr, nz), bool)
+        if self.valid.shape != (nr, nz):
+            self.error = f"fields.h5: valid has shape {self.valid.shape}, the grid is ({nr}, {nz})"
+
+    @property
+    def ok(self):
+        return self.error is None
+
+    # ------------------------------------------------------------ global numbers
+    def param(self, key, default=math.nan):
+        """A global number: run.json's parameters, else fields.h5's attributes, else derived from
+        the scene text (run.json "scene" or the fields.h5 attribute "scene")."""
+        p = self.run_json.get("parameters", {})
+        if key in p:
+            return float(p[key])
+        if key in self.attrs:
+            try:
+                return float(self.attrs[key])
+            except (TypeError, ValueError):
+                pass
+        v = self._from_scene(key)
+        return default if v is None else v
+
+    def _from_scene(self, key):
+        if not hasattr(self, "_scene"):
+            self._scene = {}
+            text = self.run_json.get("scene") or self.attrs.get("scene")
+            if isinstance(text, str):
+                try:
+                    self._scene = tomllib.loads(text)
+                except ValueError:
+                    pass
+        sc = self._scene
+        try:
+            if key == "rotation_hz":
+                return float(sc.get("geometry", {}).get("rotation_hz", 0.01))
+            if key == "gravity_m_s2" and sc:
+                g = sc.get("gravity", {}).get("g", 9.81)
+                return float(math.hypot(*g)) if isinstance(g, list) else float(g)
+            if key == "k_n_N_m" and sc:
+                return float(sc.get("material", {}).get("stiffness", 100.0))
+            if key == "radius_mean_m" and sc:
+                return float(sc.get("particles", {}).get("radius_mean", 1.1e-3))
+            if key == "density_kg_m3" and sc:
+                return float(sc.get("material", {}).get("density", 2000.0))
+        except (TypeError, ValueError):
+            return None
+        return None
+
+    @property
+    def omega(self):
+        w = self.param("omega_rad_s")
+        if not math.isfinite(w):
+            hz = self.param("rotation_hz")
+            w = 2 * math.pi * hz if math.isfinite(hz) else math.nan
+        return w
+
+    @property
+    def rotation_hz(self):
+        return self.omega / (2 * math.pi)
+
+    @property
+    def g(self):
+        return self.param("gravity_m_s2")
+
+    @property
+    def k_n(self):
+        k = self.param("k_n_N_m")
+        return k if math.isfinite(k) else self.param("stiffness_N_m")
+
+    @property
+    def kappa(self):
+        k = self.param("kappa")
+        if math.isfinite(k):
+            return k
+        d = self.diameter
+        m = self.param("mass_mean_kg")
+        if not math.isfinite(m):
+            m = self.param("density_kg_m3") * math.pi / 6 * d ** 3  # the mean particle
+        return m * self.g / (self.k_n * d)
+
+    @property
+    def diameter(self):
+        d = 2 * self.param("radius_mean_m")
+        return d if math.isfinite(d) else self.param("diameter_mean_m")
+
+    # ------------------------------------------------------------ fields
+    def has(self, name):
+        return name in self.fields
+
+    def get(self, name):
+        """A scalar field (nr, nz); NaN where invalid. Some derived ones are computed when absent."""
+        if name in self.fields:
+            a = np.asarray(self.fields[name], dtype=float)
+        elif name == "mu" and self.has("tau") and self.has("p"):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                a = self.get("tau") / self.get("p")
+        elif name == "p_star" and self.has("p"):
+            a = self.get("p") * self.diameter / self.k_n
+        elif name == "I" and self.has("gammadot") and self.has("p"):
+            rho = self.param("density_kg_m3")
+            with np.errstate(divide="ignore", invalid="ignore"):
+                a = self.get("gammadot") * self.diameter / np.sqrt(self.get("p") / rho)
+        else:
+            return None
+        if a.ndim != 2:
+            return None
+        a = a.copy()
+        a[~self.valid] = np.nan
+        return a
+
+    def stderr(self, name):
+        a = self.fields.get(name + "_stderr")
+        if a is None or np.ndim(a) != 2:
+            return None
+        a = np.asarray(a, dtype=float).copy()
+        a[~self.valid] = np.nan
+        return a
+
+    def gammadot_c(self, mode):
+        f = self.rotation_hz
+        return (10.0 if mode == "quasistatic" else 1.0) * f
+
+
+def _edges(c):
+    c = np.asarray(c, dtype=float)
+    if len(c) < 2:
+        return np.array([c[0] - 0.5, c[0] + 0.5]) if len(c) else np.array([0.0, 1.0])
+    mid = 0.5 * (c[1:] + c[:-1])
+    return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
+
+
+def _read_json(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def find_runs(root):
+    """Run directories of a sweep output root, in the sweep's point order when sweep.json says it
+    (directories starting with '_' are the sweep's own: preparations, Slurm logs). A root that
+    is itself a run directory is one run."""
+    root = Path(root)
+    if (root / "run.json").exists() or (root / "fields.h5").exists():
+        return [root]
+    sw = _read_json(root / "sweep.json")
+    names = []
+    if sw and isinstance(sw.get("points"), list):
+        names = [n for n in sw["points"] if (root / n).is_dir()]
+    others = sorted(d.name for d in root.iterdir()
+                    if d.is_dir() and not d.name.startswith(("_", ".")) and d.name not in names
+                    and ((d / "run.json").exists() or (d / "fields.h5").exists() or (d / "point.json").exists()))
+    return [root / n for n in names + others]

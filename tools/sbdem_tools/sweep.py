@@ -1,0 +1,1174 @@
+"""tools/sweep: parameter sweeps of sbdem runs (one run directory per point).
+
+A sweep file (TOML) names a base scene and the points:
+
+    [sweep]
+    name = "laptop"              # default: the sweep file's stem
+    base = "laptop_cell.toml"    # base scene, relative to the sweep file
+    out = "runs/laptop"          # output root, relative to the current directory
+                                 # (default runs/<name>; --out overrides)
+    ranks = 2                    # MPI ranks per run (--ranks overrides)
+    jobs = 1                     # runs at once for --run (--jobs overrides); jobs*ranks <= cores
+    share_packing = true         # one prepared filling per geometry (default true)
+    restart = true               # continue an interrupted point from its checkpoint.h5
+    # Cadences given as rotation angle, converted per point into the scene's seconds:
+    averaging_interval_degrees = 0.1    # -> averaging.interval
+    snapshot_interval_degrees = 10.0    # -> output.snapshot_interval
+    checkpoint_interval_degrees = 30.0  # -> output.checkpoint_interval
+
+    [set]                        # overrides applied to every point
+    "time.rotation_degrees" = 50.0
+
+    [grid]                       # the cartesian product of these lists ...
+    "gravity.g" = [1.0, 10.0]
+    "material.stiffness" = [100.0, 1000.0]
+
+    [[point]]                    # ... and/or explicit points
+    "gravity.g" = 10.0
+    "material.stiffness" = 1000.0
+    "geometry.rotation_hz" = 0.01
+    # name = "..."               # optional; default from the values: g10_kn1000_f0.01
+
+    [slurm]                      # options of --slurm (all optional)
+    partition = "compute"
+    time = "24:00:00"
+    mpirun = "mpirun"            # MPI launcher inside the job (default: tools/mpirun)
+    sbatch = ["--mem-per-cpu=2G"]   # extra #SBATCH lines
+
+Each point's directory OUT/NAME holds scene.toml (the base scene with the overrides applied:
+the exact scene run), point.json (the overrides, the sweep and the cost estimate), log.txt,
+attempt.json (the last attempt: command, start, end, exit code), and sbdem's outputs.
+
+Points that differ only in gravity, stiffness, rotation rate, run length, averaging or output
+share a geometry: when sbdem supports [preparation] packing, one preparation run per geometry
+(OUT/_prepared/NAME, settled with the most common g and k_n of its points) fills and settles
+the cell once, and every point starts from its prepared.h5 (sbdem re-settles it when the
+point's g or k_n differ). When the preparation fails, its points fill and settle themselves.
+
+States: done (run.json complete), running (its lock is held: by this sweep, another one, or a
+Slurm task), failed (last attempt exited non-zero), interrupted (started, never finished),
+pending, changed (done, but the sweep file now asks for other overrides: delete the
+directory to run it again).
+"""
+from __future__ import annotations
+
+import argparse
+import ctypes
+import datetime as _dt
+import errno
+import fcntl
+import hashlib
+import itertools
+import json
+import math
+import os
+import re
+import shlex
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+from . import tomlio
+
+TOOLS_DIR = Path(__file__).resolve().parent.parent
+REPO_DIR = TOOLS_DIR.parent
+
+# Override keys that do not change how the cell is filled and settled: points differing only in
+# these share one prepared packing (sbdem re-settles when g or k_n differ from the packing's).
+SHAREABLE_PREFIXES = ("gravity.", "averaging.", "output.", "parallel.")
+SHAREABLE_KEYS = {"material.stiffness", "material.friction", "geometry.rotation_hz",
+                  "time.rotation_degrees", "time.duration", "time.steps"}
+# Short names of keys in point names.
+SHORT = {"gravity.g": "g", "material.stiffness": "kn", "geometry.rotation_hz": "f",
+         "material.friction": "mup", "material.restitution": "e", "scene.seed": "seed",
+         "geometry.fill_height": "H", "time.rotation_degrees": "deg", "particles.count": "N",
+         "time.steps": "steps"}
+NAME_ORDER = ["gravity.g", "material.stiffness", "geometry.rotation_hz"]
+OUTPUT_FILES = ("run.json", "particles.h5", "particles.xdmf", "fields.h5", "checkpoint.h5",
+                "prepared.h5")
+
+EXIT_BAD_INPUT = 2
+
+
+class SweepError(Exception):
+    """Bad sweep file or command line: exit 2 with this message."""
+
+
+# ---------------------------------------------------------------------------- small helpers
+
+def now_iso():
+    return _dt.datetime.now().astimezone().isoformat(timespec="seconds")
+
+
+def fmt_duration(s):
+    if s is None or not math.isfinite(s):
+        return "?"
+    s = int(round(max(0.0, s)))
+    h, r = divmod(s, 3600)
+    m, sec = divmod(r, 60)
+    return f"{h}:{m:02d}:{sec:02d}"
+
+
+def fmt_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return f"{v:g}"
+    if isinstance(v, (list, tuple)):
+        return "x".join(fmt_value(x) for x in v)
+    return str(v)
+
+
+def sanitize(s):
+    return re.sub(r"[^A-Za-z0-9._+-]", "-", s)
+
+
+def read_json(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def write_json(path, obj):
+    tmp = Path(str(path) + ".tmp")
+    with open(tmp, "w") as f:
+        json.dump(obj, f, indent=2, sort_keys=False)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+def write_text(path, text):
+    tmp = Path(str(path) + ".tmp")
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def usable_cores():
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def tail(path, n=20):
+    try:
+        with open(path, errors="replace") as f:
+            lines = f.readlines()
+    except OSError:
+        return "(no log)"
+    return "".join(lines[-n:]).rstrip("\n")
+
+
+def run_complete(d):
+    """A run directory whose run.json (written last by sbdem) is complete."""
+    j = read_json(Path(d) / "run.json")
+    return isinstance(j, dict) and "steps" in j and "parameters" in j
+
+
+class Lock:
+    """An flock on a file: held while a point (or preparation) runs, by whichever process
+    runs it (this sweep, another one, a Slurm task). Released when that process ends."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.fd = None
+
+    def acquire(self, blocking=False):
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | (0 if blocking else fcntl.LOCK_NB))
+        except OSError as e:
+            os.close(fd)
+            if e.errno in (errno.EAGAIN, errno.EACCES):
+                return False
+            raise
+        self.fd = fd
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{socket.gethostname()} {os.getpid()}\n".encode())
+        return True
+
+    def release(self):
+        if self.fd is not None:
+            try:
+                fcntl.flock(self.fd, fcntl.LOCK_UN)
+            finally:
+                os.close(self.fd)
+                self.fd = None
+
+    def held_elsewhere(self):
+        if self.fd is not None:
+            return False
+        if not self.path.exists():
+            return False
+        if self.acquire(blocking=False):
+            self.release()
+            return False
+        return True
+
+
+def _die_with_parent():
+    """preexec_fn: the child gets SIGTERM when the sweep process dies (even by SIGKILL), so an
+    interrupted sweep leaves no run behind writing into a directory the next sweep resumes."""
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+# ---------------------------------------------------------------------------- the sweep file
+
+class Point:
+    def __init__(self, sweep, name, overrides, own_keys):
+        self.sweep = sweep
+        self.name = name
+        self.overrides = overrides      # all overrides of this point (set + own + derived)
+        self.own_keys = own_keys        # keys that vary (from grid / point)
+        self.dir = sweep.out / name
+        self.group = None               # PrepGroup or None
+
+    @property
+    def lock(self):
+        return Lock(self.dir / ".lock")
+
+
+class PrepGroup:
+    """Points that share a geometry and one prepared packing."""
+
+    def __init__(self, sweep, name, geometry_overrides, points):
+        self.sweep = sweep
+        self.name = name
+        self.geometry_overrides = geometry_overrides
+        self.points = points
+        self.dir = sweep.out / "_prepared" / name
+        # Settle with the most common (g, k_n) of the points: those need no re-settling.
+        combos = Counter((json.dumps(p.overrides.get("gravity.g")), json.dumps(p.overrides.get("material.stiffness")))
+                         for p in points)
+        g_json, k_json = combos.most_common(1)[0][0]
+        self.overrides = dict(geometry_overrides)
+        for key, js in (("gravity.g", g_json), ("material.stiffness", k_json)):
+            v = json.loads(js)
+            if v is not None:
+                self.overrides[key] = v
+        self.overrides["time.steps"] = 1  # settle, glue, write prepared.h5, one shear step
+        self.overrides["output.snapshot_interval"] = 0.0
+
+    @property
+    def lock(self):
+        return Lock(self.dir / ".lock")
+
+    @property
+    def packing(self):
+        return self.dir / "prepared.h5"
+
+    def complete(self):
+        return run_complete(self.dir) and self.packing.exists()
+
+    def failed(self):
+        a = read_json(self.dir / "attempt.json")
+        return bool(a) and a.get("exit_code") not in (None, 0) and not self.complete()
+
+
+class Sweep:
+    def __init__(self, path, out=None, ranks=None, jobs=None, sbdem=None, mpirun=None):
+        self.path = Path(path).resolve()
+        if not self.path.is_file():
+            raise SweepError(f"{path}: no such sweep file")
+        try:
+            doc = tomlio.load(self.path)
+        except (OSError, ValueError) as e:
+            raise SweepError(f"{path}: {e}") from e
+        self.doc = doc
+        known = {"sweep", "set", "grid", "point", "slurm"}
+        unknown = set(doc) - known
+        if unknown:
+            raise SweepError(f"{path}: unknown section(s) {sorted(unknown)}; expected {sorted(known)}")
+        s = doc.get("sweep", {})
+        known_s = {"name", "base", "out", "ranks", "jobs", "share_packing", "restart",
+                   "averaging_interval_degrees", "snapshot_interval_degrees",
+                   "checkpoint_interval_degrees", "description"}
+        unknown = set(s) - known_s
+        if unknown:
+            raise SweepError(f"{path}: [sweep]: unknown key(s) {sorted(unknown)}; expected {sorted(known_s)}")
+        self.name = s.get("name", self.path.stem)
+        if "base" not in s:
+            raise SweepError(f"{path}: [sweep] base: missing (the base scene, relative to the sweep file)")
+        self.base = (self.path.parent / s["base"]).resolve()
+        if not self.base.is_file():
+            raise SweepError(f"{path}: [sweep] base: {self.base}: no such scene file")
+        try:
+            self.base_doc = tomlio.load(self.base)
+        except ValueError as e:
+            raise SweepError(f"{self.base}: {e}") from e
+        self.out = Path(out if out is not None else s.get("out", f"runs/{self.name}")).resolve()
+        self.ranks = int(ranks if ranks is not None else s.get("ranks", 1))
+        if self.ranks < 1:
+            raise SweepError(f"{path}: ranks must be >= 1")
+        cores = usable_cores()
+        jobs_default = max(1, cores // self.ranks)
+        self.jobs = int(jobs if jobs is not None else s.get("jobs", jobs_default))
+        if self.jobs < 1:
+            raise SweepError(f"{path}: jobs must be >= 1")
+        self.cores = cores
+        self.share_packing = bool(s.get("share_packing", True))
+        self.restart = bool(s.get("restart", True))
+        self.cadence = {k: float(s[k]) for k in ("averaging_interval_degrees", "snapshot_interval_degrees",
+                                                   "checkpoint_interval_degrees") if k in s}
+        self.slurm = doc.get("slurm", {})
+        self.sbdem = Path(sbdem or os.environ.get("SBDEM_BIN") or REPO_DIR / "build" / "sbdem").resolve()
+        self.mpirun = mpirun or os.environ.get("SBDEM_MPIRUN") or str(REPO_DIR / "tools" / "mpirun")
+        self.common = dict(doc.get("set", {}))
+        self._check_overrides(self.common, "[set]")
+        self.points = self._expand()
+        self.groups = []
+        self._packing_supported = None
+
+    # ------------------------------------------------------------ expansion
+
+    def _check_overrides(self, d, where):
+        for k, v in d.items():
+            if k in ("name",):
+                continue
+            if "." not in k:
+                raise SweepError(f"{self.path}: {where}: key '{k}' is not of the form section.key")
+            if isinstance(v, dict):
+                raise SweepError(f"{self.path}: {where}: '{k}': a value, not a table, expected")
+
+    def _expand(self):
+        rows = []  # (own overrides, explicit name or None)
+        grid = self.doc.get("grid", {})
+        if grid:
+            self._check_overrides(grid, "[grid]")
+            keys = list(grid)
+            for k in keys:
+                if not isinstance(grid[k], list) or not grid[k]:
+                    raise SweepError(f"{self.path}: [grid] '{k}': a non-empty list of values expected")
+            for combo in itertools.product(*(grid[k] for k in keys)):
+                rows.append((dict(zip(keys, combo)), None))
+        pts = self.doc.get("point", [])
+        if not isinstance(pts, list):
+            raise SweepError(f"{self.path}: 'point' must be an array of tables ([[point]])")
+        for i, p in enumerate(pts):
+            self._check_overrides(p, f"[[point]] #{i + 1}")
+            own = {k: v for k, v in p.items() if k != "name"}
+            rows.append((own, p.get("name")))
+        if not rows:
+            raise SweepError(f"{self.path}: no points: give a [grid] or [[point]] entries")
+        points, seen = [], {}
+        for own, name in rows:
+            name = sanitize(name) if name else self._name_of(own)
+            if name in seen:
+                raise SweepError(f"{self.path}: two points are both named '{name}' (same values?)")
+            ov = dict(self.common)
+            ov.update(own)
+            ov.update(self._cadence_overrides(ov))
+            p = Point(self, name, ov, list(own))
+            seen[name] = p
+            points.append(p)
+        return points
+
+    @staticmethod
+    def _name_of(own):
+        if not own:
+            return "base"
+        keys = [k for k in NAME_ORDER if k in own] + [k for k in own if k not in NAME_ORDER]
+        parts = []
+        for k in keys:
+            short = SHORT.get(k, k.split(".")[-1].replace("_", ""))
+            parts.append(short + fmt_value(own[k]))
+        return sanitize("_".join(parts))
+
+    def _cadence_overrides(self, ov):
+        """Cadences in degrees -> seconds at this point's rotation rate."""
+        if not self.cadence:
+            return {}
+        doc = tomlio.apply_overrides(self.base_doc, ov)
+        hz = tomlio.get_dotted(doc, "geometry.rotation_hz", 0.01)
+        if not hz or hz <= 0:
+            return {}
+        sec_per_degree = 1.0 / (360.0 * hz)
+        out = {}
+        for k, target in (("averaging_interval_degrees", "averaging.interval"),
+                          ("snapshot_interval_degrees", "output.snapshot_interval"),
+                          ("checkpoint_interval_degrees", "output.checkpoint_interval")):
+            if k in self.cadence and target not in ov:
+                out[target] = float(f"{self.cadence[k] * sec_per_degree:.6g}")
+        return out
+
+    # ------------------------------------------------------------ packing groups
+
+    def packing_supported(self):
+        """Does this sbdem read [preparation] packing? (An unknown key is bad input.)"""
+        if self._packing_supported is None:
+            self._packing_supported = False
+            if self.sbdem.exists():
+                probe = tomlio.apply_overrides(self.base_doc, {"preparation.packing": "no-such-prepared.h5"})
+                with tempfile.TemporaryDirectory(prefix="sbdem_sweep_") as tmp:
+                    f = Path(tmp) / "probe.toml"
+                    write_text(f, tomlio.dumps(probe))
+                    try:
+                        r = subprocess.run([str(self.sbdem), "check", str(f)], capture_output=True, text=True,
+                                           timeout=60, cwd=tmp)
+                        text = r.stdout + r.stderr
+                        self._packing_supported = not re.search(r"preparation\.packing: unknown key", text)
+                    except (OSError, subprocess.TimeoutExpired):
+                        pass
+        return self._packing_supported
+
+    def plan_groups(self, read_only=False):
+        """Group the points by geometry (their non-shareable overrides). read_only (--status):
+        take whether the sweep shares packings from its sweep.json, run nothing."""
+        self.groups = []
+        if read_only:
+            sj = read_json(self.out / "sweep.json") or {}
+            if not sj.get("preparations"):
+                return
+            self._packing_supported = True
+        base_kind = tomlio.get_dotted(self.base_doc, "scene.kind")
+        base_packing = tomlio.get_dotted(self.base_doc, "preparation.packing")
+        if not self.share_packing or base_kind != "split_bottom" or base_packing:
+            return
+        if any(p.overrides.get("preparation.packing") for p in self.points):
+            return
+        if not self.packing_supported():
+            return
+        by_key = {}
+        for p in self.points:
+            geo = {k: v for k, v in p.overrides.items()
+                   if not (k in SHAREABLE_KEYS or k.startswith(SHAREABLE_PREFIXES))}
+            by_key.setdefault(json.dumps(geo, sort_keys=True), (geo, []))[1].append(p)
+        for key, (geo, pts) in by_key.items():
+            name = "prep_" + (self._name_of(geo) if geo else "base")
+            g = PrepGroup(self, name, geo, pts)
+            for p in pts:
+                p.group = g
+            self.groups.append(g)
+
+    # ------------------------------------------------------------ writing the directories
+
+    def scene_text(self, overrides, title):
+        doc = tomlio.apply_overrides(self.base_doc, overrides)
+        # A relative packing path of the base scene is taken from the base scene's folder.
+        pk = tomlio.get_dotted(doc, "preparation.packing")
+        if pk and "preparation.packing" not in overrides and not os.path.isabs(pk):
+            doc["preparation"]["packing"] = str((self.base.parent / pk).resolve())
+        lines = [title, f"written by tools/sweep from {self.path}", f"base scene {self.base}",
+                 "overrides:"] + [f"  {k} = {tomlio.format_value(v)}" for k, v in overrides.items()] + \
+                ["(rewritten by tools/sweep; edit the sweep file, not this file)"]
+        return tomlio.dumps(doc, "\n".join(lines))
+
+    def point_overrides(self, p, with_packing=True):
+        ov = dict(p.overrides)
+        if with_packing and p.group is not None and not p.group.failed():
+            ov["preparation.packing"] = os.path.relpath(p.group.packing, p.dir)
+        return ov
+
+    def write_point(self, p, estimate=True):
+        """Create or refresh the point's directory. Returns its state note ('' or 'changed')."""
+        p.dir.mkdir(parents=True, exist_ok=True)
+        old = read_json(p.dir / "point.json")
+        if run_complete(p.dir):
+            return "changed" if self.changed(p, old) else ""
+        ov = self.point_overrides(p)
+        text = self.scene_text(ov, f"Scene of sweep point {p.name} (sweep {self.name})")
+        if not (p.dir / "scene.toml").exists() or (p.dir / "scene.toml").read_text() != text:
+            write_text(p.dir / "scene.toml", text)
+        info = {
+            "name": p.name, "sweep": self.name, "sweep_file": str(self.path), "base_scene": str(self.base),
+            "overrides": p.overrides, "varied": {k: p.overrides[k] for k in p.own_keys},
+            "packing": ov.get("preparation.packing"),
+            "prep_group": p.group.name if p.group else None,
+            "physics_sha256": self.physics_digest(p),
+        }
+        if old and old.get("overrides") == p.overrides and old.get("physics_sha256") == info["physics_sha256"] \
+                and "estimate" in old:
+            info["estimate"] = old["estimate"]
+        elif estimate:
+            info["estimate"] = self.estimate(p.dir / "scene.toml")
+        if info != old:
+            write_json(p.dir / "point.json", info)
+        return ""
+
+    def physics_digest(self, p):
+        """Digest of the point's scene (base scene with its overrides, without the packing path):
+        a finished point whose digest no longer matches was run with another scene."""
+        doc = tomlio.apply_overrides(self.base_doc, p.overrides)
+        return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+    def changed(self, p, old):
+        """'' if the finished point p still is what the sweep asks for, else why not."""
+        if not old:
+            return ""
+        if old.get("overrides") != p.overrides:
+            return "the sweep file asks for other overrides"
+        if old.get("physics_sha256") not in (None, self.physics_digest(p)):
+            return "the base scene changed since it ran"
+        return ""
+
+    def write_group(self, g):
+        """Write the preparation's scene. A finished preparation whose scene no longer is the
+        one asked for (another base scene, other geometry overrides) is stale: its outputs are
+        removed so that it runs again (the points that used it keep their finished runs)."""
+        g.dir.mkdir(parents=True, exist_ok=True)
+        text = self.scene_text(g.overrides, f"Preparation {g.name} (sweep {self.name}): fill, settle and glue "
+                                            f"once for the points of this geometry (prep.json)")
+        doc = tomlio.loads(text)
+        doc.pop("averaging", None)  # nothing to average in one step
+        header = "\n".join(l[2:] if l.startswith("# ") else l[1:] for l in text.splitlines() if l.startswith("#"))
+        text = tomlio.dumps(doc, header)
+        f = g.dir / "scene.toml"
+        old = f.read_text() if f.exists() else None
+        if old != text:
+            try:
+                same = old is not None and tomlio.loads(old) == doc
+            except ValueError:
+                same = False
+            if not same and run_complete(g.dir):
+                print(f"[sweep] preparation {g.name}: its scene changed; it will run again", file=sys.stderr)
+                for name in OUTPUT_FILES + ("attempt.json",):
+                    (g.dir / name).unlink(missing_ok=True)
+            if not same or not run_complete(g.dir):
+                write_text(f, text)
+        info = {"name": g.name, "overrides": g.overrides, "points": [p.name for p in g.points]}
+        if read_json(g.dir / "prep.json") != info:
+            write_json(g.dir / "prep.json", info)
+
+    def estimate(self, scene):
+        """Particles and shear particle-steps from `sbdem info` (None when it cannot say)."""
+        if not self.sbdem.exists():
+            return None
+        try:
+            r = subprocess.run([str(self.sbdem), "info", str(scene)], capture_output=True, text=True,
+                               timeout=120, cwd=scene.parent)
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+        if r.returncode != 0:
+            msg = (r.stderr.strip() or r.stdout.strip()).splitlines()
+            print(f"[sweep] warning: sbdem info rejects {scene}: {msg[-1] if msg else 'exit ' + str(r.returncode)}"
+                  f" (the point will fail when run)", file=sys.stderr)
+            return None
+        est = {}
+        m = re.search(r"^particles\s+(\d+)", r.stdout, re.M)
+        if m:
+            est["particles"] = int(m.group(1))
+        m = re.search(r"^cost\s+([0-9.eE+-]+)\s+particle-steps", r.stdout, re.M)
+        if m:
+            est["particle_steps"] = float(m.group(1))
+        m = re.search(r"settling adds about\s+([0-9.eE+-]+)\s+steps", r.stdout)
+        if m and "particles" in est:
+            est["settle_particle_steps"] = float(m.group(1)) * est["particles"]
+        m = re.search(r"^run\s+(\d+)\s+steps", r.stdout, re.M)
+        if m:
+            est["steps"] = int(m.group(1))
+        return est or None
+
+    def prepare_dirs(self, estimate=True):
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.plan_groups()
+        for g in self.groups:
+            self.write_group(g)
+        notes = {}
+        for p in self.points:
+            notes[p.name] = self.write_point(p, estimate=estimate)
+        write_json(self.out / "sweep.json", {
+            "sweep_file": str(self.path), "name": self.name, "base_scene": str(self.base),
+            "ranks": self.ranks, "points": [p.name for p in self.points],
+            "preparations": {g.name: [p.name for p in g.points] for g in self.groups},
+        })
+        return notes
+
+    # ------------------------------------------------------------ states
+
+    def state(self, p):
+        """(state, detail) of a point, read from its directory."""
+        if not p.dir.exists():
+            return "pending", ""
+        if run_complete(p.dir):
+            why = self.changed(p, read_json(p.dir / "point.json"))
+            return ("changed", why) if why else ("done", "")
+        if p.lock.held_elsewhere():
+            return "running", ""
+        a = read_json(p.dir / "attempt.json")
+        if not a:
+            return "pending", ""
+        if a.get("exit_code") is None:
+            return "interrupted", f"started {a.get('started', '?')}"
+        if a["exit_code"] != 0:
+            return "failed", describe_exit(a["exit_code"])
+        return "interrupted", "exited 0 without a complete run.json"
+
+
+def describe_exit(rc):
+    if rc is None:
+        return "no exit code"
+    if rc < 0:
+        try:
+            return f"killed by {signal.Signals(-rc).name}"
+        except ValueError:
+            return f"killed by signal {-rc}"
+    meaning = {1: "run-time failure", 2: "bad input"}.get(rc, "")
+    return f"exit code {rc}" + (f" ({meaning})" if meaning else "")
+
+
+# ---------------------------------------------------------------------------- running
+
+class Task:
+    """One sbdem run (a point or a preparation) started in the background."""
+
+    def __init__(self, sweep, kind, name, directory, lock, ranks, mpirun):
+        self.sweep = sweep
+        self.kind = kind  # "point" | "prep"
+        self.name = name
+        self.dir = Path(directory)
+        self.lock = lock
+        self.ranks = ranks
+        self.mpirun = mpirun
+        self.proc = None
+        self.log = None
+        self.t0 = None
+        self.restart = None
+
+    def command(self):
+        cmd = shlex.split(self.mpirun) + ["-np", str(self.ranks), str(self.sweep.sbdem), "run", "scene.toml",
+                                           "--out", "."]
+        if self.restart:
+            cmd += ["--restart", self.restart]
+        return cmd
+
+    def start(self, allow_restart=True):
+        if not self.lock.acquire(blocking=False):
+            return False
+        if run_complete(self.dir):
+            self.lock.release()
+            return False
+        self.restart = None
+        prev = read_json(self.dir / "attempt.json")
+        if allow_restart and self.sweep.restart and prev and (self.dir / "checkpoint.h5").exists():
+            self.restart = "checkpoint.h5"
+        else:
+            for f in OUTPUT_FILES:
+                (self.dir / f).unlink(missing_ok=True)
+            for f in self.dir.glob("particles_restart_*"):
+                f.unlink()
+        self.log = open(self.dir / "log.txt", "a")
+        cmd = self.command()
+        self.log.write(f"\n=== tools/sweep {now_iso()} on {socket.gethostname()}: {shlex.join(cmd)}"
+                       f" (in {self.dir})\n")
+        self.log.flush()
+        self.t0 = time.time()
+        write_json(self.dir / "attempt.json", {"command": cmd, "cwd": str(self.dir), "host": socket.gethostname(),
+                                               "pid": os.getpid(), "started": now_iso(), "exit_code": None,
+                                               "restart": self.restart})
+        self.proc = subprocess.Popen(cmd, cwd=self.dir, stdout=self.log, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, start_new_session=True,
+                                     preexec_fn=_die_with_parent)
+        return True
+
+    def poll(self):
+        return self.proc.poll()
+
+    def finish(self, rc):
+        wall = time.time() - self.t0
+        self.log.write(f"=== tools/sweep: {describe_exit(rc)} after {wall:.1f} s\n")
+        self.log.close()
+        a = read_json(self.dir / "attempt.json") or {}
+        a.update({"finished": now_iso(), "exit_code": rc, "wall_seconds": wall})
+        write_json(self.dir / "attempt.json", a)
+        self.lock.release()
+        return wall
+
+    def retry_fresh(self):
+        """A restart that sbdem refused (bad input: the checkpoint does not continue the scene):
+        run from the start instead."""
+        return self.start(allow_restart=False)
+
+    def terminate(self):
+        if self.proc and self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+
+    def kill(self):
+        if self.proc and self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
+class Interrupted(Exception):
+    pass
+
+
+class Queue:
+    """The local queue: J runs at once, each of R ranks."""
+
+    def __init__(self, sweep, jobs, only=None, progress_every=30.0, out=sys.stdout):
+        self.sweep = sweep
+        self.jobs = jobs
+        self.only = only
+        self.progress_every = progress_every
+        self.outf = out
+        self.t0 = time.time()
+        self.running = []
+        self.finished = []   # (point, wall, run.json) of points finished by this sweep
+        self.failed = []
+        self.skipped_busy = set()
+
+    def say(self, msg):
+        try:
+            print(msg, file=self.outf, flush=True)
+        except BrokenPipeError:  # the reader went away (| head): the sweep goes on, silently
+            self.outf = open(os.devnull, "w")
+
+    def _task_of(self, p):
+        return Task(self.sweep, "point", p.name, p.dir, p.lock, self.sweep.ranks, self.sweep.mpirun)
+
+    def _task_of_group(self, g):
+        return Task(self.sweep, "prep", g.name, g.dir, g.lock, self.sweep.ranks, self.sweep.mpirun)
+
+    def run(self, prep_only=False):
+        sw = self.sweep
+        points = [p for p in sw.points if self.only is None or p.name in self.only]
+        if prep_only:
+            points = []
+        todo, done0, changed = [], 0, []
+        for p in points:
+            st, _ = sw.state(p)
+            if st == "done":
+                done0 += 1
+            elif st == "changed":
+                changed.append(p)
+            else:
+                todo.append(p)
+        self.total = len(points)
+        self.done = done0
+        for p in changed:
+            self.say(f"[sweep] {p.name}: finished, but {sw.state(p)[1]}: kept, not run again"
+                     f" (delete {p.dir} to run it with the sweep as it is now)")
+        if done0:
+            self.say(f"[sweep] {done0} of {len(points)} points already done: skipped")
+        groups = {p.group for p in todo if p.group is not None}
+        prep_todo = [g for g in sw.groups if (prep_only or g in groups) and not g.complete()]
+        self.say(f"[sweep] {sw.name}: {len(todo)} point(s) to run, {len(prep_todo)} preparation(s); "
+                 f"{self.jobs} at once x {sw.ranks} rank(s) on {sw.cores} core(s); output {sw.out}")
+        waiting_prep = list(prep_todo)
+        # longest first (by sbdem info's cost estimate): the stiff points do not end up last
+        waiting = sorted(todo, key=lambda p: -(self._cost(p) or 0.0))
+        last_progress = 0.0
+
+        def handler(signum, frame):
+            raise Interrupted(signal.Signals(signum).name)
+
+        old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+        try:
+            while waiting_prep or waiting or self.running:
+                # start what can start
+                while len(self.running) < self.jobs:
+                    t = self._next(waiting_prep, waiting)
+                    if t is None:
+                        break
+                    self.running.append(t)
+                    what = "preparation" if t.kind == "prep" else "point"
+                    self.say(f"[sweep] start {what} {t.name}" + (" (restart from checkpoint.h5)" if t.restart else ""))
+                    last_progress = 0.0
+                # reap
+                changed_state = False
+                for t in list(self.running):
+                    rc = t.poll()
+                    if rc is None:
+                        continue
+                    self.running.remove(t)
+                    wall = t.finish(rc)
+                    changed_state = True
+                    if rc == EXIT_BAD_INPUT and t.restart:
+                        self.say(f"[sweep] {t.name}: sbdem refused to restart from checkpoint.h5; running it afresh")
+                        if t.retry_fresh():
+                            self.running.append(t)
+                            continue
+                    self._finished(t, rc, wall)
+                if not self.running and not self._startable(waiting_prep, waiting):
+                    if waiting_prep or waiting:
+                        # everything left is locked by another process (another sweep, Slurm)
+                        time.sleep(2.0)
+                    else:
+                        break
+                if changed_state or time.time() - last_progress >= self.progress_every:
+                    self.progress()
+                    last_progress = time.time()
+                time.sleep(0.2)
+        except Interrupted as e:
+            self.say(f"[sweep] interrupted ({e}): stopping {len(self.running)} run(s); "
+                     f"run the same command again to continue")
+            for t in self.running:
+                t.terminate()
+            deadline = time.time() + 20
+            for t in self.running:
+                while t.poll() is None and time.time() < deadline:
+                    time.sleep(0.1)
+                t.kill()
+                t.proc.wait()
+                t.finish(None if t.proc.returncode is None else t.proc.returncode)
+                a = read_json(t.dir / "attempt.json") or {}
+                a["exit_code"] = None
+                a["interrupted"] = True
+                write_json(t.dir / "attempt.json", a)
+            self.running = []
+            return 130
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+        self.progress()
+        if self.failed:
+            self.say(f"[sweep] finished with {len(self.failed)} failed point(s): "
+                     + ", ".join(f"{n} ({describe_exit(rc)})" for n, rc in self.failed))
+            return 1
+        if prep_only:
+            bad = [g.name for g in sw.groups if not g.complete()]
+            self.say(f"[sweep] preparations: {len(sw.groups) - len(bad)} done" + (f", failed: {', '.join(bad)}" if bad else ""))
+            return 1 if bad else 0
+        left = [p.name for p in points if sw.state(p)[0] not in ("done", "changed")]
+        if left:
+            self.say(f"[sweep] not done: {', '.join(left)}")
+            return 1
+        kept = f" ({len(changed)} of them 'changed': finished with an older sweep file, kept)" if changed else ""
+        self.say(f"[sweep] all {len(points)} points done in {fmt_duration(time.time() - self.t0)}{kept}")
+        return 0
+
+    def _startable(self, waiting_prep, waiting):
+        return any(not g.lock.held_elsewhere() for g in waiting_prep) or any(
+            self._ready(p, waiting_prep) and not p.lock.held_elsewhere() for p in waiting)
+
+    def _ready(self, p, waiting_prep):
+        g = p.group
+        if g is None or g.complete() or g.failed():
+            return True
+        return False  # its preparation is still to run (here or elsewhere)
+
+    def _next(self, waiting_prep, waiting):
+        for g in list(waiting_prep):
+            if g.complete():
+                waiting_prep.remove(g)
+                continue
+            if any(t.kind == "prep" and t.name == g.name for t in self.running):
+                continue
+            t = self._task_of_group(g)
+            self.sweep.write_group(g)
+            if t.start(allow_restart=False):
+                waiting_prep.remove(g)
+                return t
+        for p in list(waiting):
+            if not self._ready(p, waiting_prep):
+                continue
+            self.sweep.write_point(p)  # the packing decision is final now
+            t = self._task_of(p)
+            if run_complete(p.dir):
+                waiting.remove(p)
+                self.done += 1
+                continue
+            if t.start():
+                waiting.remove(p)
+                return t
+            if p.name not in self.skipped_busy:
+                self.say(f"[sweep] {p.name} is being run by another process: waiting for it")
+                self.skipped_busy.add(p.name)
+        return None
+
+    def _finished(self, t, rc, wall):
+        if t.kind == "prep":
+            g = next(g for g in self.sweep.groups if g.name == t.name)
+            if rc == 0 and g.complete():
+                self.say(f"[sweep] preparation {t.name} done in {wall:.0f} s: {len(g.points)} point(s) start from "
+                         f"{os.path.relpath(g.packing, self.sweep.out)}")
+            else:
+                self.say(f"[sweep] preparation {t.name} FAILED ({describe_exit(rc)}): its points fill and settle"
+                         f" themselves. Log tail ({t.dir / 'log.txt'}):\n{indent(tail(t.dir / 'log.txt'))}")
+            return
+        p = next(p for p in self.sweep.points if p.name == t.name)
+        if rc == 0 and run_complete(p.dir):
+            self.done += 1
+            self.finished.append((p, wall, read_json(p.dir / "run.json")))
+            j = self.finished[-1][2]
+            self.say(f"[sweep] done {p.name} in {wall:.0f} s ({j.get('particles', '?')} particles, "
+                     f"{j.get('steps', '?')} steps, {j.get('particle_steps_per_second', 0):.3g} particle-steps/s)")
+        else:
+            self.failed.append((p.name, rc))
+            self.say(f"[sweep] FAILED {p.name}: {describe_exit(rc)}; log tail ({p.dir / 'log.txt'}):\n"
+                     f"{indent(tail(p.dir / 'log.txt'))}")
+
+    def progress(self):
+        used = time.time() - self.t0
+        n_run = len([t for t in self.running if t.kind == "point"])
+        n_prep = len([t for t in self.running if t.kind == "prep"])
+        eta = self.eta()
+        rate = ""
+        if self.finished:
+            ps = sum((j or {}).get("particle_steps_per_second", 0) * (j or {}).get("wall_seconds", 0)
+                     for _, _, j in self.finished)
+            w = sum((j or {}).get("wall_seconds", 0) for _, _, j in self.finished)
+            if w > 0:
+                rate = f", {ps / w:.3g} particle-steps/s per run"
+        self.say(f"[sweep] {self.done}/{self.total} done, {n_run} running"
+                 + (f" (+{n_prep} preparation)" if n_prep else "")
+                 + f", {len(self.failed)} failed; {fmt_duration(used)} used, "
+                 + (f"about {fmt_duration(eta)} left" if eta is not None else "time left unknown until a point finishes")
+                 + rate)
+
+    def eta(self):
+        """Remaining wall time: the cost (particle-steps, from sbdem info) of what is left, at the
+        finished points' wall seconds per estimated particle-step, over the J slots."""
+        num = den = 0.0
+        for p, wall, _ in self.finished:
+            c = self._cost(p)
+            if c:
+                num += wall
+                den += c
+        if den <= 0:
+            return None
+        sec_per_ps = num / den
+        left = 0.0
+        running = {t.name: t for t in self.running if t.kind == "point"}
+        for p in self.sweep.points:
+            if self.only is not None and p.name not in self.only:
+                continue
+            st = "running" if p.name in running else self.sweep.state(p)[0]
+            if st in ("done", "changed", "failed"):
+                continue
+            c = self._cost(p)
+            if not c:
+                return None
+            s = c * sec_per_ps
+            if p.name in running:
+                s = max(0.0, s - (time.time() - running[p.name].t0))
+            left += s
+        return left / max(1, self.jobs)
+
+    @staticmethod
+    def _cost(p):
+        info = read_json(p.dir / "point.json") or {}
+        est = info.get("estimate") or {}
+        c = est.get("particle_steps")
+        if c is None:
+            return None
+        if not info.get("packing"):
+            c += est.get("settle_particle_steps", 0.0)
+        return c
+
+
+def indent(text, pre="    "):
+    return "\n".join(pre + l for l in text.splitlines())
+
+
+# ---------------------------------------------------------------------------- one point (Slurm)
+
+def run_one(sweep, name):
+    """Run one point in the foreground (a Slurm array task): its preparation first if needed
+    (under the preparation's lock: the first task of a geometry prepares, the others wait)."""
+    p = next((p for p in sweep.points if p.name == name), None)
+    if p is None:
+        raise SweepError(f"{sweep.path}: no point named '{name}'")
+    st, _ = sweep.state(p)
+    if st in ("done", "changed"):
+        print(f"[sweep] {name}: {st}: nothing to do", flush=True)
+        return 0
+    g = p.group
+    if g is not None and not g.complete() and not g.failed():
+        lock = g.lock
+        print(f"[sweep] {name}: waiting for preparation {g.name}", flush=True)
+        lock.acquire(blocking=True)
+        try:
+            if not g.complete() and not g.failed():
+                lock.release()
+                t = Task(sweep, "prep", g.name, g.dir, g.lock, sweep.ranks, sweep.mpirun)
+                sweep.write_group(g)
+                if t.start(allow_restart=False):
+                    rc = t.proc.wait()
+                    t.finish(rc)
+                    print(f"[sweep] preparation {g.name}: {describe_exit(rc)}", flush=True)
+                else:  # another task took it between release and start: wait for it
+                    lock.acquire(blocking=True)
+        finally:
+            lock.release()
+    sweep.write_point(p)
+    t = Task(sweep, "point", p.name, p.dir, p.lock, sweep.ranks, sweep.mpirun)
+    if not t.start():
+        if run_complete(p.dir):
+            print(f"[sweep] {name}: done", flush=True)
+            return 0
+        print(f"[sweep] {name}: is being run by another process", file=sys.stderr, flush=True)
+        return 1
+
+    def handler(signum, frame):
+        t.terminate()
+
+    signal.signal(signal.SIGTERM, handler)
+    signal.signal(signal.SIGINT, handler)
+    rc = t.proc.wait()
+    if rc == EXIT_BAD_INPUT and t.restart:
+        t.finish(rc)
+        print(f"[sweep] {name}: sbdem refused to restart from checkpoint.h5; running it afresh", flush=True)
+        if not t.retry_fresh():
+            return 1
+        rc = t.proc.wait()
+    wall = t.finish(rc)
+    print(f"[sweep] {name}: {describe_exit(rc)} after {wall:.0f} s", flush=True)
+    if rc != 0:
+        print(tail(p.dir / "log.txt"), flush=True)
+    return 0 if rc == 0 and run_complete(p.dir) else (rc if rc and rc > 0 else 1)
+
+
+# ---------------------------------------------------------------------------- Slurm script
+
+def slurm_script(sweep, path, sweep_tool):
+    sl = sweep.slurm
+    known = {"partition", "time", "mpirun", "sbatch", "job_name", "account"}
+    unknown = set(sl) - known
+    if unknown:
+        raise SweepError(f"{sweep.path}: [slurm]: unknown key(s) {sorted(unknown)}; expected {sorted(known)}")
+    n = len(sweep.points)
+    logs = sweep.out / "_slurm"
+    logs.mkdir(parents=True, exist_ok=True)
+    mpirun = sl.get("mpirun", sweep.mpirun)
+    lines = [
+        "#!/bin/bash",
+        f"# Slurm array of the sweep {sweep.name} ({sweep.path}): one task per point, each an",
+        f"# mpirun of that point on {sweep.ranks} rank(s). Written by tools/sweep --slurm; submit with",
+        f"#   sbatch {path}",
+        "# Resumable like the local queue: a task whose point is done exits at once, an interrupted",
+        "# point continues from its checkpoint, so resubmitting the same script finishes the sweep.",
+        "# Points sharing a geometry wait for its preparation (the first task of it runs it);",
+        f"# to prepare beforehand: tools/sweep {sweep.path} --prepare",
+        f"#SBATCH --job-name={sl.get('job_name', 'sbdem-' + sweep.name)}",
+        f"#SBATCH --array=0-{n - 1}",
+        "#SBATCH --nodes=1",
+        f"#SBATCH --ntasks={sweep.ranks}",
+        "#SBATCH --cpus-per-task=1",
+        f"#SBATCH --output={logs}/%A_%a.out",
+    ]
+    if "partition" in sl:
+        lines.append(f"#SBATCH --partition={sl['partition']}")
+    if "account" in sl:
+        lines.append(f"#SBATCH --account={sl['account']}")
+    if "time" in sl:
+        lines.append(f"#SBATCH --time={sl['time']}")
+    for extra in sl.get("sbatch", []):
+        lines.append(f"#SBATCH {extra}")
+    lines += [
+        "set -euo pipefail",
+        "points=(",
+        *[f"  {shlex.quote(p.name)}" for p in sweep.points],
+        ")",
+        'name="${points[$SLURM_ARRAY_TASK_ID]}"',
+        'echo "sbdem sweep task $SLURM_ARRAY_TASK_ID: point $name on $(hostname)"',
+        "exec " + shlex.join(["/usr/bin/python3", str(sweep_tool), str(sweep.path), "--out", str(sweep.out),
+                              "--ranks", str(sweep.ranks), "--sbdem", str(sweep.sbdem), "--mpirun", mpirun])
+        + ' --point "$name"',
+        "",
+    ]
+    write_text(path, "\n".join(lines))
+    os.chmod(path, 0o755)
+
+
+# ---------------------------------------------------------------------------- status table
+
+def status_table(sweep):
+    keys = []
+    for p in sweep.points:
+        for k in p.own_keys:
+            if k not in keys:
+                keys.append(k)
+    header = ["point", "state"] + [SHORT.get(k, k) for k in keys] + ["particles", "steps", "wall s", "note"]
+    rows = []
+    counts = Counter()
+    for p in sweep.points:
+        st, detail = sweep.state(p)
+        counts[st] += 1
+        j = read_json(p.dir / "run.json") if st in ("done", "changed") else None
+        row = [p.name, st] + [fmt_value(p.overrides.get(k, "")) for k in keys]
+        row += [str(j.get("particles", "")) if j else "", str(j.get("steps", "")) if j else "",
+                f"{j.get('wall_seconds', 0):.0f}" if j else "", detail]
+        rows.append(row)
+    widths = [max(len(r[i]) for r in rows + [header]) for i in range(len(header))]
+    out = ["  ".join(h.ljust(w) for h, w in zip(header, widths)).rstrip()]
+    out += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
+    for g in sweep.groups:
+        st = "done" if g.complete() else ("running" if g.lock.held_elsewhere() else
+                                          ("failed" if g.failed() else "pending"))
+        out.append(f"preparation {g.name}: {st} (points {', '.join(p.name for p in g.points)})")
+    summary = ", ".join(f"{counts[s]} {s}" for s in ("done", "running", "failed", "interrupted", "pending", "changed")
+                        if counts[s])
+    out.append(f"{sweep.name}: {len(sweep.points)} points: {summary}  ({sweep.out})")
+    return "\n".join(out), counts
+
+
+# ---------------------------------------------------------------------------- command line
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="tools/sweep", formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 description="Sweeps of sbdem runs: one run directory per point. Without an action, "
+                                             "the point directories are written and the table printed.",
+                                 epilog=__doc__.split("\n", 1)[1])
+    ap.add_argument("sweep_file")
+    act = ap.add_mutually_exclusive_group()
+    act.add_argument("--run", action="store_true", help="run the points locally, J at once (resumable)")
+    act.add_argument("--slurm", metavar="FILE", help="write a Slurm array script (one task per point)")
+    act.add_argument("--status", action="store_true", help="print the table of points and states")
+    act.add_argument("--prepare", action="store_true", help="run only the shared preparations (locally)")
+    act.add_argument("--point", metavar="NAME", help="run one point in the foreground (used by the Slurm tasks)")
+    ap.add_argument("--jobs", "-j", type=int, help="runs at once (default: cores / ranks)")
+    ap.add_argument("--ranks", "-r", type=int, help="MPI ranks per run (default: the sweep file's, else 1)")
+    ap.add_argument("--out", help="output root (default: the sweep file's [sweep] out)")
+    ap.add_argument("--sbdem", help="sbdem executable (default: $SBDEM_BIN, else build/sbdem)")
+    ap.add_argument("--mpirun", help="MPI launcher (default: $SBDEM_MPIRUN, else tools/mpirun)")
+    ap.add_argument("--oversubscribe", action="store_true", help="allow jobs x ranks above the cores")
+    ap.add_argument("--progress-every", type=float, default=30.0, help="seconds between progress lines")
+    a = ap.parse_args(argv)
+    try:
+        sw = Sweep(a.sweep_file, out=a.out, ranks=a.ranks, jobs=a.jobs, sbdem=a.sbdem, mpirun=a.mpirun)
+        if a.status:  # reads the directories, writes nothing
+            sw.plan_groups(read_only=True)
+            text, counts = status_table(sw)
+            print(text)
+            return 0
+        if (a.run or a.prepare) and sw.jobs * sw.ranks > sw.cores and not a.oversubscribe and a.jobs is None:
+            capped = max(1, sw.cores // sw.ranks)
+            print(f"[sweep] {sw.jobs} jobs x {sw.ranks} ranks exceed the {sw.cores} core(s) here: running {capped} "
+                  f"at once", flush=True)
+            sw.jobs = capped
+        if (a.run or a.prepare) and sw.jobs * sw.ranks > sw.cores and not a.oversubscribe:
+            raise SweepError(f"{sw.jobs} jobs x {sw.ranks} ranks = {sw.jobs * sw.ranks} exceeds the {sw.cores} "
+                             f"core(s) here; lower --jobs or --ranks (or --oversubscribe)")
+        if (a.run or a.prepare or a.point) and not sw.sbdem.exists():
+            raise SweepError(f"sbdem executable {sw.sbdem} not found (build it with tools/setup, or give --sbdem)")
+        if a.point:
+            sw.plan_groups()
+            return run_one(sw, a.point)
+        notes = sw.prepare_dirs()
+        if a.slurm:
+            slurm_script(sw, Path(a.slurm).resolve(), TOOLS_DIR / "sweep")
+            print(f"[sweep] wrote {a.slurm}: {len(sw.points)} array tasks of {sw.ranks} rank(s); "
+                  f"submit with: sbatch {a.slurm}")
+            return 0
+        if a.prepare:
+            return Queue(sw, sw.jobs, progress_every=a.progress_every).run(prep_only=True)
+        if a.run:
+            return Queue(sw, sw.jobs, progress_every=a.progress_every).run()
+        text, _ = status_table(sw)
+        print(text)
+        if any(notes.values()):
+            print("note: points marked 'changed' keep their finished run; delete their directory to rerun them")
+        print(f"[sweep] wrote {len(sw.points)} point directories under {sw.out}; run them with --run or --slurm FILE")
+        return 0
+    except SweepError as e:
+        print(f"tools/sweep: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
