@@ -9,11 +9,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <optional>
 
 #include "sbdem/app/report.hpp"
+#include "sbdem/app/signals.hpp"
 #include "sbdem/app/setup.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
@@ -62,12 +65,37 @@ std::string default_out_dir(const std::string& scene_path) {
 }
 
 // The output directory must not hold an earlier run (nothing is overwritten).
-void check_out_dir(const std::string& dir, const std::string& scene_path) {
+void check_out_dir(const std::string& dir, const std::string& scene_path, bool overwrite) {
   if (fs::exists(dir) && !fs::is_directory(dir))
     throw InputError(scene_path + ": --out " + dir + ": exists and is not a directory");
-  if (fs::exists(fs::path(dir) / "run.json"))
+  if (!overwrite && (fs::exists(fs::path(dir) / "run.json") || fs::exists(fs::path(dir) / "checkpoint.h5")))
     throw InputError(scene_path + ": --out " + dir +
-                     ": already holds a run (run.json); choose another directory");
+                     ": already holds a run (run.json or checkpoint.h5); choose another directory, continue it "
+                     "with --restart " + (fs::path(dir) / "checkpoint.h5").string() + ", or replace it with --overwrite");
+}
+
+// The output directory must be writable before any time is spent: make it and write a probe
+// (rank 0; every rank learns the outcome). Nothing else is created on failure.
+void check_writable(MPI_Comm comm, const std::string& dir, const std::string& scene_path) {
+  std::string error;
+  if (rank_of(comm) == 0) {
+    std::error_code ec;
+    const bool existed = fs::exists(dir);
+    fs::create_directories(dir, ec);
+    const fs::path probe = fs::path(dir) / ".sbdem_write_probe";
+    std::FILE* f = ec ? nullptr : std::fopen(probe.c_str(), "wb");
+    if (f == nullptr || std::fputs("probe\n", f) < 0 || std::fflush(f) != 0)
+      error = scene_path + ": --out " + dir + ": cannot write there (" +
+              (ec ? ec.message() : std::string(std::strerror(errno))) + ")";
+    if (f != nullptr) std::fclose(f);
+    fs::remove(probe, ec);
+    if (!error.empty() && !existed) fs::remove(dir, ec);
+  }
+  int length = static_cast<int>(error.size());
+  MPI_Bcast(&length, 1, MPI_INT, 0, comm);
+  error.resize(static_cast<std::size_t>(length));
+  MPI_Bcast(error.data(), length, MPI_CHAR, 0, comm);
+  if (!error.empty()) throw InputError(error);
 }
 
 // Reads a checkpoint on every rank; any rank's failure is every rank's (the lowest failing
@@ -158,10 +186,11 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
   StartFiles start;
   try {
     if (opt.restart_path.empty())
-      check_out_dir(out_dir, opt.scene_path);
+      check_out_dir(out_dir, opt.scene_path, opt.overwrite);
     else if (fs::exists(out_dir) && !fs::is_directory(out_dir))
       throw InputError(opt.scene_path + ": --out " + out_dir + ": exists and is not a directory");
     start = read_start_files(comm, opt, p->scene);
+    check_writable(comm, out_dir, opt.scene_path);
   } catch (const InputError& e) {
     if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
     return 2;
@@ -174,7 +203,11 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
                    opt.quiet,
                    start.restart ? &*start.restart : nullptr,
                    start.packing ? &*start.packing : nullptr};
+    install_stop_handlers();
     run_scene(ctx);
+  } catch (const RunStopped& e) {
+    if (rank_of(comm) == 0) std::printf("sbdem: %s\n", e.what());
+    return 0;
   } catch (const InputError& e) {
     const std::string msg = e.what();
     const std::string& file = p->scene.source_path;

@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -27,6 +28,7 @@
 
 #include "sbdem/app/guards.hpp"
 #include "sbdem/app/report.hpp"
+#include "sbdem/app/signals.hpp"
 #include "sbdem/averaging/toroidal.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/io/checkpoint.hpp"
@@ -45,6 +47,7 @@ double seconds_since(Clock::time_point t0) {
 
 constexpr std::int64_t kSettleCheckEvery = 200;    // steps between KE checks while settling
 constexpr std::int64_t kGuardEvery = 200;          // steps between state guard checks
+constexpr std::int64_t kStopCheckEvery = 20;       // steps between polls of stop requests
 constexpr double kResettleMinContactTimes = 50.0;  // resettle runs at least this many t_c
 
 // Steps of a simulated-time interval (0: never).
@@ -124,12 +127,14 @@ Energies energies_of(const std::vector<double>& e) {
 class PhaseRunner {
  public:
   PhaseRunner(const RunContext& ctx, Simulation& sim, ParticleSnapshotWriter& writer,
-              std::function<void()> checkpoint, std::function<void()> after_step)
+              std::function<void()> checkpoint, std::function<void()> after_step,
+              std::function<void(const std::string&)> stop)
       : ctx_(ctx),
         sim_(sim),
         writer_(writer),
         checkpoint_(std::move(checkpoint)),
-        after_step_(std::move(after_step)) {
+        after_step_(std::move(after_step)),
+        stop_(std::move(stop)) {
     snapshot_every_ = interval_steps(ctx.scene.output.snapshot_interval_s, sim.config().dt_s);
     checkpoint_every_ = interval_steps(ctx.scene.output.checkpoint_interval_s, sim.config().dt_s);
     MPI_Comm_rank(ctx.comm, &rank_);
@@ -150,6 +155,7 @@ class PhaseRunner {
       if (check_every > 0 && (step - origin_step) % check_every == 0 && stop()) break;
       if (checkpoint_every_ > 0 && step % checkpoint_every_ == 0) checkpoint_();
       if (ctx_.interrupt_at_step >= 0 && step >= ctx_.interrupt_at_step) interrupt();
+      if (step % kStopCheckEvery == 0) poll_stop_request();
       if ((step - start) % 50 == 0 && progress_due())
         print_progress(phase, step - start, end_step - start, t0);
     }
@@ -164,6 +170,16 @@ class PhaseRunner {
   double particle_steps() const { return particle_steps_; }
 
  private:
+  // Collective: a SIGTERM/SIGINT on any rank, or the wall limit on rank 0, stops every rank
+  // at the same step.
+  void poll_stop_request() {
+    int why[2] = {stop_signal(), 0};
+    const double limit = ctx_.scene.output.wall_limit_s;
+    if (rank_ == 0 && limit > 0.0 && seconds_since(started_) > limit) why[1] = 1;
+    MPI_Allreduce(MPI_IN_PLACE, why, 2, MPI_INT, MPI_MAX, ctx_.comm);
+    if (why[0] != 0) stop_(std::string("stopped by ") + signal_name(why[0]));
+    if (why[1] != 0) stop_("stopped at the wall limit of " + std::to_string(limit) + " s ([output] wall_limit)");
+  }
   [[noreturn]] void interrupt() {
     checkpoint_();
     writer_.close();
@@ -193,6 +209,8 @@ class PhaseRunner {
   ParticleSnapshotWriter& writer_;
   std::function<void()> checkpoint_;
   std::function<void()> after_step_;  // averaging samples and state guards
+  std::function<void(const std::string&)> stop_;  // checkpoint, close, throw RunStopped
+  Clock::time_point started_ = Clock::now();
   std::int64_t snapshot_every_ = 0;
   std::int64_t checkpoint_every_ = 0;
   std::int64_t last_snapshot_step_ = -1;
@@ -309,6 +327,7 @@ class Driver {
   void after_step();
   void start_averaging();
   void write_fields();
+  [[noreturn]] void stop_cleanly(const std::string& why);
 
   const RunContext& ctx_;
   int rank_ = 0;
@@ -319,6 +338,7 @@ class Driver {
   std::unique_ptr<ToroidalAverager> avg_;  // only when the scene asks for fields
   std::int64_t sample_every_ = 0;
   std::unique_ptr<StateGuard> guard_;
+  std::string stopped_;  // why the run stopped early ("" when it ran to the end)
   ProtocolRecord rec_;
   std::int64_t last_checkpoint_step_ = -1;
   bool wrote_prepared_ = false;
@@ -340,14 +360,27 @@ void Driver::prolog() {
       std::make_unique<ParticleSnapshotWriter>(out(snapshots), ctx_.comm, sim_->total_particles());
   guard_ = std::make_unique<StateGuard>(guard_limits(ctx_.scene, ctx_.derived), 2.0 * ctx_.derived.radius_mean_m);
   runner_ = std::make_unique<PhaseRunner>(
-      ctx_, *sim_, *writer_, [this] { checkpoint(); }, [this] { after_step(); });
+      ctx_, *sim_, *writer_, [this] { checkpoint(); }, [this] { after_step(); },
+      [this](const std::string& why) { stop_cleanly(why); });
   if (rec_.phase == "shear" || rec_.phase == "run") start_averaging();  // restart into it
   runner_->snapshot();
+}
+
+// Test hook: SBDEM_FAULT_INJECT="RANK:STEP" makes that rank throw after that step, as a
+// failing node or a bug would (tests/scripts/robustness.sh checks the job ends at once).
+void inject_fault(int rank, std::int64_t step) {
+  static const char* spec = std::getenv("SBDEM_FAULT_INJECT");
+  if (spec == nullptr) return;
+  int fault_rank = -1;
+  long long fault_step = -1;
+  if (std::sscanf(spec, "%d:%lld", &fault_rank, &fault_step) == 2 && rank == fault_rank && step == fault_step)
+    throw std::runtime_error("injected fault (SBDEM_FAULT_INJECT) at step " + std::to_string(step));
 }
 
 // Every step: a sample for the fields when due, and the state guards every kGuardEvery steps.
 void Driver::after_step() {
   const std::int64_t step = sim_->step_count();
+  inject_fault(rank_, step);
   if (avg_ && (step - rec_.phase_start_step) % sample_every_ == 0) {
     const double phi_deg = sim_->drive().angle_rad(sim_->time()) * 180.0 / std::numbers::pi;
     if (sim_->drive().omega_rad_s == 0.0 || phi_deg >= ctx_.scene.averaging.start_degrees) avg_->sample(*sim_);
@@ -388,6 +421,17 @@ void Driver::start_averaging() {
 
 NamedArrays Driver::extra_arrays() const {
   return avg_ ? avg_->checkpoint_arrays(ctx_.comm) : NamedArrays{};
+}
+
+// A requested stop: everything written as at the end of a run (checkpoint of this step,
+// snapshot, fields so far, run.json saying so), then RunStopped with the restart command.
+void Driver::stop_cleanly(const std::string& why) {
+  stopped_ = why;
+  epilog();
+  std::string msg = why + " at step " + std::to_string(sim_->step_count()) + " (t = " +
+                    std::to_string(sim_->time()) + " s); outputs are consistent. Continue with: sbdem run " +
+                    ctx_.scene.source_path + " --restart " + out("checkpoint.h5");
+  throw RunStopped(msg);
 }
 
 void Driver::write_fields() {
@@ -533,7 +577,7 @@ void Driver::epilog() {
   writer_->close();
   write_fields();
   write_run_json();
-  if (rank_ == 0 && !ctx_.quiet)
+  if (rank_ == 0 && !ctx_.quiet && stopped_.empty())
     std::printf("sbdem: done: %lld particles, %lld steps, %.1f s wall; outputs in %s\n",
                 static_cast<long long>(sim_->total_particles()),
                 static_cast<long long>(sim_->step_count()), seconds_since(t0_),
@@ -570,6 +614,8 @@ void Driver::write_run_json() {
   j.set("steps", sim.step_count()).set("simulated_time_s", sim.time()).set("wall_seconds", wall_s);
   j.set("particle_steps_per_second", wall_s > 0 ? runner_->particle_steps() / wall_s : 0.0);
   j.set("neighbor_rebuilds", sim.rebuild_count());
+  j.set("completed", stopped_.empty());
+  if (!stopped_.empty()) j.set("stopped", stopped_ + "; continue with --restart checkpoint.h5");
   if (ctx_.restart != nullptr) {
     JsonValue r = JsonValue::object();
     r.set("checkpoint", ctx_.restart->path).set("step", ctx_.restart->info.step);
@@ -678,11 +724,30 @@ std::string first_difference(const Scene& a, const Scene& b, const std::vector<s
 
 }  // namespace
 
+// A failure on one rank must end the whole job at once: it is reported and the job aborted
+// here, before any destructor runs (closing HDF5 files is collective and would wait forever
+// for the other ranks). Collective outcomes (bad input, a requested stop, the test
+// interruption) unwind normally on every rank.
 void run_scene(const RunContext& ctx) {
   Driver driver(ctx);
-  driver.prolog();
-  driver.loop();
-  driver.epilog();
+  try {
+    driver.prolog();
+    driver.loop();
+    driver.epilog();
+  } catch (const InputError&) {
+    throw;
+  } catch (const RunStopped&) {
+    throw;
+  } catch (const RunInterrupted&) {
+    throw;
+  } catch (const std::exception& e) {
+    int rank = 0;
+    MPI_Comm_rank(ctx.comm, &rank);
+    const bool collective = dynamic_cast<const RunFailure*>(&e) != nullptr;
+    if (!collective || rank == 0) std::fprintf(stderr, "sbdem: run-time failure on rank %d: %s\n", rank, e.what());
+    std::fflush(stderr);
+    MPI_Abort(ctx.comm, 1);
+  }
 }
 
 std::string restart_mismatch(const Scene& scene, const Checkpoint& c) {

@@ -139,7 +139,7 @@ const std::vector<SectionSchema>& schema() {
        {"settle_ke_fraction", "settle_max", "shell_radii", "fill_fraction", "packing"}},
       {"neighbors", {"skin_fraction"}},
       {"averaging", {"dr", "dz", "start_degrees", "interval"}},
-      {"output", {"snapshot_interval", "checkpoint_interval"}},
+      {"output", {"snapshot_interval", "checkpoint_interval", "wall_limit"}},
       {"parallel", {"decomposition"}},
   };
   return s;
@@ -469,6 +469,7 @@ void read_output(const Sec& s, OutputSpec& o) {
       checked(s, "snapshot_interval", Range::non_negative).value_or(o.snapshot_interval_s);
   o.checkpoint_interval_s =
       checked(s, "checkpoint_interval", Range::non_negative).value_or(o.checkpoint_interval_s);
+  o.wall_limit_s = checked(s, "wall_limit", Range::non_negative).value_or(o.wall_limit_s);
 }
 
 void read_preparation(const Sec& s, PreparationSpec& p) {

@@ -14,6 +14,7 @@ struct CommandOptions {
   std::string out_dir;                 // run: output directory ("" = out/<scene stem>)
   std::string restart_path;            // run: checkpoint to continue from
   bool quiet = false;                  // run: no progress lines
+  bool overwrite = false;              // run: replace a run already in the output directory
 };
 
 int run_command(MPI_Comm comm, const CommandOptions& opt);

@@ -82,6 +82,7 @@ struct AveragingSpec {
 struct OutputSpec {
   double snapshot_interval_s = 0.0;    // 0: only the final state
   double checkpoint_interval_s = 0.0;  // 0: only at the end
+  double wall_limit_s = 0.0;           // stop cleanly (checkpoint) after this much wall time; 0: none
 };
 
 struct PreparationSpec {  // split_bottom: fill, settle, glue (SPEC section 3)

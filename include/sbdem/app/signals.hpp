@@ -1,0 +1,21 @@
+// SIGTERM and SIGINT (what Slurm at its time limit and a user's Ctrl-C send): the first one
+// only records the request, which the run loop polls (collectively, every few steps) to
+// checkpoint and stop cleanly; a second one exits at once, leaving the last good checkpoint
+// (checkpoints are written to a temporary name and renamed, so none is ever half written).
+#pragma once
+#include <stdexcept>
+#include <string>
+
+namespace sbdem {
+
+void install_stop_handlers();
+// The signal number of the first stop request, 0 when none came.
+int stop_signal();
+const char* signal_name(int sig);
+
+// Thrown (on every rank) when a run stopped cleanly on request; the exit code is 0.
+struct RunStopped : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace sbdem
