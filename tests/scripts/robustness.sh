@@ -68,4 +68,17 @@ before=$(stat -c %Y "$work/full/run.json")
 "$SBDEM_BIN" run "$SBDEM_SOURCE_DIR/inputs/verify_collision.toml" --out "$work/full" --overwrite --quiet > /dev/null 2>&1 \
   || fail "--overwrite refused"
 echo "4. unwritable and occupied directories refused (exit 2); --overwrite replaced the run"
+
+# 5. A full disk: a 300 kB tmpfs (needs root and mount rights; skipped elsewhere).
+mkdir -p "$work/tiny"
+if mount -t tmpfs -o size=300k tmpfs "$work/tiny" 2>/dev/null; then
+  "$SBDEM_BIN" run "$SBDEM_SOURCE_DIR/inputs/verify_bed.toml" --out "$work/tiny/run" --quiet \
+    --set output.snapshot_interval=0.001 > "$work/full_disk.log" 2>&1; code=$?
+  umount "$work/tiny"
+  [[ $code == 1 ]] && grep -q "No space left on device" "$work/full_disk.log" \
+    || fail "full disk: exit $code $(head -2 "$work/full_disk.log")"
+  echo "5. full disk: exit 1, $(grep -o 'cannot write [^:]*' "$work/full_disk.log" | head -1): No space left on device"
+else
+  echo "5. full disk: skipped (cannot mount a tmpfs here)"
+fi
 echo "robustness: passed"
