@@ -49,6 +49,7 @@ std::optional<Prepared> prepare(MPI_Comm comm, const CommandOptions& opt) {
     int ranks = 1;
     MPI_Comm_size(comm, &ranks);
     check_memory(p.scene, p.derived, ranks);
+    check_decomposition(p.scene, p.derived, ranks);
     if (rank_of(comm) == 0) {
       for (const auto& w : p.scene.warnings) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
       for (const auto& w : p.derived.warnings) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());

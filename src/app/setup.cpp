@@ -9,6 +9,8 @@
 #include <unistd.h>
 
 #include "sbdem/app/report.hpp"
+#include "sbdem/domain/domain.hpp"
+#include "sbdem/domain/ownership.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 
 namespace sbdem {
@@ -123,6 +125,18 @@ DerivedParameters derive_parameters(const Scene& s) {
 double scene_particle_count(const Scene& s, const DerivedParameters& d) {
   if (s.kind == SceneKind::particles) return static_cast<double>(s.particles.list.size());
   return split_bottom_count_estimate(s, d.radius_min_m, d.radius_max_m);
+}
+
+void check_decomposition(const Scene& s, const DerivedParameters& d, int ranks) {
+  if (ranks <= 1 || s.parallel.decomposition != "sectors") return;
+  double r_min = s.geometry.r_inner_m + d.radius_min_m;
+  if (s.kind == SceneKind::particles) {
+    r_min = 1e300;
+    for (const ParticleEntry& p : s.particles.list) r_min = std::min(r_min, std::hypot(p.position_m.x, p.position_m.y));
+  }
+  const WedgeTransform wedge(s.kind == SceneKind::split_bottom ? s.geometry.sector_degrees : 360.0);
+  const int max_ranks = SectorMap::max_ranks(wedge, r_min, 2.0 * d.radius_max_m + d.skin_m);
+  if (ranks > max_ranks) throw InputError(s.source_path + ": " + sectors_limit_message(ranks, max_ranks));
 }
 
 void check_memory(const Scene& s, const DerivedParameters& d, int ranks) {

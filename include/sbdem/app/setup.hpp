@@ -40,6 +40,10 @@ DerivedParameters derive_parameters(const Scene& scene);
 // need more memory per rank than this machine has.
 void check_memory(const Scene& scene, const DerivedParameters& d, int ranks);
 
+// Refuses (InputError naming parallel.decomposition) more ranks than sectors allow, before
+// anything is written (the engine checks again on the real particle positions).
+void check_decomposition(const Scene& scene, const DerivedParameters& d, int ranks);
+
 // Number of particles the scene will hold (explicit list, count, or from the fill height).
 double scene_particle_count(const Scene& scene, const DerivedParameters& d);
 
