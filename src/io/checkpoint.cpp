@@ -27,6 +27,8 @@
 #include <type_traits>
 #include <utility>
 
+#include "h5_common.hpp"
+
 #ifndef SBDEM_VERSION
 #define SBDEM_VERSION "unknown"
 #endif
@@ -103,73 +105,30 @@ std::uint64_t header_hash(const CheckpointInfo& info, std::int64_t n_total, std:
 
 // ---------------------------------------------------------------- HDF5 handles and errors
 
-herr_t keep_innermost(unsigned n, const H5E_error2_t* err, void* data) {
-  if (n == 0 && err->desc != nullptr) *static_cast<std::string*>(data) = err->desc;
-  return 0;
+h5::H5Id checked(hid_t id, h5::H5Id::Closer closer, const std::string& path,
+                 const std::string& what) {
+  return h5::H5Id(h5::check(id, path, what), closer);
 }
 
-[[noreturn]] void h5_fail(const std::string& path, const std::string& what) {
-  std::string detail;
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &detail);
-  H5Eclear2(H5E_DEFAULT);
-  std::string msg = path + ": HDF5 could not " + what;
-  if (!detail.empty()) msg += " (" + detail + ")";
-  throw std::runtime_error(msg);
-}
-
-template <class T>
-T h5_check(T status, const std::string& path, const std::string& what) {
-  if (status < 0) h5_fail(path, what);
-  return status;
-}
-
-class H5Id {  // owns one HDF5 identifier
- public:
-  using Closer = herr_t (*)(hid_t);
-  H5Id() = default;
-  H5Id(hid_t id, Closer closer) : id_(id), closer_(closer) {}
-  H5Id(H5Id&& o) noexcept : id_(std::exchange(o.id_, -1)), closer_(o.closer_) {}
-  H5Id& operator=(H5Id&& o) noexcept {
-    std::swap(id_, o.id_);
-    std::swap(closer_, o.closer_);
-    return *this;
-  }
-  ~H5Id() { reset(); }
-  hid_t get() const { return id_; }
-  herr_t reset() {
-    const herr_t s = id_ >= 0 && closer_ != nullptr ? closer_(id_) : 0;
-    id_ = -1;
-    return s;
-  }
-
- private:
-  hid_t id_ = -1;
-  Closer closer_ = nullptr;
-};
-
-H5Id checked(hid_t id, H5Id::Closer closer, const std::string& path, const std::string& what) {
-  return H5Id(h5_check(id, path, what), closer);
-}
-
-H5Id simple_space(const std::vector<hsize_t>& dims, const std::string& path) {
+h5::H5Id simple_space(const std::vector<hsize_t>& dims, const std::string& path) {
   return checked(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
                  path, "create a dataspace");
 }
 
 // Groups that remember the creation order of their links (named arrays keep their order).
-H5Id make_group(hid_t parent, const std::string& name, const std::string& path) {
+h5::H5Id make_group(hid_t parent, const std::string& name, const std::string& path) {
   const std::string what = "create group " + name;
-  H5Id gcpl = checked(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, path, what);
-  h5_check(H5Pset_link_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED),
-           path, what);
+  h5::H5Id gcpl = checked(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, path, what);
+  h5::check(H5Pset_link_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED),
+            path, what);
   return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
                  path, what);
 }
 
-H5Id string_type(std::size_t length, const std::string& path) {
-  H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, "make a string type");
-  h5_check(H5Tset_size(type.get(), std::max<std::size_t>(1, length)), path, "make a string type");
-  h5_check(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), path, "make a string type");
+h5::H5Id string_type(std::size_t length, const std::string& path) {
+  h5::H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, "make a string type");
+  h5::check(H5Tset_size(type.get(), std::max<std::size_t>(1, length)), path, "make a string type");
+  h5::check(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), path, "make a string type");
   return type;
 }
 
@@ -470,43 +429,43 @@ struct Writer {
   std::string path;  // the file being written (PATH.tmp)
   MPI_Comm comm;
   int rank = 0;
-  H5Id file, dxpl;
+  h5::H5Id file, dxpl;
 
   void open() {
     const std::string what = "create the file (parallel, MPI-IO)";
-    H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, what);
-    h5_check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), path, what);
-    h5_check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
-    h5_check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, what);
-    h5_check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
+    h5::H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, what);
+    h5::check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), path, what);
+    h5::check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
+    h5::check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, what);
+    h5::check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
     file = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose, path,
                    what);
     dxpl = checked(H5Pcreate(H5P_DATASET_XFER), H5Pclose, path, "create a transfer list");
-    h5_check(H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE), path, "set collective I/O");
+    h5::check(H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE), path, "set collective I/O");
   }
 
   // Collective: dataset name of rows x ncomp; this rank writes rows [first, first + count).
   void rows(const std::string& name, hid_t file_type, hid_t mem_type, int ncomp, std::int64_t total,
             std::int64_t first, std::int64_t count, const void* buf) {
     const std::string what = "write " + name;
-    H5Id space = simple_space(shape_of(total, ncomp), path);
-    H5Id dset = checked(H5Dcreate2(file.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT,
-                                   H5P_DEFAULT, H5P_DEFAULT),
-                        H5Dclose, path, what);
+    h5::H5Id space = simple_space(shape_of(total, ncomp), path);
+    h5::H5Id dset = checked(H5Dcreate2(file.get(), name.c_str(), file_type, space.get(),
+                                       H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                            H5Dclose, path, what);
     if (total == 0) return;  // nothing to write (and no storage to write to), on every rank
     std::vector<hsize_t> start = shape_of(first, ncomp), cnt = shape_of(count, ncomp);
     if (ncomp > 1) start[1] = 0;
     if (count > 0)
-      h5_check(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, cnt.data(),
-                                   nullptr),
-               path, what);
+      h5::check(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, cnt.data(),
+                                    nullptr),
+                path, what);
     else
-      h5_check(H5Sselect_none(space.get()), path, what);
+      h5::check(H5Sselect_none(space.get()), path, what);
     const hsize_t n = static_cast<hsize_t>(count) * static_cast<hsize_t>(ncomp);
-    H5Id mspace = simple_space({std::max<hsize_t>(n, 1)}, path);
-    if (n == 0) h5_check(H5Sselect_none(mspace.get()), path, what);
+    h5::H5Id mspace = simple_space({std::max<hsize_t>(n, 1)}, path);
+    if (n == 0) h5::check(H5Sselect_none(mspace.get()), path, what);
     const double dummy = 0.0;
-    h5_check(
+    h5::check(
         H5Dwrite(dset.get(), mem_type, mspace.get(), space.get(), dxpl.get(), n > 0 ? buf : &dummy),
         path, what);
   }
@@ -524,48 +483,48 @@ struct Writer {
   // Collective: a scalar string dataset written by rank 0.
   void text(const std::string& name, const std::string& s) {
     const std::string what = "write " + name;
-    H5Id type = string_type(s.size(), path);
-    H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, path, what);
-    H5Id dset = checked(H5Dcreate2(file.get(), name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                                   H5P_DEFAULT, H5P_DEFAULT),
-                        H5Dclose, path, what);
+    h5::H5Id type = string_type(s.size(), path);
+    h5::H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, path, what);
+    h5::H5Id dset = checked(H5Dcreate2(file.get(), name.c_str(), type.get(), space.get(),
+                                       H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                            H5Dclose, path, what);
     if (rank != 0) {
-      h5_check(H5Sselect_none(space.get()), path, what);
+      h5::check(H5Sselect_none(space.get()), path, what);
     }
     std::string buf = s;
     buf.resize(std::max<std::size_t>(1, s.size()), '\0');
-    h5_check(H5Dwrite(dset.get(), type.get(), space.get(), space.get(), dxpl.get(), buf.data()),
-             path, what);
+    h5::check(H5Dwrite(dset.get(), type.get(), space.get(), space.get(), dxpl.get(), buf.data()),
+              path, what);
   }
 
   // Collective attributes (every rank passes the same value).
   template <class T>
   void attr(hid_t obj, const std::string& name, const T& v) {
     const std::string what = "write attribute " + name;
-    H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, path, what);
-    H5Id a = checked(H5Acreate2(obj, name.c_str(), Column<T>::file_type(), space.get(), H5P_DEFAULT,
-                                H5P_DEFAULT),
-                     H5Aclose, path, what);
-    h5_check(H5Awrite(a.get(), Column<T>::mem_type(), &v), path, what);
+    h5::H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, path, what);
+    h5::H5Id a = checked(H5Acreate2(obj, name.c_str(), Column<T>::file_type(), space.get(),
+                                    H5P_DEFAULT, H5P_DEFAULT),
+                         H5Aclose, path, what);
+    h5::check(H5Awrite(a.get(), Column<T>::mem_type(), &v), path, what);
   }
   void attr_u64(hid_t obj, const std::string& name, std::uint64_t v) {
     const std::string what = "write attribute " + name;
-    H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, path, what);
-    H5Id a =
+    h5::H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, path, what);
+    h5::H5Id a =
         checked(H5Acreate2(obj, name.c_str(), H5T_STD_U64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT),
                 H5Aclose, path, what);
-    h5_check(H5Awrite(a.get(), H5T_NATIVE_UINT64, &v), path, what);
+    h5::check(H5Awrite(a.get(), H5T_NATIVE_UINT64, &v), path, what);
   }
   void attr_string(hid_t obj, const std::string& name, const std::string& s) {
     const std::string what = "write attribute " + name;
-    H5Id type = string_type(s.size(), path);
-    H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, path, what);
-    H5Id a =
+    h5::H5Id type = string_type(s.size(), path);
+    h5::H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, path, what);
+    h5::H5Id a =
         checked(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
                 H5Aclose, path, what);
     std::string buf = s;
     buf.resize(std::max<std::size_t>(1, s.size()), '\0');
-    h5_check(H5Awrite(a.get(), type.get(), buf.data()), path, what);
+    h5::check(H5Awrite(a.get(), type.get(), buf.data()), path, what);
   }
 };
 
@@ -742,7 +701,7 @@ void write_layout(Writer& W, const CheckpointInfo& info, std::int64_t n_total, s
                   const SpringColumns& cols, const LocalBlock& B, const NamedArrays& protocol,
                   const NamedArrays& extra, const CheckpointChecksums& checksums) {
   const hid_t f = W.file.get();
-  H5Id run = make_group(f, "run", W.path);
+  h5::H5Id run = make_group(f, "run", W.path);
   W.attr_string(run.get(), "phase", info.phase);
   W.attr(run.get(), "step", info.step);
   W.attr(run.get(), "time_s", info.time_s);
@@ -754,28 +713,28 @@ void write_layout(Writer& W, const CheckpointInfo& info, std::int64_t n_total, s
   W.attr(run.get(), "n_walls", static_cast<std::int64_t>(n_walls));
   W.attr_string(run.get(), "scene_file", info.scene_file);
   W.text("/run/scene", info.scene_text);
-  H5Id particles = make_group(f, "particles", W.path);
+  h5::H5Id particles = make_group(f, "particles", W.path);
 #define SBDEM_WRITE_FIELD(type, name, doc) \
   W.column("/particles/" #name, B.particles.name, n_total, B.first);
   SBDEM_PARTICLE_STATE_FIELDS(SBDEM_WRITE_FIELD)
 #undef SBDEM_WRITE_FIELD
-  H5Id springs = make_group(f, "springs", W.path);
-  H5Id pairs = make_group(f, "/springs/pairs", W.path);
+  h5::H5Id springs = make_group(f, "springs", W.path);
+  h5::H5Id pairs = make_group(f, "/springs/pairs", W.path);
   W.column("/springs/pairs/lo", cols.lo, B.pair_total, B.pair_first);
   W.column("/springs/pairs/hi", cols.hi, B.pair_total, B.pair_first);
   W.column("/springs/pairs/image", cols.image, B.pair_total, B.pair_first);
   W.column("/springs/pairs/spring", cols.spring, B.pair_total, B.pair_first);
-  H5Id walls = make_group(f, "/springs/walls", W.path);
+  h5::H5Id walls = make_group(f, "/springs/walls", W.path);
   for (std::size_t w = 0; w < n_walls; ++w) {
-    H5Id g = make_group(f, wall_group(w), W.path);
+    h5::H5Id g = make_group(f, wall_group(w), W.path);
     W.column(wall_group(w) + "/id", cols.wall_id[w], B.wall_total[w], B.wall_first[w]);
     W.column(wall_group(w) + "/spring", cols.wall_spring[w], B.wall_total[w], B.wall_first[w]);
   }
-  H5Id prot = make_group(f, "protocol", W.path);
+  h5::H5Id prot = make_group(f, "protocol", W.path);
   for (const auto& [name, v] : protocol) W.root_array("/protocol/" + name, v);
-  H5Id ext = make_group(f, "extra", W.path);
+  h5::H5Id ext = make_group(f, "extra", W.path);
   for (const auto& [name, v] : extra) W.root_array("/extra/" + name, v);
-  H5Id root = checked(H5Gopen2(f, "/", H5P_DEFAULT), H5Gclose, W.path, "open /");
+  h5::H5Id root = checked(H5Gopen2(f, "/", H5P_DEFAULT), H5Gclose, W.path, "open /");
   W.attr_string(root.get(), "format", kFormatName);
   W.attr(root.get(), "format_version", static_cast<std::int64_t>(kCheckpointFormatVersion));
   W.attr_string(root.get(), "sbdem_version", info.sbdem_version);
@@ -846,14 +805,14 @@ void write_checkpoint(const std::string& path, MPI_Comm comm, const CheckpointIn
       fold(header_hash(info, n_total, w, true), views, sums),
       fold(header_hash(info, n_total, w, false), views, sums, n_distributed)};
 
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  h5::silence_errors();
   const std::string tmp = path + ".tmp";
   {
     Writer W{tmp, comm, rank, {}, {}};
     W.open();
     write_layout(W, info, n_total, n_walls, cols, B, protocol, extra, checksums);
     W.dxpl.reset();
-    h5_check(W.file.reset(), tmp, "close the file");
+    h5::check(W.file.reset(), tmp, "close the file");
   }
   publish(tmp, path, comm);
 }
@@ -864,7 +823,7 @@ namespace {
 
 struct Reader {
   std::string path;
-  H5Id file;
+  h5::H5Id file;
 
   [[noreturn]] void bad(const std::string& what) const {
     throw std::runtime_error(path + ": " + what);
@@ -876,22 +835,22 @@ struct Reader {
       if (H5Lexists(file.get(), name.substr(0, pos).c_str(), H5P_DEFAULT) <= 0) return false;
     return H5Lexists(file.get(), name.c_str(), H5P_DEFAULT) > 0;
   }
-  H5Id dataset(const std::string& name) const {
+  h5::H5Id dataset(const std::string& name) const {
     if (!exists(name)) bad("missing dataset " + name + " (truncated or not a checkpoint?)");
     return checked(H5Dopen2(file.get(), name.c_str(), H5P_DEFAULT), H5Dclose, path,
                    "open dataset " + name);
   }
   std::vector<hsize_t> dims(hid_t dset, const std::string& name) const {
-    H5Id space = checked(H5Dget_space(dset), H5Sclose, path, "query the shape of " + name);
-    const int rank = h5_check(H5Sget_simple_extent_ndims(space.get()), path, "query " + name);
+    h5::H5Id space = checked(H5Dget_space(dset), H5Sclose, path, "query the shape of " + name);
+    const int rank = h5::check(H5Sget_simple_extent_ndims(space.get()), path, "query " + name);
     std::vector<hsize_t> d(static_cast<std::size_t>(rank));
-    h5_check(H5Sget_simple_extent_dims(space.get(), d.data(), nullptr), path, "query " + name);
+    h5::check(H5Sget_simple_extent_dims(space.get(), d.data(), nullptr), path, "query " + name);
     return d;
   }
   // Whole dataset of rows x ncomp; rows < 0: any number of rows (returned in rows_out).
   template <class T>
   std::vector<T> column(const std::string& name, std::int64_t rows, const std::string& why) const {
-    H5Id dset = dataset(name);
+    h5::H5Id dset = dataset(name);
     const std::vector<hsize_t> d = dims(dset.get(), name);
     const bool ok = rows < 0 ? (d.size() == shape_of(0, Column<T>::ncomp).size() &&
                                 (Column<T>::ncomp == 1 || d[1] == 3))
@@ -903,22 +862,22 @@ struct Reader {
     }
     std::vector<T> out(static_cast<std::size_t>(d[0]));
     if (!out.empty())
-      h5_check(
+      h5::check(
           H5Dread(dset.get(), Column<T>::mem_type(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
           path, "read " + name);
     return out;
   }
   std::string text(const std::string& name) const {
-    H5Id dset = dataset(name);
-    H5Id type = checked(H5Dget_type(dset.get()), H5Tclose, path, "read " + name);
+    h5::H5Id dset = dataset(name);
+    h5::H5Id type = checked(H5Dget_type(dset.get()), H5Tclose, path, "read " + name);
     if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) != 0)
       bad(name + " is not a fixed-length string");
     std::string buf(H5Tget_size(type.get()), '\0');
-    h5_check(H5Dread(dset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), path,
-             "read " + name);
+    h5::check(H5Dread(dset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), path,
+              "read " + name);
     return buf.substr(0, buf.find('\0'));
   }
-  H5Id attribute(const std::string& object, const std::string& name) const {
+  h5::H5Id attribute(const std::string& object, const std::string& name) const {
     if (object != "/" && !exists(object)) bad("missing group " + object);
     if (H5Aexists_by_name(file.get(), object.c_str(), name.c_str(), H5P_DEFAULT) <= 0)
       bad("missing attribute " + object + "@" + name + " (not an sbdem checkpoint?)");
@@ -928,39 +887,39 @@ struct Reader {
   }
   template <class T>
   T attr(const std::string& object, const std::string& name, hid_t mem_type) const {
-    H5Id a = attribute(object, name);
-    H5Id space = checked(H5Aget_space(a.get()), H5Sclose, path, "read " + object + "@" + name);
+    h5::H5Id a = attribute(object, name);
+    h5::H5Id space = checked(H5Aget_space(a.get()), H5Sclose, path, "read " + object + "@" + name);
     if (H5Sget_simple_extent_npoints(space.get()) != 1)
       bad(object + "@" + name + " is not a scalar");
     T v{};
-    h5_check(H5Aread(a.get(), mem_type, &v), path, "read attribute " + object + "@" + name);
+    h5::check(H5Aread(a.get(), mem_type, &v), path, "read attribute " + object + "@" + name);
     return v;
   }
   std::string attr_string(const std::string& object, const std::string& name) const {
-    H5Id a = attribute(object, name);
-    H5Id type = checked(H5Aget_type(a.get()), H5Tclose, path, "read " + object + "@" + name);
+    h5::H5Id a = attribute(object, name);
+    h5::H5Id type = checked(H5Aget_type(a.get()), H5Tclose, path, "read " + object + "@" + name);
     if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) != 0)
       bad(object + "@" + name + " is not a fixed-length string");
     std::string buf(H5Tget_size(type.get()), '\0');
-    h5_check(H5Aread(a.get(), type.get(), buf.data()), path, "read " + object + "@" + name);
+    h5::check(H5Aread(a.get(), type.get(), buf.data()), path, "read " + object + "@" + name);
     return buf.substr(0, buf.find('\0'));
   }
   // Links of a group in creation order.
   std::vector<std::string> members(const std::string& group) const {
     if (!exists(group)) bad("missing group " + group);
-    H5Id g =
+    h5::H5Id g =
         checked(H5Gopen2(file.get(), group.c_str(), H5P_DEFAULT), H5Gclose, path, "open " + group);
     H5G_info_t gi;
-    h5_check(H5Gget_info(g.get(), &gi), path, "list " + group);
+    h5::check(H5Gget_info(g.get(), &gi), path, "list " + group);
     std::vector<std::string> out;
     for (hsize_t i = 0; i < gi.nlinks; ++i) {
-      const ssize_t len = h5_check(H5Lget_name_by_idx(g.get(), ".", H5_INDEX_CRT_ORDER, H5_ITER_INC,
-                                                      i, nullptr, 0, H5P_DEFAULT),
-                                   path, "list " + group);
+      const ssize_t len = h5::check(H5Lget_name_by_idx(g.get(), ".", H5_INDEX_CRT_ORDER,
+                                                       H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT),
+                                    path, "list " + group);
       std::string name(static_cast<std::size_t>(len) + 1, '\0');
-      h5_check(H5Lget_name_by_idx(g.get(), ".", H5_INDEX_CRT_ORDER, H5_ITER_INC, i, name.data(),
-                                  name.size(), H5P_DEFAULT),
-               path, "list " + group);
+      h5::check(H5Lget_name_by_idx(g.get(), ".", H5_INDEX_CRT_ORDER, H5_ITER_INC, i, name.data(),
+                                   name.size(), H5P_DEFAULT),
+                path, "list " + group);
       name.resize(static_cast<std::size_t>(len));
       out.push_back(name);
     }
@@ -1044,7 +1003,7 @@ void read_springs(const Reader& R, std::int64_t n, std::int64_t n_walls, Checkpo
 }  // namespace
 
 Checkpoint read_checkpoint(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  h5::silence_errors();
   Checkpoint c;
   c.path = path;
   std::error_code ec;
@@ -1053,17 +1012,17 @@ Checkpoint read_checkpoint(const std::string& path) {
     throw std::runtime_error(path + ": is a directory, not a checkpoint file");
   Reader R{path, {}};
   {
-    H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, "open the file");
-    h5_check(H5Pset_file_locking(fapl.get(), true, true), path, "open the file");
+    h5::H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, "open the file");
+    h5::check(H5Pset_file_locking(fapl.get(), true, true), path, "open the file");
     const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
     if (id < 0) {
       std::string detail;
-      H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &detail);
+      H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, h5::keep_innermost, &detail);
       H5Eclear2(H5E_DEFAULT);
       throw std::runtime_error(path + ": cannot open as an HDF5 checkpoint (missing, truncated " +
                                "or corrupt file)" + (detail.empty() ? "" : ": " + detail));
     }
-    R.file = H5Id(id, H5Fclose);
+    R.file = h5::H5Id(id, H5Fclose);
   }
   std::int64_t n = 0, n_walls = 0;
   read_header(R, c, n, n_walls);

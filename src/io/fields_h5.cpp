@@ -13,6 +13,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "h5_common.hpp"
+
 namespace sbdem {
 
 const FieldDataset* FieldsFile::find(const std::string& name) const {
@@ -25,65 +27,25 @@ namespace {
 
 // ---------------------------------------------------------------- errors and handles
 
-herr_t keep_innermost(unsigned n, const H5E_error2_t* err, void* data) {
-  auto* detail = static_cast<std::string*>(data);
-  if (n == 0 && err->desc != nullptr) *detail = err->desc;
-  return 0;
+h5::H5Id checked(hid_t id, h5::H5Id::Closer closer, const std::string& path,
+                 const std::string& what) {
+  return h5::H5Id(h5::check(id, path, what), closer);
 }
 
-[[noreturn]] void h5_fail(const std::string& path, const std::string& what) {
-  std::string detail;
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &detail);
-  H5Eclear2(H5E_DEFAULT);
-  std::string msg = path + ": HDF5 could not " + what;
-  if (!detail.empty()) msg += " (" + detail + ")";
-  throw std::runtime_error(msg);
-}
-
-template <class T>
-T h5_check(T status, const std::string& path, const std::string& what) {
-  if (status < 0) h5_fail(path, what);
-  return status;
-}
-
-// Owns one HDF5 identifier and closes it with the matching H5?close.
-class H5Id {
- public:
-  using Closer = herr_t (*)(hid_t);
-  H5Id(hid_t id, Closer closer) : id_(id), closer_(closer) {}
-  H5Id(H5Id&& o) noexcept : id_(std::exchange(o.id_, -1)), closer_(o.closer_) {}
-  H5Id(const H5Id&) = delete;
-  H5Id& operator=(const H5Id&) = delete;
-  H5Id& operator=(H5Id&&) = delete;
-  ~H5Id() {
-    if (id_ >= 0) closer_(id_);
-  }
-  hid_t get() const { return id_; }
-  herr_t close() { return id_ >= 0 ? closer_(std::exchange(id_, -1)) : 0; }
-
- private:
-  hid_t id_;
-  Closer closer_;
-};
-
-H5Id checked(hid_t id, H5Id::Closer closer, const std::string& path, const std::string& what) {
-  return H5Id(h5_check(id, path, what), closer);
-}
-
-H5Id simple_space(const std::vector<hsize_t>& dims, const std::string& path) {
+h5::H5Id simple_space(const std::vector<hsize_t>& dims, const std::string& path) {
   return checked(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
                  path, "create a dataspace");
 }
 
-H5Id scalar_space(const std::string& path) {
+h5::H5Id scalar_space(const std::string& path) {
   return checked(H5Screate(H5S_SCALAR), H5Sclose, path, "create a scalar dataspace");
 }
 
 // Fixed-length, null-terminated ASCII string type of the given width (bytes incl. the NUL).
-H5Id string_type(std::size_t width, const std::string& path) {
-  H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, "make a string type");
-  h5_check(H5Tset_size(type.get(), width), path, "size a string type");
-  h5_check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), path, "pad a string type");
+h5::H5Id string_type(std::size_t width, const std::string& path) {
+  h5::H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, "make a string type");
+  h5::check(H5Tset_size(type.get(), width), path, "size a string type");
+  h5::check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), path, "pad a string type");
   return type;
 }
 
@@ -92,32 +54,32 @@ H5Id string_type(std::size_t width, const std::string& path) {
 void write_string_attr(hid_t obj, const std::string& name, const std::string& value,
                        const std::string& path) {
   const std::string what = "write attribute " + name;
-  H5Id type = string_type(value.size() + 1, path);
-  H5Id space = scalar_space(path);
-  H5Id attr =
+  h5::H5Id type = string_type(value.size() + 1, path);
+  h5::H5Id space = scalar_space(path);
+  h5::H5Id attr =
       checked(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
               H5Aclose, path, what);
-  h5_check(H5Awrite(attr.get(), type.get(), value.c_str()), path, what);
+  h5::check(H5Awrite(attr.get(), type.get(), value.c_str()), path, what);
 }
 
 void write_scalar_attr(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_type,
                        const void* value, const std::string& path) {
   const std::string what = "write attribute " + name;
-  H5Id space = scalar_space(path);
-  H5Id attr =
+  h5::H5Id space = scalar_space(path);
+  h5::H5Id attr =
       checked(H5Acreate2(obj, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
               H5Aclose, path, what);
-  h5_check(H5Awrite(attr.get(), mem_type, value), path, what);
+  h5::check(H5Awrite(attr.get(), mem_type, value), path, what);
 }
 
-H5Id write_dataset(hid_t parent, const std::string& name, const std::vector<hsize_t>& dims,
-                   hid_t file_type, hid_t mem_type, const void* data, const std::string& path) {
+h5::H5Id write_dataset(hid_t parent, const std::string& name, const std::vector<hsize_t>& dims,
+                       hid_t file_type, hid_t mem_type, const void* data, const std::string& path) {
   const std::string what = "write dataset " + name;
-  H5Id space = simple_space(dims, path);
-  H5Id dset = checked(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT,
-                                 H5P_DEFAULT, H5P_DEFAULT),
-                      H5Dclose, path, what);
-  h5_check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), path, what);
+  h5::H5Id space = simple_space(dims, path);
+  h5::H5Id dset = checked(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                     H5P_DEFAULT, H5P_DEFAULT),
+                          H5Dclose, path, what);
+  h5::check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), path, what);
   return dset;
 }
 
@@ -134,38 +96,38 @@ void write_field(hid_t group, const FieldDataset& f, const std::string& path) {
                              std::to_string(f.values.size()) + " values, its shape needs " +
                              std::to_string(n));
   const std::vector<hsize_t> dims(f.shape.begin(), f.shape.end());
-  H5Id dset =
+  h5::H5Id dset =
       write_dataset(group, f.name, dims, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, f.values.data(), path);
   write_string_attr(dset.get(), "unit", f.unit, path);
   write_string_attr(dset.get(), "description", f.description, path);
 }
 
-H5Id create_file(const std::string& path) {
-  H5Id fcpl = checked(H5Pcreate(H5P_FILE_CREATE), H5Pclose, path, "make a file creation list");
-  h5_check(H5Pset_attr_phase_change(fcpl.get(), 0, 0), path, "ask for dense attribute storage");
-  H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, "make a file access list");
-  h5_check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path,
-           "set the file format version");
+h5::H5Id create_file(const std::string& path) {
+  h5::H5Id fcpl = checked(H5Pcreate(H5P_FILE_CREATE), H5Pclose, path, "make a file creation list");
+  h5::check(H5Pset_attr_phase_change(fcpl.get(), 0, 0), path, "ask for dense attribute storage");
+  h5::H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, "make a file access list");
+  h5::check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path,
+            "set the file format version");
   return checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()), H5Fclose, path,
                  "create the file");
 }
 
 void write_contents(hid_t file, const FieldsFile& f, const std::string& path) {
   {
-    H5Id grid = checked(H5Gcreate2(file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                        path, "create group /grid");
+    h5::H5Id grid = checked(H5Gcreate2(file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                            H5Gclose, path, "create group /grid");
     write_vector(grid.get(), "r", f.r, path);
     write_vector(grid.get(), "z", f.z, path);
     write_vector(grid.get(), "r_edges", f.r_edges, path);
     write_vector(grid.get(), "z_edges", f.z_edges, path);
   }
-  H5Id fields = checked(H5Gcreate2(file, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                        path, "create group /fields");
+  h5::H5Id fields = checked(H5Gcreate2(file, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                            H5Gclose, path, "create group /fields");
   for (const FieldDataset& d : f.fields) write_field(fields.get(), d, path);
   if (f.valid.size() != f.r.size() * f.z.size())
     throw std::runtime_error(path + ": valid flags do not match the (nr, nz) grid");
-  H5Id valid = write_dataset(fields.get(), "valid", {f.r.size(), f.z.size()}, H5T_STD_U8LE,
-                             H5T_NATIVE_UINT8, f.valid.data(), path);
+  h5::H5Id valid = write_dataset(fields.get(), "valid", {f.r.size(), f.z.size()}, H5T_STD_U8LE,
+                                 H5T_NATIVE_UINT8, f.valid.data(), path);
   write_string_attr(valid.get(), "unit", "1", path);
   write_string_attr(valid.get(), "description",
                     "1 where the bin's fields are meaningful, else 0 (all fields 0)", path);
@@ -191,39 +153,39 @@ herr_t collect_attr(hid_t, const char* name, const H5A_info_t*, void* data) {
 std::vector<std::string> link_names(hid_t group, const std::string& path) {
   std::vector<std::string> names;
   hsize_t idx = 0;
-  h5_check(H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_link, &names), path,
-           "list the members of a group");
+  h5::check(H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_link, &names), path,
+            "list the members of a group");
   return names;
 }
 
 std::vector<std::string> attr_names(hid_t obj, const std::string& path) {
   std::vector<std::string> names;
   hsize_t idx = 0;
-  h5_check(H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attr, &names), path,
-           "list attributes");
+  h5::check(H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attr, &names), path,
+            "list attributes");
   return names;
 }
 
 std::vector<hsize_t> dims_of(hid_t dset, const std::string& path) {
-  H5Id space = checked(H5Dget_space(dset), H5Sclose, path, "query a dataspace");
-  const int rank = h5_check(H5Sget_simple_extent_ndims(space.get()), path, "query a rank");
+  h5::H5Id space = checked(H5Dget_space(dset), H5Sclose, path, "query a dataspace");
+  const int rank = h5::check(H5Sget_simple_extent_ndims(space.get()), path, "query a rank");
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  h5_check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), path, "query a shape");
+  h5::check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), path, "query a shape");
   return dims;
 }
 
 template <class T>
 std::vector<T> read_dataset(hid_t parent, const std::string& name, hid_t mem_type,
                             std::vector<hsize_t>* dims_out, const std::string& path) {
-  H5Id dset =
+  h5::H5Id dset =
       checked(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), H5Dclose, path, "open dataset " + name);
   const std::vector<hsize_t> dims = dims_of(dset.get(), path);
   std::size_t n = 1;
   for (const hsize_t d : dims) n *= d;
   std::vector<T> out(n);
   if (n > 0)
-    h5_check(H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), path,
-             "read dataset " + name);
+    h5::check(H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), path,
+              "read dataset " + name);
   if (dims_out != nullptr) *dims_out = dims;
   return out;
 }
@@ -231,40 +193,41 @@ std::vector<T> read_dataset(hid_t parent, const std::string& name, hid_t mem_typ
 std::string read_string_attr(hid_t attr, hid_t type, const std::string& path) {
   const std::size_t width = H5Tget_size(type);
   std::string buf(width, '\0');
-  H5Id mem = string_type(width, path);
-  h5_check(H5Aread(attr, mem.get(), buf.data()), path, "read a string attribute");
+  h5::H5Id mem = string_type(width, path);
+  h5::check(H5Aread(attr, mem.get(), buf.data()), path, "read a string attribute");
   return buf.c_str();
 }
 
 std::string read_string_attr_by_name(hid_t obj, const std::string& name, const std::string& path) {
-  H5Id attr =
+  h5::H5Id attr =
       checked(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose, path, "open attribute " + name);
-  H5Id type = checked(H5Aget_type(attr.get()), H5Tclose, path, "query attribute " + name);
+  h5::H5Id type = checked(H5Aget_type(attr.get()), H5Tclose, path, "query attribute " + name);
   return read_string_attr(attr.get(), type.get(), path);
 }
 
 void read_root_attrs(hid_t file, FieldsFile& f, const std::string& path) {
   for (const std::string& name : attr_names(file, path)) {
-    H5Id attr =
+    h5::H5Id attr =
         checked(H5Aopen(file, name.c_str(), H5P_DEFAULT), H5Aclose, path, "open attribute " + name);
-    H5Id type = checked(H5Aget_type(attr.get()), H5Tclose, path, "query attribute " + name);
+    h5::H5Id type = checked(H5Aget_type(attr.get()), H5Tclose, path, "query attribute " + name);
     const H5T_class_t cls = H5Tget_class(type.get());
     if (cls == H5T_STRING) {
       f.string_attrs.push_back({name, read_string_attr(attr.get(), type.get(), path)});
     } else if (cls == H5T_INTEGER) {
       std::int64_t v = 0;
-      h5_check(H5Aread(attr.get(), H5T_NATIVE_INT64, &v), path, "read attribute " + name);
+      h5::check(H5Aread(attr.get(), H5T_NATIVE_INT64, &v), path, "read attribute " + name);
       f.integer_attrs.push_back({name, v});
     } else {
       double v = 0.0;
-      h5_check(H5Aread(attr.get(), H5T_NATIVE_DOUBLE, &v), path, "read attribute " + name);
+      h5::check(H5Aread(attr.get(), H5T_NATIVE_DOUBLE, &v), path, "read attribute " + name);
       f.number_attrs.push_back({name, v});
     }
   }
 }
 
 void read_fields_group(hid_t file, FieldsFile& f, const std::string& path) {
-  H5Id group = checked(H5Gopen2(file, "fields", H5P_DEFAULT), H5Gclose, path, "open group /fields");
+  h5::H5Id group =
+      checked(H5Gopen2(file, "fields", H5P_DEFAULT), H5Gclose, path, "open group /fields");
   for (const std::string& name : link_names(group.get(), path)) {
     if (name == "valid") {
       f.valid = read_dataset<std::uint8_t>(group.get(), name, H5T_NATIVE_UINT8, nullptr, path);
@@ -275,7 +238,7 @@ void read_fields_group(hid_t file, FieldsFile& f, const std::string& path) {
     std::vector<hsize_t> dims;
     d.values = read_dataset<double>(group.get(), name, H5T_NATIVE_DOUBLE, &dims, path);
     d.shape.assign(dims.begin(), dims.end());
-    H5Id dset =
+    h5::H5Id dset =
         checked(H5Dopen2(group.get(), name.c_str(), H5P_DEFAULT), H5Dclose, path, "open " + name);
     d.unit = read_string_attr_by_name(dset.get(), "unit", path);
     d.description = read_string_attr_by_name(dset.get(), "description", path);
@@ -286,10 +249,10 @@ void read_fields_group(hid_t file, FieldsFile& f, const std::string& path) {
 }  // namespace
 
 void write_fields_h5(const std::string& path, const FieldsFile& f) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  h5::silence_errors();
   const std::string tmp = path + ".tmp";
   {
-    H5Id file = create_file(tmp);
+    h5::H5Id file = create_file(tmp);
     try {
       write_contents(file.get(), f, tmp);
     } catch (...) {
@@ -297,18 +260,18 @@ void write_fields_h5(const std::string& path, const FieldsFile& f) {
       std::remove(tmp.c_str());
       throw;
     }
-    h5_check(file.close(), tmp, "close the file");
+    h5::check(file.close(), tmp, "close the file");
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     throw std::runtime_error(tmp + ": could not rename the finished file onto " + path);
 }
 
 FieldsFile read_fields_h5(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  H5Id file = checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, path,
-                      "open the file for reading");
+  h5::silence_errors();
+  h5::H5Id file = checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, path,
+                          "open the file for reading");
   FieldsFile f;
-  H5Id grid =
+  h5::H5Id grid =
       checked(H5Gopen2(file.get(), "grid", H5P_DEFAULT), H5Gclose, path, "open group /grid");
   f.r = read_dataset<double>(grid.get(), "r", H5T_NATIVE_DOUBLE, nullptr, path);
   f.z = read_dataset<double>(grid.get(), "z", H5T_NATIVE_DOUBLE, nullptr, path);

@@ -23,6 +23,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "h5_common.hpp"
 #include "sbdem/io/json.hpp"
 
 #ifndef SBDEM_VERSION
@@ -33,77 +34,21 @@ namespace sbdem {
 
 namespace {
 
-// ---------------------------------------------------------------- errors
-
-herr_t keep_innermost(unsigned n, const H5E_error2_t* err, void* data) {
-  auto* detail = static_cast<std::string*>(data);
-  if (n == 0 && err->desc != nullptr) *detail = err->desc;
-  return 0;
-}
-
-[[noreturn]] void h5_fail(const std::string& path, const std::string& what) {
-  std::string detail;
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &detail);
-  H5Eclear2(H5E_DEFAULT);
-  std::string msg = path + ": HDF5 could not " + what;
-  if (!detail.empty()) msg += " (" + detail + ")";
-  throw std::runtime_error(msg);
-}
-
-template <class T>
-T h5_check(T status, const std::string& path, const std::string& what) {
-  if (status < 0) h5_fail(path, what);
-  return status;
-}
-
-void silence_hdf5_errors() {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-}
-
 // ---------------------------------------------------------------- handles
 
-// Owns one HDF5 identifier and closes it with the matching H5?close.
-class H5Id {
- public:
-  using Closer = herr_t (*)(hid_t);
-  H5Id() = default;
-  H5Id(hid_t id, Closer closer) : id_(id), closer_(closer) {}
-  H5Id(H5Id&& o) noexcept : id_(std::exchange(o.id_, -1)), closer_(o.closer_) {}
-  H5Id& operator=(H5Id&& o) noexcept {
-    if (this != &o) {
-      reset();
-      id_ = std::exchange(o.id_, -1);
-      closer_ = o.closer_;
-    }
-    return *this;
-  }
-  ~H5Id() { reset(); }
-  hid_t get() const { return id_; }
-  // Closes now; returns the HDF5 status (0 if nothing was open).
-  herr_t reset() {
-    herr_t status = 0;
-    if (id_ >= 0 && closer_ != nullptr) status = closer_(id_);
-    id_ = -1;
-    return status;
-  }
-
- private:
-  hid_t id_ = -1;
-  Closer closer_ = nullptr;
-};
-
-H5Id checked(hid_t id, H5Id::Closer closer, const std::string& path, const std::string& what) {
-  return H5Id(h5_check(id, path, what), closer);
+h5::H5Id checked(hid_t id, h5::H5Id::Closer closer, const std::string& path,
+                 const std::string& what) {
+  return h5::H5Id(h5::check(id, path, what), closer);
 }
 
-H5Id simple_space(const std::vector<hsize_t>& dims, const std::vector<hsize_t>& maxdims,
-                  const std::string& path) {
+h5::H5Id simple_space(const std::vector<hsize_t>& dims, const std::vector<hsize_t>& maxdims,
+                      const std::string& path) {
   return checked(H5Screate_simple(static_cast<int>(dims.size()), dims.data(),
                                   maxdims.empty() ? nullptr : maxdims.data()),
                  H5Sclose, path, "create a dataspace");
 }
 
-H5Id make_group(hid_t parent, const std::string& name, const std::string& path) {
+h5::H5Id make_group(hid_t parent, const std::string& name, const std::string& path) {
   return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
                  path, "create group " + name);
 }
@@ -118,15 +63,15 @@ void write_strings_attr(hid_t obj, const std::string& name, const std::vector<st
   std::string buf(width * v.size(), '\0');
   for (std::size_t i = 0; i < v.size(); ++i) buf.replace(i * width, v[i].size(), v[i]);
   const std::string what = "write attribute " + name;
-  H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, what);
-  h5_check(H5Tset_size(type.get(), width), path, what);
-  h5_check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), path, what);
-  H5Id space = scalar ? checked(H5Screate(H5S_SCALAR), H5Sclose, path, what)
-                      : simple_space({v.size()}, {}, path);
-  H5Id attr =
+  h5::H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, what);
+  h5::check(H5Tset_size(type.get(), width), path, what);
+  h5::check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), path, what);
+  h5::H5Id space = scalar ? checked(H5Screate(H5S_SCALAR), H5Sclose, path, what)
+                          : simple_space({v.size()}, {}, path);
+  h5::H5Id attr =
       checked(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
               H5Aclose, path, what);
-  h5_check(H5Awrite(attr.get(), type.get(), buf.data()), path, what);
+  h5::check(H5Awrite(attr.get(), type.get(), buf.data()), path, what);
 }
 
 void write_string_attr(hid_t obj, const std::string& name, const std::string& value,
@@ -138,12 +83,12 @@ void write_string_attr(hid_t obj, const std::string& name, const std::string& va
 void write_ints_attr(hid_t obj, const std::string& name, const std::vector<int>& v, bool scalar,
                      const std::string& path) {
   const std::string what = "write attribute " + name;
-  H5Id space = scalar ? checked(H5Screate(H5S_SCALAR), H5Sclose, path, what)
-                      : simple_space({v.size()}, {}, path);
-  H5Id attr =
+  h5::H5Id space = scalar ? checked(H5Screate(H5S_SCALAR), H5Sclose, path, what)
+                          : simple_space({v.size()}, {}, path);
+  h5::H5Id attr =
       checked(H5Acreate2(obj, name.c_str(), H5T_STD_I32LE, space.get(), H5P_DEFAULT, H5P_DEFAULT),
               H5Aclose, path, what);
-  h5_check(H5Awrite(attr.get(), H5T_NATIVE_INT, v.data()), path, what);
+  h5::check(H5Awrite(attr.get(), H5T_NATIVE_INT, v.data()), path, what);
 }
 
 // ---------------------------------------------------------------- layout
@@ -180,8 +125,9 @@ std::vector<hsize_t> row_shape(const ElementSpec& e, std::int64_t n_total) {
 }
 
 // A dataset (0, row...) extendible along its first axis, chunked (time_chunk, rows...).
-H5Id create_series(hid_t file, const std::string& name, hid_t type, const std::vector<hsize_t>& row,
-                   hsize_t time_chunk, const std::string& path) {
+h5::H5Id create_series(hid_t file, const std::string& name, hid_t type,
+                       const std::vector<hsize_t>& row, hsize_t time_chunk,
+                       const std::string& path) {
   std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{time_chunk};
   for (const hsize_t d : row) {
     dims.push_back(d);
@@ -193,27 +139,27 @@ H5Id create_series(hid_t file, const std::string& name, hid_t type, const std::v
   }
   if (row.size() > 1) chunk.push_back(row[1]);
   const std::string what = "create dataset " + name;
-  H5Id space = simple_space(dims, maxdims, path);
-  H5Id dcpl = checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, what);
-  h5_check(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()), path, what);
-  h5_check(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER), path, what);
+  h5::H5Id space = simple_space(dims, maxdims, path);
+  h5::H5Id dcpl = checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, what);
+  h5::check(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()), path, what);
+  h5::check(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER), path, what);
   return checked(
       H5Dcreate2(file, name.c_str(), type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
       H5Dclose, path, what);
 }
 
 void write_h5md_metadata(hid_t file, const std::string& author, const std::string& path) {
-  H5Id h5md = make_group(file, "h5md", path);
+  h5::H5Id h5md = make_group(file, "h5md", path);
   write_ints_attr(h5md.get(), "version", {1, 1}, false, path);
-  H5Id author_group = make_group(h5md.get(), "author", path);
+  h5::H5Id author_group = make_group(h5md.get(), "author", path);
   write_string_attr(author_group.get(), "name", author, path);
-  H5Id creator = make_group(h5md.get(), "creator", path);
+  h5::H5Id creator = make_group(h5md.get(), "creator", path);
   write_string_attr(creator.get(), "name", "sbdem", path);
   write_string_attr(creator.get(), "version", SBDEM_VERSION, path);
 }
 
 void write_box(hid_t all, const std::string& path) {
-  H5Id box = make_group(all, "box", path);
+  h5::H5Id box = make_group(all, "box", path);
   write_ints_attr(box.get(), "dimension", {3}, true, path);
   write_strings_attr(box.get(), "boundary", {"none", "none", "none"}, false, path);
 }
@@ -307,12 +253,12 @@ std::vector<int> exclusive_sum(const std::vector<int>& counts) {
 void select_block(hid_t space, std::int64_t t, int ncomp, RowBlock block, const std::string& path) {
   const std::string what = "select the rows of this rank";
   if (block.count == 0) {
-    h5_check(H5Sselect_none(space), path, what);
+    h5::check(H5Sselect_none(space), path, what);
     return;
   }
   const hsize_t start[3] = {static_cast<hsize_t>(t), static_cast<hsize_t>(block.first), 0};
   const hsize_t count[3] = {1, static_cast<hsize_t>(block.count), static_cast<hsize_t>(ncomp)};
-  h5_check(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr), path, what);
+  h5::check(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr), path, what);
 }
 
 std::vector<double> float_column(const std::vector<SnapshotRow>& rows, const ElementSpec& e) {
@@ -331,9 +277,9 @@ std::vector<std::int64_t> id_column(const std::vector<SnapshotRow>& rows) {
 }
 
 // A 1-D memory space of n values (an empty selection when n is 0).
-H5Id memory_space(std::size_t n, const std::string& path) {
-  H5Id space = simple_space({std::max<hsize_t>(n, 1)}, {}, path);
-  if (n == 0) h5_check(H5Sselect_none(space.get()), path, "select nothing in memory");
+h5::H5Id memory_space(std::size_t n, const std::string& path) {
+  h5::H5Id space = simple_space({std::max<hsize_t>(n, 1)}, {}, path);
+  if (n == 0) h5::check(H5Sselect_none(space.get()), path, "select nothing in memory");
   return space;
 }
 
@@ -441,8 +387,8 @@ struct ParticleSnapshotWriter::Impl {
   int rank = 0, nranks = 1;
   std::int64_t n_total = 0;
   RowBlock block;                                        // the rows this rank writes
-  H5Id file, dxpl, step_ds, time_ds;                     // step_ds, time_ds: the shared series
-  std::vector<H5Id> values;                              // one per kElements entry
+  h5::H5Id file, dxpl, step_ds, time_ds;                 // step_ds, time_ds: the shared series
+  std::vector<h5::H5Id> values;                          // one per kElements entry
   std::vector<std::pair<std::int64_t, double>> history;  // (step, time s) of each snapshot
 
   void open_file();
@@ -459,23 +405,23 @@ struct ParticleSnapshotWriter::Impl {
 
 void ParticleSnapshotWriter::Impl::open_file() {
   const std::string what = "create the file (parallel, MPI-IO)";
-  H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, what);
-  h5_check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), path, what);
-  h5_check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
-  h5_check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, what);
-  h5_check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
+  h5::H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, what);
+  h5::check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), path, what);
+  h5::check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
+  h5::check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, what);
+  h5::check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
   file = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose, path,
                  what);
   dxpl = checked(H5Pcreate(H5P_DATASET_XFER), H5Pclose, path, "create a transfer list");
-  h5_check(H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE), path, "set collective transfers");
+  h5::check(H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE), path, "set collective transfers");
 }
 
 void ParticleSnapshotWriter::Impl::create_layout() {
-  H5Id particles = make_group(file.get(), "particles", path);
-  H5Id all = make_group(particles.get(), "all", path);
+  h5::H5Id particles = make_group(file.get(), "particles", path);
+  h5::H5Id all = make_group(particles.get(), "all", path);
   write_box(all.get(), path);
   for (const ElementSpec& e : kElements) {
-    H5Id group = make_group(all.get(), e.name, path);
+    h5::H5Id group = make_group(all.get(), e.name, path);
     const hid_t type = e.is_integer ? H5T_STD_I64LE : H5T_IEEE_F64LE;
     values.push_back(
         create_series(file.get(), element_path(e, "value"), type, row_shape(e, n_total), 1, path));
@@ -488,9 +434,9 @@ void ParticleSnapshotWriter::Impl::create_layout() {
   write_string_attr(time_ds.get(), "unit", "s", path);
   for (std::size_t k = 1; k < kNumElements; ++k)
     for (const char* leaf : {"step", "time"})
-      h5_check(H5Lcreate_hard(file.get(), element_path(kElements[0], leaf).c_str(), file.get(),
-                              element_path(kElements[k], leaf).c_str(), H5P_DEFAULT, H5P_DEFAULT),
-               path, "link " + element_path(kElements[k], leaf));
+      h5::check(H5Lcreate_hard(file.get(), element_path(kElements[0], leaf).c_str(), file.get(),
+                               element_path(kElements[k], leaf).c_str(), H5P_DEFAULT, H5P_DEFAULT),
+                path, "link " + element_path(kElements[k], leaf));
 }
 
 void ParticleSnapshotWriter::Impl::extend(std::int64_t n_snap) {
@@ -498,11 +444,11 @@ void ParticleSnapshotWriter::Impl::extend(std::int64_t n_snap) {
   for (std::size_t k = 0; k < kNumElements; ++k) {
     std::vector<hsize_t> dims{t};
     for (const hsize_t d : row_shape(kElements[k], n_total)) dims.push_back(d);
-    h5_check(H5Dset_extent(values[k].get(), dims.data()), path,
-             "extend " + element_path(kElements[k], "value"));
+    h5::check(H5Dset_extent(values[k].get(), dims.data()), path,
+              "extend " + element_path(kElements[k], "value"));
   }
-  h5_check(H5Dset_extent(step_ds.get(), &t), path, "extend the step dataset");
-  h5_check(H5Dset_extent(time_ds.get(), &t), path, "extend the time dataset");
+  h5::check(H5Dset_extent(step_ds.get(), &t), path, "extend the step dataset");
+  h5::check(H5Dset_extent(time_ds.get(), &t), path, "extend the time dataset");
 }
 
 // Sends each of this rank's rows (sorted by id) to the rank whose block holds it; returns
@@ -530,28 +476,28 @@ void ParticleSnapshotWriter::Impl::write_rows(std::size_t element, const std::ve
   const ElementSpec& e = kElements[element];
   const std::string what = "write " + element_path(e, "value");
   const hid_t dset = values[element].get();
-  H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
+  h5::H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
   select_block(fspace.get(), static_cast<std::int64_t>(history.size()), e.ncomp, block, path);
-  H5Id mspace = memory_space(buf.size(), path);
+  h5::H5Id mspace = memory_space(buf.size(), path);
   const T dummy{};
-  h5_check(H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), dxpl.get(),
-                    buf.empty() ? &dummy : buf.data()),
-           path, what);
+  h5::check(H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), dxpl.get(),
+                     buf.empty() ? &dummy : buf.data()),
+            path, what);
 }
 
 // Writes element t = history.size() of a 1-D series from rank 0 (the others select nothing).
 template <class T>
 void ParticleSnapshotWriter::Impl::write_root_value(hid_t dset, T value, hid_t mem_type,
                                                     const char* what) {
-  H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
-  H5Id mspace = memory_space(rank == 0 ? 1 : 0, path);
+  h5::H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
+  h5::H5Id mspace = memory_space(rank == 0 ? 1 : 0, path);
   const hsize_t start = history.size(), count = 1;
   if (rank == 0)
-    h5_check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, &start, nullptr, &count, nullptr),
-             path, what);
+    h5::check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, &start, nullptr, &count, nullptr),
+              path, what);
   else
-    h5_check(H5Sselect_none(fspace.get()), path, what);
-  h5_check(H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), dxpl.get(), &value), path, what);
+    h5::check(H5Sselect_none(fspace.get()), path, what);
+  h5::check(H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), dxpl.get(), &value), path, what);
 }
 
 void ParticleSnapshotWriter::Impl::check_ownership(const OwnedLayout& L,
@@ -572,7 +518,7 @@ void ParticleSnapshotWriter::Impl::check_ownership(const OwnedLayout& L,
 
 // Flushes the HDF5 file, then rank 0 rewrites the XDMF file; a failure throws on every rank.
 void ParticleSnapshotWriter::Impl::flush_and_publish() {
-  h5_check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), path, "flush the file");
+  h5::check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), path, "flush the file");
   std::string error;
   if (rank == 0) {
     try {
@@ -601,7 +547,7 @@ ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, MPI_Comm
   MPI_Type_commit(&I.row_type);
   std::string who = author.empty() ? default_author() : author;
   broadcast_string(who, I.comm);  // attribute data must agree on every rank
-  silence_hdf5_errors();
+  h5::silence_errors();
   I.open_file();
   write_h5md_metadata(I.file.get(), who, path);
   I.create_layout();
@@ -638,12 +584,12 @@ void ParticleSnapshotWriter::close() {
   Impl& I = *impl_;
   if (I.file.get() < 0) return;
   herr_t status = 0;
-  for (H5Id& v : I.values) status = std::min(status, v.reset());
+  for (h5::H5Id& v : I.values) status = std::min(status, v.reset());
   status = std::min({status, I.step_ds.reset(), I.time_ds.reset(), I.dxpl.reset()});
   status = std::min(status, I.file.reset());
   MPI_Type_free(&I.row_type);
   MPI_Comm_free(&I.comm);
-  h5_check(status, I.path, "close the file");
+  h5::check(status, I.path, "close the file");
 }
 
 std::int64_t ParticleSnapshotWriter::snapshots_written() const {
@@ -667,28 +613,28 @@ std::string xdmf_path_for(const std::string& h5_path) {
 
 namespace {
 
-H5Id open_for_read(const std::string& path) {
-  silence_hdf5_errors();
+h5::H5Id open_for_read(const std::string& path) {
+  h5::silence_errors();
   return checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, path,
                  "open the file for reading");
 }
 
-H5Id open_dataset(hid_t file, const std::string& name, const std::string& path) {
+h5::H5Id open_dataset(hid_t file, const std::string& name, const std::string& path) {
   return checked(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose, path, "open dataset " + name);
 }
 
 std::vector<hsize_t> dataset_dims(hid_t dset, const std::string& name, const std::string& path) {
-  H5Id space = checked(H5Dget_space(dset), H5Sclose, path, "query the shape of " + name);
-  const int rank = h5_check(H5Sget_simple_extent_ndims(space.get()), path, "query " + name);
+  h5::H5Id space = checked(H5Dget_space(dset), H5Sclose, path, "query the shape of " + name);
+  const int rank = h5::check(H5Sget_simple_extent_ndims(space.get()), path, "query " + name);
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  h5_check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), path, "query " + name);
+  h5::check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), path, "query " + name);
   return dims;
 }
 
 // Shape (T, N) of the position element, the reference for every other element.
 std::pair<std::int64_t, std::int64_t> snapshots_and_particles(hid_t file, const std::string& path) {
   const std::string name = element_path(kElements[0], "value");
-  H5Id dset = open_dataset(file, name, path);
+  h5::H5Id dset = open_dataset(file, name, path);
   const std::vector<hsize_t> dims = dataset_dims(dset.get(), name, path);
   if (dims.size() != 3 || dims[2] != 3)
     throw std::runtime_error(path + ": " + name + " is not of shape (T, N, 3)");
@@ -698,15 +644,15 @@ std::pair<std::int64_t, std::int64_t> snapshots_and_particles(hid_t file, const 
 // Reads count values starting at start (one value per row dimension) into buf.
 void read_block(hid_t dset, std::vector<hsize_t> start, std::vector<hsize_t> count, void* buf,
                 hid_t mem_type, const std::string& what, const std::string& path) {
-  H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
-  h5_check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                               nullptr),
-           path, what);
+  h5::H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
+  h5::check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                                nullptr),
+            path, what);
   hsize_t n = 1;
   for (const hsize_t c : count) n *= c;
   if (n == 0) return;
-  H5Id mspace = simple_space({n}, {}, path);
-  h5_check(H5Dread(dset, mem_type, mspace.get(), fspace.get(), H5P_DEFAULT, buf), path, what);
+  h5::H5Id mspace = simple_space({n}, {}, path);
+  h5::check(H5Dread(dset, mem_type, mspace.get(), fspace.get(), H5P_DEFAULT, buf), path, what);
 }
 
 // Row block t of an element's value, checked to be of shape (T, N[, 3]).
@@ -715,7 +661,7 @@ std::vector<T> read_element_row(hid_t file, const ElementSpec& e, std::int64_t t
                                 std::int64_t n_snap, std::int64_t n, hid_t mem_type,
                                 const std::string& path) {
   const std::string name = element_path(e, "value");
-  H5Id dset = open_dataset(file, name, path);
+  h5::H5Id dset = open_dataset(file, name, path);
   std::vector<hsize_t> want{static_cast<hsize_t>(n_snap)};
   for (const hsize_t d : row_shape(e, n)) want.push_back(d);
   if (dataset_dims(dset.get(), name, path) != want)
@@ -739,7 +685,7 @@ template <class T>
 T read_series_value(hid_t file, const char* leaf, std::int64_t t, hid_t mem_type,
                     const std::string& path) {
   const std::string name = element_path(kElements[0], leaf);
-  H5Id dset = open_dataset(file, name, path);
+  h5::H5Id dset = open_dataset(file, name, path);
   T value{};
   read_block(dset.get(), {static_cast<hsize_t>(t)}, {1}, &value, mem_type, "read " + name, path);
   return value;
@@ -748,17 +694,18 @@ T read_series_value(hid_t file, const char* leaf, std::int64_t t, hid_t mem_type
 std::vector<std::string> read_strings_attr(hid_t file, const std::string& object,
                                            const std::string& name, const std::string& path) {
   const std::string what = "read attribute " + object + "@" + name;
-  H5Id attr = checked(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
-                      H5Aclose, path, what);
-  H5Id type = checked(H5Aget_type(attr.get()), H5Tclose, path, what);
+  h5::H5Id attr =
+      checked(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+              H5Aclose, path, what);
+  h5::H5Id type = checked(H5Aget_type(attr.get()), H5Tclose, path, what);
   if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) != 0)
     throw std::runtime_error(path + ": " + object + "@" + name + " is not a fixed-length string");
-  H5Id space = checked(H5Aget_space(attr.get()), H5Sclose, path, what);
+  h5::H5Id space = checked(H5Aget_space(attr.get()), H5Sclose, path, what);
   const auto n =
-      static_cast<std::size_t>(h5_check(H5Sget_simple_extent_npoints(space.get()), path, what));
+      static_cast<std::size_t>(h5::check(H5Sget_simple_extent_npoints(space.get()), path, what));
   const std::size_t width = H5Tget_size(type.get());
   std::string buf(n * width, '\0');
-  h5_check(H5Aread(attr.get(), type.get(), buf.data()), path, what);
+  h5::check(H5Aread(attr.get(), type.get(), buf.data()), path, what);
   std::vector<std::string> out;
   for (std::size_t i = 0; i < n; ++i) out.push_back(buf.substr(i * width, width).c_str());
   return out;
@@ -767,29 +714,30 @@ std::vector<std::string> read_strings_attr(hid_t file, const std::string& object
 std::vector<int> read_ints_attr(hid_t file, const std::string& object, const std::string& name,
                                 const std::string& path) {
   const std::string what = "read attribute " + object + "@" + name;
-  H5Id attr = checked(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
-                      H5Aclose, path, what);
-  H5Id space = checked(H5Aget_space(attr.get()), H5Sclose, path, what);
+  h5::H5Id attr =
+      checked(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+              H5Aclose, path, what);
+  h5::H5Id space = checked(H5Aget_space(attr.get()), H5Sclose, path, what);
   std::vector<int> out(
-      static_cast<std::size_t>(h5_check(H5Sget_simple_extent_npoints(space.get()), path, what)));
-  h5_check(H5Aread(attr.get(), H5T_NATIVE_INT, out.data()), path, what);
+      static_cast<std::size_t>(h5::check(H5Sget_simple_extent_npoints(space.get()), path, what)));
+  h5::check(H5Aread(attr.get(), H5T_NATIVE_INT, out.data()), path, what);
   return out;
 }
 
 }  // namespace
 
 std::int64_t count_snapshots(const std::string& path) {
-  H5Id file = open_for_read(path);
+  h5::H5Id file = open_for_read(path);
   return snapshots_and_particles(file.get(), path).first;
 }
 
 std::int64_t count_particles(const std::string& path) {
-  H5Id file = open_for_read(path);
+  h5::H5Id file = open_for_read(path);
   return snapshots_and_particles(file.get(), path).second;
 }
 
 ParticleSnapshot read_snapshot(const std::string& path, std::int64_t t) {
-  H5Id file = open_for_read(path);
+  h5::H5Id file = open_for_read(path);
   const auto [n_snap, n] = snapshots_and_particles(file.get(), path);
   if (t < 0 || t >= n_snap)
     throw std::runtime_error(path + ": snapshot " + std::to_string(t) +
@@ -808,7 +756,7 @@ ParticleSnapshot read_snapshot(const std::string& path, std::int64_t t) {
 }
 
 H5mdInfo read_h5md_info(const std::string& path) {
-  H5Id file = open_for_read(path);
+  h5::H5Id file = open_for_read(path);
   const hid_t f = file.get();
   H5mdInfo info;
   const std::vector<int> version = read_ints_attr(f, "/h5md", "version", path);

@@ -30,8 +30,9 @@ for f in truncated.h5 stub.h5 empty.h5 corrupt.h5 foreign.h5 missing.h5; do
   [[ $f == truncated.h5 || $f == corrupt.h5 ]] && nps="1 2"
   for np in $nps; do
     launch=("$SBDEM_BIN")  # one rank: a singleton start, without mpirun
-    [[ $np -gt 1 ]] && launch=("$SBDEM_MPIRUN" -np "$np" "$SBDEM_BIN")
-    msg=$("${launch[@]}" run "$scene" --restart "$f" --out out --quiet 2>&1)
+    par=()  # verify_bed sits on the axis: more than one rank needs METIS parts
+    [[ $np -gt 1 ]] && launch=("$SBDEM_MPIRUN" -np "$np" "$SBDEM_BIN") && par=(--set 'parallel.decomposition="metis"')
+    msg=$("${launch[@]}" run "$scene" --restart "$f" --out out --quiet "${par[@]}" 2>&1)
     rc=$?
     [[ $rc -eq 2 ]] || fail "--restart $f on $np ranks exited $rc, expected 2; output: $msg"
     grep -q "$f" <<<"$msg" || fail "--restart $f on $np ranks: message does not name the file: $msg"
