@@ -6,11 +6,24 @@
 //   Shear        friction on, outer cylinder and outer bottom rotating (the full step)
 //   Frictionless no tangential springs (the settling phase)
 //   StaticWalls  friction on, no rotating walls
-// Counter `particle_steps_per_s` is the figure compared with the peers (slowest rank).
+//   ForcePass    the force evaluation alone, repeated on the sheared state
+//   CostVsN      the full step on 1e4 to 1e6 particles (the packing cut, or stacked in z)
+// Counter `particle_steps_per_s` is the figure compared with the peers (slowest rank); the
+// us_* counters are microseconds per step in each phase (slowest rank per phase).
+// Environment: SBDEM_BENCH_STEPS (steps per iteration, default 1000), SBDEM_BENCH_WARMUP
+// (untimed steps, 200), SBDEM_SIMD (sse2|avx2|avx512: pack width of the contact passes),
+// SBDEM_BENCH_SKIN_MM (neighbour skin, default 0.44 as the peers), SBDEM_BENCH_SCALE_STEPS.
 #include <benchmark/benchmark.h>
 #include <mpi.h>
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <fstream>
+#include <numeric>
+#include <vector>
 #include <chrono>
+#include <utility>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
@@ -35,8 +48,37 @@ std::int64_t env_steps(const char* name, std::int64_t fallback) {
   const char* v = std::getenv(name);
   return v ? std::atoll(v) : fallback;
 }
+double env_value(const char* name, double fallback) {
+  const char* v = std::getenv(name);
+  return v ? std::atof(v) : fallback;
+}
 
-std::unique_ptr<Simulation> make_simulation(bool friction, bool rotating) {
+// The packing with n particles: the n lowest of the file's (n < 37,000), or the file's packing
+// stacked on itself in z until n are reached (copies of the settled bed, each 0.1 mm above
+// the top of the one below, inside the same walls: about the same contacts per particle, for
+// the cost against N; the copies above the first settle by up to a particle radius).
+ParticleStore packing_of_size(ParticleStore file, std::int64_t n) {
+  const std::size_t m = file.size();
+  double top = 0.0, a_max = 0.0;
+  for (std::size_t k = 0; k < m; ++k)
+    top = std::max(top, file.position[k].z), a_max = std::max(a_max, file.radius[k]);
+  std::vector<std::size_t> by_z(m);
+  std::iota(by_z.begin(), by_z.end(), 0);
+  std::sort(by_z.begin(), by_z.end(), [&](std::size_t a, std::size_t b) {
+    return file.position[a].z < file.position[b].z;
+  });
+  ParticleStore out;
+  for (std::int64_t id = 0; id < n; ++id) {
+    const std::size_t copy = static_cast<std::size_t>(id) / m, k = by_z[static_cast<std::size_t>(id) % m];
+    const Vec3 x = file.position[k] + Vec3{0.0, 0.0, static_cast<double>(copy) * (top + a_max + 1e-4)};
+    out.push_back(id, x, file.velocity[k], file.angular_velocity[k], file.radius[k], file.mass[k],
+                  Motion::free);
+  }
+  return out;
+}
+
+// n = 0: the file's packing as it is.
+std::unique_ptr<Simulation> make_simulation(bool friction, bool rotating, std::int64_t n = 0) {
   ImportedPacking pk = read_lammps_data(packing_path());
   const double a_mean = 1.1e-3, k_n = 100.0;
   const double m = sphere_mass(a_mean, pk.density_kg_m3);
@@ -44,21 +86,68 @@ std::unique_ptr<Simulation> make_simulation(bool friction, bool rotating) {
   EngineConfig cfg;
   cfg.contact = {k_n, eta_n, 2.0 / 7.0 * k_n, 2.0 / 7.0 * eta_n, 0.01};
   cfg.dt_s = contact_time(k_n, eta_n, 0.5 * m) / 50.0;
-  cfg.skin_m = 0.44e-3;
+  cfg.skin_m = 1e-3 * env_value("SBDEM_BENCH_SKIN_MM", 0.44);
   cfg.gravity_m_s2 = {0, 0, -9.81};
   cfg.friction = friction;
   cfg.sector_degrees = 360.0;
   GeometrySpec g{0.00735, 0.0425, 0.055, 360.0, 0.01, 0.04};
   const double omega = rotating ? 2.0 * std::numbers::pi * g.rotation_hz : 0.0;
-  auto sim = std::make_unique<Simulation>(MPI_COMM_WORLD, cfg, std::move(pk.particles), split_bottom_walls(g, omega));
+  ParticleStore particles = n > 0 ? packing_of_size(std::move(pk.particles), n) : std::move(pk.particles);
+  auto sim = std::make_unique<Simulation>(MPI_COMM_WORLD, cfg, std::move(particles),
+                                          split_bottom_walls(g, omega));
   sim->run_steps(env_steps("SBDEM_BENCH_WARMUP", 200));  // untimed: lists in their steady state
   return sim;
 }
 
+// Resident memory of this process, bytes.
+double resident_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  double pages = 0.0, resident = 0.0;
+  statm >> pages >> resident;
+  return resident * static_cast<double>(sysconf(_SC_PAGESIZE));
+}
+
+// SBDEM_SIMD=sse2|avx2|avx512 forces the pack width of the pair pass (default: widest).
+void select_simd() {
+  const char* v = std::getenv("SBDEM_SIMD");
+  if (!v) return;
+  for (SimdLevel l : {SimdLevel::sse2, SimdLevel::avx2, SimdLevel::avx512})
+    if (std::string(v) == simd_name(l)) set_simd_level(l);
+}
+
+// Counters of a stepping benchmark: rate, contacts, rebuilds and the time per phase.
+void report(benchmark::State& state, const Simulation& sim, std::int64_t steps, double total_s) {
+  const double n = static_cast<double>(sim.total_particles());
+  state.counters["particles"] = n;
+  state.counters["particle_steps_per_s"] =
+      n * static_cast<double>(steps) * static_cast<double>(state.iterations()) / total_s;
+  state.counters["rebuilds"] = static_cast<double>(sim.rebuild_count());
+  const ContactStats cs = sim.contact_stats();
+  state.counters["listed_pairs_per_particle"] =
+      static_cast<double>(sim.domain().sum(static_cast<std::int64_t>(sim.pairs().size()))) / n;
+  state.counters["pair_contacts_per_particle"] = static_cast<double>(cs.pair_contacts) / n;
+  state.counters["wall_contacts_per_particle"] = static_cast<double>(cs.wall_contacts) / n;
+  state.counters["ghosts_per_particle"] =
+      static_cast<double>(sim.domain().sum(static_cast<std::int64_t>(sim.particles().n_ghost()))) / n;
+  // Time per step of each phase, microseconds, slowest rank.
+  const PhaseTimes& t = sim.phase_times();
+  const std::pair<const char*, double> phases[] = {
+      {"us_integrate", t.integrate},   {"us_rebuild_check", t.rebuild_check},
+      {"us_rebuild", t.rebuild},       {"us_ghosts", t.ghosts},
+      {"us_pairs", t.pair_contacts},   {"us_walls", t.wall_contacts}};
+  for (const auto& [name, seconds] : phases) {
+    double s = seconds;
+    MPI_Allreduce(MPI_IN_PLACE, &s, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    state.counters[name] = 1e6 * s / static_cast<double>(std::max<std::int64_t>(t.steps, 1));
+  }
+}
+
 void run(benchmark::State& state, bool friction, bool rotating) {
   static std::unique_ptr<Simulation> sim;
+  select_simd();
   sim = make_simulation(friction, rotating);
   const std::int64_t steps = env_steps("SBDEM_BENCH_STEPS", state.range(0));
+  sim->reset_phase_times();
   double total_s = 0.0;
   for (auto _ : state) {
     MPI_Barrier(MPI_COMM_WORLD);
@@ -69,25 +158,68 @@ void run(benchmark::State& state, bool friction, bool rotating) {
     state.SetIterationTime(s);
     total_s += s;
   }
-  const double n = static_cast<double>(sim->total_particles());
-  state.counters["particles"] = n;
-  state.counters["particle_steps_per_s"] =
-      n * static_cast<double>(steps) * static_cast<double>(state.iterations()) / total_s;
-  state.counters["rebuilds"] = static_cast<double>(sim->rebuild_count());
-  const ContactStats cs = sim->contact_stats();
-  state.counters["listed_pairs_per_particle"] =
-      static_cast<double>(sim->domain().sum(static_cast<std::int64_t>(sim->pairs().size()))) / n;
-  state.counters["pair_contacts_per_particle"] = static_cast<double>(cs.pair_contacts) / n;
-  state.counters["wall_contacts_per_particle"] = static_cast<double>(cs.wall_contacts) / n;
+  report(state, *sim, steps, total_s);
   sim.reset();
+}
+
+// The force evaluation alone (ghost refresh, pair and wall passes, accelerations), repeated
+// on the sheared state: particle evaluations per second.
+void ForcePass(benchmark::State& state) {
+  select_simd();
+  std::unique_ptr<Simulation> sim = make_simulation(true, true);
+  const std::int64_t passes = env_steps("SBDEM_BENCH_STEPS", state.range(0));
+  double total_s = 0.0;
+  for (auto _ : state) {
+    MPI_Barrier(MPI_COMM_WORLD);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::int64_t k = 0; k < passes; ++k) sim->recompute_forces();
+    double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    MPI_Allreduce(MPI_IN_PLACE, &s, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    state.SetIterationTime(s);
+    total_s += s;
+  }
+  const double n = static_cast<double>(sim->total_particles());
+  state.counters["particle_passes_per_s"] =
+      n * static_cast<double>(passes) * static_cast<double>(state.iterations()) / total_s;
+}
+
+// Cost against N: the full step on the packing cut or stacked to N = range(0) particles,
+// SBDEM_BENCH_SCALE_STEPS (default 200) steps; also the resident memory per particle.
+void CostVsN(benchmark::State& state) {
+  select_simd();
+  const double rss0 = resident_bytes();
+  std::unique_ptr<Simulation> sim = make_simulation(true, true, state.range(0));
+  const std::int64_t steps = env_steps("SBDEM_BENCH_SCALE_STEPS", 200);
+  sim->reset_phase_times();
+  double total_s = 0.0;
+  for (auto _ : state) {
+    MPI_Barrier(MPI_COMM_WORLD);
+    const auto t0 = std::chrono::steady_clock::now();
+    sim->run_steps(steps);
+    double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    MPI_Allreduce(MPI_IN_PLACE, &s, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    state.SetIterationTime(s);
+    total_s += s;
+  }
+  report(state, *sim, steps, total_s);
+  const double n = static_cast<double>(sim->total_particles());
+  state.counters["ns_per_particle_step"] =
+      1e9 * total_s / (n * static_cast<double>(steps) * static_cast<double>(state.iterations()));
+  double rss = resident_bytes() - rss0;
+  MPI_Allreduce(MPI_IN_PLACE, &rss, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  state.counters["resident_bytes_per_particle"] = rss / n;
 }
 
 void Shear(benchmark::State& s) { run(s, true, true); }
 void Frictionless(benchmark::State& s) { run(s, false, true); }
 void StaticWalls(benchmark::State& s) { run(s, true, false); }
 
+BENCHMARK(ForcePass)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(Shear)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(Frictionless)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(StaticWalls)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(CostVsN)
+    ->Arg(10000)->Arg(37000)->Arg(111000)->Arg(370000)->Arg(1000000)
+    ->Iterations(1)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace

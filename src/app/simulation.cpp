@@ -3,9 +3,25 @@
 #include "sbdem/app/simulation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <unordered_map>
 
 namespace sbdem {
+
+namespace {
+// Adds the time since the last lap (or construction) to a phase counter.
+class PhaseClock {
+ public:
+  void lap(double& phase_s) {
+    const auto now = std::chrono::steady_clock::now();
+    phase_s += std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+}  // namespace
 
 Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
                        std::vector<Wall> walls)
@@ -95,25 +111,41 @@ void Simulation::start_drive(double omega_rad_s) {
 }
 
 void Simulation::recompute_forces() {
+  ps_.refresh_inverses();
   for (std::size_t k = 0; k < ps_.n_owned; ++k) {
     ps_.velocity_pred[k] = ps_.velocity[k];
     ps_.angular_velocity_pred[k] = ps_.angular_velocity[k];
   }
   domain_.update_ghosts(ps_);
+  stage_owned_for_pairs(ps_, pair_scratch_);
   (this->*force_pass_)(0.0);
   initial_accelerations(ps_, cfg_.gravity_m_s2);
 }
 
 void Simulation::step() {
-  kick_drift(ps_, cfg_.dt_s);
+  PhaseClock clock;
   time_s_ += cfg_.dt_s;
   ++step_;
-  prescribe_motion(ps_, time_s_, drive_);
-  if (needs_rebuild()) rebuild();
-  predict_velocities(ps_, cfg_.dt_s);
+  pair_scratch_.kinematics.resize(ps_.size());
+  const double limit2 = 0.25 * cfg_.skin_m * cfg_.skin_m;  // half the skin, squared
+  const bool moved = advance(ps_, cfg_.dt_s, time_s_, drive_, limit2,
+                             [&](std::size_t k) { stage_for_pairs(ps_, k, pair_scratch_); });
+  clock.lap(times_.integrate);
+  const bool stale = domain_.any(moved);
+  clock.lap(times_.rebuild_check);
+  if (stale) {
+    rebuild();
+    predict_velocities(ps_, cfg_.dt_s);  // for the particles that came in, same bits for all
+    stage_owned_for_pairs(ps_, pair_scratch_);
+    clock.lap(times_.rebuild);
+  }
   domain_.update_ghosts(ps_);
-  (this->*force_pass_)(cfg_.dt_s);
+  clock.lap(times_.ghosts);
+  (this->*force_pass_)(cfg_.dt_s);  // laps pair_contacts and wall_contacts itself
+  clock = PhaseClock{};
   final_kick(ps_, cfg_.dt_s, cfg_.gravity_m_s2);
+  clock.lap(times_.integrate);
+  ++times_.steps;
 }
 
 void Simulation::run_steps(std::int64_t n) {
@@ -122,18 +154,12 @@ void Simulation::run_steps(std::int64_t n) {
 
 template <bool kFriction>
 void Simulation::compute_forces(double spring_dt_s) {
-  compute_pair_forces<kFriction>(cfg_.contact, spring_dt_s, wedge_, ps_, pairs_);
-  gather_pair_forces(pairs_, ps_);
+  PhaseClock clock;
+  compute_pair_forces<kFriction>(cfg_.contact, spring_dt_s, ps_, pairs_, pair_scratch_);
+  clock.lap(times_.pair_contacts);
   for (std::size_t w = 0; w < walls_.size(); ++w)
     add_wall_forces<kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_);
-}
-
-bool Simulation::needs_rebuild() const {
-  const double limit2 = 0.25 * cfg_.skin_m * cfg_.skin_m;
-  bool moved = false;
-  for (std::size_t k = 0; k < ps_.n_owned && !moved; ++k)
-    moved = norm2(ps_.position[k] - ps_.position_at_rebuild[k]) > limit2;
-  return domain_.any(moved);
+  clock.lap(times_.wall_contacts);
 }
 
 namespace {
@@ -184,10 +210,11 @@ void Simulation::rebuild() {
 
 void Simulation::relist(const SpringArchive& pair_springs,
                         const std::vector<WallSpringArchive>& wall_springs) {
-  ps_.permute(spatial_order(ps_, domain_.range()));
-  domain_.make_ghosts(ps_);
   const NeighborSettings ns{cfg_.skin_m, max_radius_m_};
-  build_pair_list(ps_, domain_.bin_position(), domain_.image_shift(), ns, pair_springs, pairs_);
+  ps_.permute(spatial_order(ps_, ns));
+  ps_.refresh_inverses();
+  domain_.make_ghosts(ps_);
+  build_pair_list(ps_, domain_.bin_position(), domain_.image_shift(), ns, wedge_, pair_springs, pairs_);
   for (std::size_t w = 0; w < walls_.size(); ++w)
     build_wall_contacts(walls_[w], ps_, cfg_.skin_m, wall_springs[w], wall_contacts_[w]);
   ++rebuilds_;

@@ -1,79 +1,372 @@
-// The contact passes: build kinematics per contact, call the one Hookean kernel, store.
+// The contact passes: build kinematics per contact (or per pack of contacts), call the one
+// Hookean kernel, add the results in list order (see the header).
 #include "sbdem/contact/pair_forces.hpp"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
+#include <utility>
 
 #include "sbdem/contact/hooke.hpp"
+
+// Pack-valued helpers below are only ever inlined into the flatten entry points.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace sbdem {
 
 namespace {
 
-template <bool kFriction, bool kSeam>
-void pair_range(const ContactParams& p, double dt_s, const WedgeTransform& wedge,
-                const ParticleStore& ps, PairList& list, std::size_t begin, std::size_t end) {
-  for (std::size_t q = begin; q < end; ++q) {
-    const std::uint32_t i = list.first[q], j = list.second[q];
-    const int img = kSeam ? list.image[q] : 0;
-    auto to_first = [&](Vec3 v) { return kSeam ? wedge.apply(img, v) : v; };
-    const Vec3 d = ps.position[i] - to_first(ps.position[j]);
-    const double r2 = norm2(d);
-    const double reach = ps.radius[i] + ps.radius[j];
-    if (r2 >= reach * reach) {
-      if constexpr (kFriction) list.spring[q] = Vec3{};
-      list.side_force[2 * q] = list.side_force[2 * q + 1] = Vec3{};
-      list.side_torque[2 * q] = list.side_torque[2 * q + 1] = Vec3{};
-      continue;
+constexpr std::size_t kChunk = 128;  // pairs per chunk: the chunk's buffers stay in L1
+constexpr std::size_t kMaxLanes = 8;
+
+// Field offsets in PairKinematics.
+enum : int { kX = 0, kRadius = 3, kVPred = 4, kWPred = 7, kVHalf = 10, kWHalf = 13 };
+
+// Contacts of one chunk in list order (padded to a whole number of packs) and the kernel's
+// results for them, one entry per contact (structure of arrays, so packs load and store).
+struct ChunkBuffers {
+  static constexpr std::size_t kSize = kChunk + kMaxLanes;
+  alignas(64) std::uint32_t pair[kSize];
+  alignas(64) double fx[kSize], fy[kSize], fz[kSize];     // force on first
+  alignas(64) double tix[kSize], tiy[kSize], tiz[kSize];  // torque on first
+  alignas(64) double tjx[kSize], tjy[kSize], tjz[kSize];  // torque on second (first's frame)
+  alignas(64) double sx[kSize], sy[kSize], sz[kSize];     // new spring
+};
+
+// A pair that left contact: its spring and force are cleared.
+template <bool kFriction>
+void clear_pair(PairList& list, std::size_t q) {
+  if constexpr (kFriction) list.spring[q] = Vec3{};
+  list.force[q] = Vec3{};
+  list.touching[q] = 0;
+}
+
+// Stage 1, one pair: appends q to b.pair if in contact (n counts them).
+template <bool kFriction>
+void find_contact(const std::vector<PairKinematics>& kin, PairList& list, std::size_t q,
+                  ChunkBuffers& b, std::size_t& n) {
+  const double* ri = kin[list.first[q]].v;
+  const double* rj = kin[list.second[q]].v;
+  const Vec3 xj = list.wedge.apply(list.image[q], Vec3{rj[0], rj[1], rj[2]});
+  const Vec3 d = Vec3{ri[0], ri[1], ri[2]} - xj;
+  const double reach = ri[kRadius] + rj[kRadius];
+  const unsigned contact = norm2(d) < reach * reach;
+  b.pair[n] = static_cast<std::uint32_t>(q);
+  n += contact;
+  if ((contact ^ 1u) & list.touching[q]) clear_pair<kFriction>(list, q);  // one rare branch
+}
+
+template <int W>
+Pack<W> load1(const double* x);
+template <int W>
+V3<Pack<W>> rotate(const WedgeTransform& wedge, Pack<W> image, V3<Pack<W>> v);
+
+// Stage 1: the pairs of [begin, end) in contact, into b.pair (returns their count, and pads
+// b.pair to a whole number of packs); pairs that left contact are cleared. W pairs at a time:
+// the same operations per lane as find_contact, so the same decisions.
+template <bool kFriction, int W>
+std::size_t find_contacts(const std::vector<PairKinematics>& kin, PairList& list,
+                          std::size_t begin, std::size_t end, ChunkBuffers& b) {
+  using P = Pack<W>;
+  constexpr int kRow = W < 4 ? 4 : W;  // fields loaded per record: x, y, z, radius (and more)
+  std::size_t n = 0, q0 = begin;
+  for (; q0 + W <= end; q0 += W) {
+    P xi[kRow], xj[kRow];
+    P image;
+    bool seam = false;
+    for (int block = 0; block < 4; block += W) {
+      for (int l = 0; l < W; ++l) {
+        xi[block + l] = load1<W>(kin[list.first[q0 + l]].v + block);
+        xj[block + l] = load1<W>(kin[list.second[q0 + l]].v + block);
+      }
+      transpose<W>(xi + block);
+      transpose<W>(xj + block);
     }
-    const double dist = std::sqrt(r2);
-    const double overlap = reach - dist;
-    ContactKinematics c;
-    c.normal = (1.0 / dist) * d;
-    c.overlap = overlap;
-    c.branch_i = ps.radius[i] - 0.5 * overlap;
-    c.branch_j = ps.radius[j] - 0.5 * overlap;
-    c.v_rel_pred = ps.velocity_pred[i] - to_first(ps.velocity_pred[j]);
-    c.w_i_pred = ps.angular_velocity_pred[i];
-    c.w_j_pred = to_first(ps.angular_velocity_pred[j]);
-    if constexpr (kFriction) {
-      c.v_rel_half = ps.velocity[i] - to_first(ps.velocity[j]);
-      c.w_i_half = ps.angular_velocity[i];
-      c.w_j_half = to_first(ps.angular_velocity[j]);
+    for (int l = 0; l < W; ++l) image[l] = list.image[q0 + l], seam |= list.image[q0 + l] != 0;
+    V3<P> x_j{xj[0], xj[1], xj[2]};
+    if (seam) x_j = rotate<W>(list.wedge, image, x_j);
+    const V3<P> d = V3<P>{xi[0], xi[1], xi[2]} - x_j;
+    const P reach = xi[kRadius] + xj[kRadius];
+    const auto contact = norm2(d) < reach * reach;
+    unsigned left = 0;
+    for (int l = 0; l < W; ++l) {
+      const unsigned c = contact[l] != 0;
+      b.pair[n] = static_cast<std::uint32_t>(q0 + l);
+      n += c;
+      left |= ((c ^ 1u) & list.touching[q0 + l]) << l;
     }
-    const ContactResult r = hooke_contact<kFriction>(p, c, dt_s, list.spring[q]);
-    list.side_force[2 * q] = r.force_i;
-    list.side_torque[2 * q] = r.torque_i;
-    list.side_force[2 * q + 1] = kSeam ? wedge.apply(-img, -r.force_i) : -r.force_i;
-    list.side_torque[2 * q + 1] = kSeam ? wedge.apply(-img, r.torque_j) : r.torque_j;
+    for (int l = 0; left != 0; ++l, left >>= 1)
+      if (left & 1u) clear_pair<kFriction>(list, q0 + l);
   }
+  for (; q0 < end; ++q0) find_contact<kFriction>(kin, list, q0, b, n);
+  for (std::size_t c = n; c % kMaxLanes != 0; ++c) b.pair[c] = b.pair[n - 1];  // pad
+  return n;
+}
+
+template <int W>
+Pack<W> load1(const double* x) {
+  Pack<W> v;
+  __builtin_memcpy(&v, x, sizeof(Pack<W>));
+  return v;
+}
+template <int W>
+void store3(V3<Pack<W>> v, double* x, double* y, double* z) {
+  __builtin_memcpy(x, &v.x, sizeof(Pack<W>));
+  __builtin_memcpy(y, &v.y, sizeof(Pack<W>));
+  __builtin_memcpy(z, &v.z, sizeof(Pack<W>));
+}
+
+// The 16 fields of W particles' kinematics as 16 packs (lane l: particle index[l]).
+template <int W>
+void load_kinematics(const std::vector<PairKinematics>& kin, const std::uint32_t* index,
+                     Pack<W> (&f)[16]) {
+  for (int block = 0; block < 16; block += W) {
+    for (int l = 0; l < W; ++l) f[block + l] = load1<W>(kin[index[l]].v + block);
+    transpose<W>(f + block);
+  }
+}
+
+template <class P>
+V3<P> field3(const P (&f)[16], int at) {
+  return {f[at], f[at + 1], f[at + 2]};
+}
+
+template <int W>
+Pack<W> splat(double x) {
+  Pack<W> v;
+  for (int l = 0; l < W; ++l) v[l] = x;
+  return v;
+}
+
+// Lane-wise WedgeTransform::apply(image, v): the same operations, chosen by selects.
+// (apply(1, e_x) is exactly (cos, sin, 0): the products with 0 and 1 are exact.)
+template <int W>
+V3<Pack<W>> rotate(const WedgeTransform& wedge, Pack<W> image, V3<Pack<W>> v) {
+  using P = Pack<W>;
+  const Vec3 cs = wedge.apply(1, Vec3{1.0, 0.0, 0.0});
+  const P zero{};
+  const P s = pick(image > zero, splat<W>(cs.y), -splat<W>(cs.y));
+  const V3<P> r{cs.x * v.x - s * v.y, s * v.x + cs.x * v.y, v.z};
+  return pick(image != zero, r, v);
+}
+
+// Lane l := field[index[l]] (the springs, one Vec3 per pair).
+template <int W>
+Pack<W> build(const double* e, std::size_t stride) {
+  if constexpr (W == 2) {
+    return Pack<2>{e[0], e[stride]};
+  } else {
+    const Pack<W / 2> lo = build<W / 2>(e, stride), hi = build<W / 2>(e + W / 2 * stride, stride);
+    if constexpr (W == 4) return __builtin_shufflevector(lo, hi, 0, 1, 2, 3);
+    else return __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7);
+  }
+}
+template <int W>
+V3<Pack<W>> gather(const std::vector<Vec3>& field, const std::uint32_t* index) {
+  Vec3 e[W];
+  for (int l = 0; l < W; ++l) e[l] = field[index[l]];
+  return {build<W>(&e[0].x, 3), build<W>(&e[0].y, 3), build<W>(&e[0].z, 3)};
+}
+
+// Stage 2: the kernel over the chunk's n contacts, W at a time, results into b.
+template <bool kFriction, int W>
+void contact_packs(const ContactParams& p, double dt_s, const std::vector<PairKinematics>& kin,
+                   const PairList& list, std::size_t n, ChunkBuffers& b) {
+  using P = Pack<W>;
+  for (std::size_t c0 = 0; c0 < n; c0 += W) {
+    std::uint32_t ii[W], jj[W];
+    P image;
+    bool seam = false;
+    for (int l = 0; l < W; ++l) {
+      const std::uint32_t q = b.pair[c0 + l];
+      ii[l] = list.first[q], jj[l] = list.second[q], image[l] = list.image[q];
+      seam |= list.image[q] != 0;
+    }
+    P fi[16], fj[16];
+    load_kinematics<W>(kin, ii, fi);
+    load_kinematics<W>(kin, jj, fj);
+    V3<P> xj = field3(fj, kX), vj_pred = field3(fj, kVPred), wj_pred = field3(fj, kWPred);
+    V3<P> vj_half = field3(fj, kVHalf), wj_half = field3(fj, kWHalf);
+    if (seam) {  // second's vectors into first's frame
+      xj = rotate<W>(list.wedge, image, xj);
+      vj_pred = rotate<W>(list.wedge, image, vj_pred);
+      wj_pred = rotate<W>(list.wedge, image, wj_pred);
+      vj_half = rotate<W>(list.wedge, image, vj_half);
+      wj_half = rotate<W>(list.wedge, image, wj_half);
+    }
+    const V3<P> d = field3(fi, kX) - xj;
+    const P a_i = fi[kRadius], a_j = fj[kRadius];
+    const P dist = lane_sqrt(norm2(d));
+    const P overlap = (a_i + a_j) - dist;
+    ContactKinematicsOf<P> k;
+    k.normal = (1.0 / dist) * d;
+    k.overlap = overlap;
+    k.branch_i = a_i - 0.5 * overlap;
+    k.branch_j = a_j - 0.5 * overlap;
+    k.v_rel_pred = field3(fi, kVPred) - vj_pred;
+    k.w_i_pred = field3(fi, kWPred);
+    k.w_j_pred = wj_pred;
+    V3<P> spring{};
+    if constexpr (kFriction) {
+      k.v_rel_half = field3(fi, kVHalf) - vj_half;
+      k.w_i_half = field3(fi, kWHalf);
+      k.w_j_half = wj_half;
+      spring = gather<W>(list.spring, b.pair + c0);
+    }
+    const ContactResultOf<P> r = hooke_contact<kFriction>(p, k, dt_s, spring);
+    store3<W>(r.force_i, b.fx + c0, b.fy + c0, b.fz + c0);
+    if constexpr (kFriction) {
+      store3<W>(r.torque_i, b.tix + c0, b.tiy + c0, b.tiz + c0);
+      store3<W>(r.torque_j, b.tjx + c0, b.tjy + c0, b.tjz + c0);
+      store3<W>(spring, b.sx + c0, b.sy + c0, b.sz + c0);
+    }
+  }
+}
+
+// Stage 3: store the chunk's springs and forces, add the contacts to first and second in
+// list order.
+template <bool kFriction>
+void add_contacts(PairList& list, std::size_t n, const ChunkBuffers& b, ParticleStore& ps) {
+  for (std::size_t c = 0; c < n; ++c) {
+    const std::uint32_t q = b.pair[c], i = list.first[q], j = list.second[q];
+    const int img = list.image[q];
+    const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
+    list.force[q] = f;
+    list.touching[q] = 1;
+    ps.force[i] += f;
+    ps.force[j] += list.wedge.apply(-img, -f);
+    if constexpr (kFriction) {
+      list.spring[q] = {b.sx[c], b.sy[c], b.sz[c]};
+      ps.torque[i] += Vec3{b.tix[c], b.tiy[c], b.tiz[c]};
+      ps.torque[j] += list.wedge.apply(-img, Vec3{b.tjx[c], b.tjy[c], b.tjz[c]});
+    }
+  }
+}
+
+template <bool kFriction, int W>
+void pair_pass(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
+               PairScratch& scratch) {
+  scratch.kinematics.resize(ps.size());
+  for (std::size_t k = ps.n_owned; k < ps.size(); ++k) stage_for_pairs(ps, k, scratch);
+  ChunkBuffers b;
+  for (std::size_t begin = 0; begin < list.size(); begin += kChunk) {
+    const std::size_t end = std::min(list.size(), begin + kChunk);
+    const std::size_t n = find_contacts<kFriction, W>(scratch.kinematics, list, begin, end, b);
+    if (n == 0) continue;
+    contact_packs<kFriction, W>(p, dt_s, scratch.kinematics, list, n, b);
+    add_contacts<kFriction>(list, n, b, ps);
+  }
+}
+
+// One entry per instruction set: the pass compiled for it (flatten inlines the pack code).
+template <bool kFriction>
+__attribute__((target("avx512f,avx512dq,avx512vl"), flatten)) void pair_pass_avx512(
+    const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list, PairScratch& scratch) {
+  pair_pass<kFriction, 8>(p, dt_s, ps, list, scratch);
+}
+template <bool kFriction>
+__attribute__((target("avx2"), flatten)) void pair_pass_avx2(const ContactParams& p, double dt_s,
+                                                              ParticleStore& ps, PairList& list,
+                                                              PairScratch& scratch) {
+  pair_pass<kFriction, 4>(p, dt_s, ps, list, scratch);
+}
+template <bool kFriction>
+__attribute__((flatten)) void pair_pass_sse2(const ContactParams& p, double dt_s, ParticleStore& ps,
+                                             PairList& list, PairScratch& scratch) {
+  pair_pass<kFriction, 2>(p, dt_s, ps, list, scratch);
+}
+
+bool cpu_has(SimdLevel level) {
+  switch (level) {
+    case SimdLevel::avx512:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+             __builtin_cpu_supports("avx512vl");
+    case SimdLevel::avx2:
+      return __builtin_cpu_supports("avx2");
+    case SimdLevel::sse2:
+      return true;
+  }
+  return false;
+}
+
+SimdLevel& current_level() {
+  static SimdLevel level = best_simd_level();
+  return level;
 }
 
 }  // namespace
 
-template <bool kFriction>
-void compute_pair_forces(const ContactParams& p, double dt_s, const WedgeTransform& wedge,
-                         const ParticleStore& ps, PairList& list) {
-  pair_range<kFriction, false>(p, dt_s, wedge, ps, list, 0, list.n_plain);
-  pair_range<kFriction, true>(p, dt_s, wedge, ps, list, list.n_plain, list.size());
+void stage_owned_for_pairs(ParticleStore& ps, PairScratch& scratch) {
+  scratch.kinematics.resize(ps.size());
+  for (std::size_t k = 0; k < ps.n_owned; ++k) stage_for_pairs(ps, k, scratch);
 }
 
-void gather_pair_forces(const PairList& list, ParticleStore& ps) {
-  for (std::size_t k = 0; k < ps.n_owned; ++k) {
-    Vec3 f{}, t{};
-    for (std::uint32_t s = list.row_begin[k]; s < list.row_begin[k + 1]; ++s) {
-      f += list.side_force[list.row_side[s]];
-      t += list.side_torque[list.row_side[s]];
-    }
-    ps.force[k] = f;
-    ps.torque[k] = t;
+SimdLevel best_simd_level() {
+  for (SimdLevel l : {SimdLevel::avx512, SimdLevel::avx2})
+    if (cpu_has(l)) return l;
+  return SimdLevel::sse2;
+}
+
+SimdLevel simd_level() { return current_level(); }
+
+void set_simd_level(SimdLevel level) {
+  if (!cpu_has(level))
+    throw std::invalid_argument(std::string("this CPU has no ") + simd_name(level) + " instructions");
+  current_level() = level;
+}
+
+const char* simd_name(SimdLevel level) {
+  switch (level) {
+    case SimdLevel::avx512:
+      return "avx512";
+    case SimdLevel::avx2:
+      return "avx2";
+    case SimdLevel::sse2:
+      return "sse2";
+  }
+  return "?";
+}
+
+template <bool kFriction>
+void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
+                         PairScratch& scratch) {
+  switch (simd_level()) {
+    case SimdLevel::avx512:
+      return pair_pass_avx512<kFriction>(p, dt_s, ps, list, scratch);
+    case SimdLevel::avx2:
+      return pair_pass_avx2<kFriction>(p, dt_s, ps, list, scratch);
+    case SimdLevel::sse2:
+      return pair_pass_sse2<kFriction>(p, dt_s, ps, list, scratch);
   }
 }
 
 namespace {
+
+// Wall contacts of one chunk of a wall's list: the kernel's inputs, filled by the scalar
+// wall geometry, and its results (structure of arrays, so packs load and store).
+struct WallChunk {
+  static constexpr std::size_t kSize = kChunk + kMaxLanes;
+  alignas(64) std::uint32_t entry[kSize];
+  alignas(64) double nx[kSize], ny[kSize], nz[kSize], overlap[kSize], branch[kSize];
+  alignas(64) double vpx[kSize], vpy[kSize], vpz[kSize], wpx[kSize], wpy[kSize], wpz[kSize];
+  alignas(64) double vhx[kSize], vhy[kSize], vhz[kSize], whx[kSize], why[kSize], whz[kSize];
+  alignas(64) double fx[kSize], fy[kSize], fz[kSize], tx[kSize], ty[kSize], tz[kSize];
+  alignas(64) double sx[kSize], sy[kSize], sz[kSize];
+};
+
+template <int W>
+V3<Pack<W>> load3(const double* x, const double* y, const double* z) {
+  return {load1<W>(x), load1<W>(y), load1<W>(z)};
+}
+
+// Entries [begin, end) of the wall's list in contact into b (returns their count); the
+// others get their spring and force cleared. The wall is a partner of infinite mass with
+// zero branch length and the wall's velocity at the contact point.
 template <bool kFriction, class WallT>
-void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallContacts& wc,
-               ParticleStore& ps) {
-  for (std::size_t q = 0; q < wc.particle.size(); ++q) {
+std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const ParticleStore& ps,
+                          std::size_t begin, std::size_t end, WallChunk& b) {
+  std::size_t n = 0;
+  for (std::size_t q = begin; q < end; ++q) {
     const std::uint32_t i = wc.particle[q];
     const WallHit hit = wall.hit(ps.position[i]);
     const double overlap = ps.radius[i] - hit.gap_m;
@@ -82,30 +375,105 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
       wc.force[q] = Vec3{};
       continue;
     }
-    ContactKinematics c;
-    c.normal = hit.normal;
-    c.overlap = overlap;
-    c.branch_i = ps.radius[i] - 0.5 * overlap;
-    c.branch_j = 0.0;
-    const Vec3 v_wall = wall.velocity_at(ps.position[i] - c.branch_i * hit.normal);
-    c.v_rel_pred = ps.velocity_pred[i] - v_wall;
-    c.w_i_pred = ps.angular_velocity_pred[i];
-    if constexpr (kFriction) {
-      c.v_rel_half = ps.velocity[i] - v_wall;
-      c.w_i_half = ps.angular_velocity[i];
+    const double branch = ps.radius[i] - 0.5 * overlap;
+    const Vec3 v_wall = wall.velocity_at(ps.position[i] - branch * hit.normal);
+    const Vec3 vp = ps.velocity_pred[i] - v_wall, wp = ps.angular_velocity_pred[i];
+    const Vec3 vh = ps.velocity[i] - v_wall, wh = ps.angular_velocity[i];
+    b.entry[n] = static_cast<std::uint32_t>(q);
+    b.nx[n] = hit.normal.x, b.ny[n] = hit.normal.y, b.nz[n] = hit.normal.z;
+    b.overlap[n] = overlap, b.branch[n] = branch;
+    b.vpx[n] = vp.x, b.vpy[n] = vp.y, b.vpz[n] = vp.z, b.wpx[n] = wp.x, b.wpy[n] = wp.y, b.wpz[n] = wp.z;
+    b.vhx[n] = vh.x, b.vhy[n] = vh.y, b.vhz[n] = vh.z, b.whx[n] = wh.x, b.why[n] = wh.y, b.whz[n] = wh.z;
+    ++n;
+  }
+  return n;
+}
+
+template <bool kFriction, int W, class WallT>
+void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallContacts& wc,
+               ParticleStore& ps) {
+  using P = Pack<W>;
+  WallChunk b;
+  for (std::size_t begin = 0; begin < wc.particle.size(); begin += kChunk) {
+    const std::size_t end = std::min(wc.particle.size(), begin + kChunk);
+    const std::size_t n = wall_contacts<kFriction>(wall, wc, ps, begin, end, b);
+    if (n == 0) continue;
+    for (std::size_t c = n; c % W != 0; ++c) {  // pad with copies of the last contact
+      b.entry[c] = b.entry[n - 1];
+      for (double* f : {b.nx, b.ny, b.nz, b.overlap, b.branch, b.vpx, b.vpy, b.vpz, b.wpx, b.wpy,
+                        b.wpz, b.vhx, b.vhy, b.vhz, b.whx, b.why, b.whz})
+        f[c] = f[n - 1];
     }
-    const ContactResult r = hooke_contact<kFriction>(p, c, dt_s, wc.spring[q]);
-    wc.force[q] = r.force_i;
-    ps.force[i] += r.force_i;
-    ps.torque[i] += r.torque_i;
+    for (std::size_t c0 = 0; c0 < n; c0 += W) {
+      ContactKinematicsOf<P> k;
+      k.normal = load3<W>(b.nx + c0, b.ny + c0, b.nz + c0);
+      k.overlap = load1<W>(b.overlap + c0);
+      k.branch_i = load1<W>(b.branch + c0);
+      k.branch_j = P{};
+      k.v_rel_pred = load3<W>(b.vpx + c0, b.vpy + c0, b.vpz + c0);
+      k.w_i_pred = load3<W>(b.wpx + c0, b.wpy + c0, b.wpz + c0);
+      k.w_j_pred = V3<P>{};
+      k.v_rel_half = load3<W>(b.vhx + c0, b.vhy + c0, b.vhz + c0);
+      k.w_i_half = load3<W>(b.whx + c0, b.why + c0, b.whz + c0);
+      k.w_j_half = V3<P>{};
+      V3<P> spring{};
+      if constexpr (kFriction) spring = gather<W>(wc.spring, b.entry + c0);
+      const ContactResultOf<P> r = hooke_contact<kFriction>(p, k, dt_s, spring);
+      store3<W>(r.force_i, b.fx + c0, b.fy + c0, b.fz + c0);
+      store3<W>(r.torque_i, b.tx + c0, b.ty + c0, b.tz + c0);
+      store3<W>(spring, b.sx + c0, b.sy + c0, b.sz + c0);
+    }
+    for (std::size_t c = 0; c < n; ++c) {
+      const std::uint32_t q = b.entry[c], i = wc.particle[q];
+      const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
+      if constexpr (kFriction) wc.spring[q] = {b.sx[c], b.sy[c], b.sz[c]};
+      wc.force[q] = f;
+      ps.force[i] += f;
+      ps.torque[i] += Vec3{b.tx[c], b.ty[c], b.tz[c]};
+    }
   }
 }
+
+// The wall type resolved by direct calls (flatten cannot inline through std::visit's table).
+template <bool kFriction, int W>
+void wall_pass_any(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& wc,
+                   ParticleStore& ps) {
+  static_assert(std::variant_size_v<Wall> == 3, "add the new wall type here");
+  if (const auto* w = std::get_if<PlaneWall>(&wall)) wall_pass<kFriction, W>(p, dt_s, *w, wc, ps);
+  if (const auto* w = std::get_if<CylinderWall>(&wall)) wall_pass<kFriction, W>(p, dt_s, *w, wc, ps);
+  if (const auto* w = std::get_if<SplitBottomWall>(&wall)) wall_pass<kFriction, W>(p, dt_s, *w, wc, ps);
+}
+
+template <bool kFriction>
+__attribute__((target("avx512f,avx512dq,avx512vl"), flatten)) void wall_pass_avx512(
+    const ContactParams& p, double dt_s, const Wall& wall, WallContacts& wc, ParticleStore& ps) {
+  wall_pass_any<kFriction, 8>(p, dt_s, wall, wc, ps);
+}
+template <bool kFriction>
+__attribute__((target("avx2"), flatten)) void wall_pass_avx2(const ContactParams& p, double dt_s,
+                                                              const Wall& wall, WallContacts& wc,
+                                                              ParticleStore& ps) {
+  wall_pass_any<kFriction, 4>(p, dt_s, wall, wc, ps);
+}
+template <bool kFriction>
+__attribute__((flatten)) void wall_pass_sse2(const ContactParams& p, double dt_s, const Wall& wall,
+                                             WallContacts& wc, ParticleStore& ps) {
+  wall_pass_any<kFriction, 2>(p, dt_s, wall, wc, ps);
+}
+
 }  // namespace
 
 template <bool kFriction>
 void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& contacts,
                      ParticleStore& ps) {
-  std::visit([&](const auto& w) { wall_pass<kFriction>(p, dt_s, w, contacts, ps); }, wall);
+  switch (simd_level()) {
+    case SimdLevel::avx512:
+      return wall_pass_avx512<kFriction>(p, dt_s, wall, contacts, ps);
+    case SimdLevel::avx2:
+      return wall_pass_avx2<kFriction>(p, dt_s, wall, contacts, ps);
+    case SimdLevel::sse2:
+      return wall_pass_sse2<kFriction>(p, dt_s, wall, contacts, ps);
+  }
 }
 
 Vec3 WallSpringArchive::find(std::int64_t gid) const {
@@ -159,10 +527,10 @@ void merge_wall_springs(WallSpringArchive& archive, std::vector<std::pair<std::i
   }
 }
 
-template void compute_pair_forces<true>(const ContactParams&, double, const WedgeTransform&,
-                                        const ParticleStore&, PairList&);
-template void compute_pair_forces<false>(const ContactParams&, double, const WedgeTransform&,
-                                         const ParticleStore&, PairList&);
+template void compute_pair_forces<true>(const ContactParams&, double, ParticleStore&, PairList&,
+                                        PairScratch&);
+template void compute_pair_forces<false>(const ContactParams&, double, ParticleStore&, PairList&,
+                                         PairScratch&);
 template void add_wall_forces<true>(const ContactParams&, double, const Wall&, WallContacts&,
                                     ParticleStore&);
 template void add_wall_forces<false>(const ContactParams&, double, const Wall&, WallContacts&,

@@ -60,8 +60,9 @@ void final_kick(ParticleStore& ps, double dt_s, Vec3 gravity_m_s2) {
   const double half = 0.5 * dt_s;
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
     if (ps.motion[k] != kFree) continue;
-    const Vec3 a = (1.0 / ps.mass[k]) * ps.force[k] + gravity_m_s2;
-    const Vec3 alpha = angular_acceleration(ps, k);
+    // inv_mass and inv_inertia hold the reciprocals angular_acceleration() computes
+    const Vec3 a = ps.inv_mass[k] * ps.force[k] + gravity_m_s2;
+    const Vec3 alpha = ps.inv_inertia[k] * ps.torque[k];
     ps.velocity[k] += half * a;
     ps.angular_velocity[k] += half * alpha;
     ps.accel_prev[k] = a;

@@ -34,6 +34,15 @@ void ParticleStore::resize(std::size_t n) {
   if (n_owned > n) n_owned = n;
 }
 
+void ParticleStore::refresh_inverses() {
+  inv_mass.resize(n_owned);
+  inv_inertia.resize(n_owned);
+  for (std::size_t k = 0; k < n_owned; ++k) {
+    inv_mass[k] = 1.0 / mass[k];
+    inv_inertia[k] = 1.0 / (0.4 * mass[k] * radius[k] * radius[k]);
+  }
+}
+
 namespace {
 template <class T>
 void permute_array(std::vector<T>& a, const std::vector<std::size_t>& perm) {
@@ -64,7 +73,7 @@ void ParticleStore::copy_entry(std::size_t dst, std::size_t src) {
 }
 
 std::size_t ParticleStore::bytes_per_particle() {
-  std::size_t bytes = 4 * sizeof(Vec3);
+  std::size_t bytes = 4 * sizeof(Vec3) + 2 * sizeof(double);
 #define SBDEM_FIELD_BYTES(type, name, doc) bytes += sizeof(type);
   SBDEM_PARTICLE_STATE_FIELDS(SBDEM_FIELD_BYTES)
 #undef SBDEM_FIELD_BYTES

@@ -19,6 +19,15 @@ wait_for_checkpoints() {
   sleep "0.$((RANDOM % 9 + 2))"
 }
 
+# Every process below PID (children first, then theirs), one per line.
+descendants() {
+  local child
+  for child in $(pgrep -P "$1"); do
+    echo "$child"
+    descendants "$child"
+  done
+}
+
 mid_write=0
 for attempt in 1 2 3 4 5 6 7 8; do
   np=$((attempt % 2 + 1))
@@ -27,8 +36,8 @@ for attempt in 1 2 3 4 5 6 7 8; do
   "$SBDEM_MPIRUN" -np $np "$SBDEM_BIN" run "$scene" --out "$dir" "${opts[@]}" &
   launcher=$!
   wait_for_checkpoints "$dir"
-  ranks=$(pgrep -P "$launcher" -d ' ' || true)
-  [[ $np -eq 1 && -z "$ranks" ]] && ranks=$launcher  # mpirun may run a single rank itself
+  ranks=$(descendants "$launcher")  # mpirun and the ranks below the wrapper
+  [[ -z "$ranks" ]] && ranks=$launcher
   # shellcheck disable=SC2086  # one pid per word
   kill -9 $ranks 2>/dev/null
   kill -9 "$launcher" 2>/dev/null

@@ -57,7 +57,7 @@ jobs = 1
 EOF
 points=(g10_kn100_f0.1 g5_kn100_f0.1 g10_kn300_f0.2)
 
-is_done() { [[ -f "out/$1/run.json" ]] && "$py" -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(0 if 'steps' in j else 1)" "out/$1/run.json" 2>/dev/null; }
+is_done() { [[ -f "out/$1/run.json" ]] && "$py" -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(0 if 'steps' in j and j.get('completed', True) is not False else 1)" "out/$1/run.json" 2>/dev/null; }
 n_done() { local n=0 p; for p in "${points[@]}"; do is_done "$p" && n=$((n + 1)); done; echo "$n"; }
 
 # 0. expansion, groups, scene files, TOML writer, Slurm script (no sbdem run)

@@ -168,9 +168,10 @@ def tail(path, n=20):
 
 
 def run_complete(d):
-    """A run directory whose run.json (written last by sbdem) is complete."""
+    """A run directory whose run.json (written last by sbdem) is complete. A run stopped by a
+    signal or its wall limit writes run.json with "completed": false: not complete."""
     j = read_json(Path(d) / "run.json")
-    return isinstance(j, dict) and "steps" in j and "parameters" in j
+    return isinstance(j, dict) and "steps" in j and "parameters" in j and j.get("completed", True) is not False
 
 
 class Lock:

@@ -1,7 +1,8 @@
 // The engine: particle store, contact lists, walls and the time step that ties them.
 //
-// step() = kick+drift, prescribed motion, (rebuild when any particle moved more than half
-// the skin, agreed over all ranks), predict, ghost refresh, contact forces, final kick.
+// step() = kick+drift, prescribed motion and predict in one pass (advance), rebuild when any
+// particle moved more than half the skin (agreed over all ranks), ghost refresh, contact
+// forces, final kick.
 // The physics variant (frictional or not) is chosen once per phase through a member
 // function pointer to a template instantiation; nothing is decided per contact.
 #pragma once
@@ -44,6 +45,21 @@ struct ContactStats {  // global
   std::int64_t pair_contacts = 0;
   std::int64_t wall_contacts = 0;
   double max_overlap_m = 0.0;
+};
+
+// Wall-clock time spent in each phase of the step on this rank since the last reset, s.
+// Communication waits show up in the phase that waits (ghosts, rebuild_check).
+struct PhaseTimes {
+  double integrate = 0.0;      // kicks, drift, prescribed motion, velocity prediction
+  double rebuild_check = 0.0;  // displacement test and its all-reduce over ranks
+  double rebuild = 0.0;        // wrap, migration, spatial sort, ghost plan, pair and wall lists
+  double ghosts = 0.0;         // per-step ghost refresh
+  double pair_contacts = 0.0;  // pair force pass
+  double wall_contacts = 0.0;  // wall force passes
+  std::int64_t steps = 0;      // steps timed
+  double total() const {
+    return integrate + rebuild_check + rebuild + ghosts + pair_contacts + wall_contacts;
+  }
 };
 
 // What a checkpoint carries besides the particle state: springs by key, clock, drive.
@@ -94,6 +110,8 @@ class Simulation {
   double time() const { return time_s_; }
   std::int64_t step_count() const { return step_; }
   std::int64_t rebuild_count() const { return rebuilds_; }
+  const PhaseTimes& phase_times() const { return times_; }
+  void reset_phase_times() { times_ = PhaseTimes{}; }
   const Drive& drive() const { return drive_; }
   void set_time(double t_s, std::int64_t step) { time_s_ = t_s, step_ = step; }
 
@@ -106,7 +124,6 @@ class Simulation {
  private:
   template <bool kFriction>
   void compute_forces(double spring_dt_s);
-  bool needs_rebuild() const;
   void rebuild();
   void relist(const SpringArchive& pair_springs, const std::vector<WallSpringArchive>& wall_springs);
   void select_kernel();
@@ -117,6 +134,7 @@ class Simulation {
   Domain domain_;
   ParticleStore ps_;
   PairList pairs_;
+  PairScratch pair_scratch_;
   std::vector<Wall> walls_;
   std::vector<WallContacts> wall_contacts_;
   Drive drive_;
@@ -125,6 +143,7 @@ class Simulation {
   double time_s_ = 0.0;
   std::int64_t step_ = 0;
   std::int64_t rebuilds_ = 0;
+  PhaseTimes times_;
   void (Simulation::*force_pass_)(double) = nullptr;
 };
 

@@ -10,70 +10,83 @@
 //           the contact slides: F_t is cut to the Coulomb limit and xi reset to match.
 // Torques:  T_i = -a_i' n x F_t and T_j = -a_j' n x F_t with branch lengths a' = a - delta/2.
 // kFriction = false compiles the tangential part away (frictionless phases keep no springs).
+//
+// The number type R is double (one contact: walls) or a Pack of W doubles (W contacts at
+// once: pairs, see lanes.hpp). The code has no branch on data: the Coulomb cut and the spring
+// rescaling are selects, so a lane of a pack gives the bits of the scalar call.
 #pragma once
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/contact/lanes.hpp"
 #include "sbdem/core/vec3.hpp"
+
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"  // packs are always inlined into their caller
 
 namespace sbdem {
 
-// Kinematics of one contact, all in one frame. "pred" is the state predicted at t+dt,
-// "half" the half-step state of the velocity Verlet scheme.
-struct ContactKinematics {
-  Vec3 normal;       // 1, unit normal from j to i
-  double overlap;    // m, delta > 0
-  double branch_i;   // m, a_i - delta/2
-  double branch_j;   // m, a_j - delta/2 (0 for a wall)
-  Vec3 v_rel_pred;   // m/s, v_i - v_j at t+dt (for a wall: v_j is the wall velocity)
-  Vec3 w_i_pred, w_j_pred;  // rad/s
-  Vec3 v_rel_half;   // m/s, v_i - v_j at t+dt/2
-  Vec3 w_i_half, w_j_half;  // rad/s
+// Kinematics of one contact (or one per lane), all in one frame. "pred" is the state
+// predicted at t+dt, "half" the half-step state of the velocity Verlet scheme.
+template <class R>
+struct ContactKinematicsOf {
+  Vec3Of<R> normal;           // 1, unit normal from j to i
+  R overlap;                  // m, delta > 0
+  R branch_i;                 // m, a_i - delta/2
+  R branch_j;                 // m, a_j - delta/2 (0 for a wall)
+  Vec3Of<R> v_rel_pred;       // m/s, v_i - v_j at t+dt (for a wall: v_j is the wall velocity)
+  Vec3Of<R> w_i_pred, w_j_pred;  // rad/s
+  Vec3Of<R> v_rel_half;       // m/s, v_i - v_j at t+dt/2
+  Vec3Of<R> w_i_half, w_j_half;  // rad/s
 };
+using ContactKinematics = ContactKinematicsOf<double>;
 
-struct ContactResult {
-  Vec3 force_i;   // N, force on i (force on j is the exact negative)
-  Vec3 torque_i;  // N m
-  Vec3 torque_j;  // N m
-  double normal_force;  // N, signed magnitude k_n delta - eta_n v_n
-  bool sliding;
+template <class R>
+struct ContactResultOf {
+  Vec3Of<R> force_i;   // N, force on i (force on j is the exact negative)
+  Vec3Of<R> torque_i;  // N m
+  Vec3Of<R> torque_j;  // N m
+  R normal_force;      // N, signed magnitude k_n delta - eta_n v_n
 };
+using ContactResult = ContactResultOf<double>;
 
-inline Vec3 tangential_velocity(Vec3 v_rel, Vec3 n, double v_n, Vec3 w_i, Vec3 w_j,
-                                double branch_i, double branch_j) {
+template <class V, class R>
+inline V tangential_velocity(V v_rel, V n, R v_n, V w_i, V w_j, R branch_i, R branch_j) {
   return v_rel - v_n * n - cross(branch_i * w_i + branch_j * w_j, n);
 }
 
-// Rotate the spring onto the tangent plane of n, keeping its length.
-inline Vec3 project_spring(Vec3 spring, Vec3 n) {
-  const double len2 = norm2(spring);
-  Vec3 s = spring - dot(spring, n) * n;
-  const double proj2 = norm2(s);
-  if (proj2 > 0.0 && proj2 != len2) s = std::sqrt(len2 / proj2) * s;
-  return s;
+// Rotate the spring onto the tangent plane of n, keeping its length (a zero spring stays
+// zero). When the spring already lies in the plane, len2 / proj2 is exactly 1 and so is its
+// square root: the rescaling then returns s unchanged, bit for bit.
+template <class V>
+inline V project_spring(V spring, V n) {
+  const auto len2 = norm2(spring);
+  const V s = spring - dot(spring, n) * n;
+  const auto proj2 = norm2(s);
+  const decltype(proj2) zero{};  // a pack, not a scalar: GCC compares packs lane by lane
+  return pick(proj2 > zero, lane_sqrt(len2 / proj2) * s, s);
 }
 
-template <bool kFriction>
-inline ContactResult hooke_contact(const ContactParams& p, const ContactKinematics& c,
-                                   double dt_s, Vec3& spring) {
-  const Vec3 n = c.normal;
-  const double v_n = dot(c.v_rel_pred, n);
-  const double fn = p.k_n * c.overlap - p.eta_n * v_n;
-  ContactResult r{fn * n, {}, {}, fn, false};
+template <bool kFriction, class R>
+inline ContactResultOf<R> hooke_contact(const ContactParams& p, const ContactKinematicsOf<R>& c,
+                                        double dt_s, Vec3Of<R>& spring) {
+  using V = Vec3Of<R>;
+  const V n = c.normal;
+  const R v_n = dot(c.v_rel_pred, n);
+  const R fn = p.k_n * c.overlap - p.eta_n * v_n;
+  ContactResultOf<R> r{fn * n, {}, {}, fn};
   if constexpr (kFriction) {
-    const Vec3 vt_half = tangential_velocity(c.v_rel_half, n, dot(c.v_rel_half, n), c.w_i_half,
-                                             c.w_j_half, c.branch_i, c.branch_j);
-    const Vec3 vt_pred =
+    const V vt_half = tangential_velocity(c.v_rel_half, n, dot(c.v_rel_half, n), c.w_i_half,
+                                          c.w_j_half, c.branch_i, c.branch_j);
+    const V vt_pred =
         tangential_velocity(c.v_rel_pred, n, v_n, c.w_i_pred, c.w_j_pred, c.branch_i, c.branch_j);
     spring = project_spring(spring, n) + dt_s * vt_half;
-    Vec3 ft = -p.k_t * spring - p.eta_t * vt_pred;
-    const double ft2 = norm2(ft);
-    const double limit = p.mu_p * std::fabs(fn);
-    if (ft2 > limit * limit) {
-      ft = (limit / std::sqrt(ft2)) * ft;
-      spring = (-1.0 / p.k_t) * (ft + p.eta_t * vt_pred);
-      r.sliding = true;
-    }
+    const V ft_trial = -p.k_t * spring - p.eta_t * vt_pred;
+    const R ft2 = norm2(ft_trial);
+    const R limit = p.mu_p * lane_abs(fn);
+    const auto slides = ft2 > limit * limit;
+    const V ft = pick(slides, (limit / lane_sqrt(ft2)) * ft_trial, ft_trial);
+    spring = pick(slides, (-1.0 / p.k_t) * (ft + p.eta_t * vt_pred), spring);
     r.force_i += ft;
-    const Vec3 nxft = cross(n, ft);
+    const V nxft = cross(n, ft);
     r.torque_i = -c.branch_i * nxft;
     r.torque_j = -c.branch_j * nxft;
   } else {
@@ -84,3 +97,5 @@ inline ContactResult hooke_contact(const ContactParams& p, const ContactKinemati
 }
 
 }  // namespace sbdem
+
+#pragma GCC diagnostic pop

@@ -2,9 +2,12 @@
 //
 // Pairs: each listed pair is evaluated once in canonical orientation (lower global id first,
 // in its frame) by the Hookean kernel; seam pairs bring the partner in and the result back
-// through the wedge transform. Results go to the pair's two side slots; gather_pair_forces
-// then sums each owned particle's row in partner-id order. Walls are added after the pairs,
-// in wall order, so every particle's force has one fixed summation order.
+// through the wedge transform. The pass walks the list in chunks: it picks the pairs in
+// contact, runs the kernel over them W at a time (packs of W doubles, W = 8, 4 or 2 by the
+// instruction set found at run time; every width gives the same bits), then adds each
+// contact's force and torque to first and to second in list order — the order the list is
+// sorted in, fixed by ids and rebuild positions (see pair_list.hpp). Walls are added after
+// the pairs, in wall order, so every particle's force has one fixed summation order.
 // kFriction is a template parameter chosen once per phase: no branch per contact.
 #pragma once
 #include <vector>
@@ -31,12 +34,47 @@ struct WallSpringArchive {
   Vec3 find(std::int64_t id) const;
 };
 
-template <bool kFriction>
-void compute_pair_forces(const ContactParams& p, double dt_s, const WedgeTransform& wedge,
-                         const ParticleStore& ps, PairList& list);
+// One particle's kinematics as the pair pass reads them, 16 doubles (two cache lines): x, y,
+// z (m), radius (m), v_pred (m/s), w_pred (rad/s), v and w at the half step. Copied from the
+// store at the start of every pass, so a contact's partner comes in two cache lines, and W
+// partners become packs by transposing W records.
+struct alignas(64) PairKinematics {
+  double v[16];
+};
 
-// force/torque of owned particles := sum of their pair sides in partner-id order.
-void gather_pair_forces(const PairList& list, ParticleStore& ps);
+// Work space of the pair pass, kept between passes to avoid reallocation.
+struct PairScratch {
+  std::vector<PairKinematics> kinematics;  // one per local particle (owned and ghosts)
+};
+
+// Copy particle k's kinematics into its record and clear its force and torque: what the pass
+// needs of an owned particle, done by the caller while the particle is in cache.
+inline void stage_for_pairs(ParticleStore& ps, std::size_t k, PairScratch& scratch) {
+  double* r = scratch.kinematics[k].v;
+  const Vec3 x = ps.position[k], vp = ps.velocity_pred[k], wp = ps.angular_velocity_pred[k];
+  const Vec3 v = ps.velocity[k], w = ps.angular_velocity[k];
+  r[0] = x.x, r[1] = x.y, r[2] = x.z, r[3] = ps.radius[k];
+  r[4] = vp.x, r[5] = vp.y, r[6] = vp.z, r[7] = wp.x, r[8] = wp.y, r[9] = wp.z;
+  r[10] = v.x, r[11] = v.y, r[12] = v.z, r[13] = w.x, r[14] = w.y, r[15] = w.z;
+  ps.force[k] = Vec3{};
+  ps.torque[k] = Vec3{};
+}
+// stage_for_pairs for every owned particle.
+void stage_owned_for_pairs(ParticleStore& ps, PairScratch& scratch);
+
+// force and torque of all local particles := sum of their pair contacts in list order; the
+// list's springs, forces and touching flags are updated. The owned particles must have been
+// staged (stage_for_pairs) since they last changed; ghosts are staged here.
+template <bool kFriction>
+void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
+                         PairScratch& scratch);
+
+// Pack width of the pair pass: chosen once from the CPU, or set (e.g. to compare the paths).
+enum class SimdLevel { sse2 = 2, avx2 = 4, avx512 = 8 };  // value: doubles per pack
+SimdLevel best_simd_level();  // widest the CPU supports
+SimdLevel simd_level();       // in use (best_simd_level() unless set)
+void set_simd_level(SimdLevel level);  // throws std::invalid_argument if the CPU lacks it
+const char* simd_name(SimdLevel level);
 
 template <bool kFriction>
 void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& contacts,

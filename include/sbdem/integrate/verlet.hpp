@@ -7,7 +7,11 @@
 //   5. v += dt/2 a(t+dt);  w += dt/2 alpha(t+dt)                     (final_kick)
 // With no damping this is the symplectic scheme; the predictor keeps the damped scheme
 // second order instead of the first order of a half-step-lagged dashpot.
+// advance() does 1-3 and the neighbour-list displacement test in one pass over the particles
+// (each particle's operations are those of the separate functions, in the same order).
 #pragma once
+#include <cmath>
+
 #include "sbdem/core/vec3.hpp"
 #include "sbdem/particles/particle_store.hpp"
 
@@ -22,8 +26,47 @@ struct Drive {
 
 void kick_drift(ParticleStore& ps, double dt_s);
 void prescribe_motion(ParticleStore& ps, double time_s, const Drive& drive);
+
+// Steps 1-3 for every owned particle, to time time_s (the time after the step); returns
+// whether any moved more than sqrt(limit2_m2) since the last rebuild. visit(k) runs after
+// particle k is updated (to copy what the force pass needs while it is in cache).
+template <class Visit>
+bool advance(ParticleStore& ps, double dt_s, double time_s, const Drive& drive, double limit2_m2,
+             Visit&& visit) {
+  const double half = 0.5 * dt_s;
+  const double phi = drive.angle_rad(time_s);
+  const double c = std::cos(phi), s = std::sin(phi);
+  const double om = drive.omega_rad_s;
+  bool moved = false;
+  for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    if (ps.motion[k] == static_cast<std::uint8_t>(Motion::free)) {
+      ps.velocity[k] += half * ps.accel_prev[k];
+      ps.angular_velocity[k] += half * ps.ang_accel_prev[k];
+      ps.position[k] += dt_s * ps.velocity[k];
+      ps.velocity_pred[k] = ps.velocity[k] + half * ps.accel_prev[k];
+      ps.angular_velocity_pred[k] = ps.angular_velocity[k] + half * ps.ang_accel_prev[k];
+    } else {
+      if (ps.motion[k] == static_cast<std::uint8_t>(Motion::rotating)) {
+        const Vec3 a = ps.anchor[k];
+        ps.position[k] = {c * a.x - s * a.y, s * a.x + c * a.y, a.z};
+        ps.velocity[k] = {-om * ps.position[k].y, om * ps.position[k].x, 0.0};
+        ps.angular_velocity[k] = {0.0, 0.0, om};
+      } else {
+        ps.velocity[k] = Vec3{};
+        ps.angular_velocity[k] = Vec3{};
+      }
+      ps.velocity_pred[k] = ps.velocity[k];
+      ps.angular_velocity_pred[k] = ps.angular_velocity[k];
+    }
+    moved |= norm2(ps.position[k] - ps.position_at_rebuild[k]) > limit2_m2;
+    visit(k);
+  }
+  return moved;
+}
+
 void predict_velocities(ParticleStore& ps, double dt_s);
 // Accelerations from force/torque (+ gravity), stored in accel_prev; kicks v and w by dt/2.
+// Uses ps.inv_mass and ps.inv_inertia (refresh_inverses()).
 void final_kick(ParticleStore& ps, double dt_s, Vec3 gravity_m_s2);
 // Accelerations at the initial state without a kick (first step of a run).
 void initial_accelerations(ParticleStore& ps, Vec3 gravity_m_s2);

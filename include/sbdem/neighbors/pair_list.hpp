@@ -1,11 +1,19 @@
 // Verlet pair list with a skin, built from linked cells, and the per-particle incidence
-// rows that make force sums independent of how particles are spread over ranks.
+// rows used by the averaging.
 //
 // Each candidate pair is stored once, in canonical orientation: `first` has the lower
 // global id, and the pair is computed in first's frame (second is brought there by the
-// wedge image `image`). The kernel writes one result per side ([2p] acts on first, [2p+1]
-// on second, each in its own frame); an owned particle's force is then the sum over its
-// incidence row, ordered by partner global id, so the bits do not depend on local order.
+// wedge image `image`). The kernel stores one force per pair (on first, in first's frame);
+// the force on second is its exact negative rotated into second's frame (`side_force`).
+//
+// Summation order. Pairs are stored in the order the force pass adds them up: grouped by
+// first, the groups in increasing order key of first, within a group by (second's id,
+// image). The order key of a particle is (cell of its position at the last rebuild in a
+// global grid, global id) — the same on every rank and every decomposition — so the pass,
+// which adds each contact's force to first and then to second in list order, sums every
+// particle's force in an order fixed by ids and rebuild positions only. (Two copies of one
+// particle, an owned one and a seam image, have the same key; the wedge must be wide enough
+// that no particle touches both, as it must for a particle not to touch its own image.)
 // The tangential spring is keyed by (lower id, higher id, image) and carried across
 // rebuilds by that key.
 #pragma once
@@ -13,6 +21,7 @@
 #include <vector>
 
 #include "sbdem/core/vec3.hpp"
+#include "sbdem/geometry/wedge.hpp"
 #include "sbdem/particles/particle_store.hpp"
 
 namespace sbdem {
@@ -31,29 +40,64 @@ struct SpringArchive {
   Vec3 find(const PairKey& key) const;
 };
 
-struct PairList {
+// The list proper; PairList adds the side-force view.
+struct PairListData {
   std::vector<std::uint32_t> first, second;  // local indices; first has the lower global id
   std::vector<std::int8_t> image;            // wedge image of second in first's frame
   std::vector<Vec3> spring;                  // m, tangential spring in first's frame
-  std::size_t n_plain = 0;                   // [0, n_plain): image 0; [n_plain, size): seam
-  std::vector<Vec3> side_force;              // N, [2p] on first, [2p+1] on second
-  std::vector<Vec3> side_torque;             // N m, same layout
+  std::vector<Vec3> force;                   // N, force on first (its frame) of the last pass
+  std::vector<std::uint8_t> touching;        // 1: spring or force may be non-zero
   std::vector<std::uint32_t> row_begin;      // n_owned + 1 offsets into row_side
-  std::vector<std::uint32_t> row_side;       // side indices, by partner id within a row
+  std::vector<std::uint32_t> row_side;       // side indices (2p: first, 2p+1: second) of
+                                             // owned particles, by partner id within a row
+  WedgeTransform wedge;                      // the transform `image` refers to
   std::size_t size() const { return first.size(); }
+};
+
+// Force of each side of each pair, [2p] on first and [2p+1] on second, each in its own
+// frame, computed on access from the pair's stored force (zero out of contact).
+class SideForces {
+ public:
+  explicit SideForces(const PairListData& list) : list_(&list) {}
+  std::size_t size() const { return 2 * list_->size(); }
+  Vec3 operator[](std::size_t side) const {
+    const std::size_t p = side / 2;
+    const Vec3 f = list_->force[p];
+    return side % 2 == 0 ? f : list_->wedge.apply(-list_->image[p], -f);
+  }
+
+ private:
+  const PairListData* list_;
+};
+
+struct PairList : PairListData {
+  SideForces side_force{*this};
+  PairList() = default;
+  PairList(const PairList& o) : PairListData(o) {}
+  PairList(PairList&& o) noexcept : PairListData(std::move(o)) {}
+  PairList& operator=(const PairList& o) {
+    PairListData::operator=(o);
+    return *this;
+  }
+  PairList& operator=(PairList&& o) noexcept {
+    PairListData::operator=(std::move(o));
+    return *this;
+  }
 };
 
 struct NeighborSettings {
   double skin_m;         // Verlet skin: pairs closer than a_i + a_j + skin are listed
-  double max_radius_m;   // largest radius present (sets the cell size)
+  double max_radius_m;   // largest radius present over all ranks (sets the cell size)
+  double cell() const { return 2.0 * max_radius_m + skin_m; }  // m, largest reach
 };
 
 // Rebuild `list` from the particles (owned and ghosts). bin_position[k] is particle k's
 // position in the frame of this rank's cells (ghost images rotated), image_shift[k] the
 // wedge image that produced it (0 for owned particles). Springs are taken from `archive`.
+// Owned particles must be in spatial_order (order keys increasing).
 void build_pair_list(const ParticleStore& ps, const std::vector<Vec3>& bin_position,
                      const std::vector<std::int8_t>& image_shift, const NeighborSettings& cfg,
-                     const SpringArchive& archive, PairList& list);
+                     const WedgeTransform& wedge, const SpringArchive& archive, PairList& list);
 
 // Springs of the pairs currently in contact (non-zero spring), for the next rebuild.
 SpringArchive archive_springs(const ParticleStore& ps, const PairList& list);
@@ -61,7 +105,12 @@ SpringArchive archive_springs(const ParticleStore& ps, const PairList& list);
 // Add springs received with migrating particles (a key seen twice carries the same bits).
 void merge_springs(SpringArchive& archive, std::vector<std::pair<PairKey, Vec3>>& extra);
 
-// Spatial order for owned particles: permutation sorting them by linked cell (then id).
-std::vector<std::size_t> spatial_order(const ParticleStore& ps, double cell_size_m);
+// Cell of x in the global grid of edge cell_m (z, then y, then x), the first part of the
+// order key; the same on every rank.
+std::uint64_t order_cell(Vec3 x, double cell_m);
+
+// Spatial order for owned particles: permutation sorting them by order key (the global cell
+// of position_at_rebuild of edge cfg.cell(), then id).
+std::vector<std::size_t> spatial_order(const ParticleStore& ps, const NeighborSettings& cfg);
 
 }  // namespace sbdem

@@ -45,6 +45,10 @@ struct ParticleStore {
   std::vector<Vec3> torque;         // N m, total torque of the current step
   std::vector<Vec3> velocity_pred;  // m/s, velocity predicted at t+dt (dashpots)
   std::vector<Vec3> angular_velocity_pred;  // rad/s, predicted at t+dt
+  // 1/kg and 1/(kg m^2): 1/mass and 1/(2/5 m a^2) of the owned particles, derived from mass
+  // and radius by refresh_inverses() (the engine calls it after every reordering, i.e. every
+  // rebuild, and in every force recompute); not resized, permuted or copied with the rest.
+  std::vector<double> inv_mass, inv_inertia;
 
   std::size_t n_owned = 0;  // particles [0, n_owned) are owned by this rank
 
@@ -54,10 +58,12 @@ struct ParticleStore {
   // Append one particle (as owned if no ghosts exist yet); returns its local index.
   std::size_t push_back(std::int64_t gid, Vec3 x, Vec3 v, Vec3 w, double radius_m,
                         double mass_kg, Motion motion_kind);
-  // Resize every field (state and work) to n entries.
+  // Resize every field (state and work, not the derived inverses) to n entries.
   void resize(std::size_t n);
   // Drop all ghosts: size() becomes n_owned.
   void drop_ghosts() { resize(n_owned); }
+  // inv_mass and inv_inertia of the owned particles from their mass and radius.
+  void refresh_inverses();
   // Reorder entries [0, perm.size()) so that new index k holds old index perm[k].
   void permute(const std::vector<std::size_t>& perm);
   // Copy entry src onto entry dst (all state fields).

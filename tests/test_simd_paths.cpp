@@ -1,0 +1,82 @@
+// The pair and wall passes run the contact kernel over packs of 2, 4 or 8 contacts (SSE2,
+// AVX2, AVX-512, chosen at run time). Every lane does the scalar kernel's IEEE operations,
+// so every width must give the same bits: a small split-bottom cell (90-degree wedge, so
+// seam pairs too) settles without friction, then shears with friction and rotating walls,
+// once per width this CPU has; every state field of every particle and every spring must be
+// bitwise equal to the SSE2 run. (Exact comparison: a regression check, no tolerance.)
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <vector>
+
+#include "sbdem/app/setup.hpp"
+#include "sbdem/contact/pair_forces.hpp"
+#include "sbdem/geometry/split_bottom.hpp"
+
+namespace {
+
+using namespace sbdem;
+
+struct Result {
+  std::vector<unsigned char> state;  // rows by id
+  SpringArchive springs;
+  std::vector<Vec3> forces;  // by id
+};
+
+Result run(SimdLevel level) {
+  set_simd_level(level);
+  Scene s;
+  s.kind = SceneKind::split_bottom;
+  s.seed = 5;
+  s.geometry = {0.010, 0.030, 0.040, 90.0, 0.5, 0.010};
+  s.particles.count = 900;
+  const DerivedParameters d = derive_parameters(s);
+  EngineConfig cfg = engine_config(s, d);
+  cfg.friction = false;
+  const std::int64_t n = split_bottom_count(s, d.radius_min_m, d.radius_max_m);
+  Simulation sim(MPI_COMM_SELF, cfg, fill_split_bottom(s, d.radius_min_m, d.radius_max_m, n),
+                 split_bottom_walls(s.geometry, 0.0));
+  sim.run_steps(1500);  // falling and settling, frictionless
+  glue_wall_shells(sim.particles(), s.geometry, 2.0 * d.radius_mean_m);
+  sim.set_walls(split_bottom_walls(s.geometry, d.omega_rad_s));
+  sim.set_friction(true);
+  sim.start_drive(d.omega_rad_s);
+  sim.run_steps(1000);  // shear
+  const ParticleStore& ps = sim.particles();
+  const std::size_t sb = ParticleStore::state_bytes();
+  Result r;
+  r.state.resize(ps.n_owned * sb);
+  r.forces.resize(ps.n_owned);
+  for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    ps.pack_state(k, r.state.data() + static_cast<std::size_t>(ps.id[k]) * sb);
+    r.forces[static_cast<std::size_t>(ps.id[k])] = ps.force[k];
+  }
+  r.springs = sim.pair_springs();
+  set_simd_level(best_simd_level());
+  return r;
+}
+
+TEST(SimdPaths, EveryPackWidthGivesTheSameBits) {
+  const Result ref = run(SimdLevel::sse2);
+  EXPECT_GT(ref.springs.keys.size(), 100u) << "too few frictional contacts to test the springs";
+  for (SimdLevel level : {SimdLevel::avx2, SimdLevel::avx512}) {
+    if (static_cast<int>(best_simd_level()) < static_cast<int>(level)) {
+      std::printf("%s: not on this CPU, skipped\n", simd_name(level));
+      continue;
+    }
+    const Result r = run(level);
+    ASSERT_EQ(r.state.size(), ref.state.size());
+    EXPECT_EQ(std::memcmp(r.state.data(), ref.state.data(), r.state.size()), 0) << simd_name(level);
+    EXPECT_EQ(std::memcmp(r.forces.data(), ref.forces.data(), r.forces.size() * sizeof(Vec3)), 0)
+        << simd_name(level);
+    ASSERT_TRUE(r.springs.keys == ref.springs.keys) << simd_name(level);
+    EXPECT_EQ(std::memcmp(r.springs.springs.data(), ref.springs.springs.data(),
+                          r.springs.springs.size() * sizeof(Vec3)),
+              0)
+        << simd_name(level);
+    std::printf("%s: %zu particles, %zu springs, same bits as sse2\n", simd_name(level),
+                r.forces.size(), r.springs.keys.size());
+  }
+}
+
+}  // namespace
