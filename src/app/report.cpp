@@ -9,7 +9,7 @@ namespace sbdem {
 
 // Speed measured on the 2-core development machine on the 37,000-sphere split-bottom packing
 // (tools/bench), per core; perfect scaling assumed beyond.
-constexpr double kMeasuredRatePerCore = 4.0e6;
+constexpr double kMeasuredRatePerCore = 1.0e7;
 
 double memory_per_particle_bytes() {
   const double pairs_per_particle = 7.0;   // listed pairs (contacts and skin) per particle
