@@ -78,6 +78,7 @@ GlueCounts glue_wall_shells(ParticleStore& ps, const GeometrySpec& g, double she
     else if (x.z < shell_m) m = Motion::rotating, ++c.bottom_rotating;
     if (m == Motion::free) continue;
     ps.motion[k] = static_cast<std::uint8_t>(m);
+    ps.anchor[k] = x;  // prescribed motion starts from here (a re-settle moves no glued particle)
     ps.velocity[k] = ps.angular_velocity[k] = Vec3{};
     ps.accel_prev[k] = ps.ang_accel_prev[k] = Vec3{};
   }
