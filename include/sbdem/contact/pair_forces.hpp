@@ -62,13 +62,17 @@ struct PairScratch {
 
 // Copy particle k's kinematics into its record and clear its force and torque: what the pass
 // needs of an owned particle, done by the caller while the particle is in cache.
+// (Copied as whole Vec3s from the arrays: the fields were just stored there, and reading them
+// back element by element through temporaries made GCC reload them with wider loads that
+// could not be forwarded from the stores, a stall per field.)
 inline void stage_for_pairs(ParticleStore& ps, std::size_t k, PairScratch& scratch) {
   double* r = scratch.kinematics[k].v;
-  const Vec3 x = ps.position[k], vp = ps.velocity_pred[k], wp = ps.angular_velocity_pred[k];
-  const Vec3 v = ps.velocity[k], w = ps.angular_velocity[k];
-  r[0] = x.x, r[1] = x.y, r[2] = x.z, r[3] = ps.radius[k];
-  r[4] = vp.x, r[5] = vp.y, r[6] = vp.z, r[7] = wp.x, r[8] = wp.y, r[9] = wp.z;
-  r[10] = v.x, r[11] = v.y, r[12] = v.z, r[13] = w.x, r[14] = w.y, r[15] = w.z;
+  __builtin_memcpy(r + 0, &ps.position[k], sizeof(Vec3));
+  r[3] = ps.radius[k];
+  __builtin_memcpy(r + 4, &ps.velocity_pred[k], sizeof(Vec3));
+  __builtin_memcpy(r + 7, &ps.angular_velocity_pred[k], sizeof(Vec3));
+  __builtin_memcpy(r + 10, &ps.velocity[k], sizeof(Vec3));
+  __builtin_memcpy(r + 13, &ps.angular_velocity[k], sizeof(Vec3));
   ps.force[k] = Vec3{};
   ps.torque[k] = Vec3{};
 }
