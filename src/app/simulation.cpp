@@ -7,6 +7,8 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "sbdem/core/heap.hpp"
+
 namespace sbdem {
 
 namespace {
@@ -33,6 +35,7 @@ Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore par
       ps_(std::move(particles)),
       walls_(std::move(walls)),
       wall_contacts_(walls_.size()) {
+  retain_freed_memory();
   max_radius_m_ = global_max_radius(comm, ps_);
   select_kernel();
   record_wall_rates();
@@ -55,6 +58,7 @@ Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore par
       drive_(restart.drive),
       time_s_(restart.time_s),
       step_(restart.step) {
+  retain_freed_memory();
   max_radius_m_ = global_max_radius(comm, ps_);
   select_kernel();
   record_wall_rates();

@@ -36,12 +36,14 @@ struct ChunkBuffers {
 // s = +-sin, the second component computed as c y - (-s) x (the same value). Written with
 // lanes of one sign because GCC 12, in AVX-512 code, turns the scalar formula's mixed - and +
 // into a fused multiply-add/subtract although -ffp-contract=off forbids it.
-inline Vec3 rotated(const PairList& list, int k, Vec3 v) {
+inline Vec3 rotated(double rot_cos, double rot_sin, int k, Vec3 v) {
   if (k == 0) return v;
-  const double s = k > 0 ? list.rot_sin : -list.rot_sin;
-  const Pack<2> r =
-      Pack<2>{list.rot_cos, list.rot_cos} * Pack<2>{v.x, v.y} - Pack<2>{s, -s} * Pack<2>{v.y, v.x};
+  const double s = k > 0 ? rot_sin : -rot_sin;
+  const Pack<2> r = Pack<2>{rot_cos, rot_cos} * Pack<2>{v.x, v.y} - Pack<2>{s, -s} * Pack<2>{v.y, v.x};
   return {r[0], r[1], v.z};
+}
+inline Vec3 rotated(const PairList& list, int k, Vec3 v) {
+  return rotated(list.rot_cos, list.rot_sin, k, v);
 }
 
 // What a pair that leaves contact needs besides the list: the energy its spring still held
@@ -243,30 +245,44 @@ void contact_packs(const ContactParams& p, double dt_s, const std::vector<PairKi
 
 // Stage 3: store the chunk's springs and forces, add the contacts to first and second in
 // list order; the energy figures of the pairs whose first is owned (a pair with a ghost first
-// is counted by the rank that owns it) go to power.
+// is counted by the rank that owns it) go to power. (Arrays through local pointers and sums in
+// locals: the touching flag is a byte store, which may alias anything, so members read through
+// the list and the store would be reloaded after every store.)
 template <bool kFriction>
 void add_contacts(PairList& list, std::size_t n, const ChunkBuffers& b, ParticleStore& ps,
                   ContactPower& power) {
+  const std::uint32_t* first = list.first.data();
+  const std::uint32_t* second = list.second.data();
+  const std::int8_t* image = list.image.data();
+  Vec3* pair_force = list.force.data();
+  Vec3* spring = list.spring.data();
+  std::uint8_t* touching = list.touching.data();
+  Vec3* force = ps.force.data();
+  Vec3* torque = ps.torque.data();
+  const std::size_t n_owned = ps.n_owned;
+  const double rot_cos = list.rot_cos, rot_sin = list.rot_sin;
+  double dashpot_W = power.dashpot_W, sliding_W = power.sliding_W, slide_J = power.slide_J;
   for (std::size_t c = 0; c < n; ++c) {
-    const std::uint32_t q = b.pair[c], i = list.first[q], j = list.second[q];
-    const int img = list.image[q];
-    const double counted = i < ps.n_owned ? 1.0 : 0.0;
-    power.dashpot_W += counted * b.power[c];
+    const std::uint32_t q = b.pair[c], i = first[q], j = second[q];
+    const int img = image[q];
+    const double counted = i < n_owned ? 1.0 : 0.0;
+    dashpot_W += counted * b.power[c];
     if constexpr (kFriction) {
-      power.sliding_W += counted * b.sliding[c];
-      power.slide_J += counted * b.loss[c];
+      sliding_W += counted * b.sliding[c];
+      slide_J += counted * b.loss[c];
     }
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
-    list.force[q] = f;
-    list.touching[q] = 1;
-    ps.force[i] += f;
-    ps.force[j] += rotated(list, -img, -f);
+    pair_force[q] = f;
+    touching[q] = 1;
+    force[i] += f;
+    force[j] += rotated(rot_cos, rot_sin, -img, -f);
     if constexpr (kFriction) {
-      list.spring[q] = {b.sx[c], b.sy[c], b.sz[c]};
-      ps.torque[i] += Vec3{b.tix[c], b.tiy[c], b.tiz[c]};
-      ps.torque[j] += rotated(list, -img, Vec3{b.tjx[c], b.tjy[c], b.tjz[c]});
+      spring[q] = {b.sx[c], b.sy[c], b.sz[c]};
+      torque[i] += Vec3{b.tix[c], b.tiy[c], b.tiz[c]};
+      torque[j] += rotated(rot_cos, rot_sin, -img, Vec3{b.tjx[c], b.tjy[c], b.tjz[c]});
     }
   }
+  power.dashpot_W = dashpot_W, power.sliding_W = sliding_W, power.slide_J = slide_J;
 }
 
 template <bool kFriction, int W>

@@ -155,23 +155,67 @@ std::vector<WrapRecord> Domain::wrap_owned(ParticleStore& ps) const {
   return wraps;
 }
 
+namespace {
+// Ranks that leaving particles go to, by id: an open-addressing hash table (the spring
+// archive asks it twice per entry, nearly always for an id that is not there).
+class DestinationTable {
+ public:
+  void add(std::int64_t id, int rank) { pending_.push_back({id, rank}); }
+  // Rank of id, or -1 when id is not leaving.
+  int find(std::int64_t id) {
+    if (pending_.empty() && slots_.empty()) return -1;
+    if (!pending_.empty()) build();
+    for (std::size_t s = slot(id);; s = (s + 1) & mask_) {
+      if (slots_[s].id == id) return slots_[s].rank;
+      if (slots_[s].id < 0) return -1;
+    }
+  }
+
+ private:
+  struct Entry {
+    std::int64_t id = -1;
+    int rank = -1;
+  };
+  std::size_t slot(std::int64_t id) const {
+    return static_cast<std::size_t>((static_cast<std::uint64_t>(id) * 0x9E3779B97F4A7C15ull) >> 32) & mask_;
+  }
+  void build() {
+    std::size_t n = 16;
+    while (n < 4 * (pending_.size() + slots_.size())) n *= 2;
+    std::vector<Entry> old = std::move(slots_);
+    slots_.assign(n, Entry{});
+    mask_ = n - 1;
+    for (const Entry& e : old)
+      if (e.id >= 0) pending_.push_back(e);
+    for (const Entry& e : pending_) {
+      std::size_t s = slot(e.id);
+      while (slots_[s].id >= 0 && slots_[s].id != e.id) s = (s + 1) & mask_;
+      slots_[s] = e;
+    }
+    pending_.clear();
+  }
+  std::vector<Entry> pending_, slots_;
+  std::size_t mask_ = 0;
+};
+}  // namespace
+
 void Domain::migrate(ParticleStore& ps, SpringArchive& pairs, std::vector<WallSpringArchive>& walls) const {
   if (size_ == 1) return;
   std::vector<Bytes> out(size_);
   std::vector<bool> leaving(ps.n_owned, false);
-  std::unordered_map<std::int64_t, int> dest;
+  DestinationTable dest;
   const std::size_t sb = ParticleStore::state_bytes();
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
     const int q = owner(ps.position[k]);
     if (q == rank_) continue;
     leaving[k] = true;
-    dest[ps.id[k]] = q;
+    dest.add(ps.id[k], q);
     const std::size_t at = out[q].size();
     out[q].resize(at + sb + 1);
     out[q][at] = 'P';
     ps.pack_state(k, out[q].data() + at + 1);
   }
-  auto dest_of = [&](std::int64_t id) { auto it = dest.find(id); return it == dest.end() ? -1 : it->second; };
+  auto dest_of = [&](std::int64_t id) { return dest.find(id); };
   for (std::size_t e = 0; e < pairs.keys.size(); ++e) {
     const int q_lo = dest_of(pairs.keys[e].lo), q_hi = dest_of(pairs.keys[e].hi);
     for (int q : {q_lo, q_hi == q_lo ? -1 : q_hi}) {

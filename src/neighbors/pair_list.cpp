@@ -372,6 +372,9 @@ SpringArchive archive_springs(const ParticleStore& ps, const PairList& list, Arc
     std::sort(groups.begin(), groups.end(),
               [](const Group& x, const Group& y) { return x.lo < y.lo; });
   SpringArchive a;
+  std::size_t live = 0;
+  for (std::size_t p = 0; p < np; ++p) live += !(list.spring[p] == Vec3{});
+  a.keys.reserve(live), a.springs.reserve(live);
   for (const Group& g : groups)
     for (std::size_t p = g.begin; p < g.end; ++p)
       if (!(list.spring[p] == Vec3{})) {
@@ -397,21 +400,45 @@ SpringArchive archive_springs(const ParticleStore& ps, const PairList& list, Arc
   return a;
 }
 
+namespace {
+// A grouped archive (each lower id's entries consecutive and sorted, one group per lower id)
+// put in key order by sorting its groups, not its entries.
+void sort_groups(SpringArchive& a) {
+  if (std::is_sorted(a.keys.begin(), a.keys.end())) return;
+  std::vector<std::pair<std::int64_t, std::size_t>> groups;  // (lower id, first entry)
+  for (std::size_t e = 0; e < a.keys.size(); ++e)
+    if (e == 0 || a.keys[e].lo != a.keys[e - 1].lo) groups.push_back({a.keys[e].lo, e});
+  std::sort(groups.begin(), groups.end());
+  SpringArchive sorted;
+  sorted.keys.reserve(a.keys.size()), sorted.springs.reserve(a.keys.size());
+  for (const auto& [lo, begin] : groups)
+    for (std::size_t e = begin; e < a.keys.size() && a.keys[e].lo == lo; ++e)
+      sorted.keys.push_back(a.keys[e]), sorted.springs.push_back(a.springs[e]);
+  a = std::move(sorted);
+}
+}  // namespace
+
 void merge_springs(SpringArchive& archive, std::vector<std::pair<PairKey, Vec3>>& extra) {
   if (extra.empty()) return;
-  for (std::size_t e = 0; e < archive.keys.size(); ++e)
-    extra.push_back({archive.keys[e], archive.springs[e]});
   std::sort(extra.begin(), extra.end(),
             [](const auto& x, const auto& y) { return x.first < y.first; });
-  extra.erase(std::unique(extra.begin(), extra.end(),
-                          [](const auto& x, const auto& y) { return x.first == y.first; }),
-              extra.end());
-  archive.keys.clear();
-  archive.springs.clear();
-  for (auto& e : extra) {
-    archive.keys.push_back(e.first);
-    archive.springs.push_back(e.second);
+  sort_groups(archive);
+  // One sorted walk over both (a key in both carries the same bits: kept once).
+  SpringArchive merged;
+  merged.keys.reserve(archive.keys.size() + extra.size());
+  merged.springs.reserve(archive.keys.size() + extra.size());
+  auto put = [&](const PairKey& k, Vec3 s) {
+    if (!merged.keys.empty() && merged.keys.back() == k) return;
+    merged.keys.push_back(k), merged.springs.push_back(s);
+  };
+  std::size_t a = 0, x = 0;
+  while (a < archive.keys.size() || x < extra.size()) {
+    if (x == extra.size() || (a < archive.keys.size() && !(extra[x].first < archive.keys[a])))
+      put(archive.keys[a], archive.springs[a]), ++a;
+    else
+      put(extra[x].first, extra[x].second), ++x;
   }
+  archive = std::move(merged);
 }
 
 std::uint64_t order_cell(Vec3 x, double cell_m) {
