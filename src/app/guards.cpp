@@ -22,11 +22,12 @@ std::string describe_particle(const Simulation& sim, std::size_t k, const std::s
     << "; position (" << x.x << ", " << x.y << ", " << x.z << ") m, velocity (" << v.x << ", " << v.y << ", " << v.z
     << ") m/s, radius " << ps.radius[k] << " m; contact partners:";
   const PairList& pl = sim.pairs();
+  const IncidenceRows& rows = sim.incidence_rows();
   int shown = 0;
-  if (k < pl.row_begin.size() - 1)
-    for (std::uint32_t s = pl.row_begin[k]; s < pl.row_begin[k + 1] && shown < 12; ++s, ++shown) {
-      const std::size_t p = pl.row_side[s] / 2;
-      const std::uint32_t partner = pl.row_side[s] % 2 == 0 ? pl.second[p] : pl.first[p];
+  if (k < rows.begin.size() - 1)
+    for (std::uint32_t s = rows.begin[k]; s < rows.begin[k + 1] && shown < 12; ++s, ++shown) {
+      const std::size_t p = rows.side[s] / 2;
+      const std::uint32_t partner = rows.side[s] % 2 == 0 ? pl.second[p] : pl.first[p];
       m << " " << ps.id[partner];
     }
   if (shown == 0) m << " none";

@@ -306,11 +306,17 @@ void Simulation::relist(const SpringArchive& pair_springs,
                   pairs_);
   for (std::size_t w = 0; w < walls_.size(); ++w)
     build_wall_contacts(walls_[w], ps_, cfg_.skin_m, wall_springs[w], wall_contacts_[w]);
+  rows_current_ = false;
   moving_prescribed_.clear();
   for (std::size_t k = 0; k < ps_.n_owned; ++k)
     if (ps_.motion[k] == static_cast<std::uint8_t>(Motion::rotating))
       moving_prescribed_.push_back(static_cast<std::uint32_t>(k));
   ++rebuilds_;
+}
+
+const IncidenceRows& Simulation::incidence_rows() const {
+  if (!rows_current_) build_incidence_rows(ps_, pairs_, rows_), rows_current_ = true;
+  return rows_;
 }
 
 Energies Simulation::energies() const {

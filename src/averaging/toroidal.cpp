@@ -117,14 +117,15 @@ void ToroidalAverager::add_particles(const Simulation& sim, double* block,
 void ToroidalAverager::add_pair_contacts(const Simulation& sim, double* block) const {
   const ParticleStore& ps = sim.particles();
   const PairList& pl = sim.pairs();
+  const IncidenceRows& rows = sim.incidence_rows();
   const WedgeTransform& wedge = sim.wedge();
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
     if (!is_free(ps, k)) continue;
     const int bc = grid_.bin_of(ps.position[k], false);
     if (bc < 0) continue;
     const double a = ps.radius[k], vp = sphere_volume(a);
-    for (std::uint32_t e = pl.row_begin[k]; e < pl.row_begin[k + 1]; ++e) {
-      const std::uint32_t s = pl.row_side[e], q = s / 2;
+    for (std::uint32_t e = rows.begin[k]; e < rows.begin[k + 1]; ++e) {
+      const std::uint32_t s = rows.side[e], q = s / 2;
       const bool first_side = s % 2 == 0;
       const std::uint32_t j = first_side ? pl.second[q] : pl.first[q];
       const int image = first_side ? pl.image[q] : -pl.image[q];

@@ -246,37 +246,41 @@ std::vector<Candidate> find_candidates(const ParticleStore& ps, const std::vecto
   return out;
 }
 
+}  // namespace
+
 // Incidence rows of owned particles, each sorted by (partner id, image seen from the row).
 // A row holds first the sides where the particle is second (lower-id partners; sorted here)
 // and then those where it is first (higher-id partners: its pairs, already in that order).
-void build_rows(const ParticleStore& ps, PairList& list) {
+void build_incidence_rows(const ParticleStore& ps, const PairList& list, IncidenceRows& rows) {
   const std::size_t n_owned = ps.n_owned;
   std::vector<std::uint32_t> n_low(n_owned, 0);
-  list.row_begin.assign(n_owned + 1, 0);
+  rows.begin.assign(n_owned + 1, 0);
   for (std::size_t p = 0; p < list.size(); ++p) {
-    if (list.first[p] < n_owned) ++list.row_begin[list.first[p] + 1];
-    if (list.second[p] < n_owned) ++list.row_begin[list.second[p] + 1], ++n_low[list.second[p]];
+    if (list.first[p] < n_owned) ++rows.begin[list.first[p] + 1];
+    if (list.second[p] < n_owned) ++rows.begin[list.second[p] + 1], ++n_low[list.second[p]];
   }
-  std::partial_sum(list.row_begin.begin(), list.row_begin.end(), list.row_begin.begin());
-  list.row_side.resize(list.row_begin[n_owned]);
-  std::vector<std::uint32_t> low(list.row_begin.begin(), list.row_begin.end() - 1), high(low);
+  std::partial_sum(rows.begin.begin(), rows.begin.end(), rows.begin.begin());
+  rows.side.resize(rows.begin[n_owned]);
+  std::vector<std::uint32_t> low(rows.begin.begin(), rows.begin.end() - 1), high(low);
   for (std::size_t k = 0; k < n_owned; ++k) high[k] += n_low[k];
   for (std::size_t p = 0; p < list.size(); ++p) {
     if (list.first[p] < n_owned)
-      list.row_side[high[list.first[p]]++] = static_cast<std::uint32_t>(2 * p);
+      rows.side[high[list.first[p]]++] = static_cast<std::uint32_t>(2 * p);
     if (list.second[p] < n_owned)
-      list.row_side[low[list.second[p]]++] = static_cast<std::uint32_t>(2 * p + 1);
+      rows.side[low[list.second[p]]++] = static_cast<std::uint32_t>(2 * p + 1);
   }
   auto partner_key = [&](std::uint32_t side) {  // an odd side: the partner is first
     const std::size_t p = side / 2;
     return std::pair<std::int64_t, int>(ps.id[list.first[p]], -list.image[p]);
   };
   for (std::size_t k = 0; k < n_owned; ++k) {
-    auto b = list.row_side.begin() + list.row_begin[k];
+    auto b = rows.side.begin() + rows.begin[k];
     std::sort(b, b + n_low[k],
               [&](std::uint32_t x, std::uint32_t y) { return partner_key(x) < partner_key(y); });
   }
 }
+
+namespace {
 
 // Springs of the listed pairs from the archive. In a sorted or grouped archive the entries of
 // one lower id are consecutive and sorted by (higher id, image), like the pairs of one first
@@ -340,7 +344,6 @@ void build_pair_list(const ParticleStore& ps, const std::vector<Vec3>& bin_posit
   list.wedge = wedge;
   const Vec3 e_x = wedge.apply(1, Vec3{1.0, 0.0, 0.0});  // exactly (cos, sin, 0)
   list.rot_cos = e_x.x, list.rot_sin = e_x.y;
-  build_rows(ps, list);
 }
 
 SpringArchive archive_springs(const ParticleStore& ps, const PairList& list, ArchiveOrder order) {

@@ -146,6 +146,9 @@ class Simulation {
   const ParticleStore& particles() const { return ps_; }
   ParticleStore& particles() { return ps_; }
   const PairList& pairs() const { return pairs_; }
+  // The owned particles' incidence rows of the current list (built on the first call after a
+  // rebuild: only the averaging and diagnostics need them).
+  const IncidenceRows& incidence_rows() const;
   const std::vector<Wall>& walls() const { return walls_; }
   const std::vector<WallContacts>& wall_contacts() const { return wall_contacts_; }
   const EngineConfig& config() const { return cfg_; }
@@ -185,6 +188,8 @@ class Simulation {
   Domain domain_;
   ParticleStore ps_;
   PairList pairs_;
+  mutable IncidenceRows rows_;       // of pairs_, when rows_current_
+  mutable bool rows_current_ = false;
   PairScratch pair_scratch_;
   std::vector<Wall> walls_;
   std::vector<WallContacts> wall_contacts_;

@@ -48,9 +48,6 @@ struct PairListData {
   std::vector<Vec3> spring;                  // m, tangential spring in first's frame
   std::vector<Vec3> force;                   // N, force on first (its frame) of the last pass
   std::vector<std::uint8_t> touching;        // 1: spring or force may be non-zero
-  std::vector<std::uint32_t> row_begin;      // n_owned + 1 offsets into row_side
-  std::vector<std::uint32_t> row_side;       // side indices (2p: first, 2p+1: second) of
-                                             // owned particles, by partner id within a row
   WedgeTransform wedge;                      // the transform `image` refers to
   double rot_cos = 1.0, rot_sin = 0.0;       // 1, cos and sin of one image's rotation
   std::size_t size() const { return first.size(); }
@@ -100,6 +97,16 @@ struct NeighborSettings {
 void build_pair_list(const ParticleStore& ps, const std::vector<Vec3>& bin_position,
                      const std::vector<std::int8_t>& image_shift, const NeighborSettings& cfg,
                      const WedgeTransform& wedge, const SpringArchive& archive, PairList& list);
+
+// Each owned particle's pairs, seen from it: the side indices (2p: it is first of pair p,
+// 2p+1: it is second) of row k are side[begin[k]] .. side[begin[k+1]-1], sorted by (partner id,
+// image seen from the row). Built from a list on demand: only the averaging and diagnostics
+// read them, so a run without averaging never pays for them.
+struct IncidenceRows {
+  std::vector<std::uint32_t> begin;  // n_owned + 1 offsets into side
+  std::vector<std::uint32_t> side;
+};
+void build_incidence_rows(const ParticleStore& ps, const PairList& list, IncidenceRows& rows);
 
 // Springs of the pairs currently in contact (non-zero spring), for the next rebuild.
 // sorted: by key (what SpringArchive promises; for checkpoints and find()). grouped: each
