@@ -366,8 +366,10 @@ V3<Pack<W>> load3(const double* x, const double* y, const double* z) {
 
 // Entries [begin, end) of the wall's list in contact into b (returns their count); the
 // others get their spring and force cleared. The wall is a partner of infinite mass with
-// zero branch length and the wall's velocity at the contact point.
-template <bool kFriction, class WallT>
+// zero branch length and the wall's velocity at the contact point (kMoving = false: a static
+// wall, velocity zero; the relative velocities are the particle's, the same bits as
+// subtracting a zero velocity).
+template <bool kFriction, bool kMoving, class WallT>
 std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const ParticleStore& ps,
                           std::size_t begin, std::size_t end, WallChunk& b,
                           const LeavingContacts& leave) {
@@ -385,11 +387,14 @@ std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const ParticleSto
       continue;
     }
     const double branch = ps.radius[i] - 0.5 * overlap;
-    const Vec3 v_wall = wall.velocity_at(ps.position[i] - branch * hit.normal);
-    const Vec3 vp = ps.velocity_pred[i] - v_wall, wp = ps.angular_velocity_pred[i];
-    const Vec3 vh = ps.velocity[i] - v_wall, wh = ps.angular_velocity[i];
+    Vec3 vp = ps.velocity_pred[i], vh = ps.velocity[i];
+    const Vec3 wp = ps.angular_velocity_pred[i], wh = ps.angular_velocity[i];
+    if constexpr (kMoving) {
+      const Vec3 v_wall = wall.velocity_at(ps.position[i] - branch * hit.normal);
+      vp = vp - v_wall, vh = vh - v_wall;
+      b.vwx[n] = v_wall.x, b.vwy[n] = v_wall.y, b.vwz[n] = v_wall.z;
+    }
     b.entry[n] = static_cast<std::uint32_t>(q);
-    b.vwx[n] = v_wall.x, b.vwy[n] = v_wall.y, b.vwz[n] = v_wall.z;
     b.nx[n] = hit.normal.x, b.ny[n] = hit.normal.y, b.nz[n] = hit.normal.z;
     b.overlap[n] = overlap, b.branch[n] = branch;
     b.vpx[n] = vp.x, b.vpy[n] = vp.y, b.vpz[n] = vp.z, b.wpx[n] = wp.x, b.wpy[n] = wp.y,
@@ -401,7 +406,7 @@ std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const ParticleSto
   return n;
 }
 
-template <bool kFriction, int W, class WallT>
+template <bool kFriction, bool kMoving, int W, class WallT>
 void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallContacts& wc,
                ParticleStore& ps, ContactPower& power) {
   using P = Pack<W>;
@@ -409,7 +414,7 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
   const LeavingContacts leave{power, 0.5 * p.k_t, ps.n_owned};
   for (std::size_t begin = 0; begin < wc.particle.size(); begin += kChunk) {
     const std::size_t end = std::min(wc.particle.size(), begin + kChunk);
-    const std::size_t n = wall_contacts<kFriction>(wall, wc, ps, begin, end, b, leave);
+    const std::size_t n = wall_contacts<kFriction, kMoving>(wall, wc, ps, begin, end, b, leave);
     if (n == 0) continue;
     for (std::size_t c = n; c % W != 0; ++c) {  // pad with copies of the last contact
       b.entry[c] = b.entry[n - 1];
@@ -445,7 +450,7 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
       power.dashpot_W += b.power[c];
       power.sliding_W += b.sliding[c];
       power.slide_J += b.loss[c];
-      power.wall_W += dot(f, Vec3{b.vwx[c], b.vwy[c], b.vwz[c]});
+      if constexpr (kMoving) power.wall_W += dot(f, Vec3{b.vwx[c], b.vwy[c], b.vwz[c]});
       if constexpr (kFriction) wc.spring[q] = {b.sx[c], b.sy[c], b.sz[c]};
       wc.force[q] = f;
       ps.force[i] += f;
@@ -454,16 +459,26 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
   }
 }
 
-// The wall type resolved by direct calls (flatten cannot inline through std::visit's table).
+// The wall type and whether it moves resolved by direct calls, once per wall and pass
+// (flatten cannot inline through std::visit's table).
+template <bool kFriction, int W, class WallT>
+void wall_pass_typed(const ContactParams& p, double dt_s, const WallT& wall, WallContacts& wc,
+                     ParticleStore& ps, ContactPower& power) {
+  if (moves(wall))
+    wall_pass<kFriction, true, W>(p, dt_s, wall, wc, ps, power);
+  else
+    wall_pass<kFriction, false, W>(p, dt_s, wall, wc, ps, power);
+}
 template <bool kFriction, int W>
 void wall_pass_any(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& wc,
                    ParticleStore& ps, ContactPower& power) {
   static_assert(std::variant_size_v<Wall> == 3, "add the new wall type here");
-  if (const auto* w = std::get_if<PlaneWall>(&wall)) wall_pass<kFriction, W>(p, dt_s, *w, wc, ps, power);
+  if (const auto* w = std::get_if<PlaneWall>(&wall))
+    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, power);
   if (const auto* w = std::get_if<CylinderWall>(&wall))
-    wall_pass<kFriction, W>(p, dt_s, *w, wc, ps, power);
+    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, power);
   if (const auto* w = std::get_if<SplitBottomWall>(&wall))
-    wall_pass<kFriction, W>(p, dt_s, *w, wc, ps, power);
+    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, power);
 }
 
 template <bool kFriction>

@@ -53,6 +53,15 @@ struct SplitBottomWall {
 
 using Wall = std::variant<PlaneWall, CylinderWall, SplitBottomWall>;
 
+// Whether any point of the wall moves (the contact pass is specialised on it: a static wall
+// has no velocity to evaluate and does no work).
+inline bool moves(const PlaneWall& w) { return !(w.velocity_m_s == Vec3{}); }
+inline bool moves(const CylinderWall& w) { return w.omega_rad_s != 0.0; }
+inline bool moves(const SplitBottomWall& w) { return w.omega_rad_s != 0.0; }
+inline bool moves(const Wall& w) {
+  return std::visit([](const auto& wl) { return moves(wl); }, w);
+}
+
 // A short human-readable description of a wall, for messages and run.json.
 std::string describe(const Wall& wall);
 
