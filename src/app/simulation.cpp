@@ -44,6 +44,7 @@ Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore par
   n_total_ = domain_.sum(static_cast<std::int64_t>(ps_.n_owned));
   rebuild();
   recompute_forces();
+  release_free_memory();
 }
 
 Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
@@ -70,6 +71,7 @@ Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore par
   std::vector<WallSpringArchive> wall_springs = restart.wall_springs;
   wall_springs.resize(walls_.size());
   relist(restart.pair_springs, wall_springs);
+  release_free_memory();
 }
 
 SpringArchive Simulation::pair_springs() const {

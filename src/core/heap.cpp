@@ -1,4 +1,4 @@
-// See the header: two mallopt settings, applied once.
+// See the header: two mallopt settings applied once, and malloc_trim.
 #include "sbdem/core/heap.hpp"
 
 #include <climits>
@@ -17,6 +17,12 @@ void retain_freed_memory() {
     return true;
   }();
   (void)applied;
+#endif
+}
+
+void release_free_memory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
 #endif
 }
 

@@ -121,6 +121,7 @@ void Domain::discard_foreign(ParticleStore& ps) const {
   std::vector<bool> drop(ps.n_owned);
   for (std::size_t k = 0; k < ps.n_owned; ++k) drop[k] = owner(ps.position[k]) != rank_;
   ps.remove_owned(drop);
+  ps.shrink_to_fit();  // every rank read the whole packing: keep only its own share
 }
 
 int Domain::owner(Vec3 x) const {

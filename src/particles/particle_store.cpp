@@ -34,6 +34,16 @@ void ParticleStore::resize(std::size_t n) {
   if (n_owned > n) n_owned = n;
 }
 
+void ParticleStore::shrink_to_fit() {
+#define SBDEM_SHRINK_FIELD(type, name, doc) name.shrink_to_fit();
+  SBDEM_PARTICLE_STATE_FIELDS(SBDEM_SHRINK_FIELD)
+#undef SBDEM_SHRINK_FIELD
+  force.shrink_to_fit();
+  torque.shrink_to_fit();
+  velocity_pred.shrink_to_fit();
+  angular_velocity_pred.shrink_to_fit();
+}
+
 void ParticleStore::refresh_inverses() {
   inv_mass.resize(n_owned);
   inv_inertia.resize(n_owned);

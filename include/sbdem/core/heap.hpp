@@ -11,5 +11,8 @@ namespace sbdem {
 
 // Idempotent; a no-op with a C library other than glibc.
 void retain_freed_memory();
+// Give the heap's free memory back to the kernel once (after the set-up, whose transient
+// copies of the whole packing the run never needs again); a no-op without glibc.
+void release_free_memory();
 
 }  // namespace sbdem

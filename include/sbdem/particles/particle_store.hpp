@@ -62,6 +62,8 @@ struct ParticleStore {
   void resize(std::size_t n);
   // Drop all ghosts: size() becomes n_owned.
   void drop_ghosts() { resize(n_owned); }
+  // Capacity of every array down to its size (after a large removal).
+  void shrink_to_fit();
   // inv_mass and inv_inertia of the owned particles from their mass and radius.
   void refresh_inverses();
   // Reorder entries [0, perm.size()) so that new index k holds old index perm[k].
