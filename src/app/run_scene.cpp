@@ -164,10 +164,16 @@ class PhaseRunner {
     while (sim_.step_count() < end_step) {
       sim_.step();
       const std::int64_t step = sim_.step_count();
+      auto lap = Clock::now();
       after_step_();
+      averaging_s_ += seconds_since(lap);
       if (snapshot_every_ > 0 && step % snapshot_every_ == 0) snapshot();
       if (check_every > 0 && (step - origin_step) % check_every == 0 && stop()) break;
-      if (checkpoint_every_ > 0 && step % checkpoint_every_ == 0) checkpoint_();
+      if (checkpoint_every_ > 0 && step % checkpoint_every_ == 0) {
+        lap = Clock::now();
+        checkpoint_();
+        output_s_ += seconds_since(lap);
+      }
       if (ctx_.interrupt_at_step >= 0 && step >= ctx_.interrupt_at_step) interrupt();
       if (step % kStopCheckEvery == 0) poll_stop_request();
       if ((step - start) % 50 == 0 && progress_due())
@@ -178,10 +184,16 @@ class PhaseRunner {
   }
   void snapshot() {
     if (writer_.snapshots_written() > 0 && last_snapshot_step_ == sim_.step_count()) return;
+    const auto t0 = Clock::now();
     writer_.write(sim_.particles(), sim_.step_count(), sim_.time());
     last_snapshot_step_ = sim_.step_count();
+    output_s_ += seconds_since(t0);
   }
   double particle_steps() const { return particle_steps_; }
+  // s, this rank: averaging samples and state guards after each step; snapshots and
+  // checkpoints written while stepping.
+  double averaging_seconds() const { return averaging_s_; }
+  double output_seconds() const { return output_s_; }
 
  private:
   // Collective: a SIGTERM/SIGINT on any rank, or the wall limit on rank 0, stops every rank
@@ -232,6 +244,7 @@ class PhaseRunner {
   std::int64_t checkpoint_every_ = 0;
   std::int64_t last_snapshot_step_ = -1;
   double particle_steps_ = 0.0;
+  double averaging_s_ = 0.0, output_s_ = 0.0;
   int rank_ = 0;
   Clock::time_point last_print_ = Clock::now();
 };
@@ -349,6 +362,7 @@ class Driver {
   void write_state(const std::string& file, const std::string& phase);
   void checkpoint();
   void write_run_json();
+  JsonValue phase_seconds_json() const;
   std::string out(const std::string& name) const {
     return (fs::path(ctx_.out_dir) / name).string();
   }
@@ -722,6 +736,27 @@ JsonValue protocol_json(const RunContext& ctx, const ProtocolRecord& rec) {
   return p;
 }
 
+// Collective: wall seconds of each part of the stepping, slowest rank per part.
+JsonValue Driver::phase_seconds_json() const {
+  const PhaseTimes& t = sim_->phase_times();
+  const std::pair<const char*, double> parts[] = {
+      {"integrate", t.integrate},       {"rebuild_check", t.rebuild_check},
+      {"rebuild", t.rebuild},           {"ghosts", t.ghosts},
+      {"pairs", t.pair_contacts},       {"walls", t.wall_contacts},
+      {"averaging", runner_->averaging_seconds()}, {"output", runner_->output_seconds()}};
+  JsonValue j = JsonValue::object();
+  for (const auto& [name, seconds] : parts) {
+    double s = seconds;
+    MPI_Allreduce(MPI_IN_PLACE, &s, 1, MPI_DOUBLE, MPI_MAX, ctx_.comm);
+    j.set(name, s);
+  }
+  j.set("steps", t.steps);
+  j.set("note",
+        "slowest rank per part; averaging includes the state guards after each step; output is "
+        "the snapshots and checkpoints written while stepping; this process only on a restart");
+  return j;
+}
+
 void Driver::write_run_json() {
   int ranks = 1;
   MPI_Comm_size(ctx_.comm, &ranks);
@@ -740,6 +775,7 @@ void Driver::write_run_json() {
   j.set("particle_steps_per_second", wall_s > 0 ? runner_->particle_steps() / wall_s : 0.0);
   j.set("wall_seconds_per_simulated_second", sim.time() > 0 ? wall_s / sim.time() : 0.0);
   j.set("neighbor_rebuilds", sim.rebuild_count());
+  j.set("phase_seconds", phase_seconds_json());
   j.set("completed", stopped_.empty());
   if (!stopped_.empty()) j.set("stopped", stopped_ + "; continue with --restart checkpoint.h5");
   if (ctx_.restart != nullptr) {

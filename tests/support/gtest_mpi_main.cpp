@@ -10,6 +10,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
 namespace {
@@ -41,17 +42,27 @@ class RankFailurePrinter final : public ::testing::EmptyTestEventListener {
 // Started without mpirun, Open MPI runs as a singleton. Two settings cut its start-up, paid by
 // every serial test, from about 0.5 s to 0.1 s: no supporting daemon (nothing here spawns), and
 // only the ob1 messaging layer (no probing of network hardware one process cannot use).
-// Values already in the environment win.
-void SpeedUpSingletonStart() {
-  if (std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMIX_RANK") != nullptr) return;
+// Values already in the environment win. Isolated singletons all take the same job id, so
+// their session directories (where MPI-IO keeps its shared-memory files) would be one, and a
+// test finishing would remove it under another running beside it (ctest -j): each process
+// gets a session directory base of its own, removed after MPI_Finalize. Returns that base
+// (empty when not a singleton).
+std::string SpeedUpSingletonStart() {
+  if (std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMIX_RANK") != nullptr) return {};
   setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
   setenv("OMPI_MCA_pml", "ob1", 0);
+  if (std::getenv("OMPI_MCA_orte_tmpdir_base") != nullptr) return {};
+  const char* tmp = std::getenv("TMPDIR");
+  std::string base = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/sbdem-test-XXXXXX";
+  if (mkdtemp(base.data()) == nullptr) return {};
+  setenv("OMPI_MCA_orte_tmpdir_base", base.c_str(), 1);
+  return base;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  SpeedUpSingletonStart();
+  const std::string session_base = SpeedUpSingletonStart();
   MPI_Init(&argc, &argv);
   ::testing::InitGoogleTest(&argc, argv);
 
@@ -74,5 +85,9 @@ int main(int argc, char** argv) {
   }
 
   MPI_Finalize();
+  if (!session_base.empty()) {
+    std::error_code ignored;
+    std::filesystem::remove_all(session_base, ignored);
+  }
   return any_failed;
 }
