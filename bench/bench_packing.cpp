@@ -98,6 +98,7 @@ std::unique_ptr<Simulation> make_simulation(bool friction, bool rotating, std::i
   cfg.skin_m = 1e-3 * env_value("SBDEM_BENCH_SKIN_MM", 0.44);
   cfg.gravity_m_s2 = {0, 0, -9.81};
   cfg.friction = friction;
+  cfg.store_pair_forces = false;  // no averaging here (as in the peers' runs)
   cfg.sector_degrees = 360.0;
   GeometrySpec g{0.00735, 0.0425, 0.055, 360.0, 0.01, 0.04};
   const double omega = rotating ? 2.0 * std::numbers::pi * g.rotation_hz : 0.0;

@@ -24,15 +24,16 @@ struct Result {
   std::vector<Vec3> forces;  // by id
 };
 
-Result run(SimdLevel level) {
+Result run(SimdLevel level, bool store_pair_forces = true) {
   set_simd_level(level);
   Scene s;
   s.kind = SceneKind::split_bottom;
   s.seed = 5;
   s.geometry = {0.010, 0.030, 0.040, 90.0, 0.5, 0.010};
   s.particles.count = 900;
-  const auto sim = sbdem::testing::sheared_cell(MPI_COMM_SELF, s, engine_config(s, derive_parameters(s)),
-                                         1500, 1000);
+  EngineConfig cfg = engine_config(s, derive_parameters(s));
+  cfg.store_pair_forces = store_pair_forces;
+  const auto sim = sbdem::testing::sheared_cell(MPI_COMM_SELF, s, cfg, 1500, 1000);
   const ParticleStore& ps = sim->particles();
   const std::size_t sb = ParticleStore::state_bytes();
   Result r;
@@ -68,6 +69,18 @@ TEST(SimdPaths, EveryPackWidthGivesTheSameBits) {
     std::printf("%s: %zu particles, %zu springs, same bits as sse2\n", simd_name(level),
                 r.forces.size(), r.springs.keys.size());
   }
+}
+
+// The pass specialised not to keep the pairs' forces (no averaging) moves the particles
+// exactly as the one that keeps them.
+TEST(SimdPaths, SkippingThePairForceStoreChangesNoBits) {
+  const Result kept = run(best_simd_level(), true), skipped = run(best_simd_level(), false);
+  ASSERT_EQ(kept.state.size(), skipped.state.size());
+  EXPECT_EQ(std::memcmp(kept.state.data(), skipped.state.data(), kept.state.size()), 0);
+  EXPECT_EQ(std::memcmp(kept.forces.data(), skipped.forces.data(),
+                        kept.forces.size() * sizeof(Vec3)),
+            0);
+  EXPECT_TRUE(kept.springs.keys == skipped.springs.keys);
 }
 
 }  // namespace

@@ -164,6 +164,7 @@ EngineConfig engine_config(const Scene& s, const DerivedParameters& d) {
   e.skin_m = d.skin_m;
   e.gravity_m_s2 = s.gravity_m_s2;
   e.friction = s.material.friction > 0.0;
+  e.store_pair_forces = s.averaging.enabled;  // only the averaging reads the pairs' forces
   e.sector_degrees = s.kind == SceneKind::split_bottom ? s.geometry.sector_degrees : 360.0;
   e.decomposition = s.parallel.decomposition == "metis" ? DecompositionKind::metis : DecompositionKind::sectors;
   return e;

@@ -98,8 +98,12 @@ void Simulation::repartition() {
 }
 
 void Simulation::select_kernel() {
-  force_pass_ =
-      cfg_.friction ? &Simulation::compute_forces<true> : &Simulation::compute_forces<false>;
+  if (cfg_.store_pair_forces)
+    force_pass_ = cfg_.friction ? &Simulation::compute_forces<true, true>
+                                : &Simulation::compute_forces<false, true>;
+  else
+    force_pass_ = cfg_.friction ? &Simulation::compute_forces<true, false>
+                                : &Simulation::compute_forces<false, false>;
 }
 
 void Simulation::set_friction(bool on) {
@@ -193,11 +197,12 @@ void Simulation::run_steps(std::int64_t n) {
   for (std::int64_t s = 0; s < n; ++s) step();
 }
 
-template <bool kFriction>
+template <bool kFriction, bool kStoreForces>
 ContactPower Simulation::compute_forces(double spring_dt_s) {
   PhaseClock clock;
   ContactPower power;
-  compute_pair_forces<kFriction>(cfg_.contact, spring_dt_s, ps_, pairs_, pair_scratch_, power);
+  compute_pair_forces<kFriction, kStoreForces>(cfg_.contact, spring_dt_s, ps_, pairs_,
+                                               pair_scratch_, power);
   clock.lap(times_.pair_contacts);
   for (std::size_t w = 0; w < walls_.size(); ++w)
     add_wall_forces<kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_,

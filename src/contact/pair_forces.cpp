@@ -248,7 +248,7 @@ void contact_packs(const ContactParams& p, double dt_s, const std::vector<PairKi
 // is counted by the rank that owns it) go to power. (Arrays through local pointers and sums in
 // locals: the touching flag is a byte store, which may alias anything, so members read through
 // the list and the store would be reloaded after every store.)
-template <bool kFriction>
+template <bool kFriction, bool kStoreForces>
 void add_contacts(PairList& list, std::size_t n, const ChunkBuffers& b, ParticleStore& ps,
                   ContactPower& power) {
   const std::uint32_t* first = list.first.data();
@@ -272,7 +272,7 @@ void add_contacts(PairList& list, std::size_t n, const ChunkBuffers& b, Particle
       slide_J += counted * b.loss[c];
     }
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
-    pair_force[q] = f;
+    if constexpr (kStoreForces) pair_force[q] = f;
     touching[q] = 1;
     force[i] += f;
     force[j] += rotated(rot_cos, rot_sin, -img, -f);
@@ -285,7 +285,7 @@ void add_contacts(PairList& list, std::size_t n, const ChunkBuffers& b, Particle
   power.dashpot_W = dashpot_W, power.sliding_W = sliding_W, power.slide_J = slide_J;
 }
 
-template <bool kFriction, int W>
+template <bool kFriction, bool kStoreForces, int W>
 void pair_pass(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                PairScratch& scratch, ContactPower& power) {
   scratch.kinematics.resize(ps.size());
@@ -298,29 +298,29 @@ void pair_pass(const ContactParams& p, double dt_s, ParticleStore& ps, PairList&
         find_contacts<kFriction, W>(scratch.kinematics, list, begin, end, b, leave);
     if (n == 0) continue;
     contact_packs<kFriction, W>(p, dt_s, scratch.kinematics, list, n, b);
-    add_contacts<kFriction>(list, n, b, ps, power);
+    add_contacts<kFriction, kStoreForces>(list, n, b, ps, power);
   }
 }
 
 // One entry per instruction set: the pass compiled for it (flatten inlines the pack code).
-template <bool kFriction>
+template <bool kFriction, bool kStoreForces>
 __attribute__((target("avx512f,avx512dq,avx512vl"), flatten)) void pair_pass_avx512(
     const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list, PairScratch& scratch,
     ContactPower& power) {
-  pair_pass<kFriction, 8>(p, dt_s, ps, list, scratch, power);
+  pair_pass<kFriction, kStoreForces, 8>(p, dt_s, ps, list, scratch, power);
 }
-template <bool kFriction>
+template <bool kFriction, bool kStoreForces>
 __attribute__((target("avx2"), flatten)) void pair_pass_avx2(const ContactParams& p, double dt_s,
                                                              ParticleStore& ps, PairList& list,
                                                              PairScratch& scratch,
                                                              ContactPower& power) {
-  pair_pass<kFriction, 4>(p, dt_s, ps, list, scratch, power);
+  pair_pass<kFriction, kStoreForces, 4>(p, dt_s, ps, list, scratch, power);
 }
-template <bool kFriction>
+template <bool kFriction, bool kStoreForces>
 __attribute__((flatten)) void pair_pass_sse2(const ContactParams& p, double dt_s, ParticleStore& ps,
                                              PairList& list, PairScratch& scratch,
                                              ContactPower& power) {
-  pair_pass<kFriction, 2>(p, dt_s, ps, list, scratch, power);
+  pair_pass<kFriction, kStoreForces, 2>(p, dt_s, ps, list, scratch, power);
 }
 
 }  // namespace
@@ -330,16 +330,16 @@ void stage_owned_for_pairs(ParticleStore& ps, PairScratch& scratch) {
   for (std::size_t k = 0; k < ps.n_owned; ++k) stage_for_pairs(ps, k, scratch);
 }
 
-template <bool kFriction>
+template <bool kFriction, bool kStoreForces>
 void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                          PairScratch& scratch, ContactPower& power) {
   switch (simd_level()) {
     case SimdLevel::avx512:
-      return pair_pass_avx512<kFriction>(p, dt_s, ps, list, scratch, power);
+      return pair_pass_avx512<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
     case SimdLevel::avx2:
-      return pair_pass_avx2<kFriction>(p, dt_s, ps, list, scratch, power);
+      return pair_pass_avx2<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
     case SimdLevel::sse2:
-      return pair_pass_sse2<kFriction>(p, dt_s, ps, list, scratch, power);
+      return pair_pass_sse2<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
   }
 }
 
@@ -573,10 +573,14 @@ void merge_wall_springs(WallSpringArchive& archive,
   }
 }
 
-template void compute_pair_forces<true>(const ContactParams&, double, ParticleStore&, PairList&,
-                                        PairScratch&, ContactPower&);
-template void compute_pair_forces<false>(const ContactParams&, double, ParticleStore&, PairList&,
-                                         PairScratch&, ContactPower&);
+template void compute_pair_forces<true, true>(const ContactParams&, double, ParticleStore&,
+                                              PairList&, PairScratch&, ContactPower&);
+template void compute_pair_forces<false, true>(const ContactParams&, double, ParticleStore&,
+                                               PairList&, PairScratch&, ContactPower&);
+template void compute_pair_forces<true, false>(const ContactParams&, double, ParticleStore&,
+                                               PairList&, PairScratch&, ContactPower&);
+template void compute_pair_forces<false, false>(const ContactParams&, double, ParticleStore&,
+                                                PairList&, PairScratch&, ContactPower&);
 template void add_wall_forces<true>(const ContactParams&, double, const Wall&, WallContacts&,
                                     ParticleStore&, ContactPower&);
 template void add_wall_forces<false>(const ContactParams&, double, const Wall&, WallContacts&,

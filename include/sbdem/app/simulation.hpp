@@ -27,6 +27,8 @@ struct EngineConfig {
   double skin_m = 0.0;
   Vec3 gravity_m_s2;
   bool friction = true;           // tangential springs and Coulomb sliding on
+  bool store_pair_forces = true;  // keep each pair's force in the list (the averaging reads
+                                  // it); off: the pass skips that store
   double sector_degrees = 360.0;  // periodic wedge angle (360: no seam)
   DecompositionKind decomposition = DecompositionKind::sectors;
 };
@@ -169,7 +171,7 @@ class Simulation {
   std::int64_t total_particles() const { return n_total_; }
 
  private:
-  template <bool kFriction>
+  template <bool kFriction, bool kStoreForces>
   ContactPower compute_forces(double spring_dt_s);
   // Adds a force pass's energy figures to the ledger (dt_s = 0: only records the rates).
   void book_energy(const ContactPower& power, double dt_s);

@@ -80,10 +80,10 @@ inline void stage_for_pairs(ParticleStore& ps, std::size_t k, PairScratch& scrat
 void stage_owned_for_pairs(ParticleStore& ps, PairScratch& scratch);
 
 // force and torque of all local particles := sum of their pair contacts in list order; the
-// list's springs, forces and touching flags are updated. The owned particles must have been
-// staged (stage_for_pairs) since they last changed; ghosts are staged here. The energy
-// figures of the pairs whose first particle is owned are added to power.
-template <bool kFriction>
+// list's springs, touching flags and (kStoreForces) forces are updated. The owned particles
+// must have been staged (stage_for_pairs) since they last changed; ghosts are staged here. The
+// energy figures of the pairs whose first particle is owned are added to power.
+template <bool kFriction, bool kStoreForces = true>
 void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                          PairScratch& scratch, ContactPower& power);
 
