@@ -511,9 +511,10 @@ void Driver::restore_energy_balance() {
 
 // Collective: the progress line's error figures (text on rank 0).
 std::string Driver::progress_errors() const {
+  // (The ramp's state is the same on every rank: all skip the collective figures together.)
+  if (in_stiffness_ramp()) return rank_ == 0 ? "  Ebal n/a (stiffness ramp)" : "";
   const EnergyBalance b = sim_->energy_balance();
   const BandCentre band = current_band_centre();
-  if (in_stiffness_ramp()) return rank_ == 0 ? "  Ebal n/a (stiffness ramp)" : "";
   return rank_ == 0 ? sbdem::progress_errors(b, avg_ ? &band : nullptr) : std::string();
 }
 
@@ -739,17 +740,14 @@ JsonValue protocol_json(const RunContext& ctx, const ProtocolRecord& rec) {
 // Collective: wall seconds of each part of the stepping, slowest rank per part.
 JsonValue Driver::phase_seconds_json() const {
   const PhaseTimes& t = sim_->phase_times();
-  const std::pair<const char*, double> parts[] = {
-      {"integrate", t.integrate},       {"rebuild_check", t.rebuild_check},
-      {"rebuild", t.rebuild},           {"ghosts", t.ghosts},
-      {"pairs", t.pair_contacts},       {"walls", t.wall_contacts},
-      {"averaging", runner_->averaging_seconds()}, {"output", runner_->output_seconds()}};
+  const char* names[] = {"integrate", "rebuild_check", "rebuild", "ghosts",
+                         "pairs",     "walls",         "averaging", "output"};
+  double seconds[] = {t.integrate,     t.rebuild_check, t.rebuild,
+                      t.ghosts,        t.pair_contacts, t.wall_contacts,
+                      runner_->averaging_seconds(), runner_->output_seconds()};
+  MPI_Allreduce(MPI_IN_PLACE, seconds, 8, MPI_DOUBLE, MPI_MAX, ctx_.comm);
   JsonValue j = JsonValue::object();
-  for (const auto& [name, seconds] : parts) {
-    double s = seconds;
-    MPI_Allreduce(MPI_IN_PLACE, &s, 1, MPI_DOUBLE, MPI_MAX, ctx_.comm);
-    j.set(name, s);
-  }
+  for (int k = 0; k < 8; ++k) j.set(names[k], seconds[k]);
   j.set("steps", t.steps);
   j.set("note",
         "slowest rank per part; averaging includes the state guards after each step; output is "
@@ -762,9 +760,9 @@ void Driver::write_run_json() {
   MPI_Comm_size(ctx_.comm, &ranks);
   const double wall_s = seconds_since(t0_);
   const Simulation& sim = *sim_;
-  const Energies e1 = sim.energies();
-  const ContactStats cs = sim.contact_stats();
   const EnergyBalance balance = sim.energy_balance();
+  const Energies& e1 = balance.now;
+  const ContactStats cs = sim.contact_stats();
   JsonValue errors = errors_json(balance, cs);
   JsonValue j = JsonValue::object();
   j.set("sbdem_version", SBDEM_VERSION).set("scene_file", ctx_.scene.source_path);

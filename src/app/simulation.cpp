@@ -98,12 +98,11 @@ void Simulation::repartition() {
 }
 
 void Simulation::select_kernel() {
-  if (cfg_.store_pair_forces)
-    force_pass_ = cfg_.friction ? &Simulation::compute_forces<true, true>
-                                : &Simulation::compute_forces<false, true>;
-  else
-    force_pass_ = cfg_.friction ? &Simulation::compute_forces<true, false>
-                                : &Simulation::compute_forces<false, false>;
+  using Pass = ContactPower (Simulation::*)(double);
+  static constexpr Pass kPasses[2][2] = {  // [friction][store_pair_forces]
+      {&Simulation::compute_forces<false, false>, &Simulation::compute_forces<false, true>},
+      {&Simulation::compute_forces<true, false>, &Simulation::compute_forces<true, true>}};
+  force_pass_ = kPasses[cfg_.friction][cfg_.store_pair_forces];
 }
 
 void Simulation::set_friction(bool on) {
