@@ -61,7 +61,7 @@ AveragerConfig averaging(const BedSpec& b) {
   a.r_inner_m = b.r_inner_m, a.r_outer_m = b.r_outer_m, a.z_top_m = 0.012;
   a.dr_m = 3e-3, a.dz_m = 3e-3, a.sector_degrees = b.sector_degrees;
   a.diameter_mean_m = b.a_min_m + b.a_max_m, a.density_kg_m3 = b.density_kg_m3;
-  a.stiffness_N_m = b.stiffness_N_m, a.block_samples = 4;
+  a.stiffness_N_m = b.stiffness_N_m;
   return a;
 }
 
@@ -76,12 +76,14 @@ void run_and_write(MPI_Comm comm, const std::string& full_path, const std::strin
   sim.start_drive(kOmega);
   sim.run_steps(1500);
   ToroidalAverager full(averaging(b)), first(averaging(b)), second(averaging(b));
+  full.set_walls(sim, comm);
+  first.set_walls(sim, comm);
   for (int s = 0; s < 20; ++s) {
     sim.run_steps(25);
-    full.sample(sim);
-    if (s < 10) first.sample(sim);
+    full.sample(sim, comm);
+    if (s < 10) first.sample(sim, comm);
     if (s == 9) second.restore(first.checkpoint_arrays(comm), comm);
-    if (s >= 10) second.sample(sim);
+    if (s >= 10) second.sample(sim, comm);
   }
   full.write(full_path, comm, kStrings, kNumbers);
   second.write(restart_path, comm, kStrings, kNumbers);
@@ -131,7 +133,7 @@ TEST(MpiAveraging, FieldsDoNotDependOnRanksAndRestartsContinueThem) {
   const FieldsFile restarted = read_fields_h5("fields_restart.h5");
   int n_valid = 0;
   for (std::uint8_t v : serial.valid) n_valid += v;
-  EXPECT_GT(n_valid, 5);
+  EXPECT_GT(n_valid, 3);
   const double ranks_worst = compare(serial, parallel, 1e-12, "ranks");
   const double restart_worst = compare(parallel, restarted, 1e-12, "restart");
   if (size == 1) {

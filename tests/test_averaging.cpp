@@ -1,9 +1,9 @@
 // Toroidal averages against closed forms (SPEC section 4), one rank.
 //   static contacts: two free spheres, a glued one and a plane wall, all at rest with fixed
 //     overlaps; the forces are k_n delta n, so the contact stress -sum l F / V and the fabric
-//     sum V_p n n / V of the bin follow by hand (each contact rotated into the cylindrical
-//     basis at its contact point); tight tolerance (1e-10 of the largest component: the
-//     overlaps are differences of positions of order 1e-2 m);
+//     sum V_p n n / V of the bin follow by hand (-l F rotated into the cylindrical basis at
+//     the middle of its branch, n n at the particle centre); tight tolerance (1e-10 of the
+//     largest component: the overlaps are differences of positions of order 1e-2 m);
 //   rigid rotation: particles at the bin-centre radii moving with Omega z x r (plus +-dv along
 //     e_r, whose spread gives a known kinetic pressure): v_theta = Omega r, angular velocity
 //     Omega, strain rate 0 and p = sum m dv^2 / (3 V), to round-off;
@@ -14,8 +14,13 @@
 //     integral of sigma_zz over the grid equals the contact virial sum_p z_p F_pz - sum_walls
 //     z_c F_cz exactly (1e-12: every contact side counted once, wall contacts clamped in),
 //     and g sum m z for a bed at rest (2e-3: residual vibrations); per bin, sigma_zz is the
-//     weight of the material above, bin-averaged (physics: 12% per bin, as contact-point
-//     binning at 2 d resolves the layered packing only roughly; 4% summed up to the surface);
+//     weight of the material above, bin-averaged (physics: 3 % per bin; measured 0.9 % with
+//     volume binning, 0.1 % with branch binning, while centre binning of each branch at its
+//     contact point traded up to 12 % between neighbouring bins);
+//   static lattices: a simple cubic lattice of equal spheres with equal overlaps in the
+//     quarter ring, against nu = V_p / s^3 and sigma = (k_n delta / s^2) 1 in every interior
+//     bin for several placements of the grid (see the test);
+//   surface layer: the surface profile's angular velocity is that of the top layers only;
 //   fields.h5 layout: names, shapes, units, attributes (a 200 kB scene string), uint8 valid
 //     flags, no NaN or infinity, zeros in invalid bins, no temporary file left behind.
 #include <gtest/gtest.h>
@@ -48,7 +53,7 @@ AveragerConfig grid_config(double r0, double r1, double z_top, double dr, double
   a.r_inner_m = r0, a.r_outer_m = r1, a.z_top_m = z_top, a.dr_m = dr, a.dz_m = dz;
   a.sector_degrees = sector;
   a.diameter_mean_m = 2e-3, a.density_kg_m3 = kDensity, a.stiffness_N_m = kStiffness;
-  a.block_samples = 5;
+  a.free_surface = false;  // these particle sets have no bed whose surface would mean anything
   return a;
 }
 
@@ -114,59 +119,66 @@ TEST(Averaging, StaticContactsGiveExactContactStressAndFabric) {
   ps.push_back(2, x3, {}, {}, a3, sphere_mass(a3, kDensity), Motion::fixed);  // glued: wall
   Simulation sim(MPI_COMM_WORLD, quiet_config(90.0), std::move(ps),
                  {PlaneWall{wall_point, -1.0 * u, {}}});
-  ToroidalAverager avg(grid_config(0.02, 0.04, 0.01, 0.02, 0.01, 90.0));
-  ASSERT_EQ(avg.grid().n_bins(), 1);
-  avg.sample(sim);
-  const FieldsFile f = avg.fields(MPI_COMM_WORLD, {}, {});
+  for (const Binning binning : {Binning::volume, Binning::branch}) {
+    AveragerConfig config = grid_config(0.02, 0.04, 0.01, 0.02, 0.01, 90.0);
+    config.binning = binning;
+    ToroidalAverager avg(config);
+    ASSERT_EQ(avg.grid().n_bins(), 1);
+    avg.sample(sim, MPI_COMM_WORLD);
+    const FieldsFile f = avg.fields(MPI_COMM_WORLD, {}, {});
 
-  const double V = 0.25 * std::numbers::pi * (0.04 * 0.04 - 0.02 * 0.02) * 0.01;
-  const double V1 = sphere_volume(a1), V2 = sphere_volume(a2);
-  struct Side {
-    Vec3 x, l, force;
-    double vp;
-  };
-  const Side sides[] = {
-      {x1, (a1 - 0.5 * d12) * u, -kStiffness * d12 * u, V1},  // 1 <- 2
-      {x2, -(a2 - 0.5 * d12) * u, kStiffness * d12 * u, V2},  // 2 <- 1
-      {x1, (a1 - 0.5 * d13) * v, -kStiffness * d13 * v, V1},  // 1 <- glued 3
-      {x2, (a2 - 0.5 * dw) * u, -kStiffness * dw * u, V2},    // 2 <- wall
-  };
-  double sigma[9] = {}, fabric[9] = {};
-  for (const Side& s : sides) {
-    const Vec3 c = s.x + s.l;
-    const Vec3 l = cyl(c, s.l), F = cyl(c, s.force), n = cyl(c, unit(s.l));
-    const double lv[3] = {l.x, l.y, l.z}, Fv[3] = {F.x, F.y, F.z}, nv[3] = {n.x, n.y, n.z};
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) {
-        sigma[3 * i + j] -= lv[i] * Fv[j] / V;
-        fabric[3 * i + j] += s.vp * nv[i] * nv[j] / V;
-      }
+    const double V = 0.25 * std::numbers::pi * (0.04 * 0.04 - 0.02 * 0.02) * 0.01;
+    const double V1 = sphere_volume(a1), V2 = sphere_volume(a2);
+    struct Side {
+      Vec3 x, l, force;
+      double vp;
+    };
+    const Side sides[] = {
+        {x1, (a1 - 0.5 * d12) * u, -kStiffness * d12 * u, V1},  // 1 <- 2
+        {x2, -(a2 - 0.5 * d12) * u, kStiffness * d12 * u, V2},  // 2 <- 1
+        {x1, (a1 - 0.5 * d13) * v, -kStiffness * d13 * v, V1},  // 1 <- glued 3
+        {x2, (a2 - 0.5 * dw) * u, -kStiffness * dw * u, V2},    // 2 <- wall
+    };
+    double sigma[9] = {}, fabric[9] = {};
+    for (const Side& s : sides) {
+      // -l F in the basis at the centre (volume) or the middle of the branch (branch)
+      const Vec3 c = binning == Binning::volume ? s.x : s.x + 0.5 * s.l;
+      const Vec3 l = cyl(c, s.l), F = cyl(c, s.force), n = cyl(s.x, unit(s.l));  // n n: at x_p
+      const double lv[3] = {l.x, l.y, l.z}, Fv[3] = {F.x, F.y, F.z}, nv[3] = {n.x, n.y, n.z};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          sigma[3 * i + j] -= lv[i] * Fv[j] / V;
+          fabric[3 * i + j] += s.vp * nv[i] * nv[j] / V;
+        }
+    }
+    double smax = 0.0, fmax = 0.0;
+    for (int e = 0; e < 9; ++e)
+      smax = std::max(smax, std::fabs(sigma[e])), fmax = std::max(fmax, std::fabs(fabric[e]));
+    for (int e = 0; e < 9; ++e) {
+      EXPECT_NEAR(value(f, "stress_contact", 0, e), sigma[e], 1e-10 * smax) << "component " << e;
+      EXPECT_NEAR(value(f, "stress", 0, e), sigma[e], 1e-10 * smax) << "component " << e;
+      EXPECT_EQ(value(f, "stress_kinetic", 0, e), 0.0);
+      EXPECT_NEAR(value(f, "fabric", 0, e), fabric[e], 1e-12 * fmax) << "component " << e;
+    }
+    const double p = (sigma[0] + sigma[4] + sigma[8]) / 3.0, tau = dev_closed_form(sigma);
+    const double Fv = (fabric[0] + fabric[4] + fabric[8]) / 3.0;
+    EXPECT_EQ(f.valid[0], 1);
+    EXPECT_NEAR(value(f, "p", 0), p, 1e-10 * smax);
+    EXPECT_NEAR(value(f, "tau", 0), tau, 1e-10 * smax);
+    EXPECT_NEAR(value(f, "mu", 0), tau / p, 1e-9);
+    EXPECT_NEAR(value(f, "p_star", 0), p * 2e-3 / kStiffness, 1e-10 * smax * 2e-3 / kStiffness);
+    EXPECT_NEAR(value(f, "F_v", 0), Fv, 1e-12 * fmax);
+    EXPECT_NEAR(value(f, "F_dev", 0), dev_closed_form(fabric), 1e-12 * fmax);
+    EXPECT_NEAR(value(f, "contact_number_density", 0), 2.0 * (V1 + V2) / V, 1e-12);
+    EXPECT_DOUBLE_EQ(value(f, "coordination", 0), 2.0);  // 4 contacts of 2 free particles
+    EXPECT_DOUBLE_EQ(value(f, "n_particles", 0), 2.0);   // the glued one is wall
+    EXPECT_NEAR(value(f, "nu", 0), (V1 + V2) / V, 1e-15);
+    EXPECT_EQ(value(f, "gammadot", 0), 0.0);
+    EXPECT_EQ(value(f, "T_gammadot", 0), 0.0);  // undefined without shear: 0, not infinity
+    std::printf("%s binning: ", binning == Binning::volume ? "volume" : "branch");
+    std::printf("static contacts: p %.6e Pa, tau %.6e Pa, F_v %.6e, mu %.4f\n", p, tau, Fv,
+                tau / p);
   }
-  double smax = 0.0, fmax = 0.0;
-  for (int e = 0; e < 9; ++e)
-    smax = std::max(smax, std::fabs(sigma[e])), fmax = std::max(fmax, std::fabs(fabric[e]));
-  for (int e = 0; e < 9; ++e) {
-    EXPECT_NEAR(value(f, "stress_contact", 0, e), sigma[e], 1e-10 * smax) << "component " << e;
-    EXPECT_NEAR(value(f, "stress", 0, e), sigma[e], 1e-10 * smax) << "component " << e;
-    EXPECT_EQ(value(f, "stress_kinetic", 0, e), 0.0);
-    EXPECT_NEAR(value(f, "fabric", 0, e), fabric[e], 1e-12 * fmax) << "component " << e;
-  }
-  const double p = (sigma[0] + sigma[4] + sigma[8]) / 3.0, tau = dev_closed_form(sigma);
-  const double Fv = (fabric[0] + fabric[4] + fabric[8]) / 3.0;
-  EXPECT_EQ(f.valid[0], 1);
-  EXPECT_NEAR(value(f, "p", 0), p, 1e-10 * smax);
-  EXPECT_NEAR(value(f, "tau", 0), tau, 1e-10 * smax);
-  EXPECT_NEAR(value(f, "mu", 0), tau / p, 1e-9);
-  EXPECT_NEAR(value(f, "p_star", 0), p * 2e-3 / kStiffness, 1e-10 * smax * 2e-3 / kStiffness);
-  EXPECT_NEAR(value(f, "F_v", 0), Fv, 1e-12 * fmax);
-  EXPECT_NEAR(value(f, "F_dev", 0), dev_closed_form(fabric), 1e-12 * fmax);
-  EXPECT_NEAR(value(f, "contact_number_density", 0), 2.0 * (V1 + V2) / V, 1e-12);
-  EXPECT_DOUBLE_EQ(value(f, "coordination", 0), 2.0);  // 4 contacts of 2 free particles
-  EXPECT_DOUBLE_EQ(value(f, "n_particles", 0), 2.0);   // the glued one is wall
-  EXPECT_NEAR(value(f, "nu", 0), (V1 + V2) / V, 1e-15);
-  EXPECT_EQ(value(f, "gammadot", 0), 0.0);
-  EXPECT_EQ(value(f, "T_gammadot", 0), 0.0);  // undefined without shear: 0, not infinity
-  std::printf("static contacts: p %.6e Pa, tau %.6e Pa, F_v %.6e, mu %.4f\n", p, tau, Fv, tau / p);
 }
 
 // Eight particles per bin at the bin-centre radius (4 azimuths x 2 heights, z_c -+ dz/4),
@@ -198,7 +210,7 @@ TEST(Averaging, RigidRotationHasNoStrainRate) {
                  ring_particles(
                      g, [&](Vec3 x) { return omega * std::hypot(x.x, x.y); }, dv),
                  {});
-  avg.sample(sim);
+  avg.sample(sim, MPI_COMM_WORLD);
   const FieldsFile f = avg.fields(MPI_COMM_WORLD, {}, {});
   const double m = sphere_mass(1e-3, kDensity);
   double worst_e = 0.0;
@@ -230,7 +242,7 @@ void check_shear(const char* label, double c, double r_ref, bool pure) {
   const ToroidalGrid& g = avg.grid();
   auto v_theta = [&](Vec3 x) { return pure ? c * x.z * std::hypot(x.x, x.y) / r_ref : c * x.z; };
   Simulation sim(MPI_COMM_WORLD, quiet_config(90.0), ring_particles(g, v_theta, 0.01), {});
-  avg.sample(sim);
+  avg.sample(sim, MPI_COMM_WORLD);
   const FieldsFile f = avg.fields(MPI_COMM_WORLD, {}, {});
   double worst = 0.0;
   for (int i = 0; i < g.nr; ++i)
@@ -300,7 +312,7 @@ TEST(Averaging, StaticBedCarriesItsWeight) {
   std::vector<double> weight(static_cast<std::size_t>(g.nz), 0.0);
   for (int s = 0; s < n_samples; ++s) {
     sim.run_steps(100);
-    avg.sample(sim);
+    avg.sample(sim, MPI_COMM_WORLD);
     const ParticleStore& ps = sim.particles();
     for (std::size_t k = 0; k < ps.n_owned; ++k) {
       virial_zz += ps.position[k].z * ps.force[k].z / n_samples;
@@ -359,8 +371,100 @@ TEST(Averaging, StaticBedCarriesItsWeight) {
   std::printf(
       "worst deviation from the weight above: one bin %.2f%%, summed up to the surface %.2f%%\n",
       100 * worst_bin, 100 * worst_sum);
-  EXPECT_LT(worst_bin, 0.12);
-  EXPECT_LT(worst_sum, 0.04);
+  EXPECT_LT(worst_bin, 0.03);
+  EXPECT_LT(worst_sum, 0.03);
+}
+
+// A simple cubic lattice of spheres (radius a, spacing s = 2a - delta: every neighbour pair
+// overlaps by delta) in the quarter ring r_lo <= r < r_hi, with layers z_0 + k s below z_hi.
+// The axis lies at a cell centre, so the lattice maps onto itself under the wedge's
+// 90-degree rotation and the seam is seamless.
+ParticleStore cubic_lattice(double a, double s, double r_lo, double r_hi, double z_0, double z_hi) {
+  ParticleStore ps;
+  std::int64_t id = 0;
+  const int n = static_cast<int>(r_hi / s) + 1;
+  for (double z = z_0; z < z_hi; z += s)
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const Vec3 x{(i + 0.5) * s, (j + 0.5) * s, z};
+        const double r = std::hypot(x.x, x.y);
+        if (r >= r_lo && r < r_hi)
+          ps.push_back(id++, x, {}, {}, a, sphere_mass(a, kDensity), Motion::free);
+      }
+  return ps;
+}
+
+struct LatticeError {
+  double nu = 0.0, p = 0.0, szz = 0.0, fv = 0.0;  // worst relative deviation over interior bins
+  void add(double got_nu, double nu_exact, double got_p, double p_exact, double got_szz,
+           double got_fv) {
+    nu = std::max(nu, std::fabs(got_nu / nu_exact - 1.0));
+    p = std::max(p, std::fabs(got_p / p_exact - 1.0));
+    szz = std::max(szz, std::fabs(got_szz / p_exact - 1.0));
+    fv = std::max(fv, std::fabs(got_fv / (2.0 * nu_exact) - 1.0));
+  }
+};
+
+// Every interior bin of a static cubic lattice (no bin on the grid's edge, whose open-ended
+// shares take the parts beyond it) against nu = V_p / s^3, sigma = (k_n delta / s^2) 1 and
+// F_v = 2 nu (two contacts per axis), for grids placed at three radial offsets and lattices
+// at three heights, with dz = 2 s (commensurate with the layers) and dz = 2.3 s.
+// Volume binning: with dz = 2 s every field is right to 0.2 %, the lattice's own
+// incommensurability with annular bins; with dz = 2.3 s a bin holds 2.3 layers of a layered
+// solid, whose mean volume fraction really depends on where the bin cuts them (up to 6 %: the
+// definition, not an error). Branch binning shares nu and the fabric the same way, but the
+// branch vectors of a lattice lie on lines (vertical ones at the columns' radii, horizontal
+// ones at the layers' heights), so its stress counts lines: 3-8 % at dz = 2 s. Centre
+// binning counts centres: 8 % at dz = 2 s, 38 % at dz = 2.3 s. Volume binning is the
+// default; the test fails if it stops being the least biased.
+TEST(Averaging, StaticLatticeGivesItsDensityAndStressInEveryInteriorBin) {
+  const double a = 1e-3, delta = 2e-5, s = 2.0 * a - delta;
+  const double nu = sphere_volume(a) / (s * s * s), p = kStiffness * delta / (s * s);
+  LatticeError err[3][2];  // [volume, branch, centre][dz = 2 s, 2.3 s]
+  for (const double z_shift : {0.13, 0.37, 0.71}) {
+    Simulation sim(MPI_COMM_WORLD, quiet_config(90.0),
+                   cubic_lattice(a, s, 0.016, 0.060, -4.0 * s + z_shift * s, 0.024), {});
+    for (int bi = 0; bi < 3; ++bi)
+      for (int di = 0; di < 2; ++di)
+        for (const double r_offset : {0.0, 0.3, 0.71}) {
+          const double dz = (di == 0 ? 2.0 : 2.3) * s, dr = 2.0 * s;
+          const double r0 = 0.021 + r_offset * s;
+          AveragerConfig c = grid_config(r0, r0 + 9 * dr, 5 * dz, dr, dz, 90.0);
+          c.binning = bi == 0 ? Binning::volume : bi == 1 ? Binning::branch : Binning::centre;
+          ToroidalAverager avg(c);
+          avg.sample(sim, MPI_COMM_WORLD);
+          const FieldsFile f = avg.fields(MPI_COMM_WORLD, {}, {});
+          const ToroidalGrid& g = avg.grid();
+          for (int i = 1; i + 1 < g.nr; ++i)
+            for (int k = 1; k + 1 < g.nz; ++k) {
+              const int b = i * g.nz + k;
+              ASSERT_EQ(f.valid[b], 1) << "bin " << i << ", " << k;
+              if (std::getenv("SBDEM_DEBUG_LATTICE") && z_shift == 0.13 && r_offset == 0.0)
+                std::printf(
+                    "bin %d %d binning %d dz %d: nu %.4f p/p0 %.4f szz/p0 %.4f srr/p0 %.4f stt/p0 "
+                    "%.4f coord %.3f\n",
+                    i, k, bi, di, value(f, "nu", b) / nu, value(f, "p", b) / p,
+                    value(f, "stress", b, 8) / p, value(f, "stress", b, 0) / p,
+                    value(f, "stress", b, 4) / p, value(f, "coordination", b));
+              err[bi][di].add(value(f, "nu", b), nu, value(f, "p", b), p, value(f, "stress", b, 8),
+                              value(f, "F_v", b));
+            }
+        }
+  }
+  const char* names[3] = {"volume", "branch", "centre"};
+  for (int bi = 0; bi < 3; ++bi)
+    for (int di = 0; di < 2; ++di)
+      std::printf(
+          "%s binning, dz = %.1f s: worst nu %.2f%%, p %.2f%%, sigma_zz %.2f%%, F_v %.2f%%\n",
+          names[bi], di == 0 ? 2.0 : 2.3, 100 * err[bi][di].nu, 100 * err[bi][di].p,
+          100 * err[bi][di].szz, 100 * err[bi][di].fv);
+  const LatticeError& v = err[0][0];
+  EXPECT_LT(std::max({v.nu, v.p, v.szz, v.fv}), 0.005);
+  EXPECT_LT(std::max(err[1][0].nu, err[1][0].fv), 0.005);  // branch: the same particle shares
+  EXPECT_GT(err[1][0].szz, 5.0 * v.szz);                   // ... but its stress counts lines
+  EXPECT_GT(err[2][0].nu, 10.0 * v.nu);                    // centre: counts centres
+  EXPECT_LT(err[0][1].nu, 0.07);                           // 2.3 layers per bin: physics
+  EXPECT_GT(err[2][1].nu, 5.0 * err[0][1].nu);
 }
 
 TEST(Averaging, FieldsFileLayout) {
@@ -372,10 +476,13 @@ TEST(Averaging, FieldsFileLayout) {
   Simulation sim(MPI_COMM_WORLD, sbdem::testing::bed_config(b), sbdem::testing::lattice_bed(b),
                  sbdem::testing::bed_walls(b));
   sim.run_steps(400);
-  ToroidalAverager avg(grid_config(b.r_inner_m, b.r_outer_m, 0.015, 4e-3, 4e-3, b.sector_degrees));
+  AveragerConfig ac = grid_config(b.r_inner_m, b.r_outer_m, 0.015, 4e-3, 4e-3, b.sector_degrees);
+  ac.free_surface = true;
+  ToroidalAverager avg(ac);
+  avg.set_walls(sim, MPI_COMM_WORLD);
   for (int s = 0; s < 12; ++s) {
     sim.run_steps(20);
-    avg.sample(sim);
+    avg.sample(sim, MPI_COMM_WORLD);
   }
   const std::string scene(200000, 'x');
   const std::string path = "layout_fields.h5";
@@ -418,9 +525,12 @@ TEST(Averaging, FieldsFileLayout) {
                                                                      {"stress_shape", 1},
                                                                      {"fabric_shape", 1},
                                                                      {"T_gammadot", 1},
-                                                                     {"T_p", 1}};
+                                                                     {"T_p", 1},
+                                                                     {"material_fraction", 1},
+                                                                     {"open_fraction", 1},
+                                                                     {"below_surface_fraction", 1}};
   for (const auto& [name, ncomp] : expected)
-    for (const std::string& n : {name, name + "_stderr"}) {
+    for (const std::string& n : {name, name + "_stderr", name + "_neff"}) {
       const FieldDataset* d = f.find(n);
       ASSERT_NE(d, nullptr) << n;
       std::vector<std::size_t> shape{nr, nz};
@@ -435,7 +545,8 @@ TEST(Averaging, FieldsFileLayout) {
     const std::size_t ncomp = d.values.size() / f.valid.size();
     for (std::size_t e = 0; e < d.values.size(); ++e) {
       ASSERT_TRUE(std::isfinite(d.values[e])) << d.name << " element " << e;
-      if (!f.valid[e / ncomp]) {
+      const bool kept = d.name.find("fraction") != std::string::npos;
+      if (!f.valid[e / ncomp] && !kept) {
         ASSERT_EQ(d.values[e], 0.0) << d.name << " in an invalid bin";
       }
     }
@@ -467,7 +578,16 @@ TEST(Averaging, FieldsFileLayout) {
   EXPECT_EQ(string_attr("scene"), scene);
   EXPECT_EQ(string_attr("sbdem_version"), "test");
   EXPECT_EQ(int_attr("n_samples"), 12);
-  EXPECT_EQ(int_attr("n_blocks"), 2);  // complete blocks of 5
+  EXPECT_EQ(int_attr("n_blocks"), 12);  // blocks of one sample until kMaxBlocks
+  EXPECT_EQ(int_attr("block_samples"), 1);
+  ASSERT_EQ(f.surface_r.size(), static_cast<std::size_t>(g.nr * kSurfaceBinsPerBin));
+  ASSERT_EQ(f.surface_r_edges.size(), f.surface_r.size() + 1);
+  for (const char* n :
+       {"angular_velocity", "angular_velocity_stderr", "angular_velocity_neff", "mass", "valid"}) {
+    bool found = false;
+    for (const FieldDataset& d : f.surface) found = found || d.name == n;
+    EXPECT_TRUE(found) << "/surface/" << n;
+  }
   EXPECT_EQ(number_attr("T_k_s"), 1.5);
   EXPECT_NEAR(number_attr("window_end_s") - number_attr("window_start_s"),
               11 * 20 * sim.config().dt_s, 1e-12);

@@ -70,6 +70,7 @@ JsonValue band_centre_json(const BandCentre& b) {
   j.set("mu", b.mu).set("mu_stderr", b.mu_stderr);
   j.set("p_Pa", b.p_Pa).set("p_stderr_Pa", b.p_stderr_Pa);
   j.set("nu", b.nu).set("nu_stderr", b.nu_stderr);
+  j.set("mu_neff", b.mu_neff).set("p_neff", b.p_neff).set("nu_neff", b.nu_neff);
   j.set("gammadot_1_s", b.gammadot_1_s).set("I", b.I);
   return j;
 }

@@ -434,7 +434,8 @@ void Driver::after_step() {
   if (rec_.phase == "resettle") apply_stiffness_ramp();
   if (avg_ && (step - rec_.phase_start_step) % sample_every_ == 0) {
     const double phi_deg = sim_->drive().angle_rad(sim_->time()) * 180.0 / std::numbers::pi;
-    if (sim_->drive().omega_rad_s == 0.0 || phi_deg >= ctx_.scene.averaging.start_degrees) avg_->sample(*sim_);
+    if (sim_->drive().omega_rad_s == 0.0 || phi_deg >= ctx_.scene.averaging.start_degrees)
+      avg_->sample(*sim_, ctx_.comm);
   }
   if (step % kGuardEvery != 0) return;
   const bool main = rec_.phase == "shear" || rec_.phase == "run";
@@ -465,9 +466,16 @@ void Driver::start_averaging() {
   c.diameter_mean_m = 2.0 * ctx_.derived.radius_mean_m;
   c.density_kg_m3 = ctx_.scene.material.density_kg_m3;
   c.stiffness_N_m = ctx_.scene.material.stiffness_N_m;
+  c.binning = a.binning == "centre"   ? Binning::centre
+              : a.binning == "branch" ? Binning::branch
+                                      : Binning::volume;
+  c.min_material_fraction = a.min_material_fraction;
   avg_ = std::make_unique<ToroidalAverager>(c);
   sample_every_ = std::max<std::int64_t>(1, interval_steps(a.interval_s, ctx_.derived.dt_s));
-  if (ctx_.restart != nullptr && !ctx_.restart->extra.empty()) avg_->restore(ctx_.restart->extra, ctx_.comm);
+  if (ctx_.restart != nullptr && !ctx_.restart->extra.empty())
+    avg_->restore(ctx_.restart->extra, ctx_.comm);
+  else
+    avg_->set_walls(*sim_, ctx_.comm);  // the glued shells as they are when averaging starts
 }
 
 // During a stiffness ramp: the contact law of the next step. The ramp changes the elastic
@@ -521,8 +529,7 @@ std::string Driver::progress_errors() const {
 // Collective: the band centre of the fields averaged so far (on rank 0; empty elsewhere).
 BandCentre Driver::current_band_centre() const {
   if (!avg_ || avg_->samples() == 0) return {};
-  const FieldsFile f = avg_->fields(ctx_.comm, {}, {});
-  return rank_ == 0 ? band_centre(f) : BandCentre{};
+  return avg_->band_centre(ctx_.comm);
 }
 
 // Collective: run.json's "errors", the run's own accuracy figures beside its cost.

@@ -50,6 +50,9 @@ BandCentre band_centre(const FieldsFile& f) {
   b.p_Pa = at(f, "p", best, k), b.p_stderr_Pa = at(f, "p_stderr", best, k);
   b.nu = at(f, "nu", best, k), b.nu_stderr = at(f, "nu_stderr", best, k);
   b.gammadot_1_s = at(f, "gammadot", best, k), b.I = at(f, "I", best, k);
+  b.mu_neff = at(f, "mu_neff", best, k), b.p_neff = at(f, "p_neff", best, k);
+  b.nu_neff = at(f, "nu_neff", best, k);
+  b.bin = static_cast<int>(best * nz + k);
   for (const auto& [name, value] : f.integer_attrs)
     if (name == "n_blocks") b.blocks = value;
   return b;

@@ -1,6 +1,6 @@
-// Toroidal averager: sampling (particle and contact sums per bin, see toroidal.hpp) and the
-// checkpoint of the accumulators. The reduction and the fields file are in
-// toroidal_output.cpp.
+// Toroidal averager: sampling (particle and contact sums per bin, see toroidal.hpp), the
+// blocks that hold them and their checkpoint. The reduction, the error analysis and the
+// fields file are in toroidal_output.cpp.
 #include "sbdem/averaging/toroidal.hpp"
 
 #include <algorithm>
@@ -34,21 +34,36 @@ void add_vec(double* dst, Vec3 v, double w) {
   dst[2] += w * v.z;
 }
 
-// One contact seen from a particle at x of volume vp: branch length a - delta/2 along -n
-// (n: unit normal from the partner or wall towards the particle), force on the particle f.
-// Adds -l F and vp n_c n_c to the bin of the contact point (clamped into the grid).
-void add_contact(const ToroidalGrid& g, Vec3 x, double branch, Vec3 n, Vec3 f, double vp,
-                 double* block) {
-  const Vec3 l = -branch * n;
-  const Vec3 c = x + l;
-  const CylindricalBasis e(c);
-  const Vec3 lc = e.components(l), fc = e.components(f), nc = e.components(-n);
-  double* s = block + static_cast<std::ptrdiff_t>(g.bin_of(c, true)) * kSumFields;
-  add_outer(s + kSumContact, lc, fc, -1.0);
-  add_outer(s + kSumFabric, nc, nc, vp);
+// dst += w Q t Q^T: the Cartesian row-major tensor t in the cylindrical basis e (Q's rows
+// e_r, e_theta, e_z).
+void add_rotated(double* dst, const double* t, const CylindricalBasis& e, double w) {
+  const double q[3][3] = {{e.e_r.x, e.e_r.y, 0.0}, {e.e_t.x, e.e_t.y, 0.0}, {0.0, 0.0, 1.0}};
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) {
+      double s = 0.0;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) s += q[a][i] * t[3 * i + j] * q[b][j];
+      dst[3 * a + b] += w * s;
+    }
+}
+
+// Whether the sphere lies wholly outside the grid's extent (then it is not sampled).
+bool outside_grid(const ToroidalGrid& g, Vec3 x, double a) {
+  const double r = std::hypot(x.x, x.y);
+  return r + a < g.r_min_m || r - a >= g.r_max_m || x.z + a < g.z_min_m || x.z - a >= g.z_max_m;
 }
 
 }  // namespace
+
+ToroidalGrid ToroidalGrid::from_spacing(double r_min, double r_max, double z_min, double z_max,
+                                        double dr_m, double dz_m, double wedge) {
+  ToroidalGrid g;
+  g.r_min_m = r_min, g.r_max_m = r_max, g.z_min_m = z_min, g.z_max_m = z_max;
+  g.nr = std::max(1, static_cast<int>(std::lround((r_max - r_min) / dr_m)));
+  g.nz = std::max(1, static_cast<int>(std::lround((z_max - z_min) / dz_m)));
+  g.wedge_rad = wedge;
+  return g;
+}
 
 ToroidalAverager::ToroidalAverager(const AveragerConfig& cfg) : cfg_(cfg) {
   auto require = [](bool ok, const char* what) {
@@ -61,69 +76,161 @@ ToroidalAverager::ToroidalAverager(const AveragerConfig& cfg) : cfg_(cfg) {
           "sector_degrees must be in (0, 360]");
   require(cfg.diameter_mean_m > 0.0 && cfg.density_kg_m3 > 0.0 && cfg.stiffness_N_m > 0.0,
           "diameter, density and stiffness must be positive");
-  require(cfg.block_samples >= 1, "block_samples must be at least 1");
+  require(cfg.min_material_fraction > 0.0 && cfg.min_material_fraction <= 1.0,
+          "min_material_fraction must be in (0, 1]");
   grid_ = ToroidalGrid::from_spacing(cfg.r_inner_m, cfg.r_outer_m, 0.0, cfg.z_top_m, cfg.dr_m,
                                      cfg.dz_m, cfg.sector_degrees * std::numbers::pi / 180.0);
+  if (cfg_.ray_spacing_m <= 0.0)
+    cfg_.ray_spacing_m =
+        std::min({0.25 * cfg.diameter_mean_m, 0.25 * grid_.dr(), 0.25 * grid_.dz()});
+  if (cfg_.probe_radius_m <= 0.0) cfg_.probe_radius_m = 0.5 * cfg.diameter_mean_m;
+  material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m);
+  n_surface_ = grid_.nr * kSurfaceBinsPerBin;
 }
 
-ToroidalGrid ToroidalGrid::from_spacing(double r_min, double r_max, double z_min, double z_max,
-                                        double dr_m, double dz_m, double wedge) {
-  ToroidalGrid g;
-  g.r_min_m = r_min, g.r_max_m = r_max, g.z_min_m = z_min, g.z_max_m = z_max;
-  g.nr = std::max(1, static_cast<int>(std::lround((r_max - r_min) / dr_m)));
-  g.nz = std::max(1, static_cast<int>(std::lround((z_max - z_min) / dz_m)));
-  g.wedge_rad = wedge;
-  return g;
+std::size_t ToroidalAverager::block_size() const {
+  return static_cast<std::size_t>(grid_.n_bins()) * kSumFields +
+         static_cast<std::size_t>(n_surface_) * kSurfaceFields;
 }
 
-void ToroidalAverager::sample(const Simulation& sim) {
-  const auto nb = static_cast<std::size_t>(grid_.n_bins());
-  if (n_samples_ % cfg_.block_samples == 0)
-    block_sums_.resize(block_sums_.size() + nb * kSumFields, 0.0);
-  sample_sums_.resize(sample_sums_.size() + nb * kSampleFields, 0.0);
-  double* block = block_sums_.data() + (block_sums_.size() - nb * kSumFields);
-  double* per_sample = sample_sums_.data() + (sample_sums_.size() - nb * kSampleFields);
-  add_particles(sim, block, per_sample);
-  add_pair_contacts(sim, block);
-  add_wall_contacts(sim, block);
+// Neighbouring blocks summed pairwise (every block is complete when this runs).
+void ToroidalAverager::merge_blocks() {
+  const std::size_t bs = block_size(), n = block_counts_.size() / 2;
+  for (std::size_t j = 0; j < n; ++j) {
+    for (std::size_t e = 0; e < bs; ++e)
+      blocks_[j * bs + e] = blocks_[2 * j * bs + e] + blocks_[(2 * j + 1) * bs + e];
+    block_counts_[j] = block_counts_[2 * j] + block_counts_[2 * j + 1];
+  }
+  blocks_.resize(n * bs);
+  block_counts_.resize(n);
+  block_length_ *= 2;
+}
+
+// The block the next sample goes into (a new one when the last is complete).
+double* ToroidalAverager::open_block() {
+  if (block_counts_.empty() || block_counts_.back() >= static_cast<double>(block_length_)) {
+    if (block_counts_.size() >= kMaxBlocks) merge_blocks();
+    blocks_.resize(blocks_.size() + block_size(), 0.0);
+    block_counts_.push_back(0.0);
+  }
+  return blocks_.data() + (blocks_.size() - block_size());
+}
+
+void ToroidalAverager::set_walls(const Simulation& sim, MPI_Comm comm) {
+  material_->set_walls(sim.particles(), cfg_.probe_radius_m, comm);
+}
+
+void ToroidalAverager::sample(const Simulation& sim, MPI_Comm comm) {
+  double* block = open_block();
+  std::vector<double> per_sample(static_cast<std::size_t>(grid_.n_bins()) * kSampleFields, 0.0);
+  switch (cfg_.binning) {
+    case Binning::volume:
+      add_sums<Binning::volume>(sim, block, per_sample.data());
+      break;
+    case Binning::branch:
+      add_sums<Binning::branch>(sim, block, per_sample.data());
+      break;
+    case Binning::centre:
+      add_sums<Binning::centre>(sim, block, per_sample.data());
+      break;
+  }
+  add_collective_terms(sim, block, per_sample, comm);
+  block_counts_.back() += 1.0;
   if (n_samples_ == 0) t_first_s_ = sim.time();
   t_last_s_ = sim.time();
   ++n_samples_;
 }
 
-void ToroidalAverager::add_particles(const Simulation& sim, double* block,
-                                     double* per_sample) const {
+template <Binning B>
+void ToroidalAverager::add_sums(const Simulation& sim, double* block, double* per_sample) {
+  add_particles<B>(sim, block, per_sample);
+  add_pair_contacts<B>(sim, block);
+  add_wall_contacts<B>(sim, block);
+  add_particle_tensors(sim, block);
+}
+
+// Each owned free particle's shares (kept for its contacts), and its own sums through them.
+template <Binning B>
+void ToroidalAverager::add_particles(const Simulation& sim, double* block, double* per_sample) {
   const ParticleStore& ps = sim.particles();
+  share_begin_.assign(ps.n_owned + 1, 0);
+  shares_.clear();
+  particle_fabric_.assign(ps.n_owned * 9, 0.0);
+  particle_stress_.assign(B == Binning::volume ? ps.n_owned * 9 : 0, 0.0);
+  particle_contacts_.assign(ps.n_owned, 0.0);
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    share_begin_[k] = static_cast<std::uint32_t>(shares_.size());
     if (!is_free(ps, k)) continue;
-    const int b = grid_.bin_of(ps.position[k], false);
-    if (b < 0) continue;
-    const double m = ps.mass[k];
-    const Vec3 v = CylindricalBasis(ps.position[k]).components(ps.velocity[k]);
-    double* s = block + static_cast<std::ptrdiff_t>(b) * kSumFields;
-    s[kSumCount] += 1.0;
-    s[kSumVolume] += sphere_volume(ps.radius[k]);
-    s[kSumMass] += m;
-    add_vec(s + kSumMomentum, v, m);
-    add_outer(s + kSumMvv, v, v, m);
-    double* q = per_sample + static_cast<std::ptrdiff_t>(b) * kSampleFields;
-    q[0] += m;
-    add_vec(q + 1, v, m);
+    const Vec3 x = ps.position[k];
+    const double a = ps.radius[k], m = ps.mass[k];
+    if constexpr (B != Binning::centre) {
+      if (outside_grid(grid_, x, a)) continue;
+      sphere_shares(grid_, x, a, sphere_scratch_);
+      shares_.insert(shares_.end(), sphere_scratch_.begin(), sphere_scratch_.end());
+    } else {
+      const int b = grid_.bin_of(x, false);
+      if (b < 0) continue;
+      shares_.push_back({b, 1.0});
+    }
+    const double r = std::hypot(x.x, x.y);
+    const Vec3 v = CylindricalBasis(x).components(ps.velocity[k]);
+    const double omega = r > 0.0 ? v.y / r : 0.0, vp = sphere_volume(a);
+    for (std::size_t e = share_begin_[k]; e < shares_.size(); ++e) {
+      const double w = shares_[e].weight;
+      double* s = block + static_cast<std::ptrdiff_t>(shares_[e].bin) * kSumFields;
+      s[kSumCount] += w;
+      s[kSumVolume] += w * vp;
+      s[kSumMass] += w * m;
+      add_vec(s + kSumMomentum, v, w * m);
+      add_outer(s + kSumMvv, v, v, w * m);
+      s[kSumOmega] += w * m * omega;
+      double* q = per_sample + static_cast<std::ptrdiff_t>(shares_[e].bin) * kSampleFields;
+      q[0] += w * m;
+      add_vec(q + 1, v, w * m);
+    }
   }
+  share_begin_[ps.n_owned] = static_cast<std::uint32_t>(shares_.size());
+}
+
+// One contact of owned particle k at x: branch length along -n (n: unit normal from the
+// partner or wall towards the particle), force f on the particle. -l F goes to the
+// particle's own sum (volume), the branch's bins (branch) or the contact point's (centre);
+// n_c n_c and the count to the particle's fabric sums.
+template <Binning B>
+void ToroidalAverager::add_contact(Vec3 x, double branch, Vec3 n, Vec3 f, std::size_t k,
+                                   double* block) {
+  const Vec3 l = -branch * n, c = x + l;
+  if constexpr (B == Binning::volume) {
+    add_outer(&particle_stress_[9 * k], l, f, -1.0);
+  } else if constexpr (B == Binning::branch) {
+    double t[9] = {};
+    add_outer(t, l, f, -1.0);
+    segment_shares(grid_, x, c, segment_scratch_);
+    for (const SegmentShare& p : segment_scratch_)
+      add_rotated(block + static_cast<std::ptrdiff_t>(p.bin) * kSumFields + kSumContact, t,
+                  CylindricalBasis(p.midpoint_m), p.weight);
+  } else {
+    double t[9] = {};
+    add_outer(t, l, f, -1.0);
+    add_rotated(
+        block + static_cast<std::ptrdiff_t>(grid_.bin_of(c, true)) * kSumFields + kSumContact, t,
+        CylindricalBasis(c), 1.0);
+  }
+  add_outer(&particle_fabric_[9 * k], n, n, 1.0);
+  particle_contacts_[k] += 1.0;
 }
 
 // Each owned free particle's incidence row: side s of pair s/2; the partner is second for an
 // even side (brought into our frame by image), first for an odd one (by -image).
-void ToroidalAverager::add_pair_contacts(const Simulation& sim, double* block) const {
+template <Binning B>
+void ToroidalAverager::add_pair_contacts(const Simulation& sim, double* block) {
   const ParticleStore& ps = sim.particles();
   const PairList& pl = sim.pairs();
   const IncidenceRows& rows = sim.incidence_rows();
   const WedgeTransform& wedge = sim.wedge();
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
-    if (!is_free(ps, k)) continue;
-    const int bc = grid_.bin_of(ps.position[k], false);
-    if (bc < 0) continue;
-    const double a = ps.radius[k], vp = sphere_volume(a);
+    if (share_begin_[k] == share_begin_[k + 1]) continue;  // glued or not sampled
+    const double a = ps.radius[k];
     for (std::uint32_t e = rows.begin[k]; e < rows.begin[k + 1]; ++e) {
       const std::uint32_t s = rows.side[e], q = s / 2;
       const bool first_side = s % 2 == 0;
@@ -133,50 +240,111 @@ void ToroidalAverager::add_pair_contacts(const Simulation& sim, double* block) c
       const double reach = a + ps.radius[j], r2 = norm2(d);
       if (r2 >= reach * reach) continue;
       const double dist = std::sqrt(r2);
-      add_contact(grid_, ps.position[k], a - 0.5 * (reach - dist), (1.0 / dist) * d,
-                  pl.side_force[s], vp, block);
-      block[static_cast<std::ptrdiff_t>(bc) * kSumFields + kSumContacts] += 1.0;
+      add_contact<B>(ps.position[k], a - 0.5 * (reach - dist), (1.0 / dist) * d, pl.side_force[s],
+                     k, block);
     }
   }
 }
 
-void ToroidalAverager::add_wall_contacts(const Simulation& sim, double* block) const {
+template <Binning B>
+void ToroidalAverager::add_wall_contacts(const Simulation& sim, double* block) {
   const ParticleStore& ps = sim.particles();
   for (std::size_t w = 0; w < sim.walls().size(); ++w) {
     const WallContacts& wc = sim.wall_contacts()[w];
     for (std::size_t q = 0; q < wc.particle.size(); ++q) {
       const std::uint32_t k = wc.particle[q];
-      if (!is_free(ps, k)) continue;
-      const int bc = grid_.bin_of(ps.position[k], false);
-      if (bc < 0) continue;
+      if (share_begin_[k] == share_begin_[k + 1]) continue;
       const WallHit hit =
           std::visit([&](const auto& wl) { return wl.hit(ps.position[k]); }, sim.walls()[w]);
       const double a = ps.radius[k], overlap = a - hit.gap_m;
       if (overlap <= 0.0) continue;
-      add_contact(grid_, ps.position[k], a - 0.5 * overlap, hit.normal, wc.force[q],
-                  sphere_volume(a), block);
-      block[static_cast<std::ptrdiff_t>(bc) * kSumFields + kSumContacts] += 1.0;
+      add_contact<B>(ps.position[k], a - 0.5 * overlap, hit.normal, wc.force[q], k, block);
     }
+  }
+}
+
+// Through the particle's shares: V_p sum_c n_c n_c and the contact count, and with volume
+// binning its stress moment sum_c -l F (both in the basis at the centre).
+void ToroidalAverager::add_particle_tensors(const Simulation& sim, double* block) const {
+  const ParticleStore& ps = sim.particles();
+  const bool stress = !particle_stress_.empty();
+  for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    if (share_begin_[k] == share_begin_[k + 1] || particle_contacts_[k] == 0.0) continue;
+    const CylindricalBasis e(ps.position[k]);
+    double nn[9] = {}, lf[9] = {};
+    add_rotated(nn, &particle_fabric_[9 * k], e, 1.0);
+    if (stress) add_rotated(lf, &particle_stress_[9 * k], e, 1.0);
+    const double vp = sphere_volume(ps.radius[k]);
+    for (std::uint32_t q = share_begin_[k]; q < share_begin_[k + 1]; ++q) {
+      const double w = shares_[q].weight;
+      double* s = block + static_cast<std::ptrdiff_t>(shares_[q].bin) * kSumFields;
+      for (int c = 0; c < 9; ++c) s[kSumFabric + c] += w * vp * nn[c];
+      if (stress)
+        for (int c = 0; c < 9; ++c) s[kSumContact + c] += w * lf[c];
+      s[kSumContacts] += w * particle_contacts_[k];
+    }
+  }
+}
+
+// The terms that need this sample's sums over all ranks: the bins' mean flow, the material
+// fractions (both booked by rank 0) and the surface layer (each rank its own particles).
+void ToroidalAverager::add_collective_terms(const Simulation& sim, double* block,
+                                            std::vector<double>& per_sample, MPI_Comm comm) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  const auto nb = static_cast<std::size_t>(grid_.n_bins());
+  std::vector<double> global(rank == 0 ? per_sample.size() : 0);
+  MPI_Reduce(per_sample.data(), global.data(), static_cast<int>(per_sample.size()), MPI_DOUBLE,
+             MPI_SUM, 0, comm);
+  if (rank == 0)
+    for (std::size_t b = 0; b < nb; ++b) {
+      const double* q = &global[b * kSampleFields];
+      if (!(q[0] > 0.0)) continue;
+      double* s = block + b * kSumFields + kSumMeanFlow;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) s[3 * i + j] += q[1 + i] * q[1 + j] / q[0];
+    }
+  const ParticleStore& ps = sim.particles();
+  if (cfg_.free_surface) material_->find_surface(ps, cfg_.probe_radius_m, comm);
+  if (rank == 0)
+    material_->add_sample_fractions(block + kSumMaterial, block + kSumBelow, kSumFields);
+  if (!cfg_.free_surface) return;
+  double* surface = block + nb * kSumFields;
+  const double depth = kSurfaceDepthDiameters * cfg_.diameter_mean_m;
+  const double ds = (grid_.r_max_m - grid_.r_min_m) / n_surface_;
+  for (std::size_t k = 0; k < ps.n_owned; ++k) {
+    if (!is_free(ps, k)) continue;
+    const Vec3 x = ps.position[k];
+    if (x.z < material_->surface_height(x) - depth) continue;
+    const double r = std::hypot(x.x, x.y);
+    const int s = static_cast<int>(std::floor((r - grid_.r_min_m) / ds));
+    if (s < 0 || s >= n_surface_ || r <= 0.0) continue;
+    const double v_theta = CylindricalBasis(x).components(ps.velocity[k]).y;
+    surface[s * kSurfaceFields + kSurfaceMass] += ps.mass[k];
+    surface[s * kSurfaceFields + kSurfaceOmega] += ps.mass[k] * v_theta / r;
   }
 }
 
 // ---------------------------------------------------------------- checkpoint
 
 namespace {
-constexpr double kStateFormat = 1.0;
+constexpr double kStateFormat = 2.0;
 const char* const kStateName = "averaging_state";
 const char* const kBlocksName = "averaging_block_sums";
-const char* const kSamplesName = "averaging_sample_sums";
+const char* const kCountsName = "averaging_block_counts";
+const char* const kEnvelopesName = "averaging_wall_envelopes";
 
 const std::vector<double>& find_array(const ToroidalAverager::Arrays& arrays,
                                       const std::string& name) {
   for (const auto& [n, v] : arrays)
     if (n == name) return v;
-  throw std::runtime_error("checkpoint: the toroidal averages have no array " + name);
+  throw std::runtime_error("checkpoint: the toroidal averages have no array " + name +
+                           " (written by an older sbdem, whose averages cannot be continued)");
 }
 }  // namespace
 
-// format, nr, nz, r_min, r_max, z_max, wedge, block_samples, n_samples, t_first, t_last
+// format, nr, nz, r_min, r_max, z_max, wedge, binning, ray spacing, block length, samples,
+// t_first, t_last
 std::vector<double> ToroidalAverager::state_array() const {
   return {kStateFormat,
           static_cast<double>(grid_.nr),
@@ -185,22 +353,22 @@ std::vector<double> ToroidalAverager::state_array() const {
           grid_.r_max_m,
           grid_.z_max_m,
           grid_.wedge_rad,
-          static_cast<double>(cfg_.block_samples),
+          static_cast<double>(cfg_.binning),
+          cfg_.ray_spacing_m,
+          static_cast<double>(block_length_),
           static_cast<double>(n_samples_),
           t_first_s_,
           t_last_s_};
 }
 
 ToroidalAverager::Arrays ToroidalAverager::checkpoint_arrays(MPI_Comm comm) const {
-  std::vector<double> local = block_sums_;
-  local.insert(local.end(), sample_sums_.begin(), sample_sums_.end());
-  std::vector<double> global(local.size());
-  MPI_Allreduce(local.data(), global.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM,
-                comm);
-  const auto split = global.begin() + static_cast<std::ptrdiff_t>(block_sums_.size());
+  std::vector<double> global(blocks_.size());
+  MPI_Allreduce(blocks_.data(), global.data(), static_cast<int>(blocks_.size()), MPI_DOUBLE,
+                MPI_SUM, comm);
   return {{kStateName, state_array()},
-          {kBlocksName, std::vector<double>(global.begin(), split)},
-          {kSamplesName, std::vector<double>(split, global.end())}};
+          {kBlocksName, std::move(global)},
+          {kCountsName, block_counts_},
+          {kEnvelopesName, material_->wall_envelopes()}};
 }
 
 // The checkpoint's grid top (state[5]) is adopted: it was chosen from the fill when the
@@ -208,7 +376,9 @@ ToroidalAverager::Arrays ToroidalAverager::checkpoint_arrays(MPI_Comm comm) cons
 void ToroidalAverager::restore(const Arrays& arrays, MPI_Comm comm) {
   const std::vector<double>& state = find_array(arrays, kStateName);
   if (state.size() != state_array().size() || state[0] != kStateFormat)
-    throw std::runtime_error("checkpoint: the toroidal averages are of an unknown format");
+    throw std::runtime_error(
+        "checkpoint: the toroidal averages are of another format (written by another sbdem "
+        "version, whose averages cannot be continued)");
   const ToroidalGrid g = ToroidalGrid::from_spacing(cfg_.r_inner_m, cfg_.r_outer_m, 0.0, state[5],
                                                     cfg_.dr_m, cfg_.dz_m, grid_.wedge_rad);
   const std::vector<double> mine = {kStateFormat,
@@ -218,30 +388,32 @@ void ToroidalAverager::restore(const Arrays& arrays, MPI_Comm comm) {
                                     g.r_max_m,
                                     g.z_max_m,
                                     g.wedge_rad,
-                                    static_cast<double>(cfg_.block_samples)};
+                                    static_cast<double>(cfg_.binning)};
   for (std::size_t e = 1; e < mine.size(); ++e)
     if (state[e] != mine[e])
       throw std::runtime_error(
-          "checkpoint: the toroidal averages were taken on another grid or block length than "
-          "the scene's [averaging] settings give (dr, dz, sector or radii changed?)");
-  const auto n = static_cast<std::int64_t>(state[8]);
-  const auto nb = static_cast<std::size_t>(g.n_bins()),
-             L = static_cast<std::size_t>(cfg_.block_samples);
+          "checkpoint: the toroidal averages were taken on another grid or binning than the "
+          "scene's [averaging] settings give (dr, dz, binning, sector or radii changed?)");
+  grid_ = g;
+  cfg_.ray_spacing_m = state[8];
+  material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m);
+  n_surface_ = grid_.nr * kSurfaceBinsPerBin;
+  material_->restore_walls(find_array(arrays, kEnvelopesName));
   const std::vector<double>& blocks = find_array(arrays, kBlocksName);
-  const std::vector<double>& samples = find_array(arrays, kSamplesName);
-  const auto n_blocks = (static_cast<std::size_t>(n) + L - 1) / L;
-  if (blocks.size() != n_blocks * nb * kSumFields ||
-      samples.size() != static_cast<std::size_t>(n) * nb * kSampleFields)
+  const std::vector<double>& counts = find_array(arrays, kCountsName);
+  double total = 0.0;
+  for (double c : counts) total += c;
+  if (blocks.size() != counts.size() * block_size() || total != state[10])
     throw std::runtime_error(
         "checkpoint: the toroidal average arrays do not match their sample count");
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
-  grid_ = g;
-  block_sums_ = rank == 0 ? blocks : std::vector<double>(blocks.size(), 0.0);
-  sample_sums_ = rank == 0 ? samples : std::vector<double>(samples.size(), 0.0);
-  n_samples_ = n;
-  t_first_s_ = state[9];
-  t_last_s_ = state[10];
+  blocks_ = rank == 0 ? blocks : std::vector<double>(blocks.size(), 0.0);
+  block_counts_ = counts;
+  block_length_ = static_cast<std::int64_t>(state[9]);
+  n_samples_ = static_cast<std::int64_t>(state[10]);
+  t_first_s_ = state[11];
+  t_last_s_ = state[12];
 }
 
 }  // namespace sbdem

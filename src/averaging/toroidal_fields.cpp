@@ -34,25 +34,32 @@ void size_fields(FieldValues& f, int n_bins) {
 }
 
 // Densities, mean velocity and stress tensors of bin b (radial index i), and its validity.
-void fill_bin(const ToroidalGrid& g, const FieldConstants& c, const double* s, const double* kin,
+void fill_bin(const ToroidalGrid& g, const FieldConstants& c, const double* s, double open,
               double n_samples, int i, std::size_t b, FieldValues& f) {
-  const double nv = n_samples * g.volume(i);
-  f.n_particles[b] = s[kSumCount] / n_samples;
-  f.nu[b] = s[kSumVolume] / nv;
-  f.density[b] = s[kSumMass] / nv;
-  f.coordination[b] = s[kSumCount] > 0.0 ? s[kSumContacts] / s[kSumCount] : 0.0;
+  const double material = s[kSumMaterial] / n_samples;
+  f.material_fraction[b] = material;
+  f.open_fraction[b] = open;
+  f.below_surface_fraction[b] = s[kSumBelow] / n_samples;
+  const double nv = s[kSumMaterial] * g.volume(i);  // samples x material volume
   const double mass = s[kSumMass];
-  if (mass > 0.0)
+  f.n_particles[b] = s[kSumCount] / n_samples;
+  f.coordination[b] = s[kSumCount] > 0.0 ? s[kSumContacts] / s[kSumCount] : 0.0;
+  if (mass > 0.0) {
     for (int a = 0; a < 3; ++a) f.velocity[3 * b + a] = s[kSumMomentum + a] / mass;
-  f.angular_velocity[b] = f.velocity[3 * b + 1] / g.r_centre(i);
+    f.angular_velocity[b] = s[kSumOmega] / mass;
+  }
+  if (!(nv > 0.0)) return;  // no material: invalid
+  f.nu[b] = s[kSumVolume] / nv;
+  f.density[b] = mass / nv;
   for (int a = 0; a < 9; ++a) {
-    f.stress_kinetic[9 * b + a] = (s[kSumMvv + a] - kin[a]) / nv;
+    f.stress_kinetic[9 * b + a] = (s[kSumMvv + a] - s[kSumMeanFlow + a]) / nv;
     f.stress_contact[9 * b + a] = s[kSumContact + a] / nv;
     f.stress[9 * b + a] = f.stress_kinetic[9 * b + a] + f.stress_contact[9 * b + a];
     f.fabric[9 * b + a] = s[kSumFabric + a] / nv;
   }
   const double p = (f.stress[9 * b] + f.stress[9 * b + 4] + f.stress[9 * b + 8]) / 3.0;
-  f.valid[b] = n_samples >= 1.0 && mass > 0.0 && f.n_particles[b] >= c.min_particles && p > 0.0;
+  f.valid[b] = n_samples >= 1.0 && mass > 0.0 && f.n_particles[b] >= c.min_particles &&
+               material >= c.min_material_fraction && p > 0.0;
 }
 
 // Derivative at index j of a field along one grid axis of n points, from valid neighbours:
@@ -121,9 +128,10 @@ void clear_invalid(FieldValues& f) {
   const std::size_t n = f.valid.size();
   for (std::size_t b = 0; b < n; ++b) {
     if (f.valid[b]) continue;
-#define SBDEM_CLEAR_FIELD(name, ncomp, unit, doc)                      \
-  std::fill(f.name.begin() + static_cast<std::ptrdiff_t>(b * (ncomp)), \
-            f.name.begin() + static_cast<std::ptrdiff_t>((b + 1) * (ncomp)), 0.0);
+#define SBDEM_CLEAR_FIELD(name, ncomp, unit, doc)                        \
+  if (!kept_in_invalid_bins(#name))                                      \
+    std::fill(f.name.begin() + static_cast<std::ptrdiff_t>(b * (ncomp)), \
+              f.name.begin() + static_cast<std::ptrdiff_t>((b + 1) * (ncomp)), 0.0);
     SBDEM_TOROIDAL_FIELDS(SBDEM_CLEAR_FIELD)
 #undef SBDEM_CLEAR_FIELD
   }
@@ -131,16 +139,15 @@ void clear_invalid(FieldValues& f) {
 
 }  // namespace
 
-FieldValues derive_fields(const ToroidalGrid& grid, const FieldConstants& c,
-                          const std::vector<double>& sums,
-                          const std::vector<double>& kinetic_mean_flow, double n_samples) {
+FieldValues derive_fields(const ToroidalGrid& grid, const FieldConstants& c, const double* sums,
+                          const std::vector<double>& open_fraction, double n_samples) {
   FieldValues f;
   size_fields(f, grid.n_bins());
   if (n_samples < 1.0) return f;
   for (int i = 0; i < grid.nr; ++i)
     for (int k = 0; k < grid.nz; ++k) {
       const auto b = static_cast<std::size_t>(i * grid.nz + k);
-      fill_bin(grid, c, &sums[b * kSumFields], &kinetic_mean_flow[9 * b], n_samples, i, b, f);
+      fill_bin(grid, c, sums + b * kSumFields, open_fraction[b], n_samples, i, b, f);
     }
   fill_strain_rate(grid, f);
   for (std::size_t b = 0; b < f.valid.size(); ++b)

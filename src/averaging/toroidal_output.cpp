@@ -1,67 +1,141 @@
-// Toroidal averager output: one MPI_Reduce of every sum (all blocks, then all per-sample
-// mass and momentum) to rank 0, which derives the fields of the whole window and of each
-// complete block, takes block standard errors (Welford's update, one pass over the blocks)
-// and fills the FieldsFile written by io/fields_h5.
+// Toroidal averager output: one MPI_Reduce of every block to rank 0, which derives the fields
+// of the whole window and their errors by blocking (blocking.hpp): level 0 is the kept blocks,
+// each next level merges neighbouring pairs of raw sums, and at every level each block's
+// fields are derived from its sums (the right estimator of a ratio such as mu = tau / p). Per
+// element (bin and component) one pass per level gathers the shifted sums that give the
+// variance and the lag-1 autocovariance of the block values (shifted by the whole window's
+// value, so that nothing cancels); then the level is chosen per element. A bin's levels count
+// only where the bin was valid in every block of the level; its errors start at the lowest
+// level from which all are. The surface profile of angular velocity is analysed the same way.
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
+#include "sbdem/averaging/blocking.hpp"
 #include "sbdem/averaging/toroidal.hpp"
 
 namespace sbdem {
 
 namespace {
 
-// Sum over samples [s0, s1) of each bin's (sum m v)(sum m v)/(sum m), n_bins x 9.
-std::vector<double> kinetic_mean_flow(const double* samples, std::size_t nb, std::int64_t s0,
-                                      std::int64_t s1) {
-  std::vector<double> out(nb * 9, 0.0);
-  for (std::int64_t s = s0; s < s1; ++s)
-    for (std::size_t b = 0; b < nb; ++b) {
-      const double* q = samples + (static_cast<std::size_t>(s) * nb + b) * kSampleFields;
-      if (!(q[0] > 0.0)) continue;
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) out[9 * b + 3 * i + j] += q[1 + i] * q[1 + j] / q[0];
-    }
-  return out;
+constexpr const char* kErrorNote =
+    "time standard error by blocking, the block length chosen from the data (Jonsson's M-test); "
+    "a time average does not see the quenched disorder of one packing (static bins): compare "
+    "independent seeds for that";
+
+// Every field's values in list order, and where each field starts.
+struct Layout {
+  std::vector<std::size_t> offset, ncomp;
+  std::size_t size = 0;
+};
+
+Layout field_layout(std::size_t nb) {
+  Layout l;
+#define SBDEM_LAYOUT_FIELD(name, nc, unit, doc) \
+  l.offset.push_back(l.size), l.ncomp.push_back(nc), l.size += nb * (nc);
+  SBDEM_TOROIDAL_FIELDS(SBDEM_LAYOUT_FIELD)
+#undef SBDEM_LAYOUT_FIELD
+  return l;
 }
 
-// Running mean and sum of squared deviations of one field over the blocks, per element.
-struct BlockStats {
-  std::vector<double> n, mean, m2;
-  void add(const std::vector<double>& x, const std::vector<std::uint8_t>& valid) {
-    if (n.empty()) n.assign(x.size(), 0.0), mean.assign(x.size(), 0.0), m2.assign(x.size(), 0.0);
-    const std::size_t ncomp = x.size() / valid.size();
+void flatten(const FieldValues& f, std::vector<double>& out) {
+  out.clear();
+#define SBDEM_FLATTEN_FIELD(name, nc, unit, doc) \
+  out.insert(out.end(), f.name.begin(), f.name.end());
+  SBDEM_TOROIDAL_FIELDS(SBDEM_FLATTEN_FIELD)
+#undef SBDEM_FLATTEN_FIELD
+}
+
+// Surface profile of one block (or the total): angular velocity and whether it has mass.
+void surface_values(const double* s, int n, std::vector<double>& omega,
+                    std::vector<std::uint8_t>& ok) {
+  omega.assign(static_cast<std::size_t>(n), 0.0);
+  ok.assign(static_cast<std::size_t>(n), 0);
+  for (int b = 0; b < n; ++b) {
+    const double m = s[b * kSurfaceFields + kSurfaceMass];
+    if (!(m > 0.0)) continue;
+    omega[static_cast<std::size_t>(b)] = s[b * kSurfaceFields + kSurfaceOmega] / m;
+    ok[static_cast<std::size_t>(b)] = 1;
+  }
+}
+
+// Streaming sums of one level: per element, of y = x - shift.
+struct LevelAccumulator {
+  std::vector<double> s, s2, lag, first, last;
+  std::vector<std::uint8_t> usable;  // per group (bin): valid in every block so far
+  double n = 0.0;
+  LevelAccumulator(std::size_t elements, std::size_t groups)
+      : s(elements),
+        s2(elements),
+        lag(elements),
+        first(elements),
+        last(elements),
+        usable(groups, 1) {}
+  void add(const std::vector<double>& x, const std::vector<double>& shift,
+           const std::vector<std::size_t>& group_of, const std::vector<std::uint8_t>& ok) {
+    for (std::size_t g = 0; g < usable.size(); ++g) usable[g] &= ok[g];
     for (std::size_t e = 0; e < x.size(); ++e) {
-      if (!valid[e / ncomp]) continue;
-      n[e] += 1.0;
-      const double delta = x[e] - mean[e];
-      mean[e] += delta / n[e];
-      m2[e] += delta * (x[e] - mean[e]);
+      const double y = x[e] - shift[e];
+      s[e] += y, s2[e] += y * y;
+      if (n > 0.0)
+        lag[e] += last[e] * y;
+      else
+        first[e] = y;
+      last[e] = y;
     }
+    (void)group_of;
+    n += 1.0;
   }
-  // std / sqrt(n) where the total is valid and at least two blocks were, else 0.
-  std::vector<double> stderr_of(std::size_t size, const std::vector<std::uint8_t>& valid) const {
-    std::vector<double> out(size, 0.0);
-    if (n.empty()) return out;
-    const std::size_t ncomp = size / valid.size();
-    for (std::size_t e = 0; e < size; ++e)
-      if (valid[e / ncomp] && n[e] >= 2.0) out[e] = std::sqrt(m2[e] / (n[e] - 1.0) / n[e]);
-    return out;
-  }
-};
-
-struct AllStats {
-#define SBDEM_DECLARE_STATS(name, ncomp, unit, doc) BlockStats name;
-  SBDEM_TOROIDAL_FIELDS(SBDEM_DECLARE_STATS)
-#undef SBDEM_DECLARE_STATS
-  void add(const FieldValues& f) {
-#define SBDEM_ADD_STATS(name, ncomp, unit, doc) name.add(f.name, f.valid);
-    SBDEM_TOROIDAL_FIELDS(SBDEM_ADD_STATS)
-#undef SBDEM_ADD_STATS
+  BlockLevel level(std::size_t e) const {
+    BlockLevel l;
+    l.n = n;
+    if (n < 1.0) return l;
+    const double m = s[e] / n;
+    l.var = std::max(0.0, s2[e] / n - m * m);
+    l.lag1_cov = (lag[e] - m * (2.0 * s[e] - first[e] - last[e]) + (n - 1.0) * m * m) / n;
+    return l;
   }
 };
 
-std::vector<std::size_t> shape_of(const ToroidalGrid& g, int ncomp) {
+// Sums of the next level: neighbouring pairs, the oldest block of an odd level dropped.
+void merge_level(std::vector<double>& sums, std::vector<double>& counts, std::size_t bs) {
+  const std::size_t n = counts.size(), skip = n % 2, m = (n - skip) / 2;
+  std::vector<double> next(m * bs), next_counts(m);
+  for (std::size_t j = 0; j < m; ++j) {
+    const std::size_t a = skip + 2 * j, b = a + 1;
+    for (std::size_t e = 0; e < bs; ++e) next[j * bs + e] = sums[a * bs + e] + sums[b * bs + e];
+    next_counts[j] = counts[a] + counts[b];
+  }
+  sums.swap(next);
+  counts.swap(next_counts);
+}
+
+struct ErrorResult {
+  std::vector<double> stderr_of, n_eff;
+  std::vector<std::uint8_t> converged;
+};
+
+// Per element: the levels from the lowest from which its group stayed usable, and the choice.
+ErrorResult choose_levels(const std::vector<LevelAccumulator>& levels,
+                          const std::vector<std::size_t>& group_of, std::size_t elements) {
+  ErrorResult r{std::vector<double>(elements, 0.0), std::vector<double>(elements, 0.0),
+                std::vector<std::uint8_t>(elements, 0)};
+  std::vector<BlockLevel> series;
+  for (std::size_t e = 0; e < elements; ++e) {
+    const std::size_t g = group_of[e];
+    std::size_t first = levels.size();
+    while (first > 0 && levels[first - 1].usable[g]) --first;
+    series.clear();
+    for (std::size_t k = first; k < levels.size(); ++k) series.push_back(levels[k].level(e));
+    const BlockingResult b = choose_block_level(series);
+    r.stderr_of[e] = b.stderr_of_mean;
+    r.n_eff[e] = b.n_eff;
+    r.converged[e] = b.converged ? 1 : 0;
+  }
+  return r;
+}
+
+std::vector<std::size_t> shape_of(const ToroidalGrid& g, std::size_t ncomp) {
   std::vector<std::size_t> shape{static_cast<std::size_t>(g.nr), static_cast<std::size_t>(g.nz)};
   if (ncomp == 3) shape.push_back(3);
   if (ncomp == 9) shape.insert(shape.end(), {3, 3});
@@ -75,54 +149,137 @@ void add_grid(const ToroidalGrid& g, FieldsFile& f) {
   for (int k = 0; k <= g.nz; ++k) f.z_edges.push_back(g.z_edge(k));
 }
 
-// Every field of the list and its standard error, in list order.
-void add_fields(const ToroidalGrid& g, const FieldValues& fv, const AllStats& stats,
-                FieldsFile& f) {
-#define SBDEM_OUTPUT_FIELD(name, ncomp, unit, doc)                          \
-  f.fields.push_back({#name, shape_of(g, ncomp), fv.name, unit, doc});      \
-  f.fields.push_back({#name "_stderr", shape_of(g, ncomp),                  \
-                      stats.name.stderr_of(fv.name.size(), fv.valid), unit, \
-                      "standard error of " #name " from block averages"});
-  SBDEM_TOROIDAL_FIELDS(SBDEM_OUTPUT_FIELD)
-#undef SBDEM_OUTPUT_FIELD
-  f.valid = fv.valid;
+std::vector<double> slice(const std::vector<double>& v, std::size_t at, std::size_t n) {
+  return {v.begin() + static_cast<std::ptrdiff_t>(at),
+          v.begin() + static_cast<std::ptrdiff_t>(at + n)};
 }
 
 }  // namespace
 
-FieldsFile ToroidalAverager::assemble(const std::vector<double>& global) const {
+FieldConstants ToroidalAverager::constants() const {
+  return {cfg_.diameter_mean_m, cfg_.density_kg_m3, cfg_.stiffness_N_m, cfg_.min_particles,
+          cfg_.min_material_fraction};
+}
+
+// From global blocks (laid out as blocks_, with their sample counts): the fields of the whole
+// window and, with_errors, their standard errors, effective sample numbers and the surface
+// profile's.
+FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<double>& block_counts,
+                                      bool with_errors) const {
   const auto nb = static_cast<std::size_t>(grid_.n_bins());
-  const std::size_t block_size = nb * kSumFields;
-  const std::size_t n_started = block_sums_.size() / block_size;
-  const double* samples = global.data() + block_sums_.size();
-  const FieldConstants c{cfg_.diameter_mean_m, cfg_.density_kg_m3, cfg_.stiffness_N_m,
-                         cfg_.min_particles};
-  std::vector<double> total(block_size, 0.0);
-  for (std::size_t b = 0; b < n_started; ++b)
-    for (std::size_t e = 0; e < block_size; ++e) total[e] += global[b * block_size + e];
-  const FieldValues fv =
-      derive_fields(grid_, c, total, kinetic_mean_flow(samples, nb, 0, n_samples_),
-                    static_cast<double>(n_samples_));
-  const std::int64_t L = cfg_.block_samples, n_complete = n_samples_ / L;
-  AllStats stats;
-  for (std::int64_t b = 0; b < n_complete; ++b) {
-    const auto first =
-        global.begin() + static_cast<std::ptrdiff_t>(b) * static_cast<std::ptrdiff_t>(block_size);
-    const std::vector<double> sums(first, first + static_cast<std::ptrdiff_t>(block_size));
-    stats.add(derive_fields(grid_, c, sums, kinetic_mean_flow(samples, nb, b * L, (b + 1) * L),
-                            static_cast<double>(L)));
+  const std::size_t bs = block_size(), nblocks = block_counts.size();
+  const auto ns = static_cast<std::size_t>(n_surface_);
+  const FieldConstants c = constants();
+  std::vector<double> total(bs, 0.0);
+  for (std::size_t j = 0; j < nblocks; ++j)
+    for (std::size_t e = 0; e < bs; ++e) total[e] += global[j * bs + e];
+  const double n = static_cast<double>(n_samples_);
+  const FieldValues fv = derive_fields(grid_, c, total.data(), material_->open_fraction(), n);
+  const Layout layout = field_layout(nb);
+  std::vector<double> x0, x;
+  flatten(fv, x0);
+  std::vector<double> omega0;
+  std::vector<std::uint8_t> surface_ok0;
+  surface_values(total.data() + nb * kSumFields, n_surface_, omega0, surface_ok0);
+
+  // Blocking: level 0 = the complete blocks.
+  std::vector<LevelAccumulator> levels, surface_levels;
+  std::vector<std::size_t> group_of(layout.size), surface_group(ns);
+  for (std::size_t f = 0; f < layout.offset.size(); ++f)
+    for (std::size_t e = 0; e < nb * layout.ncomp[f]; ++e)
+      group_of[layout.offset[f] + e] = e / layout.ncomp[f];
+  for (std::size_t s = 0; s < ns; ++s) surface_group[s] = s;
+  std::size_t complete = 0;
+  while (complete < nblocks && block_counts[complete] == static_cast<double>(block_length_))
+    ++complete;
+  std::vector<double> sums, counts;
+  if (with_errors && complete >= kMinBlocks) {
+    sums.assign(global, global + complete * bs);
+    counts.assign(block_counts.begin(),
+                  block_counts.begin() + static_cast<std::ptrdiff_t>(complete));
   }
+  std::vector<double> omega;
+  std::vector<std::uint8_t> sok;
+  while (counts.size() >= kMinBlocks) {
+    LevelAccumulator acc(layout.size, nb), sacc(ns, ns);
+    for (std::size_t j = 0; j < counts.size(); ++j) {
+      const FieldValues b =
+          derive_fields(grid_, c, &sums[j * bs], material_->open_fraction(), counts[j]);
+      flatten(b, x);
+      acc.add(x, x0, group_of, b.valid);
+      surface_values(&sums[j * bs + nb * kSumFields], n_surface_, omega, sok);
+      sacc.add(omega, omega0, surface_group, sok);
+    }
+    levels.push_back(std::move(acc));
+    surface_levels.push_back(std::move(sacc));
+    merge_level(sums, counts, bs);
+  }
+  const ErrorResult err = choose_levels(levels, group_of, layout.size);
+  const ErrorResult serr = choose_levels(surface_levels, surface_group, ns);
+
   FieldsFile f;
   add_grid(grid_, f);
-  add_fields(grid_, fv, stats, f);
-  add_attributes(n_complete, f);
+  std::size_t fi = 0;
+  std::vector<double> converged(nb, levels.empty() ? 0.0 : 1.0);
+#define SBDEM_OUTPUT_FIELD(name, nc, unit, doc)                                                \
+  {                                                                                            \
+    const std::size_t at = layout.offset[fi++], size = nb * (nc);                              \
+    f.fields.push_back({#name, shape_of(grid_, nc), fv.name, unit, doc});                      \
+    f.fields.push_back({#name "_stderr", shape_of(grid_, nc), slice(err.stderr_of, at, size),  \
+                        unit, std::string("standard error of " #name ": ") + kErrorNote});     \
+    f.fields.push_back({#name "_neff", shape_of(grid_, nc), slice(err.n_eff, at, size), "1",   \
+                        "effective number of independent samples behind " #name "_stderr"});   \
+    const std::string_view nm(#name);                                                          \
+    if (nm == "nu" || nm == "p" || nm == "mu" || nm == "angular_velocity" || nm == "gammadot") \
+      for (std::size_t b = 0; b < nb; ++b)                                                     \
+        if (!err.converged[at + b]) converged[b] = 0.0;                                        \
+  }
+  SBDEM_TOROIDAL_FIELDS(SBDEM_OUTPUT_FIELD)
+#undef SBDEM_OUTPUT_FIELD
+  for (std::size_t b = 0; b < nb; ++b)
+    if (!fv.valid[b]) converged[b] = 0.0;
+  f.fields.push_back({"stderr_converged", shape_of(grid_, 1), converged, "1",
+                      "1 where the blocking test found a block length past the correlation time "
+                      "for nu, p, mu, angular_velocity and gammadot (else their errors are lower "
+                      "bounds: the window is short against the correlation time)"});
+  f.valid = fv.valid;
+
+  // Surface profile.
+  const double ds = (grid_.r_max_m - grid_.r_min_m) / n_surface_;
+  for (int s = 0; s < n_surface_; ++s) f.surface_r.push_back(grid_.r_min_m + (s + 0.5) * ds);
+  for (int s = 0; s <= n_surface_; ++s) f.surface_r_edges.push_back(grid_.r_min_m + s * ds);
+  std::vector<double> mass(ns), valid(ns);
+  for (std::size_t s = 0; s < ns; ++s) {
+    mass[s] = n > 0.0 ? total[nb * kSumFields + s * kSurfaceFields + kSurfaceMass] / n : 0.0;
+    valid[s] = surface_ok0[s];
+  }
+  f.surface.push_back({"angular_velocity",
+                       {ns},
+                       omega0,
+                       "rad/s",
+                       "mass-weighted mean v_theta / r of the free particles whose centre lies "
+                       "within 1.5 mean diameters of the free surface above them"});
+  f.surface.push_back({"angular_velocity_stderr",
+                       {ns},
+                       serr.stderr_of,
+                       "rad/s",
+                       std::string("standard error of angular_velocity: ") + kErrorNote});
+  f.surface.push_back({"angular_velocity_neff",
+                       {ns},
+                       serr.n_eff,
+                       "1",
+                       "effective number of independent samples behind angular_velocity_stderr"});
+  f.surface.push_back({"mass", {ns}, mass, "kg", "mean mass of the surface layer per sample"});
+  f.surface.push_back({"valid", {ns}, valid, "1", "1 where the surface layer had mass"});
+  add_attributes(f);
+  f.integer_attrs.push_back({"n_error_levels", static_cast<std::int64_t>(levels.size())});
+  f.integer_attrs.push_back({"n_blocks", static_cast<std::int64_t>(complete)});
   return f;
 }
 
-void ToroidalAverager::add_attributes(std::int64_t n_blocks, FieldsFile& f) const {
+void ToroidalAverager::add_attributes(FieldsFile& f) const {
   f.integer_attrs = {{"n_samples", n_samples_},
-                     {"n_blocks", n_blocks},
-                     {"block_samples", cfg_.block_samples},
+                     {"block_samples", block_length_},
                      {"nr", grid_.nr},
                      {"nz", grid_.nz}};
   f.number_attrs = {{"window_start_s", t_first_s_},
@@ -133,33 +290,111 @@ void ToroidalAverager::add_attributes(std::int64_t n_blocks, FieldsFile& f) cons
                     {"diameter_mean_m", cfg_.diameter_mean_m},
                     {"density_kg_m3", cfg_.density_kg_m3},
                     {"stiffness_N_m", cfg_.stiffness_N_m},
-                    {"min_particles", cfg_.min_particles}};
-  f.string_attrs = {{"components",
-                     "vectors and tensors in the local cylindrical basis (r, theta, z), "
-                     "tensors row-major (nr, nz, 3, 3)"},
-                    {"binning",
-                     "free particles by centre; contacts (-l F, V_p n n) by contact point, "
-                     "wall contacts clamped into the edge bins; glued particles are wall"},
-                    {"valid",
-                     "valid = 1 where n_samples >= 1, n_particles >= min_particles and p > 0; "
-                     "all fields are 0 elsewhere"}};
+                    {"min_particles", cfg_.min_particles},
+                    {"min_material_fraction", cfg_.min_material_fraction},
+                    {"ray_spacing_m", cfg_.ray_spacing_m}};
+  const char* binning =
+      cfg_.binning == Binning::volume
+          ? "volume: each free particle's count, volume, mass, momentum, fabric and stress "
+            "moment sum -l F shared among the bins by the part of its sphere in each; glued "
+            "particles are wall"
+      : cfg_.binning == Binning::branch
+          ? "branch: each free particle shared among the bins by the part of its sphere in "
+            "each, each contact's -l F along its branch vector; glued particles are wall"
+          : "centre: free particles by centre, contacts (-l F) by contact point, wall contacts "
+            "clamped into the edge bins; glued particles are wall";
+  f.string_attrs = {
+      {"components",
+       "vectors and tensors in the local cylindrical basis (r, theta, z), tensors row-major "
+       "(nr, nz, 3, 3)"},
+      {"binning", binning},
+      {"normalisation",
+       "densities, stresses and fabric divide by the material volume: the bin volume times its "
+       "mean material_fraction (open to free particles, beyond the glued shells, and below the "
+       "free surface)"},
+      {"valid",
+       "valid = 1 where every field of the bin means what its name says: n_samples >= 1, "
+       "material_fraction >= min_material_fraction (the bin centre lies in the material), "
+       "n_particles >= min_particles and p > 0; elsewhere all fields but the three volume "
+       "fractions are 0"},
+      {"errors", std::string("NAME_stderr: ") + kErrorNote +
+                     "; NAME_neff: effective number of independent samples (in samples when "
+                     "block_samples = 1 and the bin was valid in every block, else in blocks of "
+                     "the shortest usable length)"}};
 }
 
 FieldsFile ToroidalAverager::fields(
     MPI_Comm comm, const std::vector<std::pair<std::string, std::string>>& string_attrs,
     const std::vector<std::pair<std::string, double>>& number_attrs) const {
-  std::vector<double> local = block_sums_;
-  local.insert(local.end(), sample_sums_.begin(), sample_sums_.end());
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
-  std::vector<double> global(rank == 0 ? local.size() : 0);
-  MPI_Reduce(local.data(), global.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, 0,
-             comm);
+  std::vector<double> global(rank == 0 ? blocks_.size() : 0);
+  MPI_Reduce(blocks_.data(), global.data(), static_cast<int>(blocks_.size()), MPI_DOUBLE, MPI_SUM,
+             0, comm);
   if (rank != 0) return {};
-  FieldsFile f = assemble(global);
+  FieldsFile f = assemble(global.data(), block_counts_, true);
   f.string_attrs.insert(f.string_attrs.end(), string_attrs.begin(), string_attrs.end());
   f.number_attrs.insert(f.number_attrs.end(), number_attrs.begin(), number_attrs.end());
   return f;
+}
+
+// The band centre from the totals, then the errors of its mu, p and nu from its blocks alone.
+BandCentre ToroidalAverager::band_centre(MPI_Comm comm) const {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  const std::size_t bs = block_size(), nblocks = block_counts_.size();
+  std::vector<double> local(bs, 0.0), total(rank == 0 ? bs : 0);
+  for (std::size_t j = 0; j < nblocks; ++j)
+    for (std::size_t e = 0; e < bs; ++e) local[e] += blocks_[j * bs + e];
+  MPI_Reduce(local.data(), total.data(), static_cast<int>(bs), MPI_DOUBLE, MPI_SUM, 0, comm);
+  BandCentre bc;
+  if (rank == 0)
+    bc = sbdem::band_centre(assemble(total.data(), {static_cast<double>(n_samples_)}, false));
+  int bin = bc.found ? bc.bin : -1;
+  MPI_Bcast(&bin, 1, MPI_INT, 0, comm);
+  if (bin < 0) return bc;
+  std::vector<double> mine(nblocks * kSumFields), series(rank == 0 ? mine.size() : 0);
+  for (std::size_t j = 0; j < nblocks; ++j)
+    std::copy_n(&blocks_[j * bs + static_cast<std::size_t>(bin) * kSumFields], kSumFields,
+                &mine[j * kSumFields]);
+  MPI_Reduce(mine.data(), series.data(), static_cast<int>(mine.size()), MPI_DOUBLE, MPI_SUM, 0,
+             comm);
+  if (rank == 0) add_bin_errors(series, bin, bc);
+  return bc;
+}
+
+// The blocking errors of mu, p and nu of one bin from its block sums (as band_centre gives).
+void ToroidalAverager::add_bin_errors(std::vector<double>& sums, int bin, BandCentre& bc) const {
+  const int i = bin / grid_.nz, k = bin % grid_.nz;
+  ToroidalGrid one = grid_;
+  one.r_min_m = grid_.r_edge(i), one.r_max_m = grid_.r_edge(i + 1);
+  one.z_min_m = grid_.z_edge(k), one.z_max_m = grid_.z_edge(k + 1);
+  one.nr = one.nz = 1;
+  const std::vector<double> open{material_->open_fraction()[static_cast<std::size_t>(bin)]};
+  const FieldConstants c = constants();
+  std::size_t complete = 0;
+  while (complete < block_counts_.size() &&
+         block_counts_[complete] == static_cast<double>(block_length_))
+    ++complete;
+  std::vector<double> counts(block_counts_.begin(),
+                             block_counts_.begin() + static_cast<std::ptrdiff_t>(complete));
+  sums.resize(complete * kSumFields);
+  const std::vector<double> x0{bc.mu, bc.p_Pa, bc.nu};
+  const std::vector<std::size_t> group{0, 0, 0};
+  std::vector<LevelAccumulator> levels;
+  while (counts.size() >= kMinBlocks) {
+    LevelAccumulator acc(3, 1);
+    for (std::size_t j = 0; j < counts.size(); ++j) {
+      const FieldValues f = derive_fields(one, c, &sums[j * kSumFields], open, counts[j]);
+      acc.add({f.mu[0], f.p[0], f.nu[0]}, x0, group, f.valid);
+    }
+    levels.push_back(std::move(acc));
+    merge_level(sums, counts, kSumFields);
+  }
+  const ErrorResult e = choose_levels(levels, group, 3);
+  bc.mu_stderr = e.stderr_of[0], bc.p_stderr_Pa = e.stderr_of[1], bc.nu_stderr = e.stderr_of[2];
+  bc.mu_neff = e.n_eff[0], bc.p_neff = e.n_eff[1], bc.nu_neff = e.n_eff[2];
+  bc.blocks = static_cast<std::int64_t>(complete);
 }
 
 void ToroidalAverager::write(

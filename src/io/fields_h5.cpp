@@ -131,6 +131,13 @@ void write_contents(hid_t file, const FieldsFile& f, const std::string& path) {
   write_string_attr(valid.get(), "unit", "1", path);
   write_string_attr(valid.get(), "description",
                     "1 where the bin's fields are meaningful, else 0 (all fields 0)", path);
+  if (!f.surface_r.empty()) {
+    h5::H5Id surface = checked(H5Gcreate2(file, "surface", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                               H5Gclose, path, "create group /surface");
+    write_vector(surface.get(), "r", f.surface_r, path);
+    write_vector(surface.get(), "r_edges", f.surface_r_edges, path);
+    for (const FieldDataset& d : f.surface) write_field(surface.get(), d, path);
+  }
   for (const auto& [name, value] : f.string_attrs) write_string_attr(file, name, value, path);
   for (const auto& [name, value] : f.number_attrs)
     write_scalar_attr(file, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &value, path);
@@ -225,11 +232,18 @@ void read_root_attrs(hid_t file, FieldsFile& f, const std::string& path) {
   }
 }
 
-void read_fields_group(hid_t file, FieldsFile& f, const std::string& path) {
-  h5::H5Id group =
-      checked(H5Gopen2(file, "fields", H5P_DEFAULT), H5Gclose, path, "open group /fields");
+void read_datasets(hid_t file, const char* group_name, FieldsFile& f,
+                   std::vector<FieldDataset>& out, const std::string& path) {
+  h5::H5Id group = checked(H5Gopen2(file, group_name, H5P_DEFAULT), H5Gclose, path,
+                           std::string("open group /") + group_name);
+  const bool surface = std::string(group_name) == "surface";
   for (const std::string& name : link_names(group.get(), path)) {
-    if (name == "valid") {
+    if (surface && (name == "r" || name == "r_edges")) {
+      (name == "r" ? f.surface_r : f.surface_r_edges) =
+          read_dataset<double>(group.get(), name, H5T_NATIVE_DOUBLE, nullptr, path);
+      continue;
+    }
+    if (!surface && name == "valid") {
       f.valid = read_dataset<std::uint8_t>(group.get(), name, H5T_NATIVE_UINT8, nullptr, path);
       continue;
     }
@@ -242,7 +256,7 @@ void read_fields_group(hid_t file, FieldsFile& f, const std::string& path) {
         checked(H5Dopen2(group.get(), name.c_str(), H5P_DEFAULT), H5Dclose, path, "open " + name);
     d.unit = read_string_attr_by_name(dset.get(), "unit", path);
     d.description = read_string_attr_by_name(dset.get(), "description", path);
-    f.fields.push_back(std::move(d));
+    out.push_back(std::move(d));
   }
 }
 
@@ -277,7 +291,9 @@ FieldsFile read_fields_h5(const std::string& path) {
   f.z = read_dataset<double>(grid.get(), "z", H5T_NATIVE_DOUBLE, nullptr, path);
   f.r_edges = read_dataset<double>(grid.get(), "r_edges", H5T_NATIVE_DOUBLE, nullptr, path);
   f.z_edges = read_dataset<double>(grid.get(), "z_edges", H5T_NATIVE_DOUBLE, nullptr, path);
-  read_fields_group(file.get(), f, path);
+  read_datasets(file.get(), "fields", f, f.fields, path);
+  if (H5Lexists(file.get(), "surface", H5P_DEFAULT) > 0)
+    read_datasets(file.get(), "surface", f, f.surface, path);
   read_root_attrs(file.get(), f, path);
   return f;
 }

@@ -139,7 +139,7 @@ const std::vector<SectionSchema>& schema() {
       {"preparation",
        {"settle_ke_fraction", "settle_max", "shell_radii", "fill_fraction", "packing"}},
       {"neighbors", {"skin_fraction"}},
-      {"averaging", {"dr", "dz", "start_degrees", "interval"}},
+      {"averaging", {"dr", "dz", "start_degrees", "interval", "binning", "min_material_fraction"}},
       {"output", {"snapshot_interval", "checkpoint_interval", "wall_limit"}},
       {"parallel", {"decomposition"}},
   };
@@ -468,6 +468,15 @@ void read_averaging(const Sec& s, AveragingSpec& a) {
   a.dz_m = checked(s, "dz", Range::positive).value_or(a.dz_m);
   a.start_degrees = checked(s, "start_degrees", Range::non_negative).value_or(a.start_degrees);
   a.interval_s = checked(s, "interval", Range::non_negative).value_or(a.interval_s);
+  a.binning = get_string(s, "binning").value_or(a.binning);
+  if (a.binning != "volume" && a.binning != "branch" && a.binning != "centre")
+    s.fail("binning", "must be \"volume\" (each particle and its stress shared among the bins "
+                      "by its volume in each, the default), \"branch\" (contact stress shared "
+                      "along the branch vectors) or \"centre\" (got \"" + a.binning + "\")");
+  a.min_material_fraction =
+      checked(s, "min_material_fraction", Range::positive).value_or(a.min_material_fraction);
+  if (a.min_material_fraction > 1.0)
+    s.fail("min_material_fraction", "must be in (0, 1] (got " + num(a.min_material_fraction) + ")");
 }
 
 void read_output(const Sec& s, OutputSpec& o) {

@@ -1,26 +1,31 @@
 // From the raw per-bin sums of the toroidal averager to the fields of SPEC section 4.
 //
 // Raw sums per bin (kSum* offsets, kSumFields doubles per bin), accumulated over samples;
-// vectors and tensors in the local cylindrical basis (r, theta, z), tensors row-major 3x3:
-//   count, solid volume, mass, momentum m v (3), m v v (9)      of the free particles whose
-//                                                                centre lies in the bin
-//   contact stress sum -l F (9), fabric sum V_p n n (9)         of the contacts whose contact
-//                                                                point lies in the bin
-//   contacts                                                     of the particles in the bin
-// Beside them, per sample, each bin's mass and momentum (kSampleFields doubles per bin):
-// the kinetic stress of a sample is sum m v v - (sum m v)(sum m v)/(sum m), the fluctuations
-// about that sample's bin mean, and the second term needs the sums over all ranks.
+// vectors and tensors in the local cylindrical basis (r, theta, z), tensors row-major 3x3.
+// Particle quantities are each free particle's shares of the bin (see toroidal.hpp):
+//   count, solid volume, mass, momentum m v (3), m v v (9), m v_theta / r, contacts,
+//   fabric V_p n n (9); contact stress -l F (9) of the branch pieces in the bin;
+//   mean flow: sum over samples of (sum m v)(sum m v)/(sum m) of the bin (9, from the sums
+//   over all ranks), so the kinetic stress is sum m v v - mean flow: the fluctuations about
+//   each sample's bin mean;
+//   material: sum over samples of the bin's fraction open to free particles and below the
+//   free surface; below surface: the same without the walls (material_volume.hpp).
 //
-// Derivation (derive_fields): densities divide by (samples x bin volume); the mean velocity
-// is momentum / mass; the strain rate comes from its gradients on the grid (d/dtheta = 0):
-// central differences between valid neighbours, one-sided where only one neighbour is valid;
-// the scalar invariants use Eigen's SelfAdjointEigenSolver on the symmetric part of a tensor.
-// A bin is valid when it had at least one sample, its mean particle count is at least
-// min_particles and its pressure is positive; every field is 0 in an invalid bin (never NaN),
-// and ratios with a zero denominator (1/gammadot of an unsheared bin, a shape factor of an
-// isotropic tensor) are 0 too.
+// Derivation (derive_fields): densities divide by the material volume, V x (sum of material
+// fractions); the mean velocity is momentum / mass, the angular velocity the mass-weighted
+// mean of v_theta / r; the strain rate comes from gradients of the mean velocity on the grid
+// (d/dtheta = 0): central differences between valid neighbours, one-sided where only one
+// neighbour is valid; the scalar invariants use Eigen's SelfAdjointEigenSolver on the
+// symmetric part of a tensor. A bin is valid when it had at least one sample, its mean
+// material fraction is at least min_material_fraction (then its centre, where the gradients
+// and the grid put the value, lies in the material for a plane cut), its mean particle count
+// at least min_particles and its pressure positive: then every field of the bin means what
+// its name says. Every field but the three volume fractions is 0 in an invalid bin (never
+// NaN), and ratios with a zero denominator (1/gammadot of an unsheared bin, a shape factor of
+// an isotropic tensor) are 0 too.
 #pragma once
 #include <cstdint>
+#include <string_view>
 #include <vector>
 
 #include "sbdem/averaging/toroidal_grid.hpp"
@@ -28,41 +33,49 @@
 namespace sbdem {
 
 // Offsets into one bin's raw sums.
-inline constexpr int kSumCount = 0;      // particles (samples x particles)
+inline constexpr int kSumCount = 0;      // particles (samples x particle shares)
 inline constexpr int kSumVolume = 1;     // m^3, solid volume
 inline constexpr int kSumMass = 2;       // kg
 inline constexpr int kSumMomentum = 3;   // kg m/s, 3 components
 inline constexpr int kSumMvv = 6;        // kg m^2/s^2, 9 components
 inline constexpr int kSumContact = 15;   // N m, 9 components, -sum l F
 inline constexpr int kSumFabric = 24;    // m^3, 9 components, sum V_p n n
-inline constexpr int kSumContacts = 33;  // contacts (samples x contacts)
-inline constexpr int kSumFields = 34;
-inline constexpr int kSampleFields = 4;  // per sample: mass, momentum (3)
+inline constexpr int kSumContacts = 33;  // contacts (samples x contacts x shares)
+inline constexpr int kSumOmega = 34;     // kg rad/s, sum m v_theta / r
+inline constexpr int kSumMeanFlow = 35;  // kg m^2/s^2, 9 components (rank 0 books it)
+inline constexpr int kSumMaterial = 44;  // samples x material fraction (rank 0)
+inline constexpr int kSumBelow = 45;     // samples x fraction below the surface (rank 0)
+inline constexpr int kSumFields = 46;
+inline constexpr int kSampleFields = 4;  // per sample and bin, reduced: mass, momentum (3)
+// Surface profile, per radial surface bin: mass and sum m v_theta / r of the surface layer.
+inline constexpr int kSurfaceMass = 0, kSurfaceOmega = 1, kSurfaceFields = 2;
 
 // Material constants of the derived numbers.
 struct FieldConstants {
-  double diameter_m;     // d, mean particle diameter
-  double density_kg_m3;  // rho, particle material density (I, T_p)
-  double stiffness_N_m;  // k_n (p*)
-  double min_particles;  // valid bins: mean particle count at least this
+  double diameter_m;             // d, mean particle diameter
+  double density_kg_m3;          // rho, particle material density (I, T_p)
+  double stiffness_N_m;          // k_n (p*)
+  double min_particles;          // valid bins: mean particle count at least this
+  double min_material_fraction;  // valid bins: mean material fraction at least this
 };
 
 // X(name, components, unit, description): every field of fields.h5 except valid.
 #define SBDEM_TOROIDAL_FIELDS(X)                                                                   \
   X(nu, 1, "1",                                                                                    \
-    "volume fraction: solid volume of the free particles centred in the bin / bin volume")         \
-  X(density, 1, "kg/m^3",                                                                          \
-    "mass density: mass of the free particles centred in the bin / bin volume")                    \
-  X(n_particles, 1, "1", "mean number of free particles centred in the bin per sample")            \
+    "volume fraction: solid volume of the free particles in the bin (each sphere shared by the "   \
+    "part inside the bin) / material volume of the bin (material_fraction x bin volume)")          \
+  X(density, 1, "kg/m^3", "mass density: free particles' mass in the bin / material volume")       \
+  X(n_particles, 1, "1", "mean number of free particles in the bin per sample (shares)")           \
   X(coordination, 1, "1",                                                                          \
     "contacts per free particle (particle, glued-particle and wall contacts)")                     \
   X(velocity, 3, "m/s", "mass-weighted mean velocity (v_r, v_theta, v_z)")                         \
-  X(angular_velocity, 1, "rad/s", "v_theta / r at the bin centre")                                 \
+  X(angular_velocity, 1, "rad/s", "mass-weighted mean of each particle's v_theta / r")             \
   X(stress_kinetic, 9, "Pa", "kinetic stress sum m v' v' / V, v' about the sample's bin mean")     \
   X(stress_contact, 9, "Pa",                                                                       \
-    "contact stress -sum l F / V, binned by contact point, compression positive")                  \
+    "contact stress -sum l F / V, each branch vector shared among the bins it crosses, "           \
+    "compression positive")                                                                        \
   X(stress, 9, "Pa", "total stress sigma = stress_kinetic + stress_contact")                       \
-  X(fabric, 9, "1", "fabric sum V_p n n / V, binned by contact point")                             \
+  X(fabric, 9, "1", "fabric sum V_p sum_c n_c n_c / V (V_p the particle's volume in the bin)")     \
   X(strain_rate, 9, "1/s", "strain-rate tensor from gradients of the mean velocity, d/dtheta = 0") \
   X(p, 1, "Pa", "pressure tr(sigma)/3")                                                            \
   X(p_kinetic, 1, "Pa", "kinetic pressure tr(stress_kinetic)/3")                                   \
@@ -78,7 +91,21 @@ struct FieldConstants {
   X(stress_shape, 1, "1", "stress deviator shape factor sigma2 / sigma1")                          \
   X(fabric_shape, 1, "1", "fabric deviator shape factor F2 / F1")                                  \
   X(T_gammadot, 1, "s", "shear time scale 1 / gammadot (0 where gammadot = 0)")                    \
-  X(T_p, 1, "s", "pressure time scale d sqrt(rho / p)")
+  X(T_p, 1, "s", "pressure time scale d sqrt(rho / p)")                                            \
+  X(material_fraction, 1, "1",                                                                     \
+    "mean fraction of the bin open to free particles and below the free surface (the "             \
+    "normaliser of the densities); kept in invalid bins")                                          \
+  X(open_fraction, 1, "1",                                                                         \
+    "fraction of the bin beyond the glued shells (open to free particles); kept in invalid bins")  \
+  X(below_surface_fraction, 1, "1",                                                                \
+    "mean fraction of the bin below the free surface (top of the free spheres); kept in invalid "  \
+    "bins")
+
+// The three volume fractions describe the bin, not its material: kept where the bin is invalid.
+inline bool kept_in_invalid_bins(const char* name) {
+  const std::string_view n(name);
+  return n == "material_fraction" || n == "open_fraction" || n == "below_surface_fraction";
+}
 
 struct FieldValues {
 #define SBDEM_DECLARE_TOROIDAL_FIELD(name, ncomp, unit, doc) std::vector<double> name;
@@ -95,10 +122,8 @@ struct TensorInvariants {
 };
 TensorInvariants tensor_invariants(const double* q);
 
-// Fields from raw sums (n_bins x kSumFields) and the sum over samples of each bin's
-// (sum m v)(sum m v)/(sum m) (n_bins x 9), over n_samples samples.
-FieldValues derive_fields(const ToroidalGrid& grid, const FieldConstants& c,
-                          const std::vector<double>& sums,
-                          const std::vector<double>& kinetic_mean_flow, double n_samples);
+// Fields from raw sums (n_bins x kSumFields) over n_samples samples; open_fraction per bin.
+FieldValues derive_fields(const ToroidalGrid& grid, const FieldConstants& c, const double* sums,
+                          const std::vector<double>& open_fraction, double n_samples);
 
 }  // namespace sbdem

@@ -5,6 +5,8 @@
 //                                    components in the local cylindrical basis (r, theta, z);
 //                                    each dataset has the string attributes unit and description
 //   /fields/valid                    (nr, nz) uint8
+//   /surface/r, /surface/r_edges     (ns), (ns+1)      radial bins of the surface profile, m
+//   /surface/NAME                    (ns) float64      the surface profile (unit, description)
 // Root attributes: strings (fixed-length ASCII, any length: the file uses dense attribute
 // storage, so a long scene text fits), float64 and int64 scalars.
 // The file is written to PATH.tmp and renamed onto PATH, so a reader never sees a partial
@@ -31,6 +33,8 @@ struct FieldsFile {
   std::vector<double> r_edges, z_edges;  // m, bin edges
   std::vector<FieldDataset> fields;      // /fields/NAME (float64)
   std::vector<std::uint8_t> valid;       // (nr, nz): 1 where the bin's fields are meaningful
+  std::vector<double> surface_r, surface_r_edges;  // m, surface profile bins (may be empty)
+  std::vector<FieldDataset> surface;               // /surface/NAME (float64)
   std::vector<std::pair<std::string, std::string>> string_attrs;
   std::vector<std::pair<std::string, double>> number_attrs;
   std::vector<std::pair<std::string, std::int64_t>> integer_attrs;

@@ -79,6 +79,8 @@ struct AveragingSpec {
   double dr_m = 0.0, dz_m = 0.0;
   double start_degrees = 30.0;
   double interval_s = 0.0;      // simulated time between samples
+  std::string binning = "volume";      // "volume", "branch" or "centre" (toroidal.hpp)
+  double min_material_fraction = 0.9;  // valid bins: at least this part of the bin is material
 };
 
 struct OutputSpec {
