@@ -8,6 +8,9 @@
 //   StaticWalls  friction on, no rotating walls
 //   ForcePass    the force evaluation alone, repeated on the sheared state
 //   CostVsN      the full step on 1e4 to 1e6 particles (the packing cut, or stacked in z)
+//   Averaging    one toroidal-averaging sample (volume binning, free surface, surface layer)
+//                against one shear step: us_per_sample, us_per_step and the sampling
+//                interval in steps at which the averaging costs 1 % and 5 % of a run
 //   Scene        the shear step of a scene file's prepared packing ($SBDEM_BENCH_SCENE, whose
 //                [preparation] packing names a prepared.h5 of the same k_n and gravity): the
 //                engine alone, without the run driver's output, guards and averaging
@@ -37,6 +40,7 @@
 
 #include "sbdem/app/setup.hpp"
 #include "sbdem/app/simulation.hpp"
+#include "sbdem/averaging/toroidal.hpp"
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/io/checkpoint.hpp"
@@ -87,7 +91,8 @@ ParticleStore packing_of_size(ParticleStore file, std::int64_t n) {
 }
 
 // n = 0: the file's packing as it is.
-std::unique_ptr<Simulation> make_simulation(bool friction, bool rotating, std::int64_t n = 0) {
+std::unique_ptr<Simulation> make_simulation(bool friction, bool rotating, std::int64_t n = 0,
+                                            bool store_pair_forces = false) {
   ImportedPacking pk = read_lammps_data(packing_path());
   const double a_mean = 1.1e-3, k_n = 100.0;
   const double m = sphere_mass(a_mean, pk.density_kg_m3);
@@ -98,7 +103,7 @@ std::unique_ptr<Simulation> make_simulation(bool friction, bool rotating, std::i
   cfg.skin_m = 1e-3 * env_value("SBDEM_BENCH_SKIN_MM", 0.44);
   cfg.gravity_m_s2 = {0, 0, -9.81};
   cfg.friction = friction;
-  cfg.store_pair_forces = false;  // no averaging here (as in the peers' runs)
+  cfg.store_pair_forces = store_pair_forces;  // off but for the Averaging case (as the peers)
   cfg.sector_degrees = 360.0;
   GeometrySpec g{0.00735, 0.0425, 0.055, 360.0, 0.01, 0.04};
   const double omega = rotating ? 2.0 * std::numbers::pi * g.rotation_hz : 0.0;
@@ -230,6 +235,41 @@ void CostVsN(benchmark::State& state) {
   state.counters["resident_bytes_per_particle"] = rss / n;
 }
 
+// One averaging sample against one step of the sheared 37k ring (grid dr = dz = 4.4 mm).
+void Averaging(benchmark::State& state) {
+  select_simd();
+  std::unique_ptr<Simulation> sim = make_simulation(true, true, 0, true);
+  AveragerConfig c;
+  c.r_inner_m = 0.00735, c.r_outer_m = 0.055, c.z_top_m = 0.05, c.dr_m = 4.4e-3, c.dz_m = 4.4e-3;
+  c.sector_degrees = 360.0, c.diameter_mean_m = 2.2e-3, c.density_kg_m3 = 2000.0;
+  c.stiffness_N_m = 100.0;
+  c.binning = state.range(0) == 0 ? Binning::volume : state.range(0) == 1 ? Binning::branch
+                                                                          : Binning::centre;
+  ToroidalAverager avg(c);
+  avg.set_walls(*sim, MPI_COMM_WORLD);
+  const std::int64_t steps = 200, samples = 20;
+  double sample_s = 0.0, step_s = 0.0;
+  for (auto _ : state) {
+    MPI_Barrier(MPI_COMM_WORLD);
+    auto t0 = std::chrono::steady_clock::now();
+    sim->run_steps(steps);
+    double a = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    MPI_Barrier(MPI_COMM_WORLD);
+    t0 = std::chrono::steady_clock::now();
+    for (std::int64_t k = 0; k < samples; ++k) avg.sample(*sim, MPI_COMM_WORLD);
+    double b = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    MPI_Allreduce(MPI_IN_PLACE, &a, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    MPI_Allreduce(MPI_IN_PLACE, &b, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    state.SetIterationTime(b);
+    step_s += a / steps, sample_s += b / samples;
+  }
+  const double it = static_cast<double>(state.iterations());
+  state.counters["us_per_sample"] = 1e6 * sample_s / it;
+  state.counters["us_per_step"] = 1e6 * step_s / it;
+  state.counters["steps_per_sample_for_1pct"] = sample_s / (0.01 * step_s);
+  state.counters["steps_per_sample_for_5pct"] = sample_s / (0.05 * step_s);
+}
+
 // The shear phase of $SBDEM_BENCH_SCENE from its prepared packing, as `sbdem run` enters it
 // (rotating walls, friction as the scene says, drive started), SBDEM_BENCH_WARMUP untimed steps.
 std::unique_ptr<Simulation> scene_simulation(const std::string& path) {
@@ -276,6 +316,7 @@ BENCHMARK(ForcePass)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark:
 BENCHMARK(Shear)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(Frictionless)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(StaticWalls)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(Averaging)->Arg(0)->Arg(1)->Arg(2)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(CostVsN)
     ->Arg(10000)
     ->Arg(37000)

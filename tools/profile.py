@@ -1,13 +1,18 @@
 #!/usr/bin/python3
-"""Angular-velocity profile at the free surface of a split-bottom run, from particles.h5.
+"""Angular-velocity profile at the free surface of a split-bottom run, from fields.h5.
 
-Usage: tools/profile.py RUN_DIR [--snapshots K] [--depth D_M]
+Usage: tools/profile.py RUN_DIR
 
-Takes the last K snapshots (default: those after 30 degrees of rotation, at most 20), the
-free particles within D_M (default 4 mean diameters) of the free surface, bins them by
-radius, and writes RUN_DIR/profile.csv (r, omega/Omega, count) and RUN_DIR/profile.png. It
-also fits omega/Omega = (1 + erf((r - R_c)/W))/2 and prints the band centre R_c and width W
-(the error-function profile of split-bottom shear bands).
+Reads the surface profile that the run averaged over every sample of its window
+(fields.h5 /surface: the mass-weighted mean v_theta / r of the free particles whose centre
+lies within 1.5 mean diameters of the free surface above them, glued particles left out,
+in radial bins a quarter of the field grid's dr wide, with its blocking standard error),
+writes RUN_DIR/profile.csv (r, omega/Omega, its standard error, layer mass) and
+RUN_DIR/profile.png, and fits omega/Omega = (1 + erf((r - R_c)/W))/2 weighted by the errors:
+the band centre R_c and width W of the split-bottom shear band at the surface, with their
+1-sigma errors (scaled up by sqrt(chi2_red) when the scatter exceeds the stated errors).
+Time averages over the whole window, not a few snapshots: the coherent rocking of the
+static region (about 11 Hz in the demo) averages out instead of aliasing into the picture.
 """
 import argparse
 import json
@@ -29,76 +34,62 @@ def load(run_dir):
     with open(os.path.join(run_dir, "run.json")) as f:
         run = json.load(f)
     omega = run["parameters"]["omega_rad_s"]
-    f = h5py.File(os.path.join(run_dir, "particles.h5"), "r")
-    return run, omega, f["particles/all"]
+    with h5py.File(os.path.join(run_dir, "fields.h5"), "r") as f:
+        if "surface" not in f:
+            raise KeyError("fields.h5 has no /surface profile (written by an older sbdem)")
+        s = f["surface"]
+        prof = {k: np.array(s[k], dtype=float) for k in s}
+        samples = int(f.attrs["n_samples"])
+    return run, omega, prof, samples
 
 
-def surface_profile(P, omega, t_shear_start, snapshots, depth, n_bins):
-    times = P["position/time"][:]
-    phi = np.degrees(omega * (times - t_shear_start))
-    chosen = [k for k in range(len(times)) if phi[k] >= 30.0][-snapshots:]
-    if not chosen:
-        chosen = list(range(len(times)))[-min(snapshots, 3):]
-    r_all, w_all = [], []
-    for k in chosen:
-        x = P["position/value"][k]
-        v = P["velocity/value"][k]
-        r = np.hypot(x[:, 0], x[:, 1])
-        th = np.arctan2(x[:, 1], x[:, 0])
-        v_theta = -np.sin(th) * v[:, 0] + np.cos(th) * v[:, 1]
-        top = np.percentile(x[:, 2], 99)
-        sel = (x[:, 2] > top - depth) & (x[:, 2] < top)
-        r_all.append(r[sel])
-        w_all.append(v_theta[sel] / r[sel] / omega)
-    r, w = np.concatenate(r_all), np.concatenate(w_all)
-    edges = np.linspace(r.min(), r.max(), n_bins + 1)
-    idx = np.clip(np.digitize(r, edges) - 1, 0, n_bins - 1)
-    centres = 0.5 * (edges[1:] + edges[:-1])
-    mean = np.array([w[idx == b].mean() if np.any(idx == b) else np.nan for b in range(n_bins)])
-    count = np.array([np.sum(idx == b) for b in range(n_bins)])
-    return centres, mean, count, len(chosen)
+def model(r, rc, width):
+    return 0.5 * (1.0 + erf((r - rc) / width))
 
 
-def fit_band(r, w):
-    ok = np.isfinite(w)
-    model = lambda rr, rc, width: 0.5 * (1.0 + erf((rr - rc) / width))  # noqa: E731
-    p, cov = curve_fit(model, r[ok], w[ok], p0=[np.median(r[ok]), 0.005], maxfev=20000)
-    return p, np.sqrt(np.diag(cov)), model
+def fit_band(r, w, e):
+    """Weighted erf fit; errors scaled by sqrt(chi2_red) when the scatter exceeds them."""
+    floor = max(1e-3, 0.1 * float(np.median(e[e > 0]))) if np.any(e > 0) else 1e-3
+    sigma = np.maximum(e, floor)
+    p, cov = curve_fit(model, r, w, p0=[np.median(r), 0.005], sigma=sigma, absolute_sigma=True,
+                       maxfev=20000)
+    chi2 = float(np.sum(((w - model(r, *p)) / sigma) ** 2) / max(1, len(r) - 2))
+    err = np.sqrt(np.diag(cov)) * math.sqrt(max(1.0, chi2))
+    return p, err, chi2
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run_dir")
-    ap.add_argument("--snapshots", type=int, default=20)
-    ap.add_argument("--depth", type=float, default=None)
-    ap.add_argument("--bins", type=int, default=20)
     a = ap.parse_args()
     try:
-        run, omega, P = load(a.run_dir)
-    except (OSError, KeyError) as e:
-        sys.exit(f"profile.py: cannot read the run in {a.run_dir}: {e}")
+        run, omega, prof, samples = load(a.run_dir)
+    except (OSError, KeyError, ValueError) as e:
+        sys.exit(f"profile.py: cannot read the surface profile of {a.run_dir}: {e}")
     if omega <= 0:
         sys.exit("profile.py: the run has no rotation (omega = 0)")
     d = 2.0 * run["parameters"]["radius_mean_m"]
-    depth = a.depth if a.depth else 4.0 * d
-    settle = run.get("protocol", {}).get("settle", {})
-    t0 = settle.get("simulated_s", 0.0)
-    r, w, n, used = surface_profile(P, omega, t0, a.snapshots, depth, a.bins)
-    (rc, width), (drc, dwidth), model = fit_band(r, w)
-    np.savetxt(os.path.join(a.run_dir, "profile.csv"), np.c_[r, w, n], delimiter=",",
-               header="r_m,omega_over_Omega,count", comments="")
+    ok = prof["valid"] > 0
+    r, w = prof["r"][ok], prof["angular_velocity"][ok] / omega
+    e = prof["angular_velocity_stderr"][ok] / omega
+    if r.size < 4:
+        sys.exit(f"profile.py: only {r.size} surface bins with particles ({samples} samples)")
+    (rc, width), (drc, dwidth), chi2 = fit_band(r, w, e)
+    np.savetxt(os.path.join(a.run_dir, "profile.csv"), np.c_[r, w, e, prof["mass"][ok]], delimiter=",",
+               header="r_m,omega_over_Omega,omega_over_Omega_stderr,layer_mass_kg", comments="")
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(r * 1e3, w, "o", label=f"surface layer, {used} snapshots")
+    ax.errorbar(r * 1e3, w, yerr=e, fmt="o", ms=3, label=f"surface layer, {samples} samples")
     rr = np.linspace(r.min(), r.max(), 200)
-    ax.plot(rr * 1e3, model(rr, rc, width), "-", label=f"erf fit: R_c = {rc*1e3:.1f} mm, W = {width*1e3:.1f} mm")
+    ax.plot(rr * 1e3, model(rr, rc, width), "-",
+            label=f"erf fit: R_c = {rc*1e3:.1f} ± {drc*1e3:.1f} mm, W = {width*1e3:.1f} ± {dwidth*1e3:.1f} mm")
     ax.set_xlabel("r [mm]")
     ax.set_ylabel(r"$\omega / \Omega$")
-    ax.set_title("angular velocity at the free surface")
-    ax.legend()
+    ax.set_title("angular velocity at the free surface (time average)")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(a.run_dir, "profile.png"), dpi=120)
     print(f"band centre R_c = {rc*1e3:.2f} +- {drc*1e3:.2f} mm, width W = {width*1e3:.2f} +- {dwidth*1e3:.2f} mm "
-          f"({width/d:.1f} mean diameters); snapshots used: {used}")
+          f"({width/d:.1f} mean diameters); chi2_red {chi2:.2f}; {samples} samples")
 
 
 if __name__ == "__main__":

@@ -4,9 +4,9 @@
 The analysis of SPEC section 6 over a sweep's runs (the point directories of tools/sweep, or
 any folder of run directories, or one run directory): reads each run's fields.h5 and run.json,
 selects the shear-band bins (valid, gammadot > gammadot_c with gammadot_c = 10 Omega/2pi in
-the quasi-static analysis, Omega/2pi in the rheology one; bins with nu < --nu-min, default 0.4,
-are left out: the partly filled free-surface row and the row on the glued bottom, whose few
-free particles do not make a dense packing; in fast runs also dilute, collisional bins), fits the
+the quasi-static analysis, Omega/2pi in the rheology one; fields.h5 marks a bin valid only where
+every field means what its name says: at least 90 % of it material, beyond the glued shells and
+below the free surface; --nu-min, default 0, can leave out dilute bins on top of that), fits the
 laws with 1-sigma
 parameter errors (tools/sbdem_tools/fits.py: weighted by the NAME_stderr fields, errors
 scaled up by the reduced chi-square when the scatter exceeds the stated errors), and writes
@@ -383,7 +383,8 @@ def write_report(out, root, mode, rds, qs, rh, across, notes, made, args):
     L.append("")
     L.append(f"Runs from `{root}`. Shear-band selection: valid bins with gammadot > gammadot_c, "
              f"gammadot_c = {'10 ' if mode == 'quasistatic' else ''}Omega/2pi, and nu >= {args.nu_min:g} "
-             f"(bins left out for nu < {args.nu_min:g}, mostly the free-surface and bottom rows, but in fast "
+             f"(fields.h5's valid flag leaves out the bins at the glued walls and the free surface; "
+             f"bins left out for nu < {args.nu_min:g}: in fast "
              f"runs also dilute flowing bins: {sum(rd.n_low_nu for rd in rds)}; per run in the column 'low ν'; "
              f"--nu-min 0 keeps them).")
     L.append("Errors are 1 sigma: weighted by the fields' NAME_stderr where present, and scaled up by "
@@ -442,6 +443,22 @@ def write_report(out, root, mode, rds, qs, rh, across, notes, made, args):
         L.append("")
     if "fdev_I_window" in across:
         L.append(f"F_dev(I) at fixed pressure: bins with p* in {across['fdev_I_window']}.")
+        L.append("")
+    ens = across.get("ensembles") or []
+    if ens:
+        L.append("## Seeds of one point")
+        L.append("")
+        L.append("Points run with several seeds (other packings): the mean of their mu_0global with the "
+                 "ensemble error (the seeds' spread / sqrt(n)) beside the time error (the runs' own errors "
+                 "combined). An ensemble error well above the time error is quenched disorder that no "
+                 "single run's time average can show.")
+        L.append("")
+        L.append("| g [m/s²] | k_n [N/m] | Ω/2π [1/s] | seeds | μ_0global | ensemble error | time error |")
+        L.append("|---|---|---|---|---|---|---|")
+        for e in ens:
+            L.append(f"| {g4(e['g'])} | {g4(e['k_n'])} | {g4(e['rotation_hz'])} | {len(e['runs'])} | "
+                     f"{g4(e['mu_0global_mean'])} | {g4(e['mu_0global_ensemble_error'])} | "
+                     f"{g4(e['mu_0global_time_error'])} |")
         L.append("")
     if notes:
         L.append("## Notes")
@@ -562,6 +579,7 @@ def analyse(root, out, mode, args):
                 notes.append(f"{rd.name}: map not drawn: {e}")
                 plt.close("all")
     write_csv(out / "bins.csv", rds, qs, rh)
+    across["ensembles"] = ensembles(rds)
     fj = {"root": str(root), "mode": mode, "qs_max_hz": qs_max, "nu_min": args.nu_min,
           "runs": {rd.name: {"g": rd.run.g, "k_n": rd.run.k_n, "rotation_hz": rd.run.rotation_hz,
                              "kappa": rd.run.kappa, "gammadot_c": rd.gc, "bins": rd.n, "bins_low_nu": rd.n_low_nu,
@@ -572,6 +590,29 @@ def analyse(root, out, mode, args):
     (out / "fits.json").write_text(json.dumps(_finite(fj), indent=1) + "\n")
     write_report(out, root, mode, rds, qs, rh, across, notes, made, args)
     return rds, across, made
+
+
+def ensembles(rds):
+    """Runs of one physical point (g, k_n, Omega/2pi) with several seeds: the spread of their
+    per-run mu_0global against its time error. A time average cannot see the packing-to-packing
+    (quenched) disorder; the seeds' spread can: the ensemble error beside the time error."""
+    groups = {}
+    for rd in rds:
+        if not rd.n or not rd.fits["origin_line"].ok:
+            continue
+        key = (round(rd.run.g, 9), round(rd.run.k_n, 9), round(rd.run.rotation_hz, 12))
+        groups.setdefault(key, []).append(rd)
+    out = []
+    for (g, kn, hz), members in sorted(groups.items()):
+        if len(members) < 2:
+            continue
+        v = np.array([rd.fits["origin_line"].value("mu_0global") for rd in members])
+        e = np.array([rd.fits["origin_line"].error("mu_0global") for rd in members])
+        out.append({"g": g, "k_n": kn, "rotation_hz": hz, "runs": [rd.name for rd in members],
+                    "mu_0global_mean": float(v.mean()), "mu_0global_seed_std": float(v.std(ddof=1)),
+                    "mu_0global_ensemble_error": float(v.std(ddof=1) / math.sqrt(len(v))),
+                    "mu_0global_time_error": float(np.sqrt((e ** 2).mean()) / math.sqrt(len(v)))})
+    return out
 
 
 def _finite(o):
@@ -600,9 +641,9 @@ def main(argv=None):
     ap.add_argument("--I-star-max", type=float, help="log law: start from the bins with I below this")
     ap.add_argument("--fdev-p-window", type=float, default=2.0,
                     help="F_dev(I) at fixed pressure: bins within this factor of the median p* (default 2)")
-    ap.add_argument("--nu-min", type=float, default=0.4,
-                    help="leave out shear-band bins with nu below this (partly filled free-surface bins, "
-                         "the row on the glued bottom; default 0.4, 0 keeps every bin)")
+    ap.add_argument("--nu-min", type=float, default=0.0,
+                    help="also leave out shear-band bins with nu below this (dilute, collisional bins of fast "
+                         "runs; default 0: fields.h5's valid flag already leaves out wall and surface bins)")
     args = ap.parse_args(argv)
     root = Path(args.sweep_out_dir)
     if not root.is_dir():

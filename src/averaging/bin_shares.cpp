@@ -17,6 +17,7 @@ constexpr double kHuge = 1e300;
 
 struct GaussRule {
   std::vector<double> x, w;  // nodes and weights on [-1, 1]
+  std::vector<double> sin_half_pi_x, w_cos_half_pi_x;  // sin(pi x / 2), w cos(pi x / 2)
 };
 
 // Gauss-Legendre nodes by Newton's iteration on P_n (Abramowitz-Stegun starting guesses).
@@ -39,6 +40,10 @@ GaussRule make_gauss_rule(int n) {
     }
     g.x[static_cast<std::size_t>(i)] = x;
     g.w[static_cast<std::size_t>(i)] = 2.0 / ((1.0 - x * x) * dp * dp);
+  }
+  for (std::size_t i = 0; i < g.x.size(); ++i) {
+    g.sin_half_pi_x.push_back(std::sin(0.5 * kPi * g.x[i]));
+    g.w_cos_half_pi_x.push_back(g.w[i] * std::cos(0.5 * kPi * g.x[i]));
   }
   return g;
 }
@@ -96,10 +101,9 @@ double lens_piece(double R, double a, double r_b, double u0, double u1, const Ga
   const double um = 0.5 * (u0 + u1), h = 0.5 * (u1 - u0);
   double sum = 0.0;
   for (std::size_t q = 0; q < rule.x.size(); ++q) {
-    const double phi = 0.5 * kPi * rule.x[q];
-    const double u = um + h * std::sin(phi);
+    const double u = um + h * rule.sin_half_pi_x[q];
     const double rho = std::sqrt(std::max(0.0, a * a - u * u));
-    sum += rule.w[q] * std::cos(phi) * lens_area(rho, R, r_b);
+    sum += rule.w_cos_half_pi_x[q] * lens_area(rho, R, r_b);
   }
   return 0.5 * kPi * h * sum;
 }

@@ -35,6 +35,12 @@ MaterialVolume::MaterialVolume(const ToroidalGrid& g, double spacing_m) : grid_(
   inner_.assign(static_cast<std::size_t>(n_theta_) * n_z_, -kNone);
   outer_.assign(static_cast<std::size_t>(n_theta_) * n_z_, kNone);
   surface_.assign(bottom_.size(), kNone);
+  cos_theta_.resize(static_cast<std::size_t>(n_theta_));
+  sin_theta_.resize(static_cast<std::size_t>(n_theta_));
+  for (int i = 0; i < n_theta_; ++i) {
+    cos_theta_[static_cast<std::size_t>(i)] = std::cos(column_theta(i));
+    sin_theta_[static_cast<std::size_t>(i)] = std::sin(column_theta(i));
+  }
   build_open_prefix();
 }
 
@@ -75,8 +81,8 @@ void MaterialVolume::add_bottom_envelope(Vec3 x, double a, std::vector<double>& 
     for (int j = j0; j <= j1; ++j) {
       const double r = column_r(j);
       for (int i = i0; i <= i1; ++i) {
-        const double th = column_theta(i);
-        const double dx = r * std::cos(th) - c.x, dy = r * std::sin(th) - c.y;
+        const auto t = static_cast<std::size_t>(i);
+        const double dx = r * cos_theta_[t] - c.x, dy = r * sin_theta_[t] - c.y;
         const double d2 = dx * dx + dy * dy;
         if (d2 >= a * a) continue;
         double& e = env[column(j, i)];
@@ -100,8 +106,8 @@ void MaterialVolume::add_cylinder_envelope(Vec3 x, double a, bool inner,
       const double dz = height(l) - c.z, rho2 = a * a - dz * dz;
       if (rho2 <= 0.0) continue;
       for (int i = i0; i <= i1; ++i) {
-        const double th = column_theta(i);
-        const double b = c.x * std::cos(th) + c.y * std::sin(th);
+        const auto t = static_cast<std::size_t>(i);
+        const double b = c.x * cos_theta_[t] + c.y * sin_theta_[t];
         const double disc = b * b - (R2 - rho2);
         if (disc <= 0.0) continue;
         double& e = env[static_cast<std::size_t>(i) * n_z_ + l];
@@ -271,13 +277,42 @@ void MaterialVolume::build_open_prefix() {
 
 // The bottom of a probe ball lowered along each column onto the free spheres: over a sphere
 // of radius a at horizontal distance d the ball's centre stops at z_c + sqrt((a + rho)^2 -
-// d^2), its bottom rho lower.
+// d^2), its bottom rho lower. Spheres whose top lies more than two largest diameters below
+// the lowest column of the last surface are skipped (most of a deep bed): that is exact as
+// long as every column that had a surface still lies at least a largest radius above that
+// cut-off (then no skipped sphere can reach it), which is checked, with a full pass if not.
+// (A column first reached by a skipped sphere, in a wall zone where no free sphere ever was
+// above, would be missed: deep below the surface, it is no surface.)
 void MaterialVolume::find_surface(const ParticleStore& ps, double probe, MPI_Comm comm) {
-  std::fill(surface_.begin(), surface_.end(), -kNone);
-  for (std::size_t k = 0; k < ps.n_owned; ++k)
-    if (is_free(ps, k)) add_bottom_envelope(ps.position[k], ps.radius[k] + probe, surface_, -probe);
-  MPI_Allreduce(MPI_IN_PLACE, surface_.data(), static_cast<int>(surface_.size()), MPI_DOUBLE,
-                MPI_MAX, comm);
+  if (radius_max_m_ == 0.0) {
+    for (std::size_t k = 0; k < ps.n_owned; ++k)
+      if (is_free(ps, k)) radius_max_m_ = std::max(radius_max_m_, ps.radius[k]);
+    MPI_Allreduce(MPI_IN_PLACE, &radius_max_m_, 1, MPI_DOUBLE, MPI_MAX, comm);
+  }
+  const double cutoff = surface_min_m_ > -0.5 * kNone ? surface_min_m_ - 4.0 * radius_max_m_ : -kNone;
+  for (int pass = 0; pass < 2; ++pass) {
+    const double cut = pass == 0 ? cutoff : -kNone;
+    std::fill(surface_.begin(), surface_.end(), -kNone);
+    for (std::size_t k = 0; k < ps.n_owned; ++k)
+      if (is_free(ps, k) && ps.position[k].z + ps.radius[k] >= cut)
+        add_bottom_envelope(ps.position[k], ps.radius[k] + probe, surface_, -probe);
+    MPI_Allreduce(MPI_IN_PLACE, surface_.data(), static_cast<int>(surface_.size()), MPI_DOUBLE,
+                  MPI_MAX, comm);
+    bool exact = cut <= -0.5 * kNone;
+    if (!exact) {
+      exact = true;
+      for (std::size_t c = 0; c < surface_.size() && exact; ++c)
+        if (had_surface_[c] && surface_[c] < cut + radius_max_m_) exact = false;
+    }
+    if (exact) break;
+  }
+  had_surface_.resize(surface_.size());
+  surface_min_m_ = kNone;
+  for (std::size_t c = 0; c < surface_.size(); ++c) {
+    had_surface_[c] = surface_[c] > -0.5 * kNone;
+    if (had_surface_[c]) surface_min_m_ = std::min(surface_min_m_, surface_[c]);
+  }
+  if (surface_min_m_ >= 0.5 * kNone) surface_min_m_ = -kNone;
 }
 
 double MaterialVolume::surface_height(Vec3 x) const {

@@ -80,6 +80,10 @@ class MaterialVolume {
   std::vector<std::uint16_t> open_prefix_;      // per column, open heights below l, l = 0..n_z
   std::vector<double> open_fraction_;           // per bin
   std::vector<double> bin_weight_;              // per bin: sum of column radii x rays x heights
+  std::vector<double> cos_theta_, sin_theta_;   // of each ray's angle
+  std::vector<std::uint8_t> had_surface_;       // per column: reached at the last surface
+  double surface_min_m_ = -1e300;               // lowest reached column of the last surface
+  double radius_max_m_ = 0.0;                   // largest free radius (at the first surface)
   std::vector<double> surface_;                 // m, per column, of the last find_surface
                                                 // (+1e300 until the first: all below it)
 };
