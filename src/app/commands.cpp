@@ -1,27 +1,29 @@
-// run, check and info: prolog (scene, parameters, initial state), loop (steps with progress
-// and snapshots), epilog (final snapshot, run.json). Bad input is caught before anything is
-// written; a run-time failure on any rank aborts the whole job with its diagnostic.
+// run, check, info and keys: prolog (scene, parameters, initial state), loop (steps with
+// progress and snapshots), epilog (final snapshot, run.json). Bad input is caught before
+// anything is written; a run-time failure on any rank aborts the whole job with its
+// diagnostic, and a failure every rank sees (the state guards, an unsettled bed) ends the
+// run with exit 1 after run.json says why (the last good checkpoint is kept).
 // run --restart FILE reads the checkpoint on every rank (all ranks agree on any error) and
 // checks it continues this scene; the output directory may then already hold the run. A
 // split_bottom scene with [preparation] packing reads that packing the same way (relative
-// paths are taken from the current directory). A bad file is bad input: exit 2.
+// paths are taken from the current directory): a prepared.h5, or a LAMMPS data file. A bad
+// file is bad input: exit 2. The output directory is locked for the whole run.
 #include "sbdem/app/commands.hpp"
 
-#include <chrono>
-#include <cmath>
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <optional>
 
+#include "sbdem/app/guards.hpp"
+#include "sbdem/app/out_dir.hpp"
+#include "sbdem/app/packing_import.hpp"
+#include "sbdem/app/rate_probe.hpp"
 #include "sbdem/app/report.hpp"
-#include "sbdem/app/signals.hpp"
 #include "sbdem/app/setup.hpp"
+#include "sbdem/app/signals.hpp"
 #include "sbdem/io/checkpoint.hpp"
-#include "sbdem/io/h5md.hpp"
-#include "sbdem/io/json.hpp"
 #include "sbdem/io/scene.hpp"
+#include "sbdem/io/scene_schema.hpp"
 
 namespace sbdem {
 
@@ -35,25 +37,51 @@ int rank_of(MPI_Comm comm) {
   return r;
 }
 
+// Every rank throws the lowest failing rank's message as an InputError ("" : no failure).
+void agree_on_error(MPI_Comm comm, std::string error) {
+  int size = 1;
+  MPI_Comm_size(comm, &size);
+  int failing = error.empty() ? size : rank_of(comm);
+  MPI_Allreduce(MPI_IN_PLACE, &failing, 1, MPI_INT, MPI_MIN, comm);
+  if (failing == size) return;
+  unsigned long long len = error.size();
+  MPI_Bcast(&len, 1, MPI_UNSIGNED_LONG_LONG, failing, comm);
+  error.resize(len);
+  MPI_Bcast(error.data(), static_cast<int>(len), MPI_CHAR, failing, comm);
+  throw InputError(error);
+}
+
+void print_warnings(MPI_Comm comm, const std::vector<std::string>& warnings) {
+  if (rank_of(comm) != 0) return;
+  for (const auto& w : warnings) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+}
+
 struct Prepared {
   Scene scene;
   DerivedParameters derived;
 };
 
-// Parse and derive; prints the error (rank 0) and returns nullopt on bad input.
+// Parse and derive on every rank (the particle file too), agreeing on any error; prints the
+// error (rank 0) and returns nullopt on bad input.
 std::optional<Prepared> prepare(MPI_Comm comm, const CommandOptions& opt) {
+  Prepared p;
   try {
-    Prepared p;
-    p.scene = read_scene_file(opt.scene_path, opt.overrides);
-    p.derived = derive_parameters(p.scene);
-    int ranks = 1;
-    MPI_Comm_size(comm, &ranks);
-    check_memory(p.scene, p.derived, ranks);
-    check_decomposition(p.scene, p.derived, ranks);
-    if (rank_of(comm) == 0) {
-      for (const auto& w : p.scene.warnings) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
-      for (const auto& w : p.derived.warnings) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+    std::string error;
+    try {
+      p.scene = read_scene_file(opt.scene_path, opt.overrides);
+      load_particle_file(p.scene);
+      p.derived = derive_parameters(p.scene);
+      int ranks = 1;
+      MPI_Comm_size(comm, &ranks);
+      check_memory(p.scene, p.derived, ranks);
+      check_decomposition(p.scene, p.derived, ranks);
+      check_run_plan(p.scene, p.derived);
+    } catch (const InputError& e) {
+      error = e.what();
     }
+    agree_on_error(comm, error);
+    print_warnings(comm, p.scene.warnings);
+    print_warnings(comm, p.derived.warnings);
     return p;
   } catch (const InputError& e) {
     if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
@@ -65,93 +93,94 @@ std::string default_out_dir(const std::string& scene_path) {
   return (fs::path("out") / fs::path(scene_path).stem()).string();
 }
 
-// The output directory must not hold an earlier run (nothing is overwritten).
-void check_out_dir(const std::string& dir, const std::string& scene_path, bool overwrite) {
-  if (fs::exists(dir) && !fs::is_directory(dir))
-    throw InputError(scene_path + ": --out " + dir + ": exists and is not a directory");
-  if (!overwrite && (fs::exists(fs::path(dir) / "run.json") || fs::exists(fs::path(dir) / "checkpoint.h5")))
-    throw InputError(scene_path + ": --out " + dir +
-                     ": already holds a run (run.json or checkpoint.h5); choose another directory, continue it "
-                     "with --restart " + (fs::path(dir) / "checkpoint.h5").string() + ", or replace it with --overwrite");
-}
-
-// The output directory must be writable before any time is spent: make it and write a probe
-// (rank 0; every rank learns the outcome). Nothing else is created on failure.
-void check_writable(MPI_Comm comm, const std::string& dir, const std::string& scene_path) {
-  std::string error;
-  if (rank_of(comm) == 0) {
-    std::error_code ec;
-    const bool existed = fs::exists(dir);
-    fs::create_directories(dir, ec);
-    const fs::path probe = fs::path(dir) / ".sbdem_write_probe";
-    std::FILE* f = ec ? nullptr : std::fopen(probe.c_str(), "wb");
-    if (f == nullptr || std::fputs("probe\n", f) < 0 || std::fflush(f) != 0)
-      error = scene_path + ": --out " + dir + ": cannot write there (" +
-              (ec ? ec.message() : std::string(std::strerror(errno))) + ")";
-    if (f != nullptr) std::fclose(f);
-    fs::remove(probe, ec);
-    if (!error.empty() && !existed) fs::remove(dir, ec);
-  }
-  int length = static_cast<int>(error.size());
-  MPI_Bcast(&length, 1, MPI_INT, 0, comm);
-  error.resize(static_cast<std::size_t>(length));
-  MPI_Bcast(error.data(), length, MPI_CHAR, 0, comm);
-  if (!error.empty()) throw InputError(error);
-}
-
-// Reads a checkpoint on every rank; any rank's failure is every rank's (the lowest failing
-// rank's message is thrown everywhere as an InputError).
-Checkpoint read_everywhere(MPI_Comm comm, const std::string& path) {
-  Checkpoint c;
+// Reads a checkpoint (or, as_lammps, a LAMMPS data file) on every rank; any rank's failure
+// is every rank's.
+template <class T, class Read>
+T read_everywhere(MPI_Comm comm, Read read) {
+  T c;
   std::string error;
   try {
-    c = read_checkpoint(path);
+    c = read();
   } catch (const std::exception& e) {
     error = e.what();
   }
-  int size = 1;
-  MPI_Comm_size(comm, &size);
-  int failing = error.empty() ? size : rank_of(comm);
-  MPI_Allreduce(MPI_IN_PLACE, &failing, 1, MPI_INT, MPI_MIN, comm);
-  if (failing == size) return c;
-  unsigned long long len = error.size();
-  MPI_Bcast(&len, 1, MPI_UNSIGNED_LONG_LONG, failing, comm);
-  error.resize(len);
-  MPI_Bcast(error.data(), static_cast<int>(len), MPI_CHAR, failing, comm);
-  throw InputError(error);
+  agree_on_error(comm, error);
+  return c;
 }
 
 // The checkpoint of --restart and the packing of [preparation] packing, validated.
 struct StartFiles {
   std::optional<Checkpoint> restart;
   std::optional<Checkpoint> packing;
+  std::optional<ImportedPacking> imported;  // [preparation] packing: a LAMMPS data file
 };
 
-StartFiles read_start_files(MPI_Comm comm, const CommandOptions& opt, const Scene& scene) {
-  StartFiles f;
-  if (!opt.restart_path.empty()) {
-    try {
-      f.restart = read_everywhere(comm, opt.restart_path);
-    } catch (const InputError& e) {
-      throw InputError(std::string("--restart: ") + e.what());
-    }
-    const std::string why = restart_mismatch(scene, *f.restart);
-    if (!why.empty())
-      throw InputError("--restart " + opt.restart_path + ": cannot continue " + scene.source_path +
-                       ": " + why);
-    return f;  // the packing (if any) was used when the run began
-  }
-  const std::string& packing = scene.preparation.packing;
-  if (scene.kind != SceneKind::split_bottom || packing.empty()) return f;
+void read_restart(MPI_Comm comm, const CommandOptions& opt, const Scene& scene, StartFiles& f) {
   try {
-    f.packing = read_everywhere(comm, packing);
+    f.restart =
+        read_everywhere<Checkpoint>(comm, [&] { return read_checkpoint(opt.restart_path); });
   } catch (const InputError& e) {
-    throw InputError(scene.source_path + ": preparation.packing: " + e.what());
+    throw InputError(std::string("--restart: ") + e.what());
+  }
+  const std::string why = restart_mismatch(scene, *f.restart);
+  if (!why.empty())
+    throw InputError("--restart " + opt.restart_path + ": cannot continue " + scene.source_path +
+                     ": " + why);
+  print_warnings(comm, restart_notes(scene, *f.restart));
+}
+
+void read_packing(MPI_Comm comm, const Scene& scene, const DerivedParameters& d, StartFiles& f) {
+  const std::string& packing = scene.preparation.packing;
+  const std::string key = scene.source_path + ": preparation.packing: ";
+  if (!fs::exists(packing)) throw InputError(key + packing + ": cannot open it (no such file)");
+  if (!is_hdf5_file(packing)) {
+    try {
+      f.imported =
+          read_everywhere<ImportedPacking>(comm, [&] { return read_lammps_data(packing); });
+    } catch (const InputError& e) {
+      throw InputError(key + packing +
+                       ": neither a prepared.h5 nor a LAMMPS data file: " + e.what());
+    }
+    check_packing_fits_cell(scene, d, *f.imported);
+    return;
+  }
+  try {
+    f.packing = read_everywhere<Checkpoint>(comm, [&] { return read_checkpoint(packing); });
+  } catch (const InputError& e) {
+    throw InputError(key + e.what());
   }
   const std::string why = packing_mismatch(scene, *f.packing);
-  if (!why.empty())
-    throw InputError(scene.source_path + ": preparation.packing: " + packing + ": " + why);
+  if (!why.empty()) throw InputError(key + packing + ": " + why);
+}
+
+StartFiles read_start_files(MPI_Comm comm, const CommandOptions& opt, const Prepared& p) {
+  StartFiles f;
+  if (!opt.restart_path.empty()) {
+    read_restart(comm, opt, p.scene, f);
+    return f;  // the packing (if any) was used when the run began
+  }
+  if (p.scene.kind == SceneKind::split_bottom && !p.scene.preparation.packing.empty())
+    read_packing(comm, p.scene, p.derived, f);
   return f;
+}
+
+void print_error(MPI_Comm comm, const std::string& msg) {
+  if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", msg.c_str());
+}
+
+// The output directory of run (checked; not yet made).
+std::optional<std::string> out_dir_of(MPI_Comm comm, const CommandOptions& opt) {
+  if (opt.out_given && opt.out_dir.empty()) {
+    print_error(comm, opt.scene_path +
+                          ": --out: an empty directory name; give a directory "
+                          "(without --out the run goes to " +
+                          default_out_dir(opt.scene_path) + ")");
+    return std::nullopt;
+  }
+  if (!opt.out_dir.empty()) return opt.out_dir;
+  if (opt.restart_path.empty()) return default_out_dir(opt.scene_path);
+  const fs::path parent = fs::path(opt.restart_path).parent_path();  // where the checkpoint is
+  return parent.empty() ? std::string(".") : parent.string();
 }
 
 }  // namespace
@@ -160,9 +189,9 @@ int check_command(MPI_Comm comm, const CommandOptions& opt) {
   auto p = prepare(comm, opt);
   if (!p) return 2;
   try {
-    read_start_files(comm, CommandOptions{}, p->scene);  // the prepared packing, if named
+    read_start_files(comm, CommandOptions{}, *p);  // the packing, if named
   } catch (const InputError& e) {
-    if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
+    print_error(comm, e.what());
     return 2;
   }
   if (rank_of(comm) == 0) std::printf("%s: ok\n", opt.scene_path.c_str());
@@ -172,48 +201,54 @@ int check_command(MPI_Comm comm, const CommandOptions& opt) {
 int info_command(MPI_Comm comm, const CommandOptions& opt) {
   auto p = prepare(comm, opt);
   if (!p) return 2;
-  if (rank_of(comm) == 0) print_info(p->scene, p->derived, stdout);
+  const MeasuredRate rate = measure_rate(comm, p->scene, p->derived);
+  if (rank_of(comm) == 0) print_info(p->scene, p->derived, rate, stdout);
+  return 0;
+}
+
+int keys_command(MPI_Comm comm) {
+  if (rank_of(comm) == 0) std::fputs(scene_keys_markdown().c_str(), stdout);
   return 0;
 }
 
 int run_command(MPI_Comm comm, const CommandOptions& opt) {
+  const std::optional<std::string> out_dir = out_dir_of(comm, opt);
+  if (!out_dir) return 2;
   auto p = prepare(comm, opt);
   if (!p) return 2;
-  std::string out_dir = opt.out_dir.empty() ? default_out_dir(opt.scene_path) : opt.out_dir;
-  if (opt.out_dir.empty() && !opt.restart_path.empty())  // continue where the checkpoint is
-    out_dir = fs::path(opt.restart_path).parent_path().empty()
-                  ? std::string(".")
-                  : fs::path(opt.restart_path).parent_path().string();
+  const bool may_hold_run = opt.overwrite || !opt.restart_path.empty();
   StartFiles start;
+  OutDirLock lock;  // held (rank 0) until the run ends; the kernel releases it on a crash
   try {
-    if (opt.restart_path.empty())
-      check_out_dir(out_dir, opt.scene_path, opt.overwrite);
-    else if (fs::exists(out_dir) && !fs::is_directory(out_dir))
-      throw InputError(opt.scene_path + ": --out " + out_dir + ": exists and is not a directory");
-    start = read_start_files(comm, opt, p->scene);
-    check_writable(comm, out_dir, opt.scene_path);
+    check_out_dir(*out_dir, opt.scene_path, may_hold_run);
+    start = read_start_files(comm, opt, *p);
+    claim_out_dir(comm, *out_dir, opt.scene_path, may_hold_run, lock);
   } catch (const InputError& e) {
-    if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
+    print_error(comm, e.what());
     return 2;
   }
   try {
     RunContext ctx{comm,
                    p->scene,
                    p->derived,
-                   out_dir,
+                   *out_dir,
                    opt.quiet,
                    start.restart ? &*start.restart : nullptr,
                    start.packing ? &*start.packing : nullptr};
+    ctx.imported = start.imported ? &*start.imported : nullptr;
     install_stop_handlers();
     run_scene(ctx);
   } catch (const RunStopped& e) {
     if (rank_of(comm) == 0) std::printf("sbdem: %s\n", e.what());
     return 0;
+  } catch (const RunFailure& e) {  // every rank: run.json says why, the checkpoint is kept
+    if (rank_of(comm) == 0)
+      std::fprintf(stderr, "sbdem: run-time failure on rank 0: %s\n", e.what());
+    return 1;
   } catch (const InputError& e) {
     const std::string msg = e.what();
     const std::string& file = p->scene.source_path;
-    const std::string named = msg.rfind(file, 0) == 0 ? msg : file + ": " + msg;
-    if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", named.c_str());
+    print_error(comm, msg.rfind(file, 0) == 0 ? msg : file + ": " + msg);
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sbdem: run-time failure on rank %d: %s\n", rank_of(comm), e.what());

@@ -65,31 +65,38 @@ GuardLimits guard_limits(const Scene& s, const DerivedParameters& d) {
   return g;
 }
 
+ParticleBounds particle_bounds(const GuardLimits& g) {
+  ParticleBounds b;
+  if (!g.bounded) return b;
+  b.r2_min_m2 = g.r_min_m > 0.0 ? g.r_min_m * g.r_min_m : 0.0;
+  b.r2_max_m2 = g.r_max_m * g.r_max_m;
+  b.z_min_m = g.z_min_m;
+  b.z_max_m = g.z_max_m;
+  return b;
+}
+
 StateGuard::StateGuard(const GuardLimits& limits, double mean_diameter_m)
-    : limits_(limits), diameter_m_(mean_diameter_m) {}
+    : limits_(limits), bounds_(particle_bounds(limits)), diameter_m_(mean_diameter_m) {}
 
 std::string StateGuard::first_bad_particle(const Simulation& sim) const {
   const ParticleStore& ps = sim.particles();
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
     if (!finite(ps.position[k]) || !finite(ps.velocity[k]) || !finite(ps.angular_velocity[k]))
       return describe_particle(sim, k, "has a NaN or infinite state (unstable integration?)");
-    if (!limits_.bounded) continue;
-    const Vec3 x = ps.position[k];
-    const double r = std::hypot(x.x, x.y);
-    if (r < limits_.r_min_m || r > limits_.r_max_m || x.z < limits_.z_min_m || x.z > limits_.z_max_m)
-      return describe_particle(sim, k, "escaped the cell");
+    if (!bounds_.contains(ps.position[k])) return describe_particle(sim, k, "escaped the cell");
   }
   return {};
 }
 
-std::vector<std::string> StateGuard::check(const Simulation& sim, bool warn) {
+std::vector<std::string> StateGuard::check(const Simulation& sim, bool warn,
+                                           double known_overlap_m) {
   const MPI_Comm comm = sim.domain().comm();
   const std::string bad = first_message(comm, first_bad_particle(sim));
   if (!bad.empty()) throw RunFailure(bad);
   const ContactStats cs = sim.contact_stats();
-  max_overlap_fraction_ = std::max(max_overlap_fraction_, cs.max_overlap_m / diameter_m_);
+  const double now = std::max(cs.max_overlap_m, known_overlap_m) / diameter_m_;
+  max_overlap_fraction_ = std::max(max_overlap_fraction_, now);
   std::vector<std::string> warnings;
-  const double now = cs.max_overlap_m / diameter_m_;
   if (now > limits_.overlap_stop_fraction) {
     std::ostringstream m;
     m << "step " << sim.step_count() << ": an overlap of " << now * 100.0 << " % of the mean diameter exceeds the limit of "

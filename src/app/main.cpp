@@ -1,6 +1,6 @@
 // sbdem command line: sbdem run|check|info SCENE.toml [--set section.key=value]... [--out DIR]
-// [--restart FILE]. MPI is initialised here and nowhere else; every rank parses the same
-// arguments, only rank 0 prints.
+// [--restart FILE], and sbdem keys (the scene keys, docs/scene-keys.md). MPI is initialised
+// here and nowhere else; every rank parses the same arguments, only rank 0 prints.
 #include <mpi.h>
 
 #include <CLI/CLI.hpp>
@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   sbdem::CommandOptions opt;
   CLI::App* run = app.add_subcommand("run", "run a scene");
   add_scene_options(run, opt);
-  run->add_option(
+  CLI::Option* out = run->add_option(
       "--out", opt.out_dir,
       "output directory (default out/<scene name>; with --restart, the checkpoint's directory)");
   run->add_option(
@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   add_scene_options(check, opt);
   CLI::App* info = app.add_subcommand("info", "derived parameters, time scales, cost estimate");
   add_scene_options(info, opt);
+  CLI::App* keys = app.add_subcommand("keys", "every scene key: type, default, unit, meaning");
   int code = 0;
   try {
     app.parse(argc, argv);
@@ -46,7 +47,9 @@ int main(int argc, char** argv) {
     MPI_Finalize();
     return code;
   }
+  opt.out_given = out->count() > 0;
   if (*run) code = sbdem::run_command(MPI_COMM_WORLD, opt);
+  if (*keys) code = sbdem::keys_command(MPI_COMM_WORLD);
   if (*check) code = sbdem::check_command(MPI_COMM_WORLD, opt);
   if (*info) code = sbdem::info_command(MPI_COMM_WORLD, opt);
   MPI_Finalize();

@@ -1,16 +1,15 @@
-// The info page and the JSON blocks of run.json, both from DerivedParameters.
+// The info page (with the speed measured by rate_probe) and the JSON blocks of run.json, both
+// from DerivedParameters.
 #include "sbdem/app/report.hpp"
 
 #include <algorithm>
 #include <cmath>
 
+#include "sbdem/averaging/toroidal_grid.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 
 namespace sbdem {
 
-// Speed measured on the 2-core development machine on the 37,000-sphere split-bottom packing
-// (tools/bench), per core; perfect scaling assumed beyond.
-constexpr double kMeasuredRatePerCore = 1.0e7;
 constexpr double kTypicalSettleTime_s = 0.6;  // s, settling of the demo cell (measured 0.58 s)
 
 double memory_per_particle_bytes() {
@@ -84,7 +83,68 @@ std::string progress_errors(const EnergyBalance& b, const BandCentre* band) {
   return s + buf;
 }
 
-void print_info(const Scene& s, const DerivedParameters& d, std::FILE* out) {
+namespace {
+
+void print_cost(const Scene& s, const DerivedParameters& d, double n, std::FILE* out) {
+  const double work = n * static_cast<double>(d.steps);
+  if (s.kind == SceneKind::split_bottom) {
+    // Settling took about 0.6 s of simulated time in the demo cell (k_n 100, g 9.81): the fall
+    // and the decay of the bouncing; the steps follow from dt (stiffer contacts: more steps).
+    const double settle_s = std::min(kTypicalSettleTime_s, s.preparation.settle_max_s);
+    std::fprintf(
+        out,
+        "cost             %.3g particle-steps (shear phase; settling adds about %.3g steps, "
+        "%.2g s simulated, unless [preparation] packing is given)\n",
+        work, std::ceil(settle_s / d.dt_s), settle_s);
+  } else {
+    std::fprintf(out, "cost             %.3g particle-steps\n", work);
+  }
+}
+
+void print_grid(const Scene& s, std::FILE* out) {
+  if (!s.averaging.enabled) return;
+  if (s.kind != SceneKind::split_bottom) {
+    std::fprintf(
+        out,
+        "averaging        dr %.4g m, dz %.4g m (each rounded to tile its extent at the start)\n",
+        s.averaging.dr_m, s.averaging.dz_m);
+    return;
+  }
+  const GeometrySpec& g = s.geometry;
+  const ToroidalGrid grid =
+      ToroidalGrid::from_spacing(g.r_inner_m, g.r_outer_m, 0.0, 1.0, s.averaging.dr_m, 1.0, 1.0);
+  std::fprintf(out,
+               "averaging        dr %.4g m (%d bins; asked %.4g m), dz about %.4g m (rounded to "
+               "tile the bed "
+               "height at the start of the shear), from %.4g degrees\n",
+               grid.dr(), grid.nr, s.averaging.dr_m, s.averaging.dz_m, s.averaging.start_degrees);
+}
+
+void print_time_estimate(const Scene& s, const DerivedParameters& d, const MeasuredRate& rate,
+                         double n, std::FILE* out) {
+  double steps = static_cast<double>(d.steps);
+  if (s.kind == SceneKind::split_bottom && s.preparation.packing.empty())
+    steps += std::ceil(std::min(kTypicalSettleTime_s, s.preparation.settle_max_s) / d.dt_s);
+  const double t = rate.seconds(n, steps);
+  std::fprintf(out,
+               "speed            %.3g particle-steps/s measured now on %d rank%s: %lld steps of %s",
+               rate.particle_steps_per_s, rate.ranks, rate.ranks == 1 ? "" : "s",
+               static_cast<long long>(rate.steps), rate.what.c_str());
+  if (rate.rebuild_every_steps > 0.0)
+    std::fprintf(out, "; a list rebuild (%.3g s) every %.0f steps", rate.rebuild_s,
+                 rate.rebuild_every_steps);
+  std::fprintf(out, "\n");
+  std::fprintf(out,
+               "time estimate    %.3g s (%.3g h) on %d rank%s%s; %.3g h on 64 ranks if it scales; "
+               "snapshots and averaging add a few %%\n",
+               t, t / 3600.0, rate.ranks, rate.ranks == 1 ? "" : "s",
+               rate.ranks == 1 ? ", about half on 2" : "", t * rate.ranks / 64.0 / 3600.0);
+}
+
+}  // namespace
+
+void print_info(const Scene& s, const DerivedParameters& d, const MeasuredRate& rate,
+                std::FILE* out) {
   std::fprintf(out, "scene            %s (%s)\n", s.source_path.c_str(),
                s.kind == SceneKind::split_bottom ? "split_bottom" : "particles");
   std::fprintf(out, "radii            mean %.4g m, min %.4g m, max %.4g m\n", d.radius_mean_m,
@@ -103,24 +163,13 @@ void print_info(const Scene& s, const DerivedParameters& d, std::FILE* out) {
   std::fprintf(out, "run              %lld steps, %.4g s simulated\n",
                static_cast<long long>(d.steps), d.duration_s);
   const double n = scene_particle_count(s, d);
-  const double work = n * static_cast<double>(d.steps);
   std::fprintf(out, "particles        %.0f%s\n", n, s.kind == SceneKind::split_bottom && !s.particles.count
                                                       ? " (from fill_height at the assumed packing fraction)" : "");
-  if (s.kind == SceneKind::split_bottom) {
-    // Settling took about 0.6 s of simulated time in the demo cell (k_n 100, g 9.81): the fall
-    // and the decay of the bouncing; the steps follow from dt (stiffer contacts: more steps).
-    const double settle_s = std::min(kTypicalSettleTime_s, s.preparation.settle_max_s);
-    std::fprintf(out, "cost             %.3g particle-steps (shear phase; settling adds about %.3g steps, "
-                 "%.2g s simulated, unless [preparation] packing is given)\n",
-                 work, std::ceil(settle_s / d.dt_s), settle_s);
-  } else {
-    std::fprintf(out, "cost             %.3g particle-steps\n", work);
-  }
+  print_grid(s, out);
+  print_cost(s, d, n, out);
   std::fprintf(out, "memory           about %.0f bytes per particle, %.3g MB in all\n", memory_per_particle_bytes(),
                n * memory_per_particle_bytes() / 1e6);
-  std::fprintf(out, "time estimate    %.3g h on 1 core, %.3g h on 2 cores, %.3g h on 64 cores (at %.2g particle-steps/s per core)\n",
-               work / kMeasuredRatePerCore / 3600.0, work / (2.0 * kMeasuredRatePerCore) / 3600.0,
-               work / (64.0 * kMeasuredRatePerCore) / 3600.0, kMeasuredRatePerCore);
+  print_time_estimate(s, d, rate, n, out);
 }
 
 }  // namespace sbdem

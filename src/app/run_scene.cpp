@@ -33,6 +33,7 @@
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
+#include "sbdem/io/scene_schema.hpp"
 
 namespace sbdem {
 
@@ -75,6 +76,7 @@ struct ProtocolRecord {
   std::vector<double> energy_start;    // J, same layout, at the start of the current phase
   std::vector<double> energy_ledger;   // the engine's ledger summed over ranks: {damping,
                                        // sliding, walls} J, their rates at the step (W)
+  std::vector<double> imported;        // {atoms}: the bed is a LAMMPS data file's packing
 
   NamedArrays arrays(double dt_s) const {
     NamedArrays a{{"dt_s", {dt_s}}, {"phase_min_time_s", {phase_min_time_s}}};
@@ -85,7 +87,8 @@ struct ProtocolRecord {
           {"energy_initial", energy_initial},
           {"stiffness_ramp", stiffness_ramp},
           {"energy_start", energy_start},
-          {"energy_ledger", energy_ledger}})
+          {"energy_ledger", energy_ledger},
+          {"imported", imported}})
       if (!v.empty()) a.emplace_back(name, v);
     return a;
   }
@@ -105,6 +108,7 @@ struct ProtocolRecord {
     stiffness_ramp = get("stiffness_ramp");
     energy_start = get("energy_start");
     energy_ledger = get("energy_ledger");
+    imported = get("imported");
   }
 };
 
@@ -112,7 +116,8 @@ JsonValue settle_json(const std::vector<double>& s) {
   JsonValue j = JsonValue::object();
   j.set("steps", static_cast<std::int64_t>(s.at(0))).set("simulated_s", s.at(1));
   j.set("ke_per_particle_J", s.at(2)).set("threshold_J", s.at(3));
-  j.set("criterion", "mean KE per particle < settle_ke_fraction * m g d");
+  j.set("criterion",
+        "mean KE per particle < settle_ke_fraction * E, E = m g d (m (d/t_c)^2 at g = 0)");
   j.set("settled", s.at(4) != 0.0);
   return j;
 }
@@ -272,8 +277,22 @@ std::unique_ptr<Simulation> fresh_simulation(const RunContext& ctx) {
   }
   const DerivedParameters& d = ctx.derived;
   const std::int64_t count = split_bottom_count(ctx.scene, d.radius_min_m, d.radius_max_m);
-  ParticleStore ps = fill_split_bottom(ctx.scene, d.radius_min_m, d.radius_max_m, count);
+  ParticleStore ps = fill_split_bottom(ctx.scene, d.radius_min_m, d.radius_max_m, count,
+                                       [] { return stop_signal() != 0; });
+  int cut = static_cast<std::int64_t>(ps.size()) < count ? 1 : 0;  // a stop came during the fill
+  MPI_Allreduce(MPI_IN_PLACE, &cut, 1, MPI_INT, MPI_MAX, ctx.comm);
+  if (cut != 0)
+    throw RunStopped(std::string("stopped by ") + signal_name(stop_signal()) +
+                     " while filling the cell, before the first step: there is nothing to continue "
+                     "from (no checkpoint was written); run the command again");
   return std::make_unique<Simulation>(ctx.comm, phase_config(ctx, false), std::move(ps),
+                                      phase_walls(ctx, 0.0));
+}
+
+// [preparation] packing as a LAMMPS data file: its particles instead of the fill, at rest
+// unless the file gives velocities, all free, ids in the file's id order.
+std::unique_ptr<Simulation> imported_simulation(const RunContext& ctx) {
+  return std::make_unique<Simulation>(ctx.comm, phase_config(ctx, false), ctx.imported->particles,
                                       phase_walls(ctx, 0.0));
 }
 
@@ -285,11 +304,6 @@ std::unique_ptr<Simulation> continued_simulation(const RunContext& ctx, const Ch
   if (rs.drive.omega_rad_s != 0.0) rs.drive.spinup_s = ctx.derived.spinup_s;
   return std::make_unique<Simulation>(ctx.comm, phase_config(ctx, friction), c.particles,
                                       phase_walls(ctx, walls_omega_rad_s), rs);
-}
-
-// The scene a packing was made with (stored in it).
-Scene packing_scene(const Checkpoint& packing) {
-  return parse_scene(packing.info.scene_text, packing.path + ":/run/scene");
 }
 
 // Did the packing's own scene settle under other gravity or stiffness than this scene?
@@ -350,11 +364,20 @@ class Driver {
   void prolog();
   void loop();
   void epilog();
+  // Collective, after a RunFailure: snapshots closed, run.json saying why; the last good
+  // checkpoint is left as it is.
+  void fail(const std::string& why);
 
  private:
   void start_from_checkpoint(const Checkpoint& c);
   void start_from_packing(const Checkpoint& p);
+  void start_from_import();
   void start_fresh();
+  void begin_phase();
+  void guard_state(bool warn, double known_overlap_m = 0.0);
+  void end_settling(const char* name, bool settled);
+  std::string restart_command() const;
+  JsonValue protocol_json() const;
   void settle_phase(const char* name, std::vector<double>& report);
   void glue_and_prepare();
   void enter_shear();
@@ -363,6 +386,7 @@ class Driver {
   void checkpoint();
   void write_run_json();
   JsonValue phase_seconds_json() const;
+  JsonValue grid_json() const;
   std::string out(const std::string& name) const {
     return (fs::path(ctx_.out_dir) / name).string();
   }
@@ -388,9 +412,11 @@ class Driver {
   std::unique_ptr<ToroidalAverager> avg_;  // only when the scene asks for fields
   std::int64_t sample_every_ = 0;
   std::unique_ptr<StateGuard> guard_;
-  std::string stopped_;  // why the run stopped early ("" when it ran to the end)
+  std::string stopped_;  // why the run stopped early on request ("" when it did not)
+  std::string failed_;   // why the run failed (a guard, an unsettled bed; "" when it did not)
   ProtocolRecord rec_;
   std::int64_t last_checkpoint_step_ = -1;
+  std::string last_checkpoint_phase_;
   bool wrote_prepared_ = false;
 };
 
@@ -403,17 +429,35 @@ void Driver::prolog() {
     snapshots = "particles_restart_" + std::to_string(ctx_.restart->info.step) + ".h5";
   } else if (ctx_.packing != nullptr) {
     start_from_packing(*ctx_.packing);
+  } else if (ctx_.imported != nullptr) {
+    start_from_import();
   } else {
     start_fresh();
   }
   writer_ =
       std::make_unique<ParticleSnapshotWriter>(out(snapshots), ctx_.comm, sim_->total_particles());
-  guard_ = std::make_unique<StateGuard>(guard_limits(ctx_.scene, ctx_.derived), 2.0 * ctx_.derived.radius_mean_m);
+  const GuardLimits limits = guard_limits(ctx_.scene, ctx_.derived);
+  guard_ = std::make_unique<StateGuard>(limits, 2.0 * ctx_.derived.radius_mean_m);
+  sim_->set_particle_bounds(particle_bounds(limits));
   runner_ = std::make_unique<PhaseRunner>(
       ctx_, *sim_, *writer_, [this] { checkpoint(); }, [this] { after_step(); },
       [this](const std::string& why) { stop_cleanly(why); }, [this] { return progress_errors(); });
   if (rec_.phase == "shear" || rec_.phase == "run") start_averaging();  // restart into it
   runner_->snapshot();
+  if (ctx_.restart == nullptr && rec_.phase != "prepared") begin_phase();
+}
+
+// A phase begins: its state is guarded and checkpointed, so a run that fails later keeps a
+// good checkpoint of this phase at least (a restart continues from it).
+void Driver::begin_phase() {
+  guard_state(false);
+  checkpoint();
+}
+
+// Collective: the full state guard (throws RunFailure), its warnings printed on rank 0.
+void Driver::guard_state(bool warn, double known_overlap_m) {
+  for (const std::string& w : guard_->check(*sim_, warn, known_overlap_m))
+    if (rank_ == 0) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
 }
 
 // Test hook: SBDEM_FAULT_INJECT="RANK:STEP" makes that rank throw after that step, as a
@@ -427,7 +471,9 @@ void inject_fault(int rank, std::int64_t step) {
     throw std::runtime_error("injected fault (SBDEM_FAULT_INJECT) at step " + std::to_string(step));
 }
 
-// Every step: a sample for the fields when due, and the state guards every kGuardEvery steps.
+// Every step: a sample for the fields when due; the state guards' figures of the step (agreed
+// in the step's own all-reduce) compared with their limits, and the full guard when one is
+// over (it names the particle and throws) or every kGuardEvery steps (warnings, velocities).
 void Driver::after_step() {
   const std::int64_t step = sim_->step_count();
   inject_fault(rank_, step);
@@ -436,10 +482,10 @@ void Driver::after_step() {
     const double phi_deg = sim_->drive().angle_rad(sim_->time()) * 180.0 / std::numbers::pi;
     if (sim_->drive().omega_rad_s == 0.0 || phi_deg >= ctx_.scene.averaging.start_degrees) avg_->sample(*sim_);
   }
-  if (step % kGuardEvery != 0) return;
-  const bool main = rec_.phase == "shear" || rec_.phase == "run";
-  for (const std::string& w : guard_->check(*sim_, main))
-    if (rank_ == 0) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+  const StepChecks& checks = sim_->step_checks();
+  const bool over = checks.outside || checks.max_overlap_m > guard_->stop_overlap_m();
+  if (!over && step % kGuardEvery != 0) return;
+  guard_state(rec_.phase == "shear" || rec_.phase == "run", checks.max_overlap_m);
 }
 
 // The averager of the main phase, when the scene has an [averaging] section: the grid spans
@@ -544,10 +590,34 @@ NamedArrays Driver::extra_arrays() const {
 void Driver::stop_cleanly(const std::string& why) {
   stopped_ = why;
   epilog();
-  std::string msg = why + " at step " + std::to_string(sim_->step_count()) + " (t = " +
-                    std::to_string(sim_->time()) + " s); outputs are consistent. Continue with: sbdem run " +
-                    ctx_.scene.source_path + " --restart " + out("checkpoint.h5");
+  std::string msg = why + " at step " + std::to_string(sim_->step_count()) +
+                    " (t = " + std::to_string(sim_->time()) +
+                    " s); outputs are consistent. Continue with: " + restart_command();
   throw RunStopped(msg);
+}
+
+// A word for a POSIX shell: as it is when it is plain, else in single quotes.
+std::string shell_word(const std::string& w) {
+  if (!w.empty() && w.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                        "0123456789_./=+-,:@%") == std::string::npos)
+    return w;
+  std::string q = "'";
+  for (char ch : w) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+// The command that continues this run: the scene file with the same overrides (the scene
+// as run, which the checkpoint also holds) and the checkpoint.
+std::string Driver::restart_command() const {
+  std::string cmd = "sbdem run " + shell_word(ctx_.scene.source_path);
+  for (const std::string& o : ctx_.scene.overrides) cmd += " --set " + shell_word(o);
+  return cmd + " --restart " + shell_word(out("checkpoint.h5"));
+}
+
+void Driver::fail(const std::string& why) {
+  failed_ = why;
+  if (writer_) writer_->close();
+  if (sim_ && writer_ && runner_) write_run_json();
 }
 
 void Driver::write_fields() {
@@ -579,7 +649,7 @@ void Driver::start_from_packing(const Checkpoint& p) {
   rec_.resettle.clear();
   rec_.stiffness_ramp.clear();
   sim_ = continued_simulation(ctx_, p, false, 0.0);
-  const Scene own = packing_scene(p);
+  const Scene own = checkpoint_scene(p);
   if (!packing_needs_resettle(ctx_, own)) return;  // phase "prepared": shear starts at once
   rec_.phase = "resettle";
   rec_.phase_start_step = sim_->step_count();
@@ -594,6 +664,16 @@ void Driver::start_from_packing(const Checkpoint& p) {
     rec_.stiffness_ramp = {k_old, sim_->time(), ramp_s};
     rec_.phase_min_time_s = std::max(rec_.phase_min_time_s, sim_->time() + ramp_s);
   }
+}
+
+// [preparation] packing as a LAMMPS data file: its particles settle as a fill would, the KE
+// criterion counting from the start (the packing has no height to fall from).
+void Driver::start_from_import() {
+  sim_ = imported_simulation(ctx_);
+  begin_energy_balance();
+  rec_.phase = "settle";
+  rec_.phase_min_time_s = 0.0;
+  rec_.imported = {static_cast<double>(ctx_.imported->atoms)};
 }
 
 // A new run: the scene's particles, or the filled cell about to settle. The settling KE
@@ -632,12 +712,12 @@ void Driver::loop() {
 }
 
 // Frictionless settling until the mean kinetic energy per particle is below
-// settle_ke_fraction * m g d (after phase_min_time_s), or settle_max of simulated time.
+// settle_ke_fraction * E (E = m g d, or m (d / t_c)^2 at g = 0; after phase_min_time_s), or
+// settle_max of simulated time; a bed that did not settle ends the run (end_settling).
 void Driver::settle_phase(const char* name, std::vector<double>& report) {
   const DerivedParameters& d = ctx_.derived;
   const PreparationSpec& prep = ctx_.scene.preparation;
-  const double threshold =
-      prep.settle_ke_fraction * d.mass_mean_kg * d.gravity_m_s2 * 2.0 * d.radius_mean_m;
+  const double threshold = prep.settle_ke_fraction * settle_energy_scale_J(d);
   const auto n_total = static_cast<double>(sim_->total_particles());
   auto ke_per_particle = [&] { return sim_->energies().kinetic_translational / n_total; };
   auto settled = [&] {
@@ -651,6 +731,34 @@ void Driver::settle_phase(const char* name, std::vector<double>& report) {
   const double ke = ke_per_particle();
   report = {static_cast<double>(sim_->step_count() - rec_.phase_start_step), sim_->time(), ke,
             threshold, ke < threshold ? 1.0 : 0.0};
+  end_settling(name, ke < threshold);
+}
+
+// The end of a settling phase: its state guarded; a bed that did not meet the criterion ends
+// the run (checkpoint of this state kept; run.json says why) unless allow_unsettled.
+void Driver::end_settling(const char* name, bool settled) {
+  guard_state(false);
+  if (settled) return;
+  const PreparationSpec& prep = ctx_.scene.preparation;
+  const std::vector<double>& r = name == std::string("settle") ? rec_.settle : rec_.resettle;
+  char buf[512];
+  std::snprintf(
+      buf, sizeof buf,
+      "%s: the bed did not settle within preparation.settle_max = %g s of simulated time: the "
+      "mean kinetic energy per particle is %.3g J, the criterion %.3g J "
+      "(preparation.settle_ke_fraction %g x %s)",
+      name, prep.settle_max_s, r[2], r[3], prep.settle_ke_fraction,
+      ctx_.derived.gravity_m_s2 > 0.0 ? "m g d" : "m (d/t_c)^2 at g = 0");
+  if (prep.allow_unsettled) {
+    if (rank_ == 0)
+      std::fprintf(stderr, "sbdem: warning: %s; shearing it anyway (preparation.allow_unsettled)\n",
+                   buf);
+    return;
+  }
+  checkpoint();
+  throw RunFailure(std::string(buf) +
+                   ". Raise preparation.settle_max and run again, or shear the bed as it is: " +
+                   restart_command() + " --set preparation.allow_unsettled=true");
 }
 
 void Driver::glue_and_prepare() {
@@ -669,6 +777,7 @@ void Driver::enter_shear() {
   rec_.phase = "shear";
   rec_.phase_start_step = sim_->step_count();
   begin_energy_balance();
+  begin_phase();
 }
 
 void Driver::main_phase() {
@@ -682,7 +791,9 @@ void Driver::main_phase() {
                rec_.phase_start_step, 0, [] { return false; });
 }
 
+// Collective: the state guarded (a bad state is never written), then written to file.
 void Driver::write_state(const std::string& file, const std::string& phase) {
+  guard_state(false);
   CheckpointInfo info;
   info.phase = phase;
   info.step = sim_->step_count();
@@ -696,7 +807,7 @@ void Driver::write_state(const std::string& file, const std::string& phase) {
                       l.damping_W, l.sliding_W, l.walls_W};
   MPI_Allreduce(MPI_IN_PLACE, ledger, 6, MPI_DOUBLE, MPI_SUM, ctx_.comm);
   rec_.energy_ledger.assign(ledger, ledger + 6);
-  info.scene_text = ctx_.scene.source_text;
+  info.scene_text = scene_as_run_toml(ctx_.scene);
   info.scene_file = ctx_.scene.source_path;
   write_checkpoint(file, ctx_.comm, info, sim_->particles(), sim_->total_particles(),
                    {sim_->pair_springs(), sim_->wall_springs()}, rec_.arrays(ctx_.derived.dt_s),
@@ -704,9 +815,10 @@ void Driver::write_state(const std::string& file, const std::string& phase) {
 }
 
 void Driver::checkpoint() {
-  if (last_checkpoint_step_ == sim_->step_count()) return;
+  if (last_checkpoint_step_ == sim_->step_count() && last_checkpoint_phase_ == rec_.phase) return;
   write_state(out("checkpoint.h5"), rec_.phase);
   last_checkpoint_step_ = sim_->step_count();
+  last_checkpoint_phase_ = rec_.phase;
 }
 
 void Driver::epilog() {
@@ -722,10 +834,25 @@ void Driver::epilog() {
                 ctx_.out_dir.c_str());
 }
 
-JsonValue protocol_json(const RunContext& ctx, const ProtocolRecord& rec) {
+// Where the sheared bed came from, and whether it settled (never "settled" when it did not).
+std::string packing_source(const RunContext& ctx, const ProtocolRecord& rec) {
+  const bool settled = rec.settle.size() == 5 && rec.settle[4] != 0.0;
+  const bool resettled = rec.resettle.size() != 5 || rec.resettle[4] != 0.0;
+  const std::string not_settled = " (not settled: sheared as it was, preparation.allow_unsettled)";
+  const std::string& packing = ctx.scene.preparation.packing;
+  if (packing.empty())
+    return settled ? "filled and settled in this run" : "filled in this run" + not_settled;
+  if (!rec.imported.empty())
+    return packing + " (LAMMPS data file, " +
+           (settled ? "settled in this run)" : "not settled in this run)");
+  std::string s = packing + (settled ? "" : " (its bed was not settled when it was prepared)");
+  return resettled ? s : s + " (re-settled in this run, not settled)";
+}
+
+JsonValue Driver::protocol_json() const {
+  const ProtocolRecord& rec = rec_;
   JsonValue p = JsonValue::object();
-  p.set("packing_source", ctx.scene.preparation.packing.empty() ? "settled in this run"
-                                                                : ctx.scene.preparation.packing);
+  p.set("packing_source", packing_source(ctx_, rec));
   if (!rec.settle.empty()) p.set("settle", settle_json(rec.settle));
   if (!rec.packing.empty()) p.set("packing", packing_json(rec.packing));
   if (!rec.resettle.empty()) {
@@ -755,6 +882,18 @@ JsonValue Driver::phase_seconds_json() const {
   return j;
 }
 
+// The averaging grid as used: the bin sizes asked for and the ones that tile the extent.
+JsonValue Driver::grid_json() const {
+  const ToroidalGrid& g = avg_->grid();
+  JsonValue j = JsonValue::object();
+  j.set("dr_requested_m", ctx_.scene.averaging.dr_m).set("dr_m", g.dr()).set("nr", g.nr);
+  j.set("dz_requested_m", ctx_.scene.averaging.dz_m).set("dz_m", g.dz()).set("nz", g.nz);
+  j.set("r_min_m", g.r_min_m).set("r_max_m", g.r_max_m).set("z_max_m", g.z_max_m);
+  j.set("note",
+        "dr and dz are rounded so that whole bins tile the radial extent and the bed height");
+  return j;
+}
+
 void Driver::write_run_json() {
   int ranks = 1;
   MPI_Comm_size(ctx_.comm, &ranks);
@@ -774,8 +913,19 @@ void Driver::write_run_json() {
   j.set("wall_seconds_per_simulated_second", sim.time() > 0 ? wall_s / sim.time() : 0.0);
   j.set("neighbor_rebuilds", sim.rebuild_count());
   j.set("phase_seconds", phase_seconds_json());
-  j.set("completed", stopped_.empty());
-  if (!stopped_.empty()) j.set("stopped", stopped_ + "; continue with --restart checkpoint.h5");
+  j.set("completed", stopped_.empty() && failed_.empty());
+  if (!stopped_.empty()) j.set("stopped", stopped_ + "; continue with: " + restart_command());
+  if (!failed_.empty()) {
+    j.set("failed", failed_);
+    JsonValue c = JsonValue::object();
+    c.set("file", "checkpoint.h5")
+        .set("step", last_checkpoint_step_)
+        .set("phase", last_checkpoint_phase_);
+    c.set("note",
+          "the last state that passed the guards; this run's state after it was not written");
+    if (last_checkpoint_step_ >= 0) j.set("last_good_checkpoint", std::move(c));
+  }
+  if (avg_) j.set("averaging_grid", grid_json());
   if (ctx_.restart != nullptr) {
     JsonValue r = JsonValue::object();
     r.set("checkpoint", ctx_.restart->path).set("step", ctx_.restart->info.step);
@@ -803,86 +953,8 @@ void Driver::write_run_json() {
       .set("checkpoint", "checkpoint.h5");
   if (wrote_prepared_) files.set("prepared", "prepared.h5");
   j.set("files", std::move(files));
-  if (ctx_.scene.kind == SceneKind::split_bottom) j.set("protocol", protocol_json(ctx_, rec_));
+  if (ctx_.scene.kind == SceneKind::split_bottom) j.set("protocol", protocol_json());
   if (rank_ == 0) write_json_file(out("run.json"), j);
-}
-
-// ---------------------------------------------------------------- compatibility
-
-std::string number(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-std::string vec(Vec3 v) {
-  return "[" + number(v.x) + ", " + number(v.y) + ", " + number(v.z) + "]";
-}
-
-// The keys that decide a run's trajectory, as (name, value) text.
-std::vector<std::pair<std::string, std::string>> physics_keys(const Scene& s) {
-  std::vector<std::pair<std::string, std::string>> k;
-  const MaterialSpec& m = s.material;
-  k.emplace_back("scene.kind", s.kind == SceneKind::split_bottom ? "split_bottom" : "particles");
-  k.emplace_back("scene.seed", std::to_string(s.seed));
-  k.emplace_back("material.density", number(m.density_kg_m3));
-  k.emplace_back("material.stiffness", number(m.stiffness_N_m));
-  k.emplace_back("material.restitution", number(m.restitution));
-  k.emplace_back("material.friction", number(m.friction));
-  k.emplace_back("material.tangential_stiffness_ratio", number(m.tangential_stiffness_ratio));
-  k.emplace_back("material.tangential_damping_ratio", number(m.tangential_damping_ratio));
-  k.emplace_back("gravity.g", vec(s.gravity_m_s2));
-  k.emplace_back("time.dt_fraction", number(s.time.dt_fraction));
-  k.emplace_back("time.spinup_degrees", number(s.time.spinup_degrees));
-  const GeometrySpec& g = s.geometry;
-  k.emplace_back("geometry.r_inner", number(g.r_inner_m));
-  k.emplace_back("geometry.r_split", number(g.r_split_m));
-  k.emplace_back("geometry.r_outer", number(g.r_outer_m));
-  k.emplace_back("geometry.sector_degrees", number(g.sector_degrees));
-  k.emplace_back("geometry.rotation_hz", number(g.rotation_hz));
-  k.emplace_back("geometry.fill_height", number(g.fill_height_m));
-  k.emplace_back("particles.radius_mean", number(s.particles.radius_mean_m));
-  k.emplace_back("particles.radius_ratio", number(s.particles.radius_ratio));
-  k.emplace_back("particles.count", s.particles.count ? std::to_string(*s.particles.count) : "-");
-  for (std::size_t i = 0; i < s.particles.list.size(); ++i) {
-    const ParticleEntry& p = s.particles.list[i];
-    k.emplace_back("particles.list[" + std::to_string(i) + "]",
-                   vec(p.position_m) + vec(p.velocity_m_s) + vec(p.angular_velocity_rad_s) +
-                       number(p.radius_m) + (p.fixed ? "fixed" : ""));
-  }
-  k.emplace_back("particles.list (entries)", std::to_string(s.particles.list.size()));
-  for (std::size_t i = 0; i < s.walls.size(); ++i)
-    k.emplace_back("walls[" + std::to_string(i) + "]", s.walls[i].kind + vec(s.walls[i].point_m) +
-                                                           vec(s.walls[i].normal) +
-                                                           vec(s.walls[i].velocity_m_s));
-  k.emplace_back("walls (entries)", std::to_string(s.walls.size()));
-  k.emplace_back("neighbors.skin_fraction", number(s.neighbors.skin_fraction));
-  const PreparationSpec& p = s.preparation;
-  k.emplace_back("preparation.settle_ke_fraction", number(p.settle_ke_fraction));
-  k.emplace_back("preparation.settle_max", number(p.settle_max_s));
-  k.emplace_back("preparation.shell_radii", number(p.shell_radii));
-  k.emplace_back("preparation.fill_fraction", number(p.fill_fraction));
-  k.emplace_back("preparation.packing", p.packing);
-  return k;
-}
-
-// The checkpoint's own scene, re-read from its text.
-Scene checkpoint_scene(const Checkpoint& c) {
-  return parse_scene(c.info.scene_text, c.path + ":/run/scene");
-}
-
-std::string first_difference(const Scene& a, const Scene& b, const std::vector<std::string>& only) {
-  const auto ka = physics_keys(a), kb = physics_keys(b);
-  for (std::size_t i = 0; i < std::min(ka.size(), kb.size()); ++i) {
-    if (!only.empty() && std::find(only.begin(), only.end(), ka[i].first) == only.end()) continue;
-    if (ka[i] != kb[i])
-      return ka[i].first == kb[i].first
-                 ? ka[i].first + " is " + ka[i].second + " in the scene but " + kb[i].second +
-                       " in the file's scene"
-                 : "the scene's " + ka[i].first + " differs from the file's scene";
-  }
-  if (only.empty() && ka.size() != kb.size())
-    return "the particle list or walls differ from the file's scene";
-  return "";
 }
 
 }  // namespace
@@ -890,7 +962,8 @@ std::string first_difference(const Scene& a, const Scene& b, const std::vector<s
 // A failure on one rank must end the whole job at once: it is reported and the job aborted
 // here, before any destructor runs (closing HDF5 files is collective and would wait forever
 // for the other ranks). Collective outcomes (bad input, a requested stop, the test
-// interruption) unwind normally on every rank.
+// interruption, a RunFailure of the guards or the settling) unwind normally on every rank;
+// a RunFailure first writes run.json saying why (the caller exits 1).
 void run_scene(const RunContext& ctx) {
   Driver driver(ctx);
   try {
@@ -903,6 +976,15 @@ void run_scene(const RunContext& ctx) {
     throw;
   } catch (const RunInterrupted&) {
     throw;
+  } catch (const RunFailure& e) {  // collective: every rank writes what it can, then exit 1
+    try {
+      driver.fail(e.what());
+    } catch (const std::exception& again) {
+      std::fprintf(stderr, "sbdem: run-time failure: %s; then, writing run.json: %s\n", e.what(),
+                   again.what());
+      MPI_Abort(ctx.comm, 1);
+    }
+    throw;
   } catch (const std::exception& e) {
     int rank = 0;
     MPI_Comm_rank(ctx.comm, &rank);
@@ -911,61 +993,6 @@ void run_scene(const RunContext& ctx) {
     std::fflush(stderr);
     MPI_Abort(ctx.comm, 1);
   }
-}
-
-std::string restart_mismatch(const Scene& scene, const Checkpoint& c) {
-  const std::string& ph = c.info.phase;
-  const bool split = scene.kind == SceneKind::split_bottom;
-  if (split ? !(ph == "settle" || ph == "resettle" || ph == "prepared" || ph == "shear")
-            : ph != "run")
-    return "its phase \"" + ph + "\" is not one a " + (split ? "split_bottom" : "particles") +
-           " scene has";
-  Scene own;
-  try {
-    own = checkpoint_scene(c);
-  } catch (const InputError& e) {
-    return std::string("its scene does not read any more: ") + e.what();
-  }
-  std::string diff = first_difference(scene, own, {});
-  if (!diff.empty())
-    return diff +
-           " (a restart continues the same run; see [preparation] packing to change physics)";
-  const std::vector<double>* dt = find_array(c.protocol, "dt_s");
-  const DerivedParameters d = derive_parameters(scene);
-  if (dt == nullptr || dt->size() != 1 || (*dt)[0] != d.dt_s)
-    return "its time step differs from the scene's dt " + number(d.dt_s) + " s";
-  if (scene.kind == SceneKind::particles && c.particles.size() != scene.particles.list.size())
-    return "it holds " + std::to_string(c.particles.size()) + " particles, the scene lists " +
-           std::to_string(scene.particles.list.size());
-  const std::size_t walls = scene.kind == SceneKind::particles
-                                ? scene.walls.size()
-                                : split_bottom_walls(scene.geometry, 0.0).size();
-  if (c.springs.walls.size() != walls)
-    return "it has springs for " + std::to_string(c.springs.walls.size()) +
-           " walls, the scene has " + std::to_string(walls);
-  return "";
-}
-
-std::string packing_mismatch(const Scene& scene, const Checkpoint& c) {
-  if (scene.kind != SceneKind::split_bottom)
-    return "only split_bottom scenes start from a prepared packing";
-  if (c.info.phase != "prepared")
-    return "it is not a prepared packing (phase \"" + c.info.phase + "\", expected \"prepared\")";
-  Scene own;
-  try {
-    own = checkpoint_scene(c);
-  } catch (const InputError& e) {
-    return std::string("its scene does not read any more: ") + e.what();
-  }
-  if (own.kind != SceneKind::split_bottom) return "it is not a split_bottom packing";
-  const std::string diff = first_difference(
-      scene, own,
-      {"geometry.r_inner", "geometry.r_split", "geometry.r_outer", "geometry.sector_degrees",
-       "material.density", "particles.radius_mean", "particles.radius_ratio"});
-  if (!diff.empty()) return diff + " (a packing fits only the cell and particles it was made for)";
-  if (c.springs.walls.size() != split_bottom_walls(scene.geometry, 0.0).size())
-    return "it has springs for another number of walls";
-  return "";
 }
 
 }  // namespace sbdem

@@ -117,11 +117,17 @@ void Simulation::set_friction(bool on) {
 void Simulation::set_walls(std::vector<Wall> walls) {
   walls_ = std::move(walls);
   wall_contacts_.assign(walls_.size(), WallContacts{});
-  record_wall_rates();
+  record_wall_rates();  // moving planes put where they are now
   rebuild();
 }
 
 void Simulation::record_wall_rates() {
+  moving_planes_.clear();
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    if (const auto* p = std::get_if<PlaneWall>(&walls_[w]))
+      if (const double vn = dot(p->velocity_m_s, p->normal); vn != 0.0)
+        moving_planes_.push_back({w, p->point_m, vn});
+  move_planes(time_s_);
   wall_full_rate_.clear();
   for (const Wall& w : walls_)
     wall_full_rate_.push_back(std::visit(
@@ -130,6 +136,23 @@ void Simulation::record_wall_rates() {
           return 0.0;
         },
         w));
+}
+
+void Simulation::move_planes(double t_s) {
+  for (const PlaneMotion& m : moving_planes_) {
+    PlaneWall& p = std::get<PlaneWall>(walls_[m.wall]);
+    p.point_m = m.origin_m + (m.normal_speed_m_s * t_s) * p.normal;
+  }
+}
+
+bool Simulation::planes_crossed_half_skin(double t_prev_s, double t_s) const {
+  const double half_skin = 0.5 * cfg_.skin_m;
+  for (const PlaneMotion& m : moving_planes_) {
+    const double speed = std::abs(m.normal_speed_m_s);
+    if (std::floor(speed * t_prev_s / half_skin) != std::floor(speed * t_s / half_skin))
+      return true;
+  }
+  return false;
 }
 
 void Simulation::apply_drive_to_walls() {
@@ -159,22 +182,34 @@ void Simulation::recompute_forces() {
   }
   domain_.update_ghosts(ps_);
   stage_owned_for_pairs(ps_, pair_scratch_);
-  book_energy((this->*force_pass_)(0.0), 0.0);
+  const ContactPower power = (this->*force_pass_)(0.0);
+  pass_max_overlap_m_ = power.max_overlap_m;
+  book_energy(power, 0.0);
   initial_accelerations(ps_, cfg_.gravity_m_s2);
 }
 
 void Simulation::step() {
   PhaseClock clock;
+  const double t_prev = time_s_;
   time_s_ += cfg_.dt_s;
   ++step_;
   if (drive_.spinup_s > 0.0 && time_s_ - drive_.start_time_s <= drive_.spinup_s + cfg_.dt_s)
     apply_drive_to_walls();
+  const bool planes = !moving_planes_.empty() && planes_crossed_half_skin(t_prev, time_s_);
+  move_planes(time_s_);
   pair_scratch_.kinematics.resize(ps_.size());
   const double limit2 = 0.25 * cfg_.skin_m * cfg_.skin_m;  // half the skin, squared
-  const bool moved = advance(ps_, cfg_.dt_s, time_s_, drive_, limit2,
-                             [&](std::size_t k) { stage_for_pairs(ps_, k, pair_scratch_); });
+  bool outside = false;
+  const bool moved = advance(ps_, cfg_.dt_s, time_s_, drive_, limit2, [&](std::size_t k) {
+    stage_for_pairs(ps_, k, pair_scratch_);
+    outside |= !bounds_.contains(ps_.position[k]);
+  });
   clock.lap(times_.integrate);
-  const bool stale = domain_.any(moved);
+  // One all-reduce: the rebuild decision, and the state guards' figures with it.
+  double agreed[3] = {moved || planes ? 1.0 : 0.0, outside ? 1.0 : 0.0, pass_max_overlap_m_};
+  domain_.max_in_place(agreed, 3);
+  const bool stale = agreed[0] != 0.0;
+  checks_ = StepChecks{agreed[1] != 0.0, agreed[2]};
   clock.lap(times_.rebuild_check);
   if (stale) {
     rebuild();
@@ -185,6 +220,7 @@ void Simulation::step() {
   domain_.update_ghosts(ps_);
   clock.lap(times_.ghosts);
   const ContactPower power = (this->*force_pass_)(cfg_.dt_s);  // laps its own phases
+  pass_max_overlap_m_ = power.max_overlap_m;
   clock = PhaseClock{};
   book_energy(power, cfg_.dt_s);
   final_kick(ps_, cfg_.dt_s, cfg_.gravity_m_s2);

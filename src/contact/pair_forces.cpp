@@ -185,11 +185,13 @@ V3<Pack<W>> gather(const std::vector<Vec3>& field, const std::uint32_t* index) {
   return {build<W>(&e[0].x, 3), build<W>(&e[0].y, 3), build<W>(&e[0].z, 3)};
 }
 
-// Stage 2: the kernel over the chunk's n contacts, W at a time, results into b.
+// Stage 2: the kernel over the chunk's n contacts, W at a time, results into b. Returns the
+// largest overlap of the chunk (a lane-wise select per pack: the guard's figure).
 template <bool kFriction, int W>
-void contact_packs(const ContactParams& p, double dt_s, const std::vector<PairKinematics>& kin,
-                   const PairList& list, std::size_t n, ChunkBuffers& b) {
+double contact_packs(const ContactParams& p, double dt_s, const std::vector<PairKinematics>& kin,
+                     const PairList& list, std::size_t n, ChunkBuffers& b) {
   using P = Pack<W>;
+  P max_overlap{};
   for (std::size_t c0 = 0; c0 < n; c0 += W) {
     std::uint32_t ii[W], jj[W];
     P image;
@@ -215,6 +217,7 @@ void contact_packs(const ContactParams& p, double dt_s, const std::vector<PairKi
     const P a_i = fi[kRadius], a_j = fj[kRadius];
     const P dist = lane_sqrt(norm2(d));
     const P overlap = (a_i + a_j) - dist;
+    max_overlap = pick(overlap > max_overlap, overlap, max_overlap);
     ContactKinematicsOf<P> k;
     k.normal = (1.0 / dist) * d;
     k.overlap = overlap;
@@ -241,6 +244,9 @@ void contact_packs(const ContactParams& p, double dt_s, const std::vector<PairKi
       __builtin_memcpy(b.loss + c0, &r.slide_loss, sizeof(P));
     }
   }
+  double m = 0.0;
+  for (int l = 0; l < W; ++l) m = max_overlap[l] > m ? max_overlap[l] : m;
+  return m;
 }
 
 // Stage 3: store the chunk's springs and forces, add the contacts to first and second in
@@ -297,7 +303,8 @@ void pair_pass(const ContactParams& p, double dt_s, ParticleStore& ps, PairList&
     const std::size_t n =
         find_contacts<kFriction, W>(scratch.kinematics, list, begin, end, b, leave);
     if (n == 0) continue;
-    contact_packs<kFriction, W>(p, dt_s, scratch.kinematics, list, n, b);
+    const double m = contact_packs<kFriction, W>(p, dt_s, scratch.kinematics, list, n, b);
+    power.max_overlap_m = m > power.max_overlap_m ? m : power.max_overlap_m;
     add_contacts<kFriction, kStoreForces>(list, n, b, ps, power);
   }
 }
@@ -378,6 +385,8 @@ std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const ParticleSto
     const std::uint32_t i = wc.particle[q];
     const WallHit hit = wall.hit(ps.position[i]);
     const double overlap = ps.radius[i] - hit.gap_m;
+    leave.power.max_overlap_m =
+        overlap > leave.power.max_overlap_m ? overlap : leave.power.max_overlap_m;
     if (overlap <= 0.0) {
       if constexpr (kFriction) {
         leave.power.slide_J += leave.half_k_t * norm2(wc.spring[q]);

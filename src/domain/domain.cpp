@@ -401,6 +401,10 @@ std::int64_t Domain::sum(std::int64_t v) const {
   MPI_Allreduce(&v, &out, 1, MPI_INT64_T, MPI_SUM, comm_);
   return out;
 }
+void Domain::max_in_place(double* v, int n) const {
+  MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_DOUBLE, MPI_MAX, comm_);
+}
+
 bool Domain::any(bool v) const {
   int in = v ? 1 : 0, out = 0;
   MPI_Allreduce(&in, &out, 1, MPI_INT, MPI_LOR, comm_);

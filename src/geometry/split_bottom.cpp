@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 #include "sbdem/contact/contact_params.hpp"
 
@@ -42,18 +43,49 @@ double split_bottom_count_estimate(const Scene& s, double a_min, double a_max) {
   return s.preparation.fill_fraction * volume / particle_volume;
 }
 
-ParticleStore fill_split_bottom(const Scene& s, double a_min, double a_max, std::int64_t count) {
+namespace {
+// The lattice of the fill: rings of spacing 2.1 a_max from r_inner + 1.05 a_max outwards,
+// each ring with a whole number of sites over the wedge.
+struct FillLattice {
+  double wedge, spacing, margin;
+  FillLattice(const GeometrySpec& g, double a_max)
+      : wedge(g.sector_degrees * std::numbers::pi / 180.0),
+        spacing(2.1 * a_max),
+        margin(1.05 * a_max) {}
+  long sites(double r) const { return static_cast<long>(std::floor(wedge * r / (1.02 * spacing))); }
+};
+}  // namespace
+
+FillPlan fill_plan(const Scene& s, double a_min, double a_max) {
   const GeometrySpec& g = s.geometry;
-  const double wedge = g.sector_degrees * std::numbers::pi / 180.0;
-  const double spacing = 2.1 * a_max, margin = 1.05 * a_max, jitter = 0.02 * a_max;
+  const FillLattice lat(g, a_max);
+  FillPlan p;
+  for (double r = g.r_inner_m + lat.margin; r <= g.r_outer_m - lat.margin; r += lat.spacing)
+    p.sites_per_layer += lat.sites(r);
+  p.count = static_cast<double>(split_bottom_count(s, a_min, a_max));
+  if (p.sites_per_layer > 0) {
+    p.layers = std::ceil(p.count / static_cast<double>(p.sites_per_layer));
+    p.top_m = lat.margin + (p.layers - 1.0) * lat.spacing + a_max;
+  }
+  return p;
+}
+
+ParticleStore fill_split_bottom(const Scene& s, double a_min, double a_max, std::int64_t count,
+                                const std::function<bool()>& stop) {
+  const GeometrySpec& g = s.geometry;
+  const FillLattice lat(g, a_max);
+  const double jitter = 0.02 * a_max;
   ParticleStore ps;
   std::int64_t id = 0;
   for (int layer = 0; id < count; ++layer) {
-    const double z = margin + layer * spacing;
-    for (double r = g.r_inner_m + margin; r <= g.r_outer_m - margin && id < count; r += spacing) {
-      const long sites = static_cast<long>(std::floor(wedge * r / (1.02 * spacing)));
+    if (stop()) return ps;
+    const std::int64_t before = id;
+    const double z = lat.margin + layer * lat.spacing;
+    for (double r = g.r_inner_m + lat.margin; r <= g.r_outer_m - lat.margin && id < count;
+         r += lat.spacing) {
+      const long sites = lat.sites(r);
       for (long k = 0; k < sites && id < count; ++k, ++id) {
-        const double theta = (k + 0.5) * wedge / static_cast<double>(sites);
+        const double theta = (k + 0.5) * lat.wedge / static_cast<double>(sites);
         const double radius = a_min + (a_max - a_min) * hashed_uniform(s.seed, id, 1);
         const Vec3 x{r * std::cos(theta) + jitter * (2.0 * hashed_uniform(s.seed, id, 2) - 1.0),
                      r * std::sin(theta) + jitter * (2.0 * hashed_uniform(s.seed, id, 3) - 1.0),
@@ -61,6 +93,9 @@ ParticleStore fill_split_bottom(const Scene& s, double a_min, double a_max, std:
         ps.push_back(id, x, {}, {}, radius, sphere_mass(radius, s.material.density_kg_m3), Motion::free);
       }
     }
+    if (id == before)  // check_cell_fits refuses such a cell; never loop on it
+      throw std::runtime_error(
+          "the fill lattice of the wedge holds no particle (geometry.sector_degrees)");
   }
   return ps;
 }

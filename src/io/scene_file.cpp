@@ -27,6 +27,7 @@
 
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/io/scene.hpp"
+#include "sbdem/io/scene_schema.hpp"
 
 namespace sbdem {
 namespace {
@@ -117,42 +118,26 @@ std::string did_you_mean(const std::string& hint) {
 
 // ---------------------------------------------------------------- schema
 
-struct SectionSchema {
-  std::string_view name;
-  std::vector<std::string_view> keys;
-};
-
-// Sections in the order source_text writes them; "walls" is an array of tables.
-const std::vector<SectionSchema>& schema() {
-  static const std::vector<SectionSchema> s = {
-      {"scene", {"kind", "seed"}},
-      {"material",
-       {"density", "stiffness", "restitution", "friction", "tangential_stiffness_ratio",
-        "tangential_damping_ratio"}},
-      {"gravity", {"g"}},
-      {"time", {"dt_fraction", "duration", "rotation_degrees", "spinup_degrees", "steps",
-                "allow_unstable_dt"}},
-      {"geometry",
-       {"r_inner", "r_split", "r_outer", "sector_degrees", "rotation_hz", "fill_height"}},
-      {"particles", {"radius_mean", "radius_ratio", "count", "list"}},
-      {"walls", {"kind", "point", "normal", "velocity"}},
-      {"preparation",
-       {"settle_ke_fraction", "settle_max", "shell_radii", "fill_fraction", "packing"}},
-      {"neighbors", {"skin_fraction"}},
-      {"averaging", {"dr", "dz", "start_degrees", "interval"}},
-      {"output", {"snapshot_interval", "checkpoint_interval", "wall_limit"}},
-      {"parallel", {"decomposition"}},
-  };
-  return s;
+// The key names of a section of the schema (io/scene_schema.cpp).
+std::vector<std::string_view> key_names(const SectionSpec& s) {
+  std::vector<std::string_view> out;
+  for (const KeySpec& k : s.keys) out.push_back(k.name);
+  return out;
 }
 
-const std::vector<std::string_view> kListKeys = {"position", "velocity", "angular_velocity",
-                                                 "radius", "fixed"};
+const std::vector<std::string_view>& list_keys() {
+  static const std::vector<std::string_view> keys = key_names(*find_section_spec("particles.list"));
+  return keys;
+}
 
-const SectionSchema* find_section(std::string_view name) {
-  for (const auto& s : schema())
-    if (s.name == name) return &s;
-  return nullptr;
+// Top-level sections (particles.list lives inside [particles]).
+bool top_level(const SectionSpec& s) {
+  return s.name != "particles.list";
+}
+
+const SectionSpec* find_section(std::string_view name) {
+  const SectionSpec* s = find_section_spec(name);
+  return s != nullptr && top_level(*s) ? s : nullptr;
 }
 
 bool contains(const std::vector<std::string_view>& v, std::string_view k) {
@@ -162,17 +147,17 @@ bool contains(const std::vector<std::string_view>& v, std::string_view k) {
 // "section.key" for every key an override may set.
 std::vector<std::string> settable_keys() {
   std::vector<std::string> out;
-  for (const auto& s : schema())
-    for (const auto k : s.keys)
-      if (s.name != "walls" && k != "list")
-        out.push_back(std::string(s.name) + "." + std::string(k));
+  for (const SectionSpec& s : scene_schema())
+    for (const KeySpec& k : s.keys)
+      if (!s.tables && k.type != KeyType::tables)
+        out.push_back(std::string(s.name) + "." + std::string(k.name));
   return out;
 }
 
 // Another section that has this exact key, as "section.key", or "".
 std::string same_key_elsewhere(std::string_view key) {
-  for (const auto& s : schema())
-    if (s.name != "walls" && contains(s.keys, key))
+  for (const SectionSpec& s : scene_schema())
+    if (!s.tables && contains(key_names(s), key))
       return std::string(s.name) + "." + std::string(key);
   return {};
 }
@@ -198,21 +183,36 @@ void check_entries(const Ctx& c, const Value& v, const std::string& path,
   }
 }
 
-void check_section(const Ctx& c, const std::string& name, const Value& v, const SectionSchema& s) {
-  if (name == "walls") return check_entries(c, v, name, s.keys);
+void check_section(const Ctx& c, const std::string& name, const Value& v, const SectionSpec& s) {
+  const std::vector<std::string_view> keys = key_names(s);
+  if (s.tables) return check_entries(c, v, name, keys);
   if (!v.is_table())
     throw_input(c, name, "expected a table ([" + name + "]), found " + describe(v));
   for (const auto& [k, item] : v.as_table()) {
-    if (!contains(s.keys, k)) unknown_key(c, name, k, s.keys, true);
-    if (name == "particles" && k == "list") check_entries(c, item, "particles.list", kListKeys);
+    if (!contains(keys, k)) unknown_key(c, name, k, keys, true);
+    if (name == "particles" && k == "list") check_entries(c, item, "particles.list", list_keys());
   }
 }
 
+// A sweep file (tools/sweep) is not a scene: say so instead of "unknown section".
+void check_not_a_sweep(const Ctx& c, const Table& root) {
+  if (root.count("sweep") == 0) return;
+  throw InputError(c.file +
+                   ": this is a sweep file ([sweep] section), not a scene: run its points with "
+                   "tools/sweep " +
+                   c.file +
+                   " --run (--status lists them, --slurm FILE writes a "
+                   "Slurm array); each point is the scene of its [sweep] base with the [set] and "
+                   "point overrides");
+}
+
 void check_schema(const Ctx& c, const Table& root) {
+  check_not_a_sweep(c, root);
   std::vector<std::string_view> names;
-  for (const auto& s : schema()) names.push_back(s.name);
+  for (const SectionSpec& s : scene_schema())
+    if (top_level(s)) names.push_back(s.name);
   for (const auto& [name, v] : root) {
-    if (const SectionSchema* s = find_section(name)) {
+    if (const SectionSpec* s = find_section(name)) {
       check_section(c, name, v, *s);
       continue;
     }
@@ -286,11 +286,18 @@ Vec3 required_vec3(const Sec& s, std::string_view key) {
   return *v;
 }
 
+// The TOML reader clamps integers beyond 64 bits to the int64 limits: those are refused.
 std::optional<std::int64_t> get_integer(const Sec& s, std::string_view key) {
   const Value* v = s.find(key);
   if (v == nullptr) return std::nullopt;
   if (!v->is_integer()) s.wrong_type(key, "an integer", *v);
-  return v->as_integer();
+  const std::int64_t n = v->as_integer();
+  if (n == std::numeric_limits<std::int64_t>::max() ||
+      n == std::numeric_limits<std::int64_t>::min())
+    s.fail(key,
+           "out of range: integers must lie strictly between -2^63 and 2^63 - 1 (a larger "
+           "value is clamped by the TOML reader, so it cannot be used)");
+  return n;
 }
 
 std::optional<bool> get_bool(const Sec& s, std::string_view key) {
@@ -338,7 +345,7 @@ SceneKind read_kind(const Sec& s) {
 void read_scene_section(const Sec& s, Scene& out) {
   out.kind = read_kind(s);
   if (const auto seed = get_integer(s, "seed")) {
-    if (*seed < 0) s.fail("seed", "must be >= 0 (got " + std::to_string(*seed) + ")");
+    if (*seed < 0) s.fail("seed", "must be in 0 ... 2^63 - 2 (got " + std::to_string(*seed) + ")");
     out.seed = static_cast<std::uint64_t>(*seed);
   }
 }
@@ -419,11 +426,13 @@ ParticleEntry read_list_entry(const Sec& e) {
 }
 
 void read_particles(const Sec& s, ParticlesSpec& p) {
+  p.radius_mean_given = s.find("radius_mean") != nullptr;
   p.radius_mean_m = checked(s, "radius_mean", Range::positive).value_or(p.radius_mean_m);
   p.radius_ratio = checked(s, "radius_ratio", Range::any).value_or(p.radius_ratio);
   if (!(p.radius_ratio >= 1.0))
     s.fail("radius_ratio", "must be >= 1 (it is a_max / a_min; got " + num(p.radius_ratio) + ")");
   p.count = positive_integer(s, "count");
+  p.file = get_string(s, "file").value_or(p.file);
   const Value* list = s.find("list");
   if (list == nullptr) return;
   const Array& a = list->as_array();
@@ -441,13 +450,39 @@ Vec3 unit_normal(const Sec& w, Vec3 n) {
   return Vec3{n.x / len, n.y / len, n.z / len};
 }
 
+// Keys of one wall kind are errors on a wall of the other kind (they would be ignored).
+void refuse_keys(const Sec& w, const std::string& kind, std::initializer_list<const char*> keys) {
+  for (const char* k : keys)
+    if (w.find(k) != nullptr)
+      w.fail(k, "not a key of a " + kind +
+                    " wall (plane walls: point, normal, velocity; "
+                    "cylinder walls: radius, side)");
+}
+
+void read_cylinder(const Sec& w, WallEntry& out) {
+  refuse_keys(w, "cylinder", {"point", "normal", "velocity"});
+  const auto radius = checked(w, "radius", Range::positive);
+  if (!radius) w.fail("radius", "missing (required for a cylinder, a positive number)");
+  out.radius_m = *radius;
+  out.side = get_string(w, "side").value_or(out.side);
+  if (out.side != "inside" && out.side != "outside")
+    w.fail("side", "must be \"inside\" (particles at r < radius) or \"outside\" (got \"" +
+                       out.side + "\")");
+}
+
 WallEntry read_wall(const Sec& w) {
   WallEntry out;
   out.kind = get_string(w, "kind").value_or(out.kind);
+  if (out.kind == "cylinder") {
+    read_cylinder(w, out);
+    return out;
+  }
   if (out.kind != "plane")
-    w.fail("kind", "unknown wall kind \"" + out.kind + "\" (known: \"plane\")");
+    w.fail("kind", "unknown wall kind \"" + out.kind + "\" (known: \"plane\", \"cylinder\")");
+  refuse_keys(w, "plane", {"radius", "side"});
   out.point_m = required_vec3(w, "point");
-  out.normal = unit_normal(w, required_vec3(w, "normal"));
+  out.normal_given = required_vec3(w, "normal");
+  out.normal = unit_normal(w, out.normal_given);
   out.velocity_m_s = get_vec3(w, "velocity").value_or(Vec3{});
   return out;
 }
@@ -482,6 +517,7 @@ void read_preparation(const Sec& s, PreparationSpec& p) {
   p.settle_ke_fraction =
       checked(s, "settle_ke_fraction", Range::positive).value_or(p.settle_ke_fraction);
   p.settle_max_s = checked(s, "settle_max", Range::positive).value_or(p.settle_max_s);
+  p.allow_unsettled = get_bool(s, "allow_unsettled").value_or(p.allow_unsettled);
   p.shell_radii = checked(s, "shell_radii", Range::non_negative).value_or(p.shell_radii);
   p.fill_fraction = checked(s, "fill_fraction", Range::positive).value_or(p.fill_fraction);
   if (!(p.fill_fraction < 1.0))
@@ -500,26 +536,28 @@ bool has_key(const Table& root, const std::string& sec, const std::string& key) 
   return it != root.end() && it->second.as_table().count(key) != 0;
 }
 
-// Sections and keys that only one kind uses are errors in the other (they would be ignored).
+// Sections and keys that only one kind uses (the schema says which) are errors in the other
+// (they would be ignored). An empty particles.list is no particle list.
 void check_kind_usage(const Ctx& c, const Table& root, SceneKind kind) {
-  const auto only = [&](const std::string& key, const char* k) {
+  const auto only = [&](const std::string& key, KindUse use) {
     throw_input(c, key,
-                std::string("only used by kind \"") + k + "\" (this scene has kind \"" +
-                    (kind == SceneKind::particles ? "particles" : "split_bottom") + "\")");
+                std::string("only used by kind \"") +
+                    (use == KindUse::split_bottom ? "split_bottom" : "particles") +
+                    "\" (this scene has kind \"" + kind_name(kind) + "\")");
   };
-  if (kind == SceneKind::split_bottom) {
-    if (has_key(root, "particles", "list") &&
-        !root.at("particles").as_table().at("list").as_array().empty())
-      only("particles.list", "particles");
-    if (root.count("walls") != 0) only("walls", "particles");
-    return;
+  for (const auto& [name, v] : root) {
+    const SectionSpec* sec = find_section(name);
+    if (sec == nullptr) continue;
+    if (!kind_uses(sec->kinds, kind)) only(name, sec->kinds);
+    if (sec->tables) continue;
+    for (const KeySpec& k : sec->keys) {
+      const auto it = v.as_table().find(std::string(k.name));
+      if (it == v.as_table().end() || kind_uses(k.kinds, kind)) continue;
+      if (k.type == KeyType::tables && it->second.is_array() && it->second.as_array().empty())
+        continue;
+      only(name + "." + std::string(k.name), k.kinds);
+    }
   }
-  for (const char* sec : {"geometry", "preparation"})
-    if (root.count(sec) != 0) only(sec, "split_bottom");
-  for (const char* key : {"radius_ratio", "count"})
-    if (has_key(root, "particles", key)) only("particles." + std::string(key), "split_bottom");
-  if (has_key(root, "time", "rotation_degrees")) only("time.rotation_degrees", "split_bottom");
-  if (has_key(root, "time", "spinup_degrees")) only("time.spinup_degrees", "split_bottom");
 }
 
 void read_all(const Ctx& c, const Table& root, Scene& s) {
@@ -611,29 +649,47 @@ void check_overlaps(const Ctx& c, const std::vector<ParticleEntry>& list) {
   }
 }
 
+}  // namespace
+
+// Signed distance from x to the wall surface, positive on the particle side.
+double wall_gap(const WallEntry& w, Vec3 x) {
+  if (w.kind != "cylinder") return dot(x - w.point_m, w.normal);
+  const double r = std::hypot(x.x, x.y);
+  return w.side == "inside" ? w.radius_m - r : r - w.radius_m;
+}
+
+namespace {
+
 void check_wall_clearance(const Ctx& c, const std::vector<ParticleEntry>& list,
                           const std::vector<WallEntry>& walls) {
   for (std::size_t i = 0; i < list.size(); ++i)
     for (std::size_t w = 0; w < walls.size(); ++w) {
-      const double d = dot(list[i].position_m - walls[w].point_m, walls[w].normal);
+      const double d = wall_gap(walls[w], list[i].position_m);
       const double a = list[i].radius_m;
       const std::string wall = "walls[" + std::to_string(w) + "]";
       if (d < 0.0)
         throw_input(c, entry(i),
                     "lies behind " + wall + " (signed distance " + num(d) +
-                        " m from the plane, radius " + num(a) + " m)");
+                        " m from the wall, radius " + num(a) + " m)");
       if (d < a)
         throw_input(c, entry(i),
                     "overlaps " + wall + " by " + num(a - d) + " m (distance " + num(d) +
-                        " m from the plane, radius " + num(a) + " m)");
+                        " m from the wall, radius " + num(a) + " m)");
     }
 }
 
 void check_particles_kind(const Ctx& c, const Table& root, Scene& s) {
   const auto& list = s.particles.list;
+  if (!s.particles.file.empty()) {
+    if (!list.empty())
+      throw_input(c, "particles.file, particles.list",
+                  "give the particles either as a list or as a file, not both");
+    return;  // read and checked with the file (app/packing_import.cpp)
+  }
   if (list.empty())
     throw_input(c, "particles.list",
-                "kind \"particles\" needs at least one particle ([[particles.list]])");
+                "kind \"particles\" needs at least one particle ([[particles.list]] or "
+                "particles.file)");
   if (!has_key(root, "particles", "radius_mean")) {
     double excess = 0.0;  // about the first radius, so equal radii give that radius exactly
     for (const auto& p : list) excess += p.radius_m - list[0].radius_m;
@@ -753,17 +809,17 @@ std::string emit_scene(const Ctx& c, const Table& root, const std::vector<std::s
     std::replace(o.begin(), o.end(), '\n', ' ');
     os << "#   --set " << o << '\n';
   }
-  for (const auto& s : schema()) {
+  for (const SectionSpec& s : scene_schema()) {
     const auto it = root.find(std::string(s.name));
-    if (it == root.end()) continue;
-    if (s.name == "walls") {
-      emit_entries(os, it->second, "walls", s.keys);
+    if (!top_level(s) || it == root.end()) continue;
+    if (s.tables) {
+      emit_entries(os, it->second, s.name, key_names(s));
       continue;
     }
     os << "\n[" << s.name << "]\n";
-    emit_keys(os, it->second.as_table(), s.keys);
+    emit_keys(os, it->second.as_table(), key_names(s));
     if (const auto l = it->second.as_table().find("list"); l != it->second.as_table().end())
-      emit_entries(os, l->second, "particles.list", kListKeys);
+      emit_entries(os, l->second, "particles.list", list_keys());
   }
   return os.str();
 }
@@ -806,6 +862,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& source_name,
   check_schema(c, root);
   Scene s;
   s.source_path = source_name;
+  s.overrides = overrides;
   read_all(c, root, s);
   validate(c, root, s);
   s.source_text = overrides.empty() ? toml_text : emit_scene(c, root, overrides);

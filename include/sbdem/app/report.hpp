@@ -8,10 +8,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "sbdem/app/compatibility.hpp"
+#include "sbdem/app/rate_probe.hpp"
 #include "sbdem/app/setup.hpp"
 #include "sbdem/averaging/band_centre.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/json.hpp"
+#include "sbdem/io/lammps_data.hpp"
 #include "sbdem/io/scene.hpp"
 
 namespace sbdem {
@@ -31,6 +34,9 @@ struct RunContext {
   // Tests: stop after this step as if the run were killed there (>= 0), after writing
   // checkpoint.h5 of that step; run_scene then throws RunInterrupted.
   std::int64_t interrupt_at_step = -1;
+  // [preparation] packing given as a LAMMPS data file: its particles replace the fill (then
+  // settle, glue, shear).
+  const ImportedPacking* imported = nullptr;
 };
 
 // Thrown by run_scene at RunContext::interrupt_at_step (on every rank).
@@ -41,16 +47,10 @@ struct RunInterrupted : std::runtime_error {
 // Runs the scene's whole protocol and writes its outputs into ctx.out_dir.
 void run_scene(const RunContext& ctx);
 
-// Why a checkpoint cannot continue this scene ("" if it can): the scene's physics (every key
-// but [time] steps/duration/rotation_degrees, [output], [averaging] and [parallel]) must equal
-// the checkpoint's own scene, so the continuation is the same run.
-std::string restart_mismatch(const Scene& scene, const Checkpoint& c);
-// Why a prepared packing cannot be used by this scene ("" if it can): it must be a
-// split_bottom packing (phase "prepared") of the same cell geometry, density and radii.
-std::string packing_mismatch(const Scene& scene, const Checkpoint& c);
-
-// Human-readable derived parameters, time scales and cost (sbdem info).
-void print_info(const Scene& scene, const DerivedParameters& d, std::FILE* out);
+// Human-readable derived parameters, time scales, cost and the time estimate from the speed
+// measured on this machine (sbdem info).
+void print_info(const Scene& scene, const DerivedParameters& d, const MeasuredRate& rate,
+                std::FILE* out);
 
 // JSON blocks of run.json.
 JsonValue parameters_json(const Scene& scene, const DerivedParameters& d);

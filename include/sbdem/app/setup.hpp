@@ -46,6 +46,18 @@ void check_memory(const Scene& scene, const DerivedParameters& d, int ranks);
 // anything is written (the engine checks again on the real particle positions).
 void check_decomposition(const Scene& scene, const DerivedParameters& d, int ranks);
 
+// What check and run refuse or warn about before running (exit 2 naming the key, or a
+// warning in d.warnings): a split_bottom run measured in rotation with rotation_hz = 0, a
+// run without steps, averaging.start_degrees at or beyond the end of the run (and too few
+// samples), snapshot_interval below dt (checkpoint_interval: a warning), huge snapshot
+// output, an initial speed that moves a particle (or a plane) a radius per step, the
+// averaging grid's rounding of dr, g = 0 for a fill.
+void check_run_plan(const Scene& scene, DerivedParameters& d);
+
+// The energy scale of the settling criterion (preparation.settle_ke_fraction), J: m g d, or
+// at g = 0 m (d / t_c)^2 (a mean particle moving one diameter per contact time).
+double settle_energy_scale_J(const DerivedParameters& d);
+
 // Number of particles the scene will hold (explicit list, count, or from the fill height).
 double scene_particle_count(const Scene& scene, const DerivedParameters& d);
 

@@ -92,6 +92,25 @@ struct PhaseTimes {
   }
 };
 
+// The region every owned particle must stay in, checked in the integration pass (a compare
+// chain per particle, no extra loop): outside, or not finite, shows in StepChecks.
+struct ParticleBounds {
+  double r2_min_m2 = 0.0, r2_max_m2 = 1e300;  // m^2, squared distance from the z axis
+  double z_min_m = -1e150, z_max_m = 1e150;   // m
+  bool contains(Vec3 x) const {
+    const double r2 = x.x * x.x + x.y * x.y;
+    return r2 >= r2_min_m2 && r2 <= r2_max_m2 && x.z >= z_min_m && x.z <= z_max_m;
+  }
+};
+
+// What the passes of a step saw, agreed over all ranks in the step's one all-reduce (the
+// rebuild check carries it): a particle outside the bounds (or not finite) after this step's
+// drift, and the largest overlap of the force pass before it (the previous step's).
+struct StepChecks {
+  bool outside = false;
+  double max_overlap_m = 0.0;  // m
+};
+
 // What a checkpoint carries besides the particle state: springs by key, clock, drive.
 struct RestartState {
   SpringArchive pair_springs;                   // union over ranks is fine (same bits per key)
@@ -129,6 +148,9 @@ class Simulation {
   // The contact law from the next force pass on (a stiffness ramp); the elastic energy of the
   // contacts changes with it, outside the energy ledger.
   void set_contact_params(const ContactParams& p) { cfg_.contact = p; }
+  void set_particle_bounds(const ParticleBounds& b) { bounds_ = b; }
+  // Global, updated by every step (see StepChecks).
+  const StepChecks& step_checks() const { return checks_; }
 
   Energies energies() const;
   ContactStats contact_stats() const;
@@ -183,6 +205,11 @@ class Simulation {
   // Moving walls at the drive's current rate (during a spin-up; their full rates otherwise).
   void apply_drive_to_walls();
   void record_wall_rates();
+  // Planes with a normal velocity at their place at time t; whether one crossed a multiple
+  // of half the skin since t_prev (then the wall lists are rebuilt: a function of the time
+  // only, so a restarted run rebuilds at the same steps).
+  void move_planes(double t_s);
+  bool planes_crossed_half_skin(double t_prev_s, double t_s) const;
   static double global_max_radius(MPI_Comm comm, const ParticleStore& ps);
 
   EngineConfig cfg_;
@@ -206,6 +233,15 @@ class Simulation {
   Energies energy_start_;
   std::vector<std::uint32_t> moving_prescribed_;  // owned rotating particles (local index)
   std::vector<double> wall_full_rate_;            // rad/s, each wall's rate as given
+  struct PlaneMotion {                            // a plane that moves along its normal
+    std::size_t wall;
+    Vec3 origin_m;            // its point at t = 0
+    double normal_speed_m_s;  // velocity . normal
+  };
+  std::vector<PlaneMotion> moving_planes_;
+  ParticleBounds bounds_;
+  StepChecks checks_;
+  double pass_max_overlap_m_ = 0.0;  // m, this rank's, of the last force pass
   ContactPower (Simulation::*force_pass_)(double) = nullptr;
 };
 

@@ -53,6 +53,8 @@ struct ContactPower {
   double sliding_W = 0.0;  // W, tangential dashpots of sliding contacts
   double slide_J = 0.0;    // J, dissipated by the Coulomb cut and by leaving contacts
   double wall_W = 0.0;     // W, work rate of the smooth walls on the particles
+  double max_overlap_m = 0.0;  // m, largest overlap of the pass's contacts (the overlap
+                               // guard's figure: one compare per contact, no extra loop)
 };
 
 // Work space of the pair pass, kept between passes to avoid reallocation.
@@ -82,7 +84,9 @@ void stage_owned_for_pairs(ParticleStore& ps, PairScratch& scratch);
 // force and torque of all local particles := sum of their pair contacts in list order; the
 // list's springs, touching flags and (kStoreForces) forces are updated. The owned particles
 // must have been staged (stage_for_pairs) since they last changed; ghosts are staged here. The
-// energy figures of the pairs whose first particle is owned are added to power.
+// energy figures of the pairs whose first particle is owned are added to power, and its
+// largest overlap (of every listed contact, ghosts' included) is folded into
+// power.max_overlap_m.
 template <bool kFriction, bool kStoreForces = true>
 void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                          PairScratch& scratch, ContactPower& power);

@@ -64,6 +64,8 @@ class Domain {
   double max(double v) const;
   std::int64_t sum(std::int64_t v) const;
   bool any(bool v) const;
+  // The element-wise maximum over all ranks of v[0..n), in place (one all-reduce).
+  void max_in_place(double* v, int n) const;
 
  private:
   int owner(Vec3 x) const;

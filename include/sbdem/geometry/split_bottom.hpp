@@ -8,6 +8,7 @@
 // from the rank, so every decomposition builds the same packing.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "sbdem/geometry/walls.hpp"
@@ -24,9 +25,21 @@ std::int64_t split_bottom_count(const Scene& s, double radius_min_m, double radi
 // The same as a real number (no overflow for absurd scenes, which check_memory refuses).
 double split_bottom_count_estimate(const Scene& s, double radius_min_m, double radius_max_m);
 
-// The initial loose lattice packing (all particles free, at rest), ids 0..count-1.
-ParticleStore fill_split_bottom(const Scene& s, double radius_min_m, double radius_max_m,
-                                std::int64_t count);
+// The fill lattice for the scene's particle count: sites per layer (0: the wedge is too
+// narrow for one site on any ring), layers and the height of the top of the fill.
+struct FillPlan {
+  long sites_per_layer = 0;
+  double count = 0.0;   // particles to place
+  double layers = 0.0;  // layers they need
+  double top_m = 0.0;   // m, top of the highest particle of the lattice
+};
+FillPlan fill_plan(const Scene& s, double radius_min_m, double radius_max_m);
+
+// The initial loose lattice packing (all particles free, at rest), ids 0..count-1. stop() is
+// asked once per layer; when it says true the fill ends early (the caller then stops the run).
+ParticleStore fill_split_bottom(
+    const Scene& s, double radius_min_m, double radius_max_m, std::int64_t count,
+    const std::function<bool()>& stop = [] { return false; });
 
 struct GlueCounts {
   std::int64_t inner = 0, outer = 0, bottom_static = 0, bottom_rotating = 0;

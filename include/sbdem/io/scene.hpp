@@ -58,16 +58,24 @@ struct ParticleEntry {  // one explicit particle of kind "particles"
 
 struct ParticlesSpec {
   double radius_mean_m = 1.1e-3;
+  bool radius_mean_given = false;           // the scene sets it (else: kind particles takes
+                                            // the mean of the list's radii)
   double radius_ratio = 2.0;                // a_max / a_min
   std::optional<std::int64_t> count;        // generated packings: number of spheres
-  std::vector<ParticleEntry> list;          // kind "particles"
+  std::vector<ParticleEntry> list;          // kind "particles" (or read from file)
+  std::string file;                         // kind "particles": LAMMPS/LIGGGHTS data file the
+                                            // list is read from (app/packing_import.cpp)
 };
 
 struct WallEntry {  // kind "particles": [[walls]]
-  std::string kind = "plane";  // "plane" (more kinds later)
-  Vec3 point_m;
-  Vec3 normal;                 // unit after validation, points into the particle side
-  Vec3 velocity_m_s;
+  std::string kind = "plane";   // "plane" | "cylinder" (about the z axis)
+  Vec3 point_m;                 // plane: a point of the plane at t = 0
+  Vec3 normal;                  // plane: unit after validation, points into the particle side
+  Vec3 normal_given;            // plane: the normal as written (the scene as run echoes it)
+  Vec3 velocity_m_s;            // plane: translation velocity of the plane, m/s (its normal
+                                // part moves the plane, its tangential part drags along it)
+  double radius_m = 0.0;        // cylinder: radius about the z axis, m
+  std::string side = "inside";  // cylinder: "inside" (particles at r < radius) | "outside"
 };
 
 struct NeighborSpec {
@@ -90,9 +98,11 @@ struct OutputSpec {
 struct PreparationSpec {  // split_bottom: fill, settle, glue (SPEC section 3)
   double settle_ke_fraction = 1e-4;  // settled when mean KE per particle < this * m g d
   double settle_max_s = 5.0;         // simulated seconds of settling at most
+  bool allow_unsettled = false;      // shear a bed that did not meet the criterion (else exit 1)
   double shell_radii = 2.0;          // glued wall shells, thickness in mean radii
   double fill_fraction = 0.6;        // packing fraction assumed when sizing by fill_height
-  std::string packing;               // prepared packing (prepared.h5) to start shearing from
+  std::string packing;               // prepared packing (prepared.h5) to start shearing from,
+                                     // or a LAMMPS/LIGGGHTS data file to settle from
 };
 
 struct ParallelSpec {
@@ -102,6 +112,7 @@ struct ParallelSpec {
 struct Scene {
   std::string source_path;  // file it was read from ("<string>" for in-memory scenes)
   std::string source_text;  // the TOML as run (after --set overrides), echoed into outputs
+  std::vector<std::string> overrides;  // the --set overrides as given ("section.key=value")
   SceneKind kind = SceneKind::particles;
   std::uint64_t seed = 1;
   MaterialSpec material;
@@ -124,5 +135,15 @@ Scene read_scene_file(const std::string& path, const std::vector<std::string>& o
 // The same from TOML text (tests, and sweep tools); source_name is used in messages.
 Scene parse_scene(const std::string& toml_text, const std::string& source_name,
                   const std::vector<std::string>& overrides = {});
+
+// Signed distance from x to a wall's surface, m (positive on the particle side).
+double wall_gap(const WallEntry& wall, Vec3 x);
+
+// The scene as run, fully resolved: every key its kind uses with its value (defaults
+// expanded, --set overrides applied, unset optional keys as comments), in schema order, as
+// TOML text that parse_scene reads back to the same Scene (a scene whose particles come
+// from particles.file names the file instead of listing them). Written into checkpoints and
+// prepared packings; see io/scene_schema.hpp.
+std::string scene_as_run_toml(const Scene& scene);
 
 }  // namespace sbdem
