@@ -46,6 +46,7 @@ rotation_hz = 0.1
 fill_height = 0.012
 [preparation]
 settle_max = 0.02
+allow_unsettled = true
 [time]
 steps = 400
 )";

@@ -597,8 +597,24 @@ TEST(SceneValidate, WallNormalAndKind) {
   expect_error(one_particle_with("[[walls]]\npoint = [0, 0, 0]\nnormal = [0, 0, 0]\n"),
                {"walls[0].normal", "must be non-zero"});
   expect_error(
+      one_particle_with("[[walls]]\nkind = \"sphere\"\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\n"),
+      {"walls[0].kind", "unknown wall kind", "sphere", "\"cylinder\""});
+  // A cylinder wall takes radius and side; the plane's keys are refused on it.
+  expect_error(
       one_particle_with("[[walls]]\nkind = \"cylinder\"\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\n"),
-      {"walls[0].kind", "unknown wall kind", "cylinder"});
+      {"walls[0].point", "not a key of a cylinder wall"});
+  expect_error(one_particle_with("[[walls]]\nkind = \"cylinder\"\n"),
+               {"walls[0].radius", "missing"});
+  expect_error(one_particle_with("[[walls]]\nkind = \"cylinder\"\nradius = 0.1\nside = \"up\"\n"),
+               {"walls[0].side", "\"inside\"", "up"});
+  // The sphere sits on the axis: inside a cylinder of radius 5 mm, behind one it must be outside
+  // of.
+  expect_error(
+      one_particle_with("[[walls]]\nkind = \"cylinder\"\nradius = 0.005\nside = \"outside\"\n"),
+      {"particles.list[0]", "lies behind walls[0]"});
+  const Scene c = parse(one_particle_with("[[walls]]\nkind = \"cylinder\"\nradius = 0.005\n"));
+  EXPECT_EQ(c.walls[0].radius_m, 0.005);
+  EXPECT_EQ(c.walls[0].side, "inside");
   expect_error(one_particle_with("[[walls]]\npoint = [0, 0, 0]\n"), {"walls[0].normal", "missing"});
   const Scene s = parse(one_particle_with("[[walls]]\npoint = [0, 0, 0]\nnormal = [3, 0, 4]\n"));
   EXPECT_NEAR(s.walls[0].normal.x, 0.6, 1e-15);

@@ -211,7 +211,18 @@ int keys_command(MPI_Comm comm) {
   return 0;
 }
 
+// Collective: a stop requested before the run began ends it here (nothing was written but
+// the locked, empty directory).
+void stop_if_requested(MPI_Comm comm) {
+  int sig = stop_signal();
+  MPI_Allreduce(MPI_IN_PLACE, &sig, 1, MPI_INT, MPI_MAX, comm);
+  if (sig != 0)
+    throw RunStopped(std::string("stopped by ") + signal_name(sig) +
+                     " before the run began: nothing to continue from; run the command again");
+}
+
 int run_command(MPI_Comm comm, const CommandOptions& opt) {
+  install_stop_handlers();  // a stop while checking the scene is honoured once it is checked
   const std::optional<std::string> out_dir = out_dir_of(comm, opt);
   if (!out_dir) return 2;
   auto p = prepare(comm, opt);
@@ -220,7 +231,7 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
   StartFiles start;
   OutDirLock lock;  // held (rank 0) until the run ends; the kernel releases it on a crash
   try {
-    check_out_dir(*out_dir, opt.scene_path, may_hold_run);
+    check_out_dir(comm, *out_dir, opt.scene_path, may_hold_run);
     start = read_start_files(comm, opt, *p);
     claim_out_dir(comm, *out_dir, opt.scene_path, may_hold_run, lock);
   } catch (const InputError& e) {
@@ -236,14 +247,17 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
                    start.restart ? &*start.restart : nullptr,
                    start.packing ? &*start.packing : nullptr};
     ctx.imported = start.imported ? &*start.imported : nullptr;
-    install_stop_handlers();
+    stop_if_requested(comm);
     run_scene(ctx);
   } catch (const RunStopped& e) {
     if (rank_of(comm) == 0) std::printf("sbdem: %s\n", e.what());
     return 0;
   } catch (const RunFailure& e) {  // every rank: run.json says why, the checkpoint is kept
     if (rank_of(comm) == 0)
-      std::fprintf(stderr, "sbdem: run-time failure on rank 0: %s\n", e.what());
+      std::fprintf(stderr,
+                   "sbdem: run-time failure on rank 0: %s\nsbdem: %s/run.json says why the run "
+                   "stopped; %s/checkpoint.h5 is its last good state\n",
+                   e.what(), out_dir->c_str(), out_dir->c_str());
     return 1;
   } catch (const InputError& e) {
     const std::string msg = e.what();

@@ -6,6 +6,7 @@
 #include "sbdem/app/compatibility.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <optional>
 #include <tuple>
@@ -18,10 +19,11 @@ namespace sbdem {
 
 namespace {
 
+// Shortest text that reads back to the same double (so equal text is equal bits).
 std::string number(double v) {
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 std::string vec(Vec3 v) {
   std::string out = "[";

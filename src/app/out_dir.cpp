@@ -49,6 +49,18 @@ std::string holder_line(const std::string& scene_path) {
          " scene " + scene_path + "\n";
 }
 
+// Why another run holds dir ("" when none does), found by trying the lock and letting go.
+std::string held_by_another(const std::string& dir, const std::string& scene_path) {
+  const int fd = open(lock_path(dir).c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return "";
+  std::string why;
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK)
+    why = scene_path + ": --out " + dir + ": in use by another sbdem run (" + holder_of(fd) +
+          "); wait for it to end or choose another --out";
+  close(fd);  // releases the lock if it was taken
+  return why;
+}
+
 bool holds_run(const std::string& dir) {
   return fs::exists(fs::path(dir) / "run.json") || fs::exists(fs::path(dir) / "checkpoint.h5");
 }
@@ -125,10 +137,17 @@ void OutDirLock::release() {
   fd_ = -1;
 }
 
-void check_out_dir(const std::string& dir, const std::string& scene_path, bool may_hold_run) {
-  if (fs::exists(dir) && !fs::is_directory(dir))
-    throw InputError(scene_path + ": --out " + dir + ": exists and is not a directory");
-  if (!may_hold_run && holds_run(dir)) throw InputError(holds_run_message(dir, scene_path));
+void check_out_dir(MPI_Comm comm, const std::string& dir, const std::string& scene_path,
+                   bool may_hold_run) {
+  std::string error;
+  if (rank_of(comm) == 0) {  // one prober: two ranks trying the lock would see each other
+    if (fs::exists(dir) && !fs::is_directory(dir))
+      error = scene_path + ": --out " + dir + ": exists and is not a directory";
+    if (error.empty()) error = held_by_another(dir, scene_path);
+    if (error.empty() && !may_hold_run && holds_run(dir))
+      error = holds_run_message(dir, scene_path);
+  }
+  agree(comm, error);
 }
 
 void claim_out_dir(MPI_Comm comm, const std::string& dir, const std::string& scene_path,

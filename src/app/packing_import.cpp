@@ -86,7 +86,7 @@ void check_packing_fits_cell(const Scene& s, const DerivedParameters& d,
   const std::string key = s.source_path + ": preparation.packing: " + s.preparation.packing + ": ";
   check_density(s, pk, "preparation.packing");
   const GeometrySpec& g = s.geometry;
-  const double tol = 1e-6, limit = overlap_limit(s);
+  const double tol = 1e-2, limit = overlap_limit(s);  // data files round radii
   const double wedge = g.sector_degrees * std::numbers::pi / 180.0;
   const ParticleStore& ps = pk.particles;
   for (std::size_t k = 0; k < ps.size(); ++k) {
@@ -97,7 +97,8 @@ void check_packing_fits_cell(const Scene& s, const DerivedParameters& d,
     std::string why;
     if (a < d.radius_min_m * (1.0 - tol) || a > d.radius_max_m * (1.0 + tol))
       why = "its radius " + fmt(a) + " m is outside the scene's radii [" + fmt(d.radius_min_m) +
-            ", " + fmt(d.radius_max_m) + "] m (particles.radius_mean, particles.radius_ratio)";
+            ", " + fmt(d.radius_max_m) + "] m by more than 1 % (particles.radius_mean, " +
+            "particles.radius_ratio: set them to the packing's)";
     else if (r - a < g.r_inner_m - limit || r + a > g.r_outer_m + limit || x.z - a < -limit)
       why = "it lies outside the cell (r = " + fmt(r) + " m, z = " + fmt(x.z) + " m, radius " +
             fmt(a) + " m; geometry.r_inner = " + fmt(g.r_inner_m) +

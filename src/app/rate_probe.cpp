@@ -81,7 +81,8 @@ MeasuredRate measure_rate(MPI_Comm comm, const Scene& s, const DerivedParameters
   MeasuredRate r;
   MPI_Comm_size(comm, &r.ranks);
   std::unique_ptr<Simulation> sim = probe_simulation(comm, s, d, r.ranks, r);
-  const auto available = d.steps > 0 ? d.steps : std::int64_t{kWarmup + kTimed};
+  const bool own_steps = s.kind == SceneKind::particles && d.steps > 0;  // the scene itself
+  const auto available = own_steps ? d.steps : std::int64_t{kWarmup + kTimed};
   const std::int64_t warmup = std::min<std::int64_t>(kWarmup, available / 4);
   r.steps = std::max<std::int64_t>(1, std::min<std::int64_t>(kTimed, available - warmup));
   sim->run_steps(warmup);

@@ -838,7 +838,10 @@ void Driver::epilog() {
 std::string packing_source(const RunContext& ctx, const ProtocolRecord& rec) {
   const bool settled = rec.settle.size() == 5 && rec.settle[4] != 0.0;
   const bool resettled = rec.resettle.size() != 5 || rec.resettle[4] != 0.0;
-  const std::string not_settled = " (not settled: sheared as it was, preparation.allow_unsettled)";
+  const std::string not_settled =
+      std::string(" (not settled") + (ctx.scene.preparation.allow_unsettled
+                                          ? ": sheared as it was, preparation.allow_unsettled)"
+                                          : ")");
   const std::string& packing = ctx.scene.preparation.packing;
   if (packing.empty())
     return settled ? "filled and settled in this run" : "filled in this run" + not_settled;

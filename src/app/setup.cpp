@@ -231,18 +231,29 @@ void check_run_length(const Scene& s, const DerivedParameters& d, std::vector<st
     w.push_back(f + "geometry.rotation_hz: 0: the walls do not turn, nothing is sheared");
   if (!split || !s.averaging.enabled || d.omega_rad_s == 0.0) return;
   const double end_deg = final_rotation_degrees(d);
+  const double window_s = d.duration_s * std::max(0.0, 1.0 - s.averaging.start_degrees / end_deg);
+  const double samples = std::floor(window_s / std::max(s.averaging.interval_s, d.dt_s));
+  const bool whole_run = !s.time.steps && !s.time.duration_s;  // measured in rotation
+  std::string what;
   if (!(s.averaging.start_degrees < end_deg))
+    what = "averaging.start_degrees: " + g6(s.averaging.start_degrees) +
+           " degrees is not before the end of the run (the drive turns " + g6(end_deg) +
+           " degrees in the shear phase)";
+  else if (samples < 1.0)
+    what = "averaging.interval: " + g6(s.averaging.interval_s) + " s is longer than the " +
+           g6(window_s) + " s from start_degrees " + g6(s.averaging.start_degrees) +
+           " to the end of the run at " + g6(end_deg) + " degrees";
+  if (!what.empty() && whole_run)
     throw InputError(
-        f + "averaging.start_degrees: " + g6(s.averaging.start_degrees) +
-        " degrees is not before the end of the run (the drive turns " + g6(end_deg) +
-        " degrees in the shear phase): no field sample would be taken; lower start_degrees "
-        "or run longer (time.rotation_degrees)");
-  const double window_s = d.duration_s * (1.0 - s.averaging.start_degrees / end_deg);
-  const double samples = window_s / std::max(s.averaging.interval_s, d.dt_s);
-  if (samples < 10.0)
-    w.push_back(f + "averaging: only about " + g6(std::floor(samples)) +
-                " samples between start_degrees " + g6(s.averaging.start_degrees) +
-                " and the end of the run at " + g6(end_deg) +
+        f + what +
+        ": no field sample would be taken; lower it or run longer (time.rotation_degrees)");
+  if (!what.empty())
+    w.push_back(f + what +
+                ": this part of the run takes no field sample (fields.h5 stays empty unless a "
+                "restart runs further)");
+  else if (samples < 10.0)
+    w.push_back(f + "averaging: only " + g6(samples) + " samples between start_degrees " +
+                g6(s.averaging.start_degrees) + " and the end of the run at " + g6(end_deg) +
                 " degrees: the fields' standard errors will not mean much");
 }
 
@@ -272,24 +283,31 @@ void check_output(const Scene& s, const DerivedParameters& d, std::vector<std::s
                 " s: a checkpoint every step, most of the run will be writing");
 }
 
+// |v| without overflow (a velocity of 1e300 has a length, not inf).
+double length(Vec3 v) {
+  return std::hypot(std::hypot(v.x, v.y), v.z);
+}
+
 // A particle (or plane) that moves a radius in one step misses its contacts.
 void check_speeds(const Scene& s, const DerivedParameters& d) {
-  const std::string src = s.particles.file.empty() ? "particles.list[" : "particles.file: atom [";
   for (std::size_t i = 0; i < s.particles.list.size(); ++i) {
     const ParticleEntry& p = s.particles.list[i];
-    const double step = norm(p.velocity_m_s) * d.dt_s,
-                 turn = norm(p.angular_velocity_rad_s) * d.dt_s;
+    const double v = length(p.velocity_m_s), w = length(p.angular_velocity_rad_s);
     std::string key;
-    if (!(step <= p.radius_m))
-      key = "velocity: |v| = " + g6(norm(p.velocity_m_s)) + " m/s moves it " + g6(step) +
+    if (!(v * d.dt_s <= p.radius_m))
+      key = "velocity: |v| = " + g6(v) + " m/s moves it " + g6(v * d.dt_s) +
             " m per time step (dt = " + g6(d.dt_s) + " s), more than its radius " + g6(p.radius_m) +
             " m";
-    else if (!(turn <= 1.0))
-      key = "angular_velocity: |w| = " + g6(norm(p.angular_velocity_rad_s)) + " rad/s turns it " +
-            g6(turn) + " rad per time step, more than 1 rad";
-    if (!key.empty())
-      throw InputError(s.source_path + ": " + src + std::to_string(i) + "]." + key +
-                       ": contacts would be missed; lower it (or the time step, time.dt_fraction)");
+    else if (!(w * d.dt_s <= 1.0))
+      key = "angular_velocity: |w| = " + g6(w) + " rad/s turns it " + g6(w * d.dt_s) +
+            " rad per time step, more than 1 rad";
+    if (key.empty()) continue;
+    const std::string where =
+        s.particles.file.empty()
+            ? "particles.list[" + std::to_string(i) + "]."
+            : "particles.file: atom " + std::to_string(i + 1) + " (in id order): ";
+    throw InputError(s.source_path + ": " + where + key +
+                     ": contacts would be missed; lower it (or the time step, time.dt_fraction)");
   }
   for (std::size_t i = 0; i < s.walls.size(); ++i) {
     const double step = std::abs(dot(s.walls[i].velocity_m_s, s.walls[i].normal)) * d.dt_s;

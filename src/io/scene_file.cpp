@@ -345,7 +345,8 @@ SceneKind read_kind(const Sec& s) {
 void read_scene_section(const Sec& s, Scene& out) {
   out.kind = read_kind(s);
   if (const auto seed = get_integer(s, "seed")) {
-    if (*seed < 0) s.fail("seed", "must be in 0 ... 2^63 - 2 (got " + std::to_string(*seed) + ")");
+    if (*seed < 0)
+      s.fail("seed", "must be >= 0 (got " + std::to_string(*seed) + ") and at most 2^63 - 2");
     out.seed = static_cast<std::uint64_t>(*seed);
   }
 }

@@ -362,8 +362,10 @@ std::vector<SectionSpec> make_schema() {
          "Cannot change on --restart.",
          "4 radius_mean", number([](const Scene& s) { return s.averaging.dz_m; })},
         {"start_degrees", K::number, U::both, "degrees",
-         "split_bottom: samples start once the drive has turned this far (the steady state); "
-         "it must lie before the end of the run. particles: not used.",
+         "split_bottom: samples start once the drive has turned this far (the steady state). "
+         "It must lie before the end of the run (exit 2 for a run measured in rotation, a "
+         "warning for one cut by time.steps or time.duration, which a restart may extend). "
+         "particles: not used.",
          "", number([](const Scene& s) { return s.averaging.start_degrees; })},
         {"interval", K::number, U::both, "s", "Simulated time between samples (0: every step).", "",
          number([](const Scene& s) { return s.averaging.interval_s; })}}});

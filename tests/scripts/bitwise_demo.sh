@@ -9,7 +9,8 @@ set -euo pipefail
 work=$(mktemp -d "${TMPDIR:-/tmp}/sbdem_bitwise.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 scene="$SBDEM_SOURCE_DIR/inputs/demo.toml"
-short=(--set time.steps=400 --set preparation.settle_max=0.03 --set output.snapshot_interval=0 --quiet)
+short=(--set time.steps=400 --set preparation.settle_max=0.03 --set preparation.allow_unsettled=true
+       --set output.snapshot_interval=0 --quiet)
 run() {  # name ranks decomposition
   "$SBDEM_MPIRUN" -np "$2" "$SBDEM_BIN" run "$scene" --out "$work/$1" "${short[@]}" \
     --set "parallel.decomposition=\"$3\"" > "$work/$1.log" 2>&1 || { cat "$work/$1.log"; exit 1; }

@@ -25,6 +25,7 @@ rotation_hz = 0.1
 fill_height = 0.012
 [preparation]
 settle_max = 0.02
+allow_unsettled = true  # plumbing: the short settle cannot converge
 [time]
 steps = 300
 TOML
@@ -54,7 +55,9 @@ same_as_packing() {  # same_as_packing RUN_DIR
 same_as_packing B
 [[ "$(attr B/checkpoint.h5 /state_checksum)" == "$(attr A/checkpoint.h5 /state_checksum)" ]] ||
   fail "B (same physics, from A's packing) did not end bitwise equal to A"
-grep -q '"packing_source": "A/prepared.h5"' B/run.json || fail "B/run.json lacks protocol.packing_source"
+# (A's short settle did not converge: the source says so after the name.)
+grep -q '"packing_source": "A/prepared.h5 (its bed was not settled' B/run.json ||
+  fail "B/run.json lacks protocol.packing_source (or hides that A's bed did not settle)"
 [[ ! -e B/prepared.h5 ]] || fail "B wrote a prepared.h5 without preparing anything"
 
 "$SBDEM_BIN" run cell.toml --out C --quiet --set preparation.packing=A/prepared.h5 --set gravity.g=5.0 ||

@@ -11,7 +11,7 @@ set -uo pipefail
 work=$(mktemp -d "${TMPDIR:-/tmp}/sbdem_robust.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 scene="$SBDEM_SOURCE_DIR/inputs/demo.toml"
-short=(--set preparation.settle_max=0.03 --set output.snapshot_interval=0 --quiet)
+short=(--set preparation.settle_max=0.03 --set preparation.allow_unsettled=true --set output.snapshot_interval=0 --quiet)
 fail() { echo "robustness: FAILED: $*"; exit 1; }
 final_equal() {  # a.h5 b.h5: last snapshots bitwise equal
   /usr/bin/python3 - "$1" "$2" <<'PY'

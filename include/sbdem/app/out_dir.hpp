@@ -29,11 +29,12 @@ class OutDirLock {
   int fd_ = -1;
 };
 
-// Collective, before a run writes anything. Refuses (InputError naming --out DIR and the
-// reason): a path that is not a directory; a directory that holds a run (run.json or
-// checkpoint.h5) unless may_hold_run (--overwrite, --restart); one that another run holds.
-// When nothing is refused yet, only these checks (no file is made).
-void check_out_dir(const std::string& dir, const std::string& scene_path, bool may_hold_run);
+// Collective, before a run writes anything (rank 0 looks, every rank learns the verdict).
+// Refuses (InputError naming --out DIR and the reason): a path that is not a directory; one
+// that another run holds; one that holds a run (run.json or checkpoint.h5) unless
+// may_hold_run (--overwrite, --restart). No file is made.
+void check_out_dir(MPI_Comm comm, const std::string& dir, const std::string& scene_path,
+                   bool may_hold_run);
 
 // Collective: makes the directory, checks that it is writable (a probe file), takes the lock
 // on rank 0 (kept in lock until it is released or destroyed) and checks again, under the
