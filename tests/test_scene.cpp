@@ -14,6 +14,7 @@
 
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/io/scene.hpp"
+#include "sbdem/io/scene_schema.hpp"
 
 namespace sbdem {
 namespace {
@@ -137,7 +138,14 @@ void expect_same_scene(const Scene& a, const Scene& b) {
     expect_vec(a.walls[i].point_m, b.walls[i].point_m);
     expect_vec(a.walls[i].normal, b.walls[i].normal);
     expect_vec(a.walls[i].velocity_m_s, b.walls[i].velocity_m_s);
+    expect_vec(a.walls[i].normal_given, b.walls[i].normal_given);
+    EXPECT_EQ(a.walls[i].radius_m, b.walls[i].radius_m);
+    EXPECT_EQ(a.walls[i].side, b.walls[i].side);
   }
+  EXPECT_EQ(a.particles.file, b.particles.file);
+  EXPECT_EQ(a.time.spinup_degrees, b.time.spinup_degrees);
+  EXPECT_EQ(a.output.wall_limit_s, b.output.wall_limit_s);
+  EXPECT_EQ(a.preparation.allow_unsettled, b.preparation.allow_unsettled);
   EXPECT_EQ(a.neighbors.skin_fraction, b.neighbors.skin_fraction);
   EXPECT_EQ(a.averaging.enabled, b.averaging.enabled);
   EXPECT_EQ(a.averaging.dr_m, b.averaging.dr_m);
@@ -774,6 +782,99 @@ TEST(SceneSource, ExampleScenesReparseWithOverrides) {
     const Scene s = read_scene_file(path, {"material.stiffness=200"});
     expect_same_scene(s, parse_scene(s.source_text, path));
   }
+}
+
+// The fully resolved scene as run (scene_as_run_toml): every key of the kind with its value,
+// reading back to the same Scene.
+std::vector<std::string> example_paths() {
+  std::vector<std::string> out;
+  for (const char* name :
+       {"demo.toml", "paper_quarter.toml", "verify_collision.toml", "verify_bed.toml"})
+    out.push_back((source_dir() / "inputs" / name).string());
+  out.push_back((source_dir() / "tests" / "stability" / "cell.toml").string());
+  return out;
+}
+
+TEST(SceneAsRun, ReadsBackToTheSameSceneWithEveryKey) {
+  const std::vector<std::vector<std::string>> overrides = {
+      {}, {"material.stiffness=200", "output.snapshot_interval=0.25", "gravity.g=[0.5,0,-3]"}};
+  for (const std::string& path : example_paths())
+    for (const auto& o : overrides) {
+      const Scene s = read_scene_file(path, o);
+      const std::string text = scene_as_run_toml(s);
+      const Scene again = parse_scene(text, path + " (as run)");
+      expect_same_scene(s, again);
+      const std::string again_text = scene_as_run_toml(again);  // (its header names the source)
+      EXPECT_EQ(again_text.substr(again_text.find("\n[scene]")),
+                text.substr(text.find("\n[scene]")))
+          << "not a fixed point: " << path;
+      for (const SectionSpec& sec : scene_schema()) {
+        if (sec.tables || !kind_uses(sec.kinds, s.kind) ||
+            (sec.name == "averaging" && !s.averaging.enabled))
+          continue;
+        for (const KeySpec& k : sec.keys) {
+          if (k.type == KeyType::tables || !kind_uses(k.kinds, s.kind)) continue;
+          std::string set = "\n", unset = "\n# ";
+          set += k.name, unset += k.name;
+          EXPECT_TRUE(text.find(set + " = ") != std::string::npos ||
+                      text.find(unset + ": not set") != std::string::npos)
+              << sec.name << "." << k.name << " missing from the scene as run of " << path;
+        }
+      }
+      for (const std::string& ov : o) EXPECT_NE(text.find("--set " + ov), std::string::npos);
+    }
+}
+
+TEST(SceneAsRun, NewKeysRoundTrip) {
+  const Scene s = parse(one_particle_with(
+      "[[walls]]\nkind = \"cylinder\"\nradius = 0.05\n[[walls]]\npoint = [0, 0, -1e-3]\n"
+      "normal = [0, 0, 3]\nvelocity = [0, 0, 0.01]\n"));
+  const Scene again = parse(scene_as_run_toml(s));
+  expect_same_scene(s, again);
+  expect_vec(again.walls[1].normal_given, {0.0, 0.0, 3.0});
+  const Scene b =
+      parse(split_bottom_with("[preparation]\nallow_unsettled = true\npacking = \"x.data\"\n"));
+  EXPECT_TRUE(b.preparation.allow_unsettled);
+  expect_same_scene(b, parse(scene_as_run_toml(b)));
+}
+
+TEST(SceneSchema, DocumentsEveryKeyTheReaderKnows) {
+  const std::string md = scene_keys_markdown();
+  for (const SectionSpec& sec : scene_schema()) {
+    EXPECT_NE(md.find("## [" + std::string(sec.tables ? "[" : "") + std::string(sec.name)),
+              std::string::npos);
+    for (const KeySpec& k : sec.keys) {
+      EXPECT_NE(md.find("| `" + std::string(k.name) + "` |"), std::string::npos) << k.name;
+      EXPECT_FALSE(k.meaning.empty()) << sec.name << "." << k.name;
+    }
+  }
+  // A key the schema does not list is refused, one it lists is accepted (with --set).
+  expect_error(kSplitBottom, {"unknown key preparation.allow_unsettle"},
+               {"preparation.allow_unsettle=true"});
+  EXPECT_TRUE(
+      parse(kSplitBottom, {"preparation.allow_unsettled=true"}).preparation.allow_unsettled);
+}
+
+TEST(SceneStrict, SweepFileIsNamedAsOne) {
+  expect_error("[sweep]\nname = \"x\"\nbase = \"cell.toml\"\n[[point]]\nname = \"a\"\n",
+               {"this is a sweep file", "tools/sweep scenes/x.toml --run"});
+}
+
+TEST(SceneStrict, IntegersBeyond64BitsAreRefusedNotClamped) {
+  expect_error(split_bottom_with("seed = 18446744073709551615\n"), {"scene.seed", "out of range"});
+  expect_error(split_bottom_with("seed = 9223372036854775807\n"), {"scene.seed", "out of range"});
+  expect_error(split_bottom_with("[time]\nsteps = 99999999999999999999\n"),
+               {"time.steps", "out of range"});
+  EXPECT_EQ(parse(split_bottom_with("seed = 9223372036854775806\n")).seed, 9223372036854775806u);
+}
+
+TEST(SceneValidate, ParticlesFromAFileOrAList) {
+  expect_error(one_particle_with("[particles]\nfile = \"packing.data\"\n"),
+               {"particles.file, particles.list", "not both"});
+  const Scene s = parse("[scene]\nkind = \"particles\"\n[particles]\nfile = \"packing.data\"\n");
+  EXPECT_EQ(s.particles.file, "packing.data");  // read by the app layer (packing_import)
+  expect_error(split_bottom_with("[particles]\nfile = \"p.data\"\n"),
+               {"particles.file", "only used by kind \"particles\""});
 }
 
 // ---------------------------------------------------------------- files

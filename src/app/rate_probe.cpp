@@ -15,17 +15,19 @@ namespace {
 
 constexpr int kWarmup = 20, kTimed = 200;
 
-// A simple-cubic block of n spheres of radius a, neighbours overlapping by 0.1 % of 2a,
-// beside the z axis (so any decomposition can cut it).
+// A body-centred cubic block of n spheres of radius a, nearest neighbours (8) overlapping by
+// 0.1 % of 2a, the next ones (6) at 1.15 diameters, inside the skin: 4 contacts and 7 listed
+// pairs per particle, as in a settled bed. Beside the z axis, so any decomposition can cut it.
 ParticleStore probe_lattice(std::int64_t n, double a, double rho) {
-  const auto side = static_cast<std::int64_t>(std::ceil(std::cbrt(static_cast<double>(n))));
-  const double spacing = 2.0 * a * (1.0 - 1e-3);
-  const double x0 = 2.0 * static_cast<double>(side) * spacing;
+  const auto cells = static_cast<std::int64_t>(std::ceil(std::cbrt(0.5 * static_cast<double>(n))));
+  const double side = 2.0 * (2.0 * a * (1.0 - 1e-3)) / std::sqrt(3.0);  // cube edge
+  const double x0 = 2.0 * static_cast<double>(cells) * side;
   ParticleStore ps;
   for (std::int64_t id = 0; id < n; ++id) {
-    const std::int64_t i = id % side, j = (id / side) % side, k = id / (side * side);
-    const Vec3 x{x0 + static_cast<double>(i) * spacing, static_cast<double>(j) * spacing,
-                 a + static_cast<double>(k) * spacing};
+    const std::int64_t c = id / 2, i = c % cells, j = (c / cells) % cells, k = c / (cells * cells);
+    const double h = id % 2 == 0 ? 0.0 : 0.5 * side;  // corner or centre of the cell
+    const Vec3 x{x0 + static_cast<double>(i) * side + h, static_cast<double>(j) * side + h,
+                 a + static_cast<double>(k) * side + h};
     ps.push_back(id, x, {}, {}, a, sphere_mass(a, rho), Motion::free);
   }
   return ps;
@@ -58,9 +60,10 @@ std::unique_ptr<Simulation> probe_simulation(MPI_Comm comm, const Scene& s,
   cfg.sector_degrees = 360.0;
   cfg.decomposition = ranks > 1 ? DecompositionKind::metis : DecompositionKind::sectors;
   cfg.friction = s.material.friction > 0.0;
-  r.what = "a lattice bed of " + std::to_string(r.particles) +
-           " spheres of the mean radius (3 contacts each, the scene's contact law" +
-           (cfg.friction ? ", friction on" : "") + ")";
+  r.what =
+      "a lattice bed of " + std::to_string(r.particles) +
+      " spheres of the mean radius (4 contacts and 7 listed pairs each, the scene's contact law" +
+      (cfg.friction ? ", friction on" : "") + ")";
   const double omega_r = d.omega_rad_s * s.geometry.r_outer_m;
   r.rebuild_every_steps = omega_r > 0.0 ? 0.5 * d.skin_m / (omega_r * d.dt_s) : 0.0;
   return std::make_unique<Simulation>(

@@ -10,10 +10,16 @@
 // protocol numbers so far, and every cadence (KE checks, snapshots, checkpoints) counts
 // global steps from fixed origins, so a restarted run takes the same decisions at the same
 // steps as the uninterrupted one and ends at the same final step.
-// Outputs: checkpoint.h5 every [output] checkpoint_interval of simulated time in every phase
-// and at the end; prepared.h5 after glue (or after resettle); particles.h5 (a restarted run
-// writes particles_restart_STEP.h5 instead, STEP the checkpoint's step, leaving the earlier
-// snapshot files as they are); run.json at the end (rewritten by a restart, with
+// A bed that did not meet the settling criterion ends the run (RunFailure) unless
+// [preparation] allow_unsettled; a packing from a LAMMPS data file settles like a fill.
+// State guards: the engine's per-step figures are compared after every step, the full check
+// runs when one is over its limit, every kGuardEvery steps, at the end of every phase and
+// before every checkpoint. A RunFailure (collective) writes run.json saying why ("failed",
+// "last_good_checkpoint") and leaves checkpoint.h5 as it was.
+// Outputs: checkpoint.h5 at the start of every phase, every [output] checkpoint_interval of
+// simulated time and at the end; prepared.h5 after glue (or after resettle); particles.h5 (a
+// restarted run writes particles_restart_STEP.h5 instead, STEP the checkpoint's step, leaving the
+// earlier snapshot files as they are); run.json at the end (rewritten by a restart, with
 // "restarted_from"). Averaging accumulators go into checkpoints through extra_arrays().
 #include <algorithm>
 #include <chrono>

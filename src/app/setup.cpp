@@ -69,13 +69,17 @@ void check_time_step(const Scene& s, DerivedParameters& d) {
   std::ostringstream m;
   m << s.source_path << ": ";
   if (s.kind == SceneKind::split_bottom)
-    m << "particles.radius_ratio: with a_max / a_min = " << s.particles.radius_ratio
-      << " the smallest particles (radius " << d.radius_min_m << " m) are overdamped in pairs "
+    m << "particles.radius_ratio, material.restitution: with a_max / a_min = "
+      << s.particles.radius_ratio << " the smallest particles (radius " << d.radius_min_m
+      << " m) are overdamped in pairs "
       << "(no real contact time with k_n = " << c.k_n << " N/m and eta_n = " << c.eta_n
-      << " kg/s); radii must stay above " << a_lim << " m, so radius_ratio below "
-      << 2.0 * d.radius_mean_m / a_lim - 1.0 << " (or raise material.restitution)";
+      << " kg/s); radii must stay above " << a_lim << " m, "
+      << (2.0 * d.radius_mean_m / a_lim - 1.0 > 1.0
+              ? "so radius_ratio below " + std::to_string(2.0 * d.radius_mean_m / a_lim - 1.0) +
+                    " (or raise material.restitution)"
+              : std::string("which no radius_ratio >= 1 gives: raise material.restitution"));
   else
-    m << "particles.list: the smallest radius " << d.radius_min_m
+    m << "particles.list, material.restitution: the smallest radius " << d.radius_min_m
       << " m makes its pairs overdamped "
       << "(no real contact time with k_n = " << c.k_n << " N/m and eta_n = " << c.eta_n
       << " kg/s); every radius must stay above " << a_lim << " m (or raise material.restitution)";

@@ -2,6 +2,7 @@
 #include "sbdem/geometry/split_bottom.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -52,7 +53,10 @@ struct FillLattice {
       : wedge(g.sector_degrees * std::numbers::pi / 180.0),
         spacing(2.1 * a_max),
         margin(1.05 * a_max) {}
-  long sites(double r) const { return static_cast<long>(std::floor(wedge * r / (1.02 * spacing))); }
+  long sites(double r) const {  // (clamped: a cast of a huge double to long is undefined)
+    const double n = std::floor(wedge * r / (1.02 * spacing));
+    return n < 1e15 ? static_cast<long>(n) : 1000000000000000L;
+  }
 };
 }  // namespace
 
@@ -60,11 +64,17 @@ FillPlan fill_plan(const Scene& s, double a_min, double a_max) {
   const GeometrySpec& g = s.geometry;
   const FillLattice lat(g, a_max);
   FillPlan p;
-  for (double r = g.r_inner_m + lat.margin; r <= g.r_outer_m - lat.margin; r += lat.spacing)
-    p.sites_per_layer += lat.sites(r);
-  p.count = static_cast<double>(split_bottom_count(s, a_min, a_max));
+  const double r0 = g.r_inner_m + lat.margin, r1 = g.r_outer_m - lat.margin;
+  const double rings = std::floor((r1 - r0) / lat.spacing) + 1.0;
+  if (!(rings <= 1e6)) {  // an absurd cell (check_memory refuses it): the sites in bulk
+    p.sites_per_layer = 1e300;
+  } else {
+    for (double r = r0; r <= r1; r += lat.spacing)
+      p.sites_per_layer += static_cast<double>(lat.sites(r));
+  }
+  p.count = split_bottom_count_estimate(s, a_min, a_max);
   if (p.sites_per_layer > 0) {
-    p.layers = std::ceil(p.count / static_cast<double>(p.sites_per_layer));
+    p.layers = std::ceil(p.count / p.sites_per_layer);
     p.top_m = lat.margin + (p.layers - 1.0) * lat.spacing + a_max;
   }
   return p;

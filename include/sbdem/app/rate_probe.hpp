@@ -1,8 +1,9 @@
 // The speed `sbdem info` bases its time estimate on, measured on this machine and these
 // ranks when info runs, instead of an assumed rate. A scene of kind "particles" is timed
 // itself (its first steps). A split_bottom scene is timed on a stand-in for its sheared bed:
-// a simple-cubic lattice of as many spheres (at most kMaxProbeParticles) of its mean radius,
-// neighbours compressed by 0.1 % of a diameter (3 contacts per particle, like a settled bed),
+// a body-centred cubic lattice of as many spheres (at most kMaxProbeParticles) of its mean
+// radius, nearest neighbours compressed by 0.1 % of a diameter (4 contacts and 7 listed pairs
+// per particle, about those of a settled bed),
 // with its contact law and friction; the lists' rebuild is timed once and charged at the
 // interval the drive forces (the outer wall moves half a skin), the rest of the scene's
 // output and averaging (about 2 % in the demo) is not.

@@ -1,8 +1,12 @@
 // The engine: particle store, contact lists, walls and the time step that ties them.
 //
 // step() = kick+drift, prescribed motion and predict in one pass (advance), rebuild when any
-// particle moved more than half the skin (agreed over all ranks), ghost refresh, contact
-// forces, final kick.
+// particle (or a moving plane) moved more than half the skin (agreed over all ranks), ghost
+// refresh, contact forces, final kick. The state guards' figures ride along at no extra cost:
+// the advance pass compares each particle with ParticleBounds, the force passes keep their
+// largest overlap, and the rebuild check's one all-reduce carries both (StepChecks).
+// Plane walls with a normal velocity move: at time t a plane passes through its point at t = 0
+// plus (v . n) n t.
 // The physics variant (frictional or not) is chosen once per phase through a member
 // function pointer to a template instantiation; nothing is decided per contact.
 #pragma once

@@ -28,7 +28,7 @@ double split_bottom_count_estimate(const Scene& s, double radius_min_m, double r
 // The fill lattice for the scene's particle count: sites per layer (0: the wedge is too
 // narrow for one site on any ring), layers and the height of the top of the fill.
 struct FillPlan {
-  long sites_per_layer = 0;
+  double sites_per_layer = 0.0;  // (a double: no overflow for absurd cells)
   double count = 0.0;   // particles to place
   double layers = 0.0;  // layers they need
   double top_m = 0.0;   // m, top of the highest particle of the lattice
