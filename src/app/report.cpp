@@ -127,7 +127,8 @@ void print_time_estimate(const Scene& s, const DerivedParameters& d, const Measu
     steps += std::ceil(std::min(kTypicalSettleTime_s, s.preparation.settle_max_s) / d.dt_s);
   const double t = rate.seconds(n, steps);
   std::fprintf(out,
-               "speed            %.3g particle-steps/s measured now on %d rank%s: %lld steps of %s",
+               "speed            %.3g particle-steps/s measured now on %d rank%s (this machine as "
+               "loaded now): %lld steps of %s",
                rate.particle_steps_per_s, rate.ranks, rate.ranks == 1 ? "" : "s",
                static_cast<long long>(rate.steps), rate.what.c_str());
   if (rate.rebuild_every_steps > 0.0)

@@ -1,4 +1,6 @@
-// Derived parameters and the initial state of explicit-particle scenes.
+// Derived parameters, the checks that need them (the cell holds a fill and its periodic images,
+// the run plan means something: check_run_plan) and the initial state of explicit-particle
+// scenes. Every refusal is an InputError naming the key; warnings go into d.warnings.
 #include "sbdem/app/setup.hpp"
 
 #include <unistd.h>

@@ -4,7 +4,8 @@
 # sphere rests on it (it used to stay at z = a, the plane never moving, while the normal
 # velocity pushed through the dashpot alone). A floor moving only in its own plane stays where
 # it is (the tangential part is the belt velocity of the surface), and the energy balance
-# books the moving wall's work in both. `sbdem keys` documents the key so.
+# books the moving wall's work in both; a restart continues the moving plane bit for bit.
+# `sbdem keys` documents the key so.
 set -uo pipefail
 : "${SBDEM_BIN:?}"
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -44,6 +45,17 @@ for name, floor in (("up", 0.001), ("belt", 0.0)):
     assert abs(x[2] - (floor + 0.001)) < 2e-5, (name, x)
     assert abs(rel) < 1e-2, (name, rel)
 PY
+# A moving plane's place is a function of the time only: a restart continues bit for bit.
+command -v h5dump >/dev/null || fail "h5dump not found (Debian package hdf5-tools)"
+attr() { h5dump -a "$2" "$1" | awk '/\(0\)/{print $2}'; }
+steps=$(attr up/checkpoint.h5 /run/step)
+rm -rf half
+"$SBDEM_BIN" run up.toml --out half --quiet --set time.steps=$((steps / 2)) >half.log 2>&1 || fail "half: $(tail -2 half.log)"
+"$SBDEM_BIN" run up.toml --restart half/checkpoint.h5 --quiet --set time.steps=$steps >>half.log 2>&1 ||
+  fail "restart of half: $(tail -2 half.log)"
+[[ "$(attr half/checkpoint.h5 /state_checksum)" == "$(attr up/checkpoint.h5 /state_checksum)" ]] ||
+  fail "the moving plane's run restarted at step $((steps / 2)) does not end on the same state"
+echo "restart at step $((steps / 2)) of $steps: the same final state (state_checksum)"
 keys=$("$SBDEM_BIN" keys)
 grep -q "velocity\` | 3 numbers | particles | m/s | \[0, 0, 0\] | Plane: its prescribed translation velocity. The normal part moves the plane (a piston" <<<"$keys" ||
   fail "sbdem keys does not document walls.velocity as a moving plane"

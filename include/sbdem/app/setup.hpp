@@ -1,6 +1,7 @@
 // From a validated Scene to the engine: derived parameters (SPEC sections 2 and 4: masses,
-// eta_n, contact times, dt, time scales, dimensionless numbers) and the initial particles and
-// walls of a scene of kind "particles".
+// eta_n, contact times, dt, time scales, dimensionless numbers), the checks that need them
+// (the cell, memory, decomposition, the run plan) and the initial particles and walls (planes,
+// cylinders) of a scene of kind "particles".
 #pragma once
 #include <cstdint>
 #include <string>
