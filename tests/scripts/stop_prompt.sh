@@ -14,10 +14,10 @@ scene="$SBDEM_SOURCE_DIR/inputs/demo.toml"
 rm -rf x fill big && mkdir -p empty
 
 start=$(date +%s.%N)
-out=$(timeout -s TERM 15 "$SBDEM_BIN" run "$scene" --out x --set geometry.sector_degrees=1 2>&1)
+out=$(timeout -s TERM -k 5 15 "$SBDEM_BIN" run "$scene" --out x --set geometry.sector_degrees=1 2>&1)
 rc=$?
 took=$(echo "$(date +%s.%N) - $start" | bc)
-[[ $rc -eq 2 ]] || fail "a 1-degree wedge exited $rc (124: still running after 15 s), expected 2: $out"
+[[ $rc -eq 2 ]] || fail "a 1-degree wedge exited $rc (124 or 137: still running 15 s after SIGTERM), expected 2: $out"
 grep -q "geometry.sector_degrees" <<<"$out" && grep -q "interaction range" <<<"$out" ||
   fail "the refusal does not name geometry.sector_degrees and the reason: $out"
 [[ ! -e x ]] || fail "the refused run wrote x/"
