@@ -35,7 +35,23 @@ find_package(ZLIB REQUIRED)
 
 file(GLOB_RECURSE SBDEM_LIB_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER SBDEM_LIB_SOURCES EXCLUDE REGEX ".*/app/main\\.cpp$")
-add_library(sbdem_core STATIC ${SBDEM_LIB_SOURCES})
+# The build's identity for `sbdem --version` and run.json: git describe is taken at every
+# build (cmake/build_info.cmake rewrites the generated source only when it changes).
+set(SBDEM_GIT_DESCRIBE "" CACHE STRING "Version to record instead of git describe (e.g. for a release tarball)")
+set(SBDEM_BUILD_INFO ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info.cpp)
+string(JOIN " " SBDEM_FLAGS_TEXT ${SBDEM_CXX_FLAGS})
+set(SBDEM_BUILD_INFO_ARGS -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUT=${SBDEM_BUILD_INFO}
+    -DVERSION=${PROJECT_VERSION} "-DCOMPILER=${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+    -DBUILD_TYPE=${CMAKE_BUILD_TYPE} "-DFLAGS=${SBDEM_FLAGS_TEXT}" "-DGIT_DESCRIBE=${SBDEM_GIT_DESCRIBE}")
+execute_process(COMMAND ${CMAKE_COMMAND} ${SBDEM_BUILD_INFO_ARGS} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/build_info.cmake)
+add_custom_target(sbdem_build_info
+  COMMAND ${CMAKE_COMMAND} ${SBDEM_BUILD_INFO_ARGS} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/build_info.cmake
+  BYPRODUCTS ${SBDEM_BUILD_INFO}
+  COMMENT "Recording git describe for sbdem --version"
+  VERBATIM)
+
+add_library(sbdem_core STATIC ${SBDEM_LIB_SOURCES} ${SBDEM_BUILD_INFO})
+add_dependencies(sbdem_core sbdem_build_info)
 target_include_directories(sbdem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(sbdem_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_options(sbdem_core PUBLIC ${SBDEM_CXX_FLAGS})

@@ -7,17 +7,18 @@
 // paths are taken from the current directory). A bad file is bad input: exit 2.
 #include "sbdem/app/commands.hpp"
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <optional>
 
+#include "sbdem/app/provenance.hpp"
 #include "sbdem/app/report.hpp"
-#include "sbdem/app/signals.hpp"
 #include "sbdem/app/setup.hpp"
+#include "sbdem/app/signals.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
 #include "sbdem/io/json.hpp"
@@ -196,6 +197,7 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
     if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
     return 2;
   }
+  const RunProvenance provenance = gather_provenance(comm, opt.argv, opt.overrides);
   try {
     RunContext ctx{comm,
                    p->scene,
@@ -204,11 +206,13 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
                    opt.quiet,
                    start.restart ? &*start.restart : nullptr,
                    start.packing ? &*start.packing : nullptr};
+    ctx.provenance = &provenance;
     install_stop_handlers();
     run_scene(ctx);
   } catch (const RunStopped& e) {
     if (rank_of(comm) == 0) std::printf("sbdem: %s\n", e.what());
-    return 0;
+    std::fflush(stdout);
+    return kExitStopped;
   } catch (const InputError& e) {
     const std::string msg = e.what();
     const std::string& file = p->scene.source_path;

@@ -1,12 +1,13 @@
 // sbdem command line: sbdem run|check|info SCENE.toml [--set section.key=value]... [--out DIR]
-// [--restart FILE]. MPI is initialised here and nowhere else; every rank parses the same
-// arguments, only rank 0 prints.
+// [--restart FILE], and sbdem --version. MPI is initialised here and nowhere else; every rank
+// parses the same arguments, only rank 0 prints.
 #include <mpi.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 
 #include "sbdem/app/commands.hpp"
+#include "sbdem/app/provenance.hpp"
 
 namespace {
 void add_scene_options(CLI::App* cmd, sbdem::CommandOptions& opt) {
@@ -21,7 +22,14 @@ int main(int argc, char** argv) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   CLI::App app{"sbdem: DEM of a split-bottom ring shear cell (MPI, toroidal averages in HDF5)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", sbdem::version_text(),
+                       "print the version (git describe), compiler, MPI and HDF5 libraries");
+  app.footer(
+      "Exit status: 0 done; 1 run-time failure; 2 bad input (nothing written); 3 stopped cleanly "
+      "before the end (SIGTERM, SIGINT, SIGUSR1 or [output] wall_limit): checkpoint.h5 is "
+      "consistent, continue with --restart.");
   sbdem::CommandOptions opt;
+  opt.argv.assign(argv, argv + argc);
   CLI::App* run = app.add_subcommand("run", "run a scene");
   add_scene_options(run, opt);
   run->add_option(

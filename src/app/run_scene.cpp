@@ -16,6 +16,7 @@
 // snapshot files as they are); run.json at the end (rewritten by a restart, with
 // "restarted_from"). Averaging accumulators go into checkpoints through extra_arrays().
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -26,6 +27,7 @@
 #include <numbers>
 #include <utility>
 
+#include "sbdem/app/commands.hpp"
 #include "sbdem/app/guards.hpp"
 #include "sbdem/app/report.hpp"
 #include "sbdem/app/signals.hpp"
@@ -363,6 +365,10 @@ class Driver {
   void checkpoint();
   void write_run_json();
   JsonValue phase_seconds_json() const;
+  JsonValue phase_seconds_over_ranks_json() const;
+  std::array<double, 8> phase_seconds_here() const;
+  JsonValue decomposition_json() const;
+  void report_decomposition() const;
   std::string out(const std::string& name) const {
     return (fs::path(ctx_.out_dir) / name).string();
   }
@@ -406,8 +412,9 @@ void Driver::prolog() {
   } else {
     start_fresh();
   }
-  writer_ =
-      std::make_unique<ParticleSnapshotWriter>(out(snapshots), ctx_.comm, sim_->total_particles());
+  report_decomposition();
+  writer_ = std::make_unique<ParticleSnapshotWriter>(
+      out(snapshots), ctx_.comm, sim_->total_particles(), run_author(ctx_.scene));
   guard_ = std::make_unique<StateGuard>(guard_limits(ctx_.scene, ctx_.derived), 2.0 * ctx_.derived.radius_mean_m);
   runner_ = std::make_unique<PhaseRunner>(
       ctx_, *sim_, *writer_, [this] { checkpoint(); }, [this] { after_step(); },
@@ -737,22 +744,80 @@ JsonValue protocol_json(const RunContext& ctx, const ProtocolRecord& rec) {
   return p;
 }
 
+constexpr int kPhaseParts = 8;
+constexpr const char* kPhaseNames[kPhaseParts] = {
+    "integrate", "rebuild_check", "rebuild", "ghosts", "pairs", "walls", "averaging", "output"};
+
+// This rank's wall seconds of each part of the stepping, in kPhaseNames order.
+std::array<double, kPhaseParts> Driver::phase_seconds_here() const {
+  const PhaseTimes& t = sim_->phase_times();
+  return {t.integrate,
+          t.rebuild_check,
+          t.rebuild,
+          t.ghosts,
+          t.pair_contacts,
+          t.wall_contacts,
+          runner_->averaging_seconds(),
+          runner_->output_seconds()};
+}
+
+// Collective: the min, mean and max over ranks of each part's wall seconds (LAMMPS' log).
+JsonValue Driver::phase_seconds_over_ranks_json() const {
+  std::array<double, kPhaseParts> lo = phase_seconds_here(), sum = lo, hi = lo;
+  MPI_Allreduce(MPI_IN_PLACE, lo.data(), kPhaseParts, MPI_DOUBLE, MPI_MIN, ctx_.comm);
+  MPI_Allreduce(MPI_IN_PLACE, sum.data(), kPhaseParts, MPI_DOUBLE, MPI_SUM, ctx_.comm);
+  MPI_Allreduce(MPI_IN_PLACE, hi.data(), kPhaseParts, MPI_DOUBLE, MPI_MAX, ctx_.comm);
+  int ranks = 1;
+  MPI_Comm_size(ctx_.comm, &ranks);
+  JsonValue j = JsonValue::object();
+  for (int k = 0; k < kPhaseParts; ++k) {
+    JsonValue part = JsonValue::object();
+    part.set("min", lo[k]).set("avg", sum[k] / ranks).set("max", hi[k]);
+    j.set(kPhaseNames[k], std::move(part));
+  }
+  j.set("ranks", ranks);
+  j.set("note", "wall seconds of each part: fastest rank, mean over ranks, slowest rank");
+  return j;
+}
+
 // Collective: wall seconds of each part of the stepping, slowest rank per part.
 JsonValue Driver::phase_seconds_json() const {
   const PhaseTimes& t = sim_->phase_times();
-  const char* names[] = {"integrate", "rebuild_check", "rebuild", "ghosts",
-                         "pairs",     "walls",         "averaging", "output"};
-  double seconds[] = {t.integrate,     t.rebuild_check, t.rebuild,
-                      t.ghosts,        t.pair_contacts, t.wall_contacts,
-                      runner_->averaging_seconds(), runner_->output_seconds()};
-  MPI_Allreduce(MPI_IN_PLACE, seconds, 8, MPI_DOUBLE, MPI_MAX, ctx_.comm);
+  std::array<double, kPhaseParts> seconds = phase_seconds_here();
+  MPI_Allreduce(MPI_IN_PLACE, seconds.data(), kPhaseParts, MPI_DOUBLE, MPI_MAX, ctx_.comm);
   JsonValue j = JsonValue::object();
-  for (int k = 0; k < 8; ++k) j.set(names[k], seconds[k]);
+  for (int k = 0; k < kPhaseParts; ++k) j.set(kPhaseNames[k], seconds[k]);
   j.set("steps", t.steps);
   j.set("note",
         "slowest rank per part; averaging includes the state guards after each step; output is "
         "the snapshots and checkpoints written while stepping; this process only on a restart");
   return j;
+}
+
+// run.json "decomposition": what the scene asked for and what the engine uses.
+JsonValue Driver::decomposition_json() const {
+  int ranks = 1;
+  MPI_Comm_size(ctx_.comm, &ranks);
+  JsonValue j = JsonValue::object();
+  j.set("requested", ctx_.scene.parallel.decomposition);
+  j.set("used", decomposition_name(sim_->domain().kind_in_use()));
+  j.set("ranks", ranks);
+  return j;
+}
+
+// The decomposition line of the run's start (rank 0).
+void Driver::report_decomposition() const {
+  int ranks = 1;
+  MPI_Comm_size(ctx_.comm, &ranks);
+  if (rank_ != 0 || ctx_.quiet) return;
+  const char* used = decomposition_name(sim_->domain().kind_in_use());
+  const bool automatic = ctx_.scene.parallel.decomposition == "auto";
+  std::printf("sbdem: decomposition %s on %d rank%s%s\n", used, ranks, ranks == 1 ? "" : "s",
+              !automatic ? ""
+              : sim_->domain().kind_in_use() == DecompositionKind::sectors
+                  ? " (auto: the sectors fit the ranks)"
+                  : " (auto: sectors do not fit this many ranks here)");
+  std::fflush(stdout);
 }
 
 void Driver::write_run_json() {
@@ -774,8 +839,19 @@ void Driver::write_run_json() {
   j.set("wall_seconds_per_simulated_second", sim.time() > 0 ? wall_s / sim.time() : 0.0);
   j.set("neighbor_rebuilds", sim.rebuild_count());
   j.set("phase_seconds", phase_seconds_json());
+  j.set("phase_seconds_over_ranks", phase_seconds_over_ranks_json());
   j.set("completed", stopped_.empty());
   if (!stopped_.empty()) j.set("stopped", stopped_ + "; continue with --restart checkpoint.h5");
+  j.set("resumable", !stopped_.empty());
+  j.set("exit_status", stopped_.empty() ? 0 : kExitStopped);
+  j.set("decomposition", decomposition_json());
+  j.set("build", build_json());
+  j.set("scene_as_run", scene_as_run_text(ctx_.scene));
+  const RunProvenance* prov = ctx_.provenance;
+  j.set("scene_overrides",
+        JsonValue::array_of(prov ? prov->overrides : std::vector<std::string>{}));
+  j.set("author", run_author(ctx_.scene));
+  if (prov != nullptr) j.set("invocation", invocation_json(*prov, iso_time_now()));
   if (ctx_.restart != nullptr) {
     JsonValue r = JsonValue::object();
     r.set("checkpoint", ctx_.restart->path).set("step", ctx_.restart->info.step);

@@ -166,7 +166,9 @@ EngineConfig engine_config(const Scene& s, const DerivedParameters& d) {
   e.friction = s.material.friction > 0.0;
   e.store_pair_forces = s.averaging.enabled;  // only the averaging reads the pairs' forces
   e.sector_degrees = s.kind == SceneKind::split_bottom ? s.geometry.sector_degrees : 360.0;
-  e.decomposition = s.parallel.decomposition == "metis" ? DecompositionKind::metis : DecompositionKind::sectors;
+  e.decomposition = s.parallel.decomposition == "metis"     ? DecompositionKind::metis
+                    : s.parallel.decomposition == "sectors" ? DecompositionKind::sectors
+                                                            : DecompositionKind::automatic;
   return e;
 }
 

@@ -89,22 +89,38 @@ std::string sectors_limit_message(int n_ranks, int max_ranks) {
   return m.str();
 }
 
+const char* decomposition_name(DecompositionKind kind) {
+  switch (kind) {
+    case DecompositionKind::sectors:
+      return "sectors";
+    case DecompositionKind::metis:
+      return "metis";
+    default:
+      return "auto";
+  }
+}
+
 Domain::Domain(MPI_Comm comm, const WedgeTransform& wedge, DecompositionKind kind, double range_m)
-    : comm_(comm), wedge_(wedge), kind_(kind), range_m_(range_m) {
+    : comm_(comm), wedge_(wedge), kind_(kind), in_use_(kind), range_m_(range_m) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &size_);
 }
 
 void Domain::partition(const ParticleStore& ps) {
   map_.clear();
-  if (kind_ == DecompositionKind::sectors) {
+  if (kind_ != DecompositionKind::metis) {
     double r_min = 1e300;
     for (std::size_t k = 0; k < ps.n_owned; ++k) r_min = std::min(r_min, std::hypot(ps.position[k].x, ps.position[k].y));
     MPI_Allreduce(MPI_IN_PLACE, &r_min, 1, MPI_DOUBLE, MPI_MIN, comm_);
     const int max_ranks = SectorMap::max_ranks(wedge_, r_min, range_m_);
-    if (size_ > max_ranks) throw InputError(sectors_limit_message(size_, max_ranks));
-    map_.emplace_back(SectorMap(wedge_, size_));
-    return;
+    const bool fits = size_ <= max_ranks;
+    if (!fits && kind_ == DecompositionKind::sectors)
+      throw InputError(sectors_limit_message(size_, max_ranks));
+    in_use_ = fits ? DecompositionKind::sectors : DecompositionKind::metis;
+    if (fits) {
+      map_.emplace_back(SectorMap(wedge_, size_));
+      return;
+    }
   }
   const CellMap::Grid g = cell_grid(comm_, ps, wedge_, range_m_);
   CellMap probe(wedge_, g, std::vector<int>(static_cast<std::size_t>(g.n_theta) * g.n_r * g.n_z, 0));

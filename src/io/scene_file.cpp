@@ -140,7 +140,7 @@ const std::vector<SectionSchema>& schema() {
        {"settle_ke_fraction", "settle_max", "shell_radii", "fill_fraction", "packing"}},
       {"neighbors", {"skin_fraction"}},
       {"averaging", {"dr", "dz", "start_degrees", "interval"}},
-      {"output", {"snapshot_interval", "checkpoint_interval", "wall_limit"}},
+      {"output", {"snapshot_interval", "checkpoint_interval", "wall_limit", "author"}},
       {"parallel", {"decomposition"}},
   };
   return s;
@@ -476,6 +476,7 @@ void read_output(const Sec& s, OutputSpec& o) {
   o.checkpoint_interval_s =
       checked(s, "checkpoint_interval", Range::non_negative).value_or(o.checkpoint_interval_s);
   o.wall_limit_s = checked(s, "wall_limit", Range::non_negative).value_or(o.wall_limit_s);
+  o.author = get_string(s, "author").value_or(o.author);
 }
 
 void read_preparation(const Sec& s, PreparationSpec& p) {
@@ -491,8 +492,9 @@ void read_preparation(const Sec& s, PreparationSpec& p) {
 
 void read_parallel(const Sec& s, ParallelSpec& p) {
   p.decomposition = get_string(s, "decomposition").value_or(p.decomposition);
-  if (p.decomposition != "sectors" && p.decomposition != "metis")
-    s.fail("decomposition", "must be \"sectors\" or \"metis\" (got \"" + p.decomposition + "\")");
+  if (p.decomposition != "auto" && p.decomposition != "sectors" && p.decomposition != "metis")
+    s.fail("decomposition",
+           "must be \"auto\", \"sectors\" or \"metis\" (got \"" + p.decomposition + "\")");
 }
 
 bool has_key(const Table& root, const std::string& sec, const std::string& key) {

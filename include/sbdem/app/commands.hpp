@@ -1,5 +1,6 @@
 // The three commands of the command line (SPEC section 7). Each returns the process exit
-// code: 0 success, 2 bad input (nothing written), 1 run-time failure (with a diagnostic).
+// code: 0 success, 2 bad input (nothing written), 1 run-time failure (with a diagnostic),
+// 3 (run) stopped cleanly on request before the end: resumable with --restart.
 #pragma once
 #include <mpi.h>
 
@@ -8,6 +9,11 @@
 
 namespace sbdem {
 
+// Exit status of a run stopped cleanly before its end (a stop signal or [output] wall_limit):
+// everything is written, checkpoint.h5 continues it. Distinct from success so that a batch
+// system or the sweep can tell "resumable" from "done" and from a failure.
+constexpr int kExitStopped = 3;
+
 struct CommandOptions {
   std::string scene_path;
   std::vector<std::string> overrides;  // "section.key=value"
@@ -15,6 +21,7 @@ struct CommandOptions {
   std::string restart_path;            // run: checkpoint to continue from
   bool quiet = false;                  // run: no progress lines
   bool overwrite = false;              // run: replace a run already in the output directory
+  std::vector<std::string> argv;       // the command line as given (recorded in run.json)
 };
 
 int run_command(MPI_Comm comm, const CommandOptions& opt);

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "sbdem/app/provenance.hpp"
 #include "sbdem/app/setup.hpp"
 #include "sbdem/averaging/band_centre.hpp"
 #include "sbdem/io/checkpoint.hpp"
@@ -31,6 +32,8 @@ struct RunContext {
   // Tests: stop after this step as if the run were killed there (>= 0), after writing
   // checkpoint.h5 of that step; run_scene then throws RunInterrupted.
   std::int64_t interrupt_at_step = -1;
+  // Command line, hosts and start time for run.json (null: tests; run.json then says less).
+  const RunProvenance* provenance = nullptr;
 };
 
 // Thrown by run_scene at RunContext::interrupt_at_step (on every rank).

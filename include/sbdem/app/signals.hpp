@@ -1,6 +1,8 @@
-// SIGTERM and SIGINT (what Slurm at its time limit and a user's Ctrl-C send): the first one
-// only records the request, which the run loop polls (collectively, every few steps) to
-// checkpoint and stop cleanly; a second one exits at once, leaving the last good checkpoint
+// SIGTERM and SIGINT (what Slurm at its time limit and a user's Ctrl-C send), and SIGUSR1
+// (which Open MPI's mpirun and Slurm's srun pass on to the ranks unchanged, whereas mpirun
+// turns its own SIGTERM into a kill of the job): the first one only records the request,
+// which the run loop polls (collectively, every few steps) to checkpoint and stop cleanly
+// (exit status 3); a second one exits at once, leaving the last good checkpoint
 // (checkpoints are written to a temporary name and renamed, so none is ever half written).
 #pragma once
 #include <stdexcept>
@@ -13,7 +15,8 @@ void install_stop_handlers();
 int stop_signal();
 const char* signal_name(int sig);
 
-// Thrown (on every rank) when a run stopped cleanly on request; the exit code is 0.
+// Thrown (on every rank) when a run stopped cleanly on request; the exit code is 3
+// (kExitStopped).
 struct RunStopped : std::runtime_error {
   using std::runtime_error::runtime_error;
 };

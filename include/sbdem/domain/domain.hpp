@@ -30,7 +30,10 @@ struct WrapRecord {  // a particle that was rotated back into the wedge at a reb
   int image;  // rotation applied to its state, in wedge steps
 };
 
-enum class DecompositionKind { sectors, metis };
+// automatic: sectors when the ranks fit them (a sector at least one interaction range wide at
+// the innermost particle), METIS otherwise; decided at every partition() from the particles.
+enum class DecompositionKind { sectors, metis, automatic };
+const char* decomposition_name(DecompositionKind kind);
 
 class Domain {
  public:
@@ -43,6 +46,8 @@ class Domain {
 
   // Collective: (re)build the ownership map from the current particles.
   void partition(const ParticleStore& ps);
+  // The decomposition in use (sectors or metis; automatic resolved by partition()).
+  DecompositionKind kind_in_use() const { return in_use_; }
   // Keep only the particles this rank owns (after partition() on a full initial set that
   // every rank built identically).
   void discard_foreign(ParticleStore& ps) const;
@@ -73,6 +78,7 @@ class Domain {
   int rank_ = 0, size_ = 1;
   WedgeTransform wedge_;
   DecompositionKind kind_;
+  DecompositionKind in_use_;
   double range_m_;
   std::vector<OwnershipMap> map_;  // one entry once partition() ran
   // Ghost plan: send_index[q] are local indices sent to rank q (with send_image[q]);

@@ -85,6 +85,7 @@ struct OutputSpec {
   double snapshot_interval_s = 0.0;    // 0: only the final state
   double checkpoint_interval_s = 0.0;  // 0: only at the end
   double wall_limit_s = 0.0;           // stop cleanly (checkpoint) after this much wall time; 0: none
+  std::string author;                  // author of the outputs (H5MD /h5md/author); "": $USER
 };
 
 struct PreparationSpec {  // split_bottom: fill, settle, glue (SPEC section 3)
@@ -96,7 +97,8 @@ struct PreparationSpec {  // split_bottom: fill, settle, glue (SPEC section 3)
 };
 
 struct ParallelSpec {
-  std::string decomposition = "sectors";  // "sectors" | "metis"
+  std::string decomposition = "auto";  // "auto" (sectors where they fit the ranks, else
+                                       // METIS) | "sectors" | "metis"
 };
 
 struct Scene {
