@@ -215,7 +215,7 @@ TEST(SceneParse, ParticlesSceneValuesAndDefaults) {
   EXPECT_EQ(s.neighbors.skin_fraction, 0.2);
   EXPECT_FALSE(s.averaging.enabled);
   EXPECT_EQ(s.output.snapshot_interval_s, 0.0);
-  EXPECT_EQ(s.parallel.decomposition, "sectors");
+  EXPECT_EQ(s.parallel.decomposition, "auto");
   EXPECT_TRUE(s.warnings.empty());
 }
 
@@ -242,7 +242,7 @@ TEST(SceneParse, SplitBottomGetsReferenceDefaults) {
   EXPECT_EQ(s.time.dt_fraction, 50.0);
   EXPECT_FALSE(s.time.duration_s.has_value());
   EXPECT_FALSE(s.averaging.enabled);
-  EXPECT_EQ(s.parallel.decomposition, "sectors");
+  EXPECT_EQ(s.parallel.decomposition, "auto");
   EXPECT_EQ(s.preparation.settle_ke_fraction, 1e-4);
   EXPECT_EQ(s.preparation.settle_max_s, 5.0);
   EXPECT_EQ(s.preparation.shell_radii, 2.0);

@@ -178,6 +178,7 @@ int info_command(MPI_Comm comm, const CommandOptions& opt) {
 }
 
 int run_command(MPI_Comm comm, const CommandOptions& opt) {
+  install_stop_handlers();  // a stop request during set-up stops at the first step
   auto p = prepare(comm, opt);
   if (!p) return 2;
   std::string out_dir = opt.out_dir.empty() ? default_out_dir(opt.scene_path) : opt.out_dir;
@@ -207,7 +208,6 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
                    start.restart ? &*start.restart : nullptr,
                    start.packing ? &*start.packing : nullptr};
     ctx.provenance = &provenance;
-    install_stop_handlers();
     run_scene(ctx);
   } catch (const RunStopped& e) {
     if (rank_of(comm) == 0) std::printf("sbdem: %s\n", e.what());

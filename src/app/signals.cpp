@@ -1,6 +1,11 @@
-// Async-signal-safe stop handlers: a sig_atomic_t flag, and _exit on the second signal.
+// Async-signal-safe stop handlers: a sig_atomic_t flag, and _exit on a second signal that
+// comes at least kSecondSignalAfter_s after the first. Signals arriving together are one
+// request: at a batch system's time limit every process of the job gets SIGTERM at once, and a
+// launcher that forwards it (tools/mpirun, srun) delivers it to the ranks a second time a
+// moment later. clock_gettime is async-signal-safe (POSIX).
 #include "sbdem/app/signals.hpp"
 
+#include <time.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -8,10 +13,24 @@
 namespace sbdem {
 
 namespace {
+constexpr double kSecondSignalAfter_s = 1.0;
+
 volatile std::sig_atomic_t g_first_signal = 0;
+timespec g_first_time{};  // written by the handler only, before g_first_signal is set
+
+double seconds_since_first() {
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  return static_cast<double>(now.tv_sec - g_first_time.tv_sec) +
+         1e-9 * static_cast<double>(now.tv_nsec - g_first_time.tv_nsec);
+}
 
 extern "C" void on_stop_signal(int sig) {
-  if (g_first_signal != 0) _exit(128 + sig);  // second request: leave at once
+  if (g_first_signal != 0) {
+    if (seconds_since_first() >= kSecondSignalAfter_s) _exit(128 + sig);  // leave at once
+    return;  // the same request delivered twice
+  }
+  clock_gettime(CLOCK_MONOTONIC, &g_first_time);
   g_first_signal = sig;
 }
 }  // namespace

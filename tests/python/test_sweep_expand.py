@@ -152,6 +152,86 @@ class Groups(Base):
         subprocess.run(["bash", "-n", str(f)], check=True)
 
 
+class SlurmAndStops(Base):
+    """Launchers, the Slurm keys, and how a finished attempt is classified (issue 17)."""
+
+    def test_launch_command_and_stop_signal(self):
+        import signal
+        self.assertEqual(sw.launch_command("srun", 16), ["srun", "--ntasks=16"])
+        self.assertEqual(sw.launch_command("srun --mpi=pmix", 4), ["srun", "--mpi=pmix", "--ntasks=4"])
+        self.assertEqual(sw.launch_command("/usr/bin/mpirun --bind-to core", 2),
+                         ["/usr/bin/mpirun", "--bind-to", "core", "-np", "2"])
+        self.assertEqual(sw.launch_command(str(ROOT / "tools" / "mpirun"), 3)[-2:], ["-np", "3"])
+        self.assertEqual(sw.stop_signal_for("mpirun"), signal.SIGUSR1)
+        self.assertEqual(sw.stop_signal_for("/opt/openmpi/bin/mpiexec"), signal.SIGUSR1)
+        self.assertEqual(sw.stop_signal_for("srun"), signal.SIGTERM)
+        self.assertEqual(sw.stop_signal_for(str(ROOT / "tools" / "mpirun")), signal.SIGUSR1)  # it forwards both
+
+    def test_slurm_keys(self):
+        s = self.sweep('ranks = 4\n[slurm]\nmpirun = "srun"\nthrottle = 2\nsignal_seconds = 120\nnodes = 2\n'
+                       'setup = ["module load openmpi", "export OMP_NUM_THREADS=1"]\nmax_requeues = 3\n'
+                       '[grid]\n"gravity.g" = [1.0, 2.0, 3.0, 4.0]\n')
+        s.prepare_dirs(estimate=False)
+        f = self.dir / "job.sbatch"
+        sw.slurm_script(s, f, ROOT / "tools" / "sweep")
+        text = f.read_text()
+        for line in ("#SBATCH --array=0-3%2", "#SBATCH --nodes=2", "#SBATCH --ntasks=4",
+                     "#SBATCH --signal=B:TERM@120", "#SBATCH --requeue", "#SBATCH --open-mode=append",
+                     "module load openmpi", "export OMP_NUM_THREADS=1"):
+            self.assertIn(line + "\n", text)
+        self.assertIn("--mpirun srun --point", text)
+        self.assertLess(text.index("module load openmpi"), text.index("exec "))
+        subprocess.run(["bash", "-n", str(f)], check=True)
+        s2 = self.sweep('[slurm]\nrequeue = false\nsignal_seconds = 0\n[[point]]\n"gravity.g" = 1.0\n')
+        s2.prepare_dirs(estimate=False)
+        sw.slurm_script(s2, f, ROOT / "tools" / "sweep")
+        text = f.read_text()
+        self.assertIn("#SBATCH --no-requeue\n", text)
+        self.assertNotIn("--signal", text)
+        for bad in ('throttle = "4"', 'signal_seconds = -1', 'setup = "module load x"', 'requeue = 1',
+                    'nodez = 2'):
+            s3 = self.sweep(f'[slurm]\n{bad}\n[[point]]\n"gravity.g" = 1.0\n')
+            with self.assertRaises(sw.SweepError, msg=bad):
+                sw.slurm_script(s3, f, ROOT / "tools" / "sweep")
+
+    def test_array_spec_and_resubmit(self):
+        self.assertEqual(sw.array_spec(range(5)), "0-4")
+        self.assertEqual(sw.array_spec([3, 1], 2), "1,3%2")
+        self.assertEqual(sw.array_spec([2]), "2")
+        s = self.sweep('[slurm]\nthrottle = 1\n[grid]\n"gravity.g" = [1.0, 2.0, 3.0]\n')
+        s.prepare_dirs(estimate=False)
+        (s.points[1].dir / "run.json").write_text(json.dumps({"steps": 1, "parameters": {}}))
+        cmd = sw.resubmit(s, self.dir / "job.sbatch", dry_run=True)
+        self.assertEqual(cmd, ["sbatch", "--array=0,2%1", str(self.dir / "job.sbatch")])
+
+    def test_outcome_of_an_attempt(self):
+        import time
+        d = self.dir / "pt"
+        d.mkdir()
+        t0 = time.time()
+        self.assertEqual(sw.outcome(d, 1, t0), "failed")
+        stopped = {"steps": 10, "parameters": {}, "completed": False, "stopped": "stopped by SIGTERM",
+                   "resumable": True, "exit_status": 3}
+        (d / "run.json").write_text(json.dumps(stopped))
+        self.assertEqual(sw.outcome(d, 3, t0), "failed")  # no checkpoint to continue from
+        (d / "checkpoint.h5").write_bytes(b"")
+        self.assertEqual(sw.outcome(d, 3, t0), "interrupted")
+        self.assertEqual(sw.outcome(d, 1, t0), "interrupted")  # mpirun's own status after SIGTERM
+        self.assertEqual(sw.outcome(d, 2, t0), "failed")  # bad input is never resumable
+        self.assertEqual(sw.outcome(d, -9, t0), "failed")
+        self.assertEqual(sw.outcome(d, 3, t0 + 100), "failed")  # a run.json of an earlier attempt
+        (d / "run.json").write_text(json.dumps({"steps": 10, "parameters": {}, "completed": True}))
+        self.assertEqual(sw.outcome(d, 0, t0), "done")
+        # the state a Slurm task or --status reads back
+        s = self.sweep('[[point]]\n"gravity.g" = 1.0\n')
+        s.prepare_dirs(estimate=False)
+        p = s.points[0]
+        (p.dir / "attempt.json").write_text(json.dumps({"exit_code": 3, "outcome": "interrupted"}))
+        self.assertEqual(s.state(p)[0], "interrupted")
+        (p.dir / "attempt.json").write_text(json.dumps({"exit_code": 1, "outcome": "failed"}))
+        self.assertEqual(s.state(p)[0], "failed")
+
+
 class Toml(unittest.TestCase):
     def test_round_trip(self):
         doc = {"scene": {"kind": "particles", "seed": 3},

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Cluster-grade robustness of `sbdem run` (issue: signals, failing ranks, disks):
-#  1. SIGTERM mid-run: exit 0, a line saying how to restart; the restart then ends in the same
+#  1. SIGTERM mid-run: exit 3 (stopped, resumable), a line saying how to restart; the restart then ends in the same
 #     final state, bit for bit, as the uninterrupted run;
 #  2. [output] wall_limit stops the same way from inside;
 #  3. a rank that throws ends a 2-rank job in under 10 s with its message;
@@ -35,7 +35,7 @@ for _ in $(seq 1 200); do [[ -f "$work/cut/particles.h5" ]] && break; sleep 0.1;
 sleep 1.5
 kill -TERM "$runner"
 wait "$runner"; code=$?
-[[ $code == 0 ]] || fail "SIGTERM: exit $code (expected 0): $(tail -3 "$work/cut.log")"
+[[ $code == 3 ]] || fail "SIGTERM: exit $code (expected 3, stopped and resumable): $(tail -3 "$work/cut.log")"
 grep -q "stopped by SIGTERM" "$work/cut.log" || fail "no stop line: $(tail -3 "$work/cut.log")"
 grep -q -- "--restart" "$work/cut.log" || fail "the stop line does not say how to restart"
 echo "1. $(grep 'stopped by' "$work/cut.log")"
@@ -45,7 +45,8 @@ final_equal "$work/full/particles.h5" "$(ls "$work"/cut/particles_restart_*.h5 |
 
 # 2. The wall limit.
 "$SBDEM_MPIRUN" -np 1 "$SBDEM_BIN" run "$scene" --out "$work/wall" "${short[@]}" --set time.steps=10000000 \
-  --set output.wall_limit=2 > "$work/wall.log" 2>&1 || fail "wall limit: exit $? $(tail -2 "$work/wall.log")"
+  --set output.wall_limit=2 > "$work/wall.log" 2>&1; code=$?
+[[ $code == 3 ]] || fail "wall limit: exit $code (expected 3) $(tail -2 "$work/wall.log")"
 grep -q "wall limit" "$work/wall.log" || fail "wall limit: no stop line"
 [[ -f "$work/wall/checkpoint.h5" ]] || fail "wall limit: no checkpoint"
 echo "2. $(grep 'stopped at' "$work/wall.log" | cut -c1-80)..."

@@ -31,8 +31,18 @@ A sweep file (TOML) names a base scene and the points:
 
     [slurm]                      # options of --slurm (all optional)
     partition = "compute"
+    account = "proj123"
     time = "24:00:00"
-    mpirun = "mpirun"            # MPI launcher inside the job (default: tools/mpirun)
+    nodes = 1                    # --nodes (default 1; "1-4" ranges are passed on as given)
+    mpirun = "srun"              # MPI launcher inside the job (default: tools/mpirun); srun gets
+                                 # --ntasks=R, any other launcher -np R
+    throttle = 4                 # at most this many array tasks at once (--array=0-N%4)
+    signal_seconds = 300         # --signal=B:TERM@300: the batch step gets SIGTERM 300 s before
+                                 # the time limit and stops its run cleanly (0: no signal)
+    requeue = true               # a point stopped cleanly before its end requeues its own task
+                                 # (scontrol requeue; --requeue), up to max_requeues times
+    max_requeues = 20
+    setup = ["module load openmpi hdf5"]   # shell lines run before the point (environment)
     sbatch = ["--mem-per-cpu=2G"]   # extra #SBATCH lines
 
 Each point's directory OUT/NAME holds scene.toml (the base scene with the overrides applied:
@@ -46,9 +56,21 @@ the cell once, and every point starts from its prepared.h5 (sbdem re-settles it 
 point's g or k_n differ). When the preparation fails, its points fill and settle themselves.
 
 States: done (run.json complete), running (its lock is held: by this sweep, another one, or a
-Slurm task), failed (last attempt exited non-zero), interrupted (started, never finished),
-pending, changed (done, but the sweep file now asks for other overrides: delete the
-directory to run it again).
+Slurm task), failed (last attempt exited non-zero), interrupted (started, never finished, or
+stopped cleanly before its end: sbdem's exit status 3, or a run.json of that attempt saying
+"resumable"; the next --run, or a requeued or resubmitted Slurm task, continues it from its
+checkpoint), pending, changed (done, but the sweep file now asks for other overrides: delete
+the directory to run it again).
+
+Stopping runs: the sweep asks a run to stop by signalling its launcher only, never the whole
+process group: SIGUSR1 to mpirun/mpiexec (Open MPI passes SIGUSR1 on to the ranks, while it
+turns its own SIGTERM into a kill of the job and exits 1) and to tools/mpirun (which passes
+SIGTERM, SIGINT and SIGUSR1 on); SIGTERM to srun and other launchers. sbdem checkpoints and
+exits 3 on either.
+
+Exit status of --run: 0 all points done; 1 a point failed (or is still to run); 2 bad sweep
+file or command line; 3 no failure, but points stopped cleanly before their end (run the same
+command again to continue them); 130 the sweep itself was interrupted.
 """
 from __future__ import annotations
 
@@ -93,6 +115,9 @@ OUTPUT_FILES = ("run.json", "particles.h5", "particles.xdmf", "fields.h5", "chec
                 "prepared.h5")
 
 EXIT_BAD_INPUT = 2
+EXIT_STOPPED = 3  # sbdem: stopped cleanly before the end (signal, wall limit); resumable
+# Launchers that turn their own SIGTERM into a kill of the job but pass SIGUSR1 on to the ranks.
+USR1_LAUNCHERS = ("mpirun", "mpiexec", "orterun", "mpiexec.hydra", "mpiexec.openmpi", "mpirun.openmpi")
 
 
 class SweepError(Exception):
@@ -165,6 +190,49 @@ def tail(path, n=20):
     except OSError:
         return "(no log)"
     return "".join(lines[-n:]).rstrip("\n")
+
+
+def launcher_name(mpirun):
+    """Basename of the launcher's executable (the first word of the mpirun string)."""
+    words = shlex.split(str(mpirun))
+    return os.path.basename(words[0]) if words else ""
+
+
+def launch_command(mpirun, ranks):
+    """The launcher's words with the rank count: srun --ntasks=R, any other launcher -np R."""
+    words = shlex.split(str(mpirun))
+    if launcher_name(mpirun) == "srun":
+        return words + [f"--ntasks={ranks}"]
+    return words + ["-np", str(ranks)]
+
+
+def stop_signal_for(mpirun):
+    """The signal that asks a run started by this launcher to checkpoint and stop."""
+    return signal.SIGUSR1 if launcher_name(mpirun) in USR1_LAUNCHERS else signal.SIGTERM
+
+
+def stopped_resumably(d, since=None):
+    """A run.json written (after `since`, a time.time()) by a run that stopped cleanly before
+    its end (a stop signal or its wall limit), with the checkpoint to continue it."""
+    f = Path(d) / "run.json"
+    j = read_json(f)
+    if not isinstance(j, dict) or j.get("completed", True) is not False:
+        return False
+    try:
+        if since is not None and f.stat().st_mtime < since - 1.0:
+            return False
+    except OSError:
+        return False
+    return (Path(d) / "checkpoint.h5").exists()
+
+
+def outcome(d, rc, since):
+    """'done', 'interrupted' (stopped cleanly, resumable) or 'failed' of a finished attempt."""
+    if rc == 0 and run_complete(d):
+        return "done"
+    if rc is not None and rc >= 0 and rc != EXIT_BAD_INPUT and stopped_resumably(d, since):
+        return "interrupted"
+    return "failed"
 
 
 def run_complete(d):
@@ -276,7 +344,14 @@ class PrepGroup:
 
     def failed(self):
         a = read_json(self.dir / "attempt.json")
-        return bool(a) and a.get("exit_code") not in (None, 0) and not self.complete()
+        return bool(a) and a.get("exit_code") not in (None, 0) and a.get("outcome") != "interrupted" \
+            and not self.complete()
+
+    def interrupted(self):
+        """Stopped cleanly before its end (resumable from its checkpoint)."""
+        a = read_json(self.dir / "attempt.json")
+        return bool(a) and a.get("outcome") == "interrupted" and not self.complete() \
+            and (self.dir / "checkpoint.h5").exists()
 
 
 class Sweep:
@@ -601,6 +676,8 @@ class Sweep:
         a = read_json(p.dir / "attempt.json")
         if not a:
             return "pending", ""
+        if a.get("outcome") == "interrupted":
+            return "interrupted", f"stopped cleanly ({describe_exit(a.get('exit_code'))}), resumable"
         if a.get("exit_code") is None:
             return "interrupted", f"started {a.get('started', '?')}"
         if a["exit_code"] != 0:
@@ -616,7 +693,7 @@ def describe_exit(rc):
             return f"killed by {signal.Signals(-rc).name}"
         except ValueError:
             return f"killed by signal {-rc}"
-    meaning = {1: "run-time failure", 2: "bad input"}.get(rc, "")
+    meaning = {1: "run-time failure", 2: "bad input", 3: "stopped cleanly, resumable"}.get(rc, "")
     return f"exit code {rc}" + (f" ({meaning})" if meaning else "")
 
 
@@ -637,10 +714,10 @@ class Task:
         self.log = None
         self.t0 = None
         self.restart = None
+        self.outcome = None
 
     def command(self):
-        cmd = shlex.split(self.mpirun) + ["-np", str(self.ranks), str(self.sweep.sbdem), "run", "scene.toml",
-                                           "--out", "."]
+        cmd = launch_command(self.mpirun, self.ranks) + [str(self.sweep.sbdem), "run", "scene.toml", "--out", "."]
         if self.restart:
             cmd += ["--restart", self.restart]
         return cmd
@@ -679,10 +756,11 @@ class Task:
 
     def finish(self, rc):
         wall = time.time() - self.t0
-        self.log.write(f"=== tools/sweep: {describe_exit(rc)} after {wall:.1f} s\n")
+        self.outcome = outcome(self.dir, rc, self.t0)
+        self.log.write(f"=== tools/sweep: {describe_exit(rc)} after {wall:.1f} s: {self.outcome}\n")
         self.log.close()
         a = read_json(self.dir / "attempt.json") or {}
-        a.update({"finished": now_iso(), "exit_code": rc, "wall_seconds": wall})
+        a.update({"finished": now_iso(), "exit_code": rc, "wall_seconds": wall, "outcome": self.outcome})
         write_json(self.dir / "attempt.json", a)
         self.lock.release()
         return wall
@@ -693,9 +771,11 @@ class Task:
         return self.start(allow_restart=False)
 
     def terminate(self):
+        """Ask the run to checkpoint and stop: the launcher's stop signal, to the launcher only
+        (signalling the whole group would also hit mpirun, which then kills the job)."""
         if self.proc and self.proc.poll() is None:
             try:
-                os.killpg(self.proc.pid, signal.SIGTERM)
+                os.kill(self.proc.pid, stop_signal_for(self.mpirun))
             except ProcessLookupError:
                 pass
 
@@ -724,7 +804,9 @@ class Queue:
         self.running = []
         self.finished = []   # (point, wall, run.json) of points finished by this sweep
         self.failed = []
+        self.stopped = []    # points that stopped cleanly before their end (resumable)
         self.skipped_busy = set()
+        self._waiting = []
 
     def say(self, msg):
         try:
@@ -766,6 +848,7 @@ class Queue:
         waiting_prep = list(prep_todo)
         # longest first (by sbdem info's cost estimate): the stiff points do not end up last
         waiting = sorted(todo, key=lambda p: -(self._cost(p) or 0.0))
+        self._waiting = waiting
         last_progress = 0.0
 
         def handler(signum, frame):
@@ -841,6 +924,9 @@ class Queue:
         left = [p.name for p in points if sw.state(p)[0] not in ("done", "changed")]
         if left:
             self.say(f"[sweep] not done: {', '.join(left)}")
+            if all(sw.state(p)[0] == "interrupted" for p in points if p.name in left):
+                self.say("[sweep] every point not done stopped cleanly and can be resumed: run the same command again")
+                return EXIT_STOPPED
             return 1
         kept = f" ({len(changed)} of them 'changed': finished with an older sweep file, kept)" if changed else ""
         self.say(f"[sweep] all {len(points)} points done in {fmt_duration(time.time() - self.t0)}{kept}")
@@ -865,7 +951,7 @@ class Queue:
                 continue
             t = self._task_of_group(g)
             self.sweep.write_group(g)
-            if t.start(allow_restart=False):
+            if t.start(allow_restart=g.interrupted()):
                 waiting_prep.remove(g)
                 return t
         for p in list(waiting):
@@ -891,11 +977,24 @@ class Queue:
             if rc == 0 and g.complete():
                 self.say(f"[sweep] preparation {t.name} done in {wall:.0f} s: {len(g.points)} point(s) start from "
                          f"{os.path.relpath(g.packing, self.sweep.out)}")
+            elif t.outcome == "interrupted":
+                held = [p for p in self._waiting if p.group is g]
+                for p in held:
+                    self._waiting.remove(p)
+                    self.stopped.append(p.name)
+                self.say(f"[sweep] STOPPED preparation {t.name} before its end ({describe_exit(rc)}): resumable; "
+                         f"its {len(held)} point(s) wait for it: run the same command again")
             else:
                 self.say(f"[sweep] preparation {t.name} FAILED ({describe_exit(rc)}): its points fill and settle"
                          f" themselves. Log tail ({t.dir / 'log.txt'}):\n{indent(tail(t.dir / 'log.txt'))}")
             return
         p = next(p for p in self.sweep.points if p.name == t.name)
+        if t.outcome == "interrupted":
+            self.stopped.append(p.name)
+            j = read_json(p.dir / "run.json") or {}
+            self.say(f"[sweep] STOPPED {p.name} before its end ({describe_exit(rc)}: {j.get('stopped', '?')}); "
+                     f"interrupted, resumable: run the same command again to continue it from its checkpoint")
+            return
         if rc == 0 and run_complete(p.dir):
             self.done += 1
             self.finished.append((p, wall, read_json(p.dir / "run.json")))
@@ -921,7 +1020,9 @@ class Queue:
                 rate = f", {ps / w:.3g} particle-steps/s per run"
         self.say(f"[sweep] {self.done}/{self.total} done, {n_run} running"
                  + (f" (+{n_prep} preparation)" if n_prep else "")
-                 + f", {len(self.failed)} failed; {fmt_duration(used)} used, "
+                 + f", {len(self.failed)} failed"
+                 + (f", {len(self.stopped)} stopped (resumable)" if self.stopped else "")
+                 + f"; {fmt_duration(used)} used, "
                  + (f"about {fmt_duration(eta)} left" if eta is not None else "time left unknown until a point finishes")
                  + rate)
 
@@ -972,9 +1073,65 @@ def indent(text, pre="    "):
 
 # ---------------------------------------------------------------------------- one point (Slurm)
 
+class Foreground:
+    """The run of a Slurm array task (--point), stopped cleanly on request: SIGTERM or SIGINT
+    to this process (the batch step: Slurm's --signal=B:TERM@SECONDS before the time limit, or
+    scancel --signal=TERM --batch) asks the run in progress to checkpoint and stop; a request
+    before a run starts keeps it from starting."""
+
+    def __init__(self):
+        self.task = None
+        self.stop_requested = None  # the signal's name
+
+    def install(self):
+        def handler(signum, frame):
+            self.stop_requested = signal.Signals(signum).name
+            print(f"[sweep] {signal.Signals(signum).name}: stopping the run cleanly", flush=True)
+            if self.task is not None:
+                self.task.terminate()
+
+        signal.signal(signal.SIGTERM, handler)
+        signal.signal(signal.SIGINT, handler)
+
+    def run(self, t, allow_restart=True):
+        """Starts t and waits for it: its exit code, or None when t could not start (lock held
+        or already complete) or a stop was requested before it started."""
+        if self.stop_requested:
+            return None
+        if not t.start(allow_restart=allow_restart):
+            return None
+        self.task = t
+        if self.stop_requested:  # the signal came while it was starting
+            t.terminate()
+        rc = t.proc.wait()
+        self.task = None
+        return rc
+
+
+def requeue_this_task(sweep, name):
+    """A point stopped cleanly before its end in a Slurm task: requeue the task (its job) so it
+    continues from the checkpoint, unless [slurm] requeue = false or max_requeues is reached.
+    Returns a line saying what was done."""
+    job = os.environ.get("SLURM_JOB_ID")
+    if not job:
+        return "not a Slurm job: run the point again to continue it"
+    if not sweep.slurm.get("requeue", True):
+        return f"[slurm] requeue = false: resubmit with tools/sweep {sweep.path} --resubmit SCRIPT"
+    count = int(os.environ.get("SLURM_RESTART_COUNT", "0") or 0)
+    limit = int(sweep.slurm.get("max_requeues", 20))
+    if count >= limit:
+        return f"requeued {count} times already ([slurm] max_requeues = {limit}): not again"
+    r = subprocess.run(["scontrol", "requeue", job], capture_output=True, text=True)
+    if r.returncode != 0:
+        return f"scontrol requeue {job} failed: {(r.stderr or r.stdout).strip()}"
+    return f"requeued job {job} (restart {count + 1} of at most {limit}): it continues from the checkpoint"
+
+
 def run_one(sweep, name):
     """Run one point in the foreground (a Slurm array task): its preparation first if needed
-    (under the preparation's lock: the first task of a geometry prepares, the others wait)."""
+    (under the preparation's lock: the first task of a geometry prepares, the others wait).
+    Returns 0 (done), 3 (stopped cleanly before its end: resumable; the task requeues itself
+    under Slurm), 1 (failed or busy elsewhere) or sbdem's failure status."""
     p = next((p for p in sweep.points if p.name == name), None)
     if p is None:
         raise SweepError(f"{sweep.path}: no point named '{name}'")
@@ -982,6 +1139,13 @@ def run_one(sweep, name):
     if st in ("done", "changed"):
         print(f"[sweep] {name}: {st}: nothing to do", flush=True)
         return 0
+    fg = Foreground()
+    fg.install()
+
+    def stopped(what):
+        print(f"[sweep] {name}: {what} stopped before its end; {requeue_this_task(sweep, name)}", flush=True)
+        return EXIT_STOPPED
+
     g = p.group
     if g is not None and not g.complete() and not g.failed():
         lock = g.lock
@@ -992,69 +1156,115 @@ def run_one(sweep, name):
                 lock.release()
                 t = Task(sweep, "prep", g.name, g.dir, g.lock, sweep.ranks, sweep.mpirun)
                 sweep.write_group(g)
-                if t.start(allow_restart=False):
-                    rc = t.proc.wait()
+                resume = g.interrupted()
+                rc = fg.run(t, allow_restart=resume)
+                if rc is not None:
                     t.finish(rc)
                     print(f"[sweep] preparation {g.name}: {describe_exit(rc)}", flush=True)
+                    if t.outcome == "interrupted":
+                        return stopped(f"preparation {g.name}")
+                elif fg.stop_requested:
+                    return stopped(f"preparation {g.name}")
                 else:  # another task took it between release and start: wait for it
                     lock.acquire(blocking=True)
         finally:
             lock.release()
+    if fg.stop_requested:
+        return stopped("the task")
     sweep.write_point(p)
     t = Task(sweep, "point", p.name, p.dir, p.lock, sweep.ranks, sweep.mpirun)
-    if not t.start():
+    rc = fg.run(t)
+    if rc is None:
+        if fg.stop_requested:
+            return stopped("the task")
         if run_complete(p.dir):
             print(f"[sweep] {name}: done", flush=True)
             return 0
         print(f"[sweep] {name}: is being run by another process", file=sys.stderr, flush=True)
         return 1
-
-    def handler(signum, frame):
-        t.terminate()
-
-    signal.signal(signal.SIGTERM, handler)
-    signal.signal(signal.SIGINT, handler)
-    rc = t.proc.wait()
-    if rc == EXIT_BAD_INPUT and t.restart:
+    if rc == EXIT_BAD_INPUT and t.restart and not fg.stop_requested:
         t.finish(rc)
         print(f"[sweep] {name}: sbdem refused to restart from checkpoint.h5; running it afresh", flush=True)
-        if not t.retry_fresh():
-            return 1
-        rc = t.proc.wait()
+        rc = fg.run(t, allow_restart=False)
+        if rc is None:
+            return stopped("the task") if fg.stop_requested else 1
     wall = t.finish(rc)
-    print(f"[sweep] {name}: {describe_exit(rc)} after {wall:.0f} s", flush=True)
-    if rc != 0:
+    print(f"[sweep] {name}: {describe_exit(rc)} after {wall:.0f} s: {t.outcome}", flush=True)
+    if t.outcome == "interrupted":
+        return stopped("the point")
+    if t.outcome != "done":
         print(tail(p.dir / "log.txt"), flush=True)
-    return 0 if rc == 0 and run_complete(p.dir) else (rc if rc and rc > 0 else 1)
+    return 0 if t.outcome == "done" else (rc if rc and rc > 0 else 1)
 
 
 # ---------------------------------------------------------------------------- Slurm script
 
-def slurm_script(sweep, path, sweep_tool):
-    sl = sweep.slurm
-    known = {"partition", "time", "mpirun", "sbatch", "job_name", "account"}
-    unknown = set(sl) - known
+SLURM_KEYS = {"partition", "time", "mpirun", "sbatch", "job_name", "account", "nodes", "throttle",
+              "signal_seconds", "requeue", "max_requeues", "setup"}
+
+
+def slurm_options(sweep):
+    """The [slurm] table, checked: unknown keys and wrong types are bad input."""
+    sl = dict(sweep.slurm)
+    unknown = set(sl) - SLURM_KEYS
     if unknown:
-        raise SweepError(f"{sweep.path}: [slurm]: unknown key(s) {sorted(unknown)}; expected {sorted(known)}")
+        raise SweepError(f"{sweep.path}: [slurm]: unknown key(s) {sorted(unknown)}; expected {sorted(SLURM_KEYS)}")
+    for key, kind in (("throttle", int), ("signal_seconds", int), ("max_requeues", int), ("requeue", bool)):
+        if key in sl and (not isinstance(sl[key], kind) or (kind is int and isinstance(sl[key], bool))):
+            raise SweepError(f"{sweep.path}: [slurm] {key}: expected {'an integer' if kind is int else 'true or false'}"
+                             f", got {sl[key]!r}")
+        if kind is int and key in sl and sl[key] < 0:
+            raise SweepError(f"{sweep.path}: [slurm] {key}: must be >= 0 (got {sl[key]})")
+    for key in ("setup", "sbatch"):
+        if key in sl and not (isinstance(sl[key], list) and all(isinstance(x, str) for x in sl[key])):
+            raise SweepError(f"{sweep.path}: [slurm] {key}: expected a list of strings")
+    if "nodes" in sl and not isinstance(sl["nodes"], (int, str)):
+        raise SweepError(f"{sweep.path}: [slurm] nodes: expected an integer or a range such as \"1-4\"")
+    return sl
+
+
+def array_spec(indices, throttle=None):
+    """--array value: "0-4" for a full range, "1,3" for some, with %throttle."""
+    idx = sorted(indices)
+    spec = f"{idx[0]}-{idx[-1]}" if idx == list(range(idx[0], idx[-1] + 1)) and len(idx) > 1 else ",".join(map(str, idx))
+    return spec + (f"%{throttle}" if throttle else "")
+
+
+def slurm_script(sweep, path, sweep_tool):
+    sl = slurm_options(sweep)
     n = len(sweep.points)
     logs = sweep.out / "_slurm"
     logs.mkdir(parents=True, exist_ok=True)
     mpirun = sl.get("mpirun", sweep.mpirun)
+    signal_s = sl.get("signal_seconds", 300)
+    requeue = sl.get("requeue", True)
     lines = [
         "#!/bin/bash",
-        f"# Slurm array of the sweep {sweep.name} ({sweep.path}): one task per point, each an",
-        f"# mpirun of that point on {sweep.ranks} rank(s). Written by tools/sweep --slurm; submit with",
+        f"# Slurm array of the sweep {sweep.name} ({sweep.path}): one task per point, each a",
+        f"# run of that point on {sweep.ranks} rank(s) ({shlex.join(launch_command(mpirun, sweep.ranks))}). Written by",
+        f"# tools/sweep --slurm; submit with",
         f"#   sbatch {path}",
         "# Resumable like the local queue: a task whose point is done exits at once, an interrupted",
-        "# point continues from its checkpoint, so resubmitting the same script finishes the sweep.",
+        "# point continues from its checkpoint, so resubmitting the same script finishes the sweep",
+        f"# (only the unfinished points: tools/sweep {sweep.path} --resubmit {path}).",
+    ]
+    if signal_s:
+        lines += [f"# {signal_s} s before the time limit Slurm sends SIGTERM to the batch step (tools/sweep), which",
+                  "# asks the run to checkpoint and stop; the run's exit status 3 marks the point interrupted"
+                  + (" and" if requeue else "."),
+                  ]
+        if requeue:
+            lines += [f"# the task requeues itself (at most {sl.get('max_requeues', 20)} times) to continue it."]
+    lines += [
         "# Points sharing a geometry wait for its preparation (the first task of it runs it);",
         f"# to prepare beforehand: tools/sweep {sweep.path} --prepare",
         f"#SBATCH --job-name={sl.get('job_name', 'sbdem-' + sweep.name)}",
-        f"#SBATCH --array=0-{n - 1}",
-        "#SBATCH --nodes=1",
+        f"#SBATCH --array={array_spec(range(n), sl.get('throttle'))}",
+        f"#SBATCH --nodes={sl.get('nodes', 1)}",
         f"#SBATCH --ntasks={sweep.ranks}",
         "#SBATCH --cpus-per-task=1",
         f"#SBATCH --output={logs}/%A_%a.out",
+        "#SBATCH --open-mode=append",
     ]
     if "partition" in sl:
         lines.append(f"#SBATCH --partition={sl['partition']}")
@@ -1062,15 +1272,21 @@ def slurm_script(sweep, path, sweep_tool):
         lines.append(f"#SBATCH --account={sl['account']}")
     if "time" in sl:
         lines.append(f"#SBATCH --time={sl['time']}")
+    if signal_s:
+        lines.append(f"#SBATCH --signal=B:TERM@{signal_s}")
+    lines.append("#SBATCH --requeue" if requeue else "#SBATCH --no-requeue")
     for extra in sl.get("sbatch", []):
         lines.append(f"#SBATCH {extra}")
     lines += [
         "set -euo pipefail",
+        *sl.get("setup", []),
         "points=(",
         *[f"  {shlex.quote(p.name)}" for p in sweep.points],
         ")",
         'name="${points[$SLURM_ARRAY_TASK_ID]}"',
-        'echo "sbdem sweep task $SLURM_ARRAY_TASK_ID: point $name on $(hostname)"',
+        'echo "sbdem sweep task $SLURM_ARRAY_TASK_ID: point $name on $(hostname), job ${SLURM_JOB_ID:-?}'
+        ' (restart ${SLURM_RESTART_COUNT:-0})"',
+        "# exec: the batch step is tools/sweep itself, so the time limit's SIGTERM reaches it",
         "exec " + shlex.join(["/usr/bin/python3", str(sweep_tool), str(sweep.path), "--out", str(sweep.out),
                               "--ranks", str(sweep.ranks), "--sbdem", str(sweep.sbdem), "--mpirun", mpirun])
         + ' --point "$name"',
@@ -1078,6 +1294,19 @@ def slurm_script(sweep, path, sweep_tool):
     ]
     write_text(path, "\n".join(lines))
     os.chmod(path, 0o755)
+
+
+def resubmit(sweep, script, dry_run=False):
+    """sbatch the script again for the points not done (and not running): interrupted, failed,
+    pending. Returns the command (and runs it unless dry_run)."""
+    sl = slurm_options(sweep)
+    todo = [i for i, p in enumerate(sweep.points) if sweep.state(p)[0] not in ("done", "changed", "running")]
+    if not todo:
+        return None
+    cmd = ["sbatch", f"--array={array_spec(todo, sl.get('throttle'))}", str(script)]
+    if not dry_run:
+        subprocess.run(cmd, check=True)
+    return cmd
 
 
 # ---------------------------------------------------------------------------- status table
@@ -1109,6 +1338,9 @@ def status_table(sweep):
     summary = ", ".join(f"{counts[s]} {s}" for s in ("done", "running", "failed", "interrupted", "pending", "changed")
                         if counts[s])
     out.append(f"{sweep.name}: {len(sweep.points)} points: {summary}  ({sweep.out})")
+    if counts["interrupted"]:
+        out.append("interrupted points continue from their checkpoints with --run, or under Slurm with "
+                   f"--resubmit SCRIPT (sbatch of those array tasks)")
     return "\n".join(out), counts
 
 
@@ -1126,6 +1358,9 @@ def main(argv=None):
     act.add_argument("--status", action="store_true", help="print the table of points and states")
     act.add_argument("--prepare", action="store_true", help="run only the shared preparations (locally)")
     act.add_argument("--point", metavar="NAME", help="run one point in the foreground (used by the Slurm tasks)")
+    act.add_argument("--resubmit", metavar="FILE", help="sbatch the Slurm array script FILE again for the points "
+                                                        "not done (interrupted, failed, pending)")
+    ap.add_argument("--dry-run", action="store_true", help="with --resubmit: print the sbatch command only")
     ap.add_argument("--jobs", "-j", type=int, help="runs at once (default: cores / ranks)")
     ap.add_argument("--ranks", "-r", type=int, help="MPI ranks per run (default: the sweep file's, else 1)")
     ap.add_argument("--out", help="output root (default: the sweep file's [sweep] out)")
@@ -1154,6 +1389,12 @@ def main(argv=None):
         if a.point:
             sw.plan_groups()
             return run_one(sw, a.point)
+        if a.resubmit:
+            sw.plan_groups(read_only=True)
+            cmd = resubmit(sw, Path(a.resubmit).resolve(), dry_run=a.dry_run)
+            print("[sweep] nothing to resubmit: every point is done or running" if cmd is None
+                  else ("[sweep] " + ("would run: " if a.dry_run else "ran: ") + shlex.join(cmd)))
+            return 0
         notes = sw.prepare_dirs()
         if a.slurm:
             slurm_script(sw, Path(a.slurm).resolve(), TOOLS_DIR / "sweep")

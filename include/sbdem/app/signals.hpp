@@ -2,8 +2,10 @@
 // (which Open MPI's mpirun and Slurm's srun pass on to the ranks unchanged, whereas mpirun
 // turns its own SIGTERM into a kill of the job): the first one only records the request,
 // which the run loop polls (collectively, every few steps) to checkpoint and stop cleanly
-// (exit status 3); a second one exits at once, leaving the last good checkpoint
-// (checkpoints are written to a temporary name and renamed, so none is ever half written).
+// (exit status 3); a second one, a second or more after the first, exits at once, leaving the
+// last good checkpoint (checkpoints are written to a temporary name and renamed, so none is
+// ever half written). Signals within that second are one request (a time limit's SIGTERM to
+// every process, then forwarded by the launcher). Installed by `run` before the scene is read.
 #pragma once
 #include <stdexcept>
 #include <string>
