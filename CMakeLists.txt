@@ -23,7 +23,7 @@ endif()
 
 find_package(MPI REQUIRED COMPONENTS C CXX)
 set(HDF5_PREFER_PARALLEL TRUE)
-find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(HDF5 REQUIRED COMPONENTS C HL)
 if(NOT HDF5_IS_PARALLEL)
   message(FATAL_ERROR "sbdem needs a parallel HDF5 (Debian: libhdf5-openmpi-dev); found a serial one")
 endif()
@@ -57,7 +57,7 @@ target_include_directories(sbdem_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_options(sbdem_core PUBLIC ${SBDEM_CXX_FLAGS})
 target_compile_definitions(sbdem_core PUBLIC SBDEM_VERSION="${PROJECT_VERSION}" OMPI_SKIP_MPICXX=1
                            MPICH_SKIP_MPICXX=1 ${HDF5_DEFINITIONS})
-target_link_libraries(sbdem_core PUBLIC MPI::MPI_CXX ${HDF5_C_LIBRARIES} METIS::METIS
+target_link_libraries(sbdem_core PUBLIC MPI::MPI_CXX ${HDF5_C_HL_LIBRARIES} ${HDF5_C_LIBRARIES} METIS::METIS
                       Eigen3::Eigen toml11::toml11 CLI11::CLI11 ZLIB::ZLIB)
 
 add_executable(sbdem src/app/main.cpp)

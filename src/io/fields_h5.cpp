@@ -4,16 +4,26 @@
 // compact attributes, so the echoed scene text may be of any length.
 // Every HDF5 call is checked; a failure throws std::runtime_error with the file, the
 // operation and the innermost message of the HDF5 error stack (automatic printing is off).
+// The CF layer is generic over FieldsFile: whatever fields it holds, each dataset of /fields
+// with leading dimensions (nr, nz) gets its scales, units, long_name and NaN fill; a trailing
+// dimension of size 3 is a cylindrical component, any other size gets an index scale dim_N.
+// Dimension scales are HDF5's high-level H5DS API (what netCDF-4 reads as dimensions).
 #include "sbdem/io/fields_h5.hpp"
 
 #include <hdf5.h>
+#include <hdf5_hl.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <limits>
+#include <map>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
 
 #include "h5_common.hpp"
+#include "sbdem/io/json.hpp"
 
 namespace sbdem {
 
@@ -21,6 +31,48 @@ const FieldDataset* FieldsFile::find(const std::string& name) const {
   for (const FieldDataset& f : fields)
     if (f.name == name) return &f;
   return nullptr;
+}
+
+std::string fields_xdmf_path(const std::string& h5_path) {
+  const std::string ext = ".h5";
+  if (h5_path.size() > ext.size() && h5_path.ends_with(ext))
+    return h5_path.substr(0, h5_path.size() - ext.size()) + ".xdmf";
+  return h5_path + ".xdmf";
+}
+
+std::string cf_units(const std::string& unit) {
+  const std::size_t slash = unit.find('/');
+  std::vector<std::string> out;
+  auto add = [&](const std::string& part, int sign) {
+    std::string token;
+    std::istringstream in(part);
+    while (in >> token) {
+      const std::size_t caret = token.find('^');
+      const std::string base = token.substr(0, caret);
+      int power = 1;
+      if (caret != std::string::npos) {
+        try {
+          power = std::stoi(token.substr(caret + 1));
+        } catch (const std::exception&) {
+          return false;
+        }
+      }
+      power *= sign;
+      if (base == "1" && power == 1) continue;
+      if (base == "1" || base.empty()) return false;
+      out.push_back(power == 1 ? base : base + std::to_string(power));
+    }
+    return true;
+  };
+  std::string num = unit.substr(0, slash),
+              den = slash == std::string::npos ? "" : unit.substr(slash + 1);
+  for (char& c : num) c = c == '*' ? ' ' : c;
+  for (char& c : den) c = c == '*' ? ' ' : c;
+  if (!add(num, 1) || !add(den, -1) || den.find('/') != std::string::npos) return unit;
+  if (out.empty()) return "1";
+  std::string s = out.front();
+  for (std::size_t i = 1; i < out.size(); ++i) s += " " + out[i];
+  return s;
 }
 
 namespace {
@@ -88,18 +140,127 @@ void write_vector(hid_t parent, const std::string& name, const std::vector<doubl
   write_dataset(parent, name, {v.size()}, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v.data(), path);
 }
 
-void write_field(hid_t group, const FieldDataset& f, const std::string& path) {
+// ---------------------------------------------------------------- CF: scales and fill
+
+constexpr double kFill = std::numeric_limits<double>::quiet_NaN();
+constexpr const char* kComponentNames[2] = {"component", "component2"};
+
+// Does a dataset of this shape lie on the (nr, nz) grid (leading dimensions)?
+bool on_grid(const std::vector<std::size_t>& shape, const FieldsFile& f) {
+  return shape.size() >= 2 && shape[0] == f.r.size() && shape[1] == f.z.size();
+}
+
+// Variable-length ASCII strings, a 1-D dataset.
+h5::H5Id write_vl_strings(hid_t parent, const std::string& name, const std::vector<std::string>& v,
+                          const std::string& path) {
+  h5::H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, "make a string type");
+  h5::check(H5Tset_size(type.get(), H5T_VARIABLE), path, "size a string type");
+  std::vector<const char*> ptrs;
+  for (const std::string& s : v) ptrs.push_back(s.c_str());
+  return write_dataset(parent, name, {v.size()}, type.get(), type.get(), ptrs.data(), path);
+}
+
+void write_double_attr(hid_t obj, const std::string& name, double value, const std::string& path) {
+  write_scalar_attr(obj, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &value, path);
+}
+
+// The coordinate datasets of /fields (dimension scales), created on demand by name.
+class Scales {
+ public:
+  Scales(hid_t group, const FieldsFile& f, const std::string& path)
+      : group_(group), f_(f), path_(path) {}
+  // The scale of dimension d of a dataset of this shape (-1: none, off the grid).
+  hid_t for_dim(const std::vector<std::size_t>& shape, std::size_t d) {
+    if (d == 0) return get("r", shape[0]);
+    if (d == 1) return get("z", shape[1]);
+    if (shape[d] == 3 && d - 2 < 2) return get(kComponentNames[d - 2], 3);
+    return get("dim_" + std::to_string(shape[d]), shape[d]);
+  }
+
+ private:
+  hid_t get(const std::string& name, std::size_t n) {
+    auto it = made_.find(name);
+    if (it != made_.end()) return it->second.get();
+    h5::H5Id ds = make(name, n);
+    h5::check(H5DSset_scale(ds.get(), name.c_str()), path_, "make " + name + " a dimension scale");
+    return made_.emplace(name, std::move(ds)).first->second.get();
+  }
+  h5::H5Id make(const std::string& name, std::size_t n) {
+    if (name == "r" || name == "z") {
+      const bool r = name == "r";
+      h5::H5Id ds = write_dataset(group_, name, {n}, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
+                                  (r ? f_.r : f_.z).data(), path_);
+      write_string_attr(ds.get(), "units", "m", path_);
+      write_string_attr(ds.get(), "unit", "m", path_);
+      write_string_attr(ds.get(), "long_name",
+                        r ? "radius of the bin centre" : "height of the bin centre", path_);
+      write_string_attr(ds.get(), "axis", r ? "X" : "Y", path_);
+      return ds;
+    }
+    if (name == kComponentNames[0] || name == kComponentNames[1]) {
+      h5::H5Id ds = write_vl_strings(group_, name, {"r", "theta", "z"}, path_);
+      write_string_attr(ds.get(), "long_name",
+                        std::string(name == kComponentNames[0] ? "first" : "second") +
+                            " index of a vector or tensor in the local cylindrical basis",
+                        path_);
+      return ds;
+    }
+    std::vector<std::int32_t> index(n);
+    for (std::size_t i = 0; i < n; ++i) index[i] = static_cast<std::int32_t>(i);
+    return write_dataset(group_, name, {n}, H5T_STD_I32LE, H5T_NATIVE_INT32, index.data(), path_);
+  }
+
+  hid_t group_;
+  const FieldsFile& f_;
+  const std::string& path_;
+  std::map<std::string, h5::H5Id> made_;
+};
+
+void attach_scales(hid_t dset, const std::vector<std::size_t>& shape, Scales& scales,
+                   const std::string& name, const std::string& path) {
+  for (std::size_t d = 0; d < shape.size(); ++d)
+    h5::check(H5DSattach_scale(dset, scales.for_dim(shape, d), static_cast<unsigned>(d)), path,
+              "attach a dimension scale to " + name);
+}
+
+// The values as stored: NaN in the bins where valid is 0 (grid fields only).
+std::vector<double> stored_values(const FieldDataset& d, const FieldsFile& f) {
+  std::vector<double> v = d.values;
+  if (!on_grid(d.shape, f) || f.valid.empty()) return v;
+  const std::size_t per_bin = v.size() / f.valid.size();
+  for (std::size_t b = 0; b < f.valid.size(); ++b)
+    if (f.valid[b] == 0)
+      std::fill_n(v.begin() + static_cast<std::ptrdiff_t>(b * per_bin), per_bin, kFill);
+  return v;
+}
+
+void write_field(hid_t group, const FieldDataset& f, const FieldsFile& file, Scales& scales,
+                 const std::string& path) {
   std::size_t n = 1;
   for (const std::size_t d : f.shape) n *= d;
   if (n != f.values.size())
     throw std::runtime_error(path + ": field " + f.name + " has " +
                              std::to_string(f.values.size()) + " values, its shape needs " +
                              std::to_string(n));
+  const std::string what = "write dataset " + f.name;
   const std::vector<hsize_t> dims(f.shape.begin(), f.shape.end());
-  h5::H5Id dset =
-      write_dataset(group, f.name, dims, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, f.values.data(), path);
+  const bool grid = on_grid(f.shape, file);
+  const std::vector<double> values = stored_values(f, file);
+  h5::H5Id space = simple_space(dims, path);
+  h5::H5Id dcpl = checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, what);
+  if (grid) h5::check(H5Pset_fill_value(dcpl.get(), H5T_NATIVE_DOUBLE, &kFill), path, what);
+  h5::H5Id dset = checked(H5Dcreate2(group, f.name.c_str(), H5T_IEEE_F64LE, space.get(),
+                                     H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+                          H5Dclose, path, what);
+  h5::check(H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+            path, what);
   write_string_attr(dset.get(), "unit", f.unit, path);
   write_string_attr(dset.get(), "description", f.description, path);
+  if (!grid) return;
+  write_string_attr(dset.get(), "units", cf_units(f.unit), path);
+  write_string_attr(dset.get(), "long_name", f.description, path);
+  write_double_attr(dset.get(), "_FillValue", kFill, path);
+  attach_scales(dset.get(), f.shape, scales, f.name, path);
 }
 
 h5::H5Id create_file(const std::string& path) {
@@ -112,25 +273,45 @@ h5::H5Id create_file(const std::string& path) {
                  "create the file");
 }
 
-void write_contents(hid_t file, const FieldsFile& f, const std::string& path) {
-  {
-    h5::H5Id grid = checked(H5Gcreate2(file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                            H5Gclose, path, "create group /grid");
-    write_vector(grid.get(), "r", f.r, path);
-    write_vector(grid.get(), "z", f.z, path);
-    write_vector(grid.get(), "r_edges", f.r_edges, path);
-    write_vector(grid.get(), "z_edges", f.z_edges, path);
+void write_grid(hid_t file, const FieldsFile& f, const std::string& path) {
+  h5::H5Id grid = checked(H5Gcreate2(file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                          path, "create group /grid");
+  const std::pair<const char*, const std::vector<double>*> items[] = {
+      {"r", &f.r}, {"z", &f.z}, {"r_edges", &f.r_edges}, {"z_edges", &f.z_edges}};
+  const char* names[] = {"radius of the bin centres", "height of the bin centres",
+                         "radii of the bin edges", "heights of the bin edges"};
+  for (std::size_t k = 0; k < 4; ++k) {
+    write_vector(grid.get(), items[k].first, *items[k].second, path);
+    h5::H5Id ds = checked(H5Dopen2(grid.get(), items[k].first, H5P_DEFAULT), H5Dclose, path,
+                          std::string("open /grid/") + items[k].first);
+    write_string_attr(ds.get(), "units", "m", path);
+    write_string_attr(ds.get(), "unit", "m", path);
+    write_string_attr(ds.get(), "long_name", names[k], path);
+    h5::check(H5DSset_scale(ds.get(), items[k].first), path,
+              std::string("make /grid/") + items[k].first + " a dimension scale");
   }
+}
+
+void write_contents(hid_t file, const FieldsFile& f, const std::string& path) {
+  write_grid(file, f, path);
   h5::H5Id fields = checked(H5Gcreate2(file, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                             H5Gclose, path, "create group /fields");
-  for (const FieldDataset& d : f.fields) write_field(fields.get(), d, path);
   if (f.valid.size() != f.r.size() * f.z.size())
     throw std::runtime_error(path + ": valid flags do not match the (nr, nz) grid");
+  Scales scales(fields.get(), f, path);
+  for (const FieldDataset& d : f.fields) write_field(fields.get(), d, f, scales, path);
   h5::H5Id valid = write_dataset(fields.get(), "valid", {f.r.size(), f.z.size()}, H5T_STD_U8LE,
                                  H5T_NATIVE_UINT8, f.valid.data(), path);
   write_string_attr(valid.get(), "unit", "1", path);
+  write_string_attr(valid.get(), "units", "1", path);
   write_string_attr(valid.get(), "description",
-                    "1 where the bin's fields are meaningful, else 0 (all fields 0)", path);
+                    "1 where the bin's fields are meaningful, else 0 (the fields are NaN there)",
+                    path);
+  write_string_attr(valid.get(), "long_name", "bin holds meaningful fields (1) or not (0)", path);
+  attach_scales(valid.get(), {f.r.size(), f.z.size()}, scales, "valid", path);
+  bool has_conventions = false;
+  for (const auto& [name, value] : f.string_attrs) has_conventions |= name == "Conventions";
+  if (!has_conventions) write_string_attr(file, "Conventions", "CF-1.8", path);
   for (const auto& [name, value] : f.string_attrs) write_string_attr(file, name, value, path);
   for (const auto& [name, value] : f.number_attrs)
     write_scalar_attr(file, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &value, path);
@@ -225,6 +406,22 @@ void read_root_attrs(hid_t file, FieldsFile& f, const std::string& path) {
   }
 }
 
+bool is_scale(hid_t group, const std::string& name, const std::string& path) {
+  h5::H5Id dset =
+      checked(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose, path, "open " + name);
+  return h5::check(H5DSis_scale(dset.get()), path, "query " + name) > 0;
+}
+
+// FieldsFile holds 0 where the file holds the NaN of an invalid bin.
+void restore_invalid_zeros(FieldsFile& f) {
+  for (FieldDataset& d : f.fields) {
+    if (!on_grid(d.shape, f) || f.valid.empty()) continue;
+    const std::size_t per_bin = d.values.size() / f.valid.size();
+    for (std::size_t e = 0; e < d.values.size(); ++e)
+      if (f.valid[e / per_bin] == 0 && std::isnan(d.values[e])) d.values[e] = 0.0;
+  }
+}
+
 void read_fields_group(hid_t file, FieldsFile& f, const std::string& path) {
   h5::H5Id group =
       checked(H5Gopen2(file, "fields", H5P_DEFAULT), H5Gclose, path, "open group /fields");
@@ -233,6 +430,7 @@ void read_fields_group(hid_t file, FieldsFile& f, const std::string& path) {
       f.valid = read_dataset<std::uint8_t>(group.get(), name, H5T_NATIVE_UINT8, nullptr, path);
       continue;
     }
+    if (is_scale(group.get(), name, path)) continue;
     FieldDataset d;
     d.name = name;
     std::vector<hsize_t> dims;
@@ -244,6 +442,91 @@ void read_fields_group(hid_t file, FieldsFile& f, const std::string& path) {
     d.description = read_string_attr_by_name(dset.get(), "description", path);
     f.fields.push_back(std::move(d));
   }
+}
+
+// ---------------------------------------------------------------- XDMF
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '"')
+      out += "&quot;";
+    else
+      out += c;
+  }
+  return out;
+}
+
+std::string hdf_item(const std::string& dims, const char* number, int precision,
+                     const std::string& ref) {
+  return "        <DataItem Dimensions=\"" + dims + "\" NumberType=\"" + number +
+         "\" Precision=\"" + std::to_string(precision) + "\" Format=\"HDF\">" + xml_escape(ref) +
+         "</DataItem>\n";
+}
+
+// The mesh of the bins: a structured 2-D mesh (2DSMesh) whose node (i, k) is at x = r_edges[i],
+// y = z_edges[k], listed inline. The arrays are r-major (r the slow index), and a 2DCoRectMesh
+// or 2DRectMesh of them would put r on ParaView's z axis and z on its y axis (both XDMF
+// readers of ParaView 5.11 map a 2-D mesh so); explicit node coordinates keep the maps as
+// drawn, r across and z up.
+std::string xdmf_mesh(const FieldsFile& f) {
+  const std::size_t nr = f.r_edges.size(), nz = f.z_edges.size();
+  std::string xy;
+  for (const double r : f.r_edges)
+    for (const double z : f.z_edges) {
+      if (!xy.empty()) xy += ' ';
+      xy += json_number(r);
+      xy += ' ';
+      xy += json_number(z);
+    }
+  return "      <Topology TopologyType=\"2DSMesh\" Dimensions=\"" + std::to_string(nr) + " " +
+         std::to_string(nz) + "\"/>\n      <Geometry GeometryType=\"XY\">\n" +
+         "        <DataItem Dimensions=\"" + std::to_string(nr * nz) +
+         " 2\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">" + xy + "</DataItem>\n" +
+         "      </Geometry>\n";
+}
+
+// One cell attribute per grid dataset of /fields: Scalar, Vector (3) or Tensor (9 = 3 x 3).
+std::string xdmf_attribute(const std::string& h5_name, const std::string& name,
+                           const std::vector<std::size_t>& shape, bool is_byte) {
+  std::size_t comps = 1;
+  for (std::size_t d = 2; d < shape.size(); ++d) comps *= shape[d];
+  const char* type = comps == 1   ? "Scalar"
+                     : comps == 3 ? "Vector"
+                     : comps == 9 ? "Tensor"
+                                  : nullptr;
+  if (type == nullptr) return "";
+  std::string dims = std::to_string(shape[0]) + " " + std::to_string(shape[1]);
+  if (comps > 1) dims += " " + std::to_string(comps);
+  return "      <Attribute Name=\"" + xml_escape(name) + "\" AttributeType=\"" + type +
+         "\" Center=\"Cell\">\n" +
+         hdf_item(dims, is_byte ? "UChar" : "Float", is_byte ? 1 : 8,
+                  h5_name + ":/fields/" + name) +
+         "      </Attribute>\n";
+}
+
+std::string xdmf_document(const std::string& h5_name, const FieldsFile& f) {
+  std::string doc = "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n";
+  doc += "<!-- sbdem toroidal averages of " + xml_escape(h5_name) +
+         ": cells are the (r, z) bins (r along x, z along y), cell data the datasets of "
+         "/fields; components in the cylindrical basis (r, theta, z) -->\n";
+  doc += "<Xdmf Version=\"3.0\">\n  <Domain>\n    <Grid Name=\"fields\" GridType=\"Uniform\">\n";
+  doc += xdmf_mesh(f);
+  for (const FieldDataset& d : f.fields)
+    if (on_grid(d.shape, f)) doc += xdmf_attribute(h5_name, d.name, d.shape, false);
+  doc += xdmf_attribute(h5_name, "valid", {f.r.size(), f.z.size()}, true);
+  return doc + "    </Grid>\n  </Domain>\n</Xdmf>\n";
+}
+
+std::string base_name(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
 }  // namespace
@@ -264,6 +547,7 @@ void write_fields_h5(const std::string& path, const FieldsFile& f) {
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     throw std::runtime_error(tmp + ": could not rename the finished file onto " + path);
+  write_text_file_atomic(fields_xdmf_path(path), xdmf_document(base_name(path), f));
 }
 
 FieldsFile read_fields_h5(const std::string& path) {
@@ -278,6 +562,7 @@ FieldsFile read_fields_h5(const std::string& path) {
   f.r_edges = read_dataset<double>(grid.get(), "r_edges", H5T_NATIVE_DOUBLE, nullptr, path);
   f.z_edges = read_dataset<double>(grid.get(), "z_edges", H5T_NATIVE_DOUBLE, nullptr, path);
   read_fields_group(file.get(), f, path);
+  restore_invalid_zeros(f);
   read_root_attrs(file.get(), f, path);
   return f;
 }
