@@ -3,10 +3,12 @@
 // must not be written), the ownership changes between snapshots as after a migration, and
 // rank 0 reads the file back serially and compares every value bit for bit in id order
 // (a regression check: tolerance zero). Also: a rank owning nothing, N = 0, the /h5md
-// metadata, the XDMF sidecar (checked in C++ and, when /usr/bin/python3 has them, with
-// xml.etree and h5py), the per-snapshot views /xdmf/NAME_T the sidecar refers to (virtual
-// datasets, read here with HDF5 directly and compared bit for bit with the H5MD rows) and
-// the errors. Output goes to a fresh directory under
+// metadata (units module, variable-length unit strings, /parameters), the constant elements
+// (radius and id stored once, mass time-independent) and the per-snapshot species, the XDMF
+// sidecar (checked in C++ and, when /usr/bin/python3 has them, with xml.etree and h5py), the
+// views /xdmf/NAME_T the sidecar refers to (virtual datasets, read here with HDF5 directly and
+// compared bit for bit with the H5MD rows), appending to a file (one series across a restart)
+// and the errors. Output goes to a fresh directory under
 // $SBDEM_TEST_TMPDIR (default /tmp) made by rank 0; it is removed when the test passes.
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -91,8 +93,15 @@ Vec3 angular_velocity_of(std::int64_t id, int s) {
   const double d = static_cast<double>(id);
   return {std::cos(d * s), 0.3 * s - d, std::ldexp(1.0, -static_cast<int>(id % 50))};
 }
-double radius_of(std::int64_t id, int s) {
-  return 1e-3 * (1.0 + 0.1 * std::sin(static_cast<double>(id) + 7.0 * s));
+// Constant per particle (the file stores them once); the motion class changes.
+double radius_of(std::int64_t id) {
+  return 1e-3 * (1.0 + 0.1 * std::sin(static_cast<double>(id)));
+}
+double mass_of(std::int64_t id) {
+  return 8e-6 * (1.0 + 0.3 * std::cos(static_cast<double>(id)));
+}
+sbdem::Motion motion_of(std::int64_t id, int s) {
+  return static_cast<sbdem::Motion>((id + s) % 3);
 }
 std::int64_t step_of(int s) {
   return 100 * s + 5;
@@ -112,7 +121,7 @@ ParticleStore make_store(std::int64_t n_total, int s) {
   ParticleStore store;
   for (const std::int64_t id : ids)
     store.push_back(id, position_of(id, s), velocity_of(id, s), angular_velocity_of(id, s),
-                    radius_of(id, s), 1.0, sbdem::Motion::free);
+                    radius_of(id), mass_of(id), motion_of(id, s));
   if (n_total == 0) return store;
   const Vec3 bad{NAN, NAN, NAN};
   store.resize(store.n_owned + 2);
@@ -139,14 +148,17 @@ std::string mismatches(const ParticleSnapshot& snap, int s) {
     const bool ok = snap.id[i] == id && same_bits(snap.position[i], position_of(id, s)) &&
                     same_bits(snap.velocity[i], velocity_of(id, s)) &&
                     same_bits(snap.angular_velocity[i], angular_velocity_of(id, s)) &&
-                    same_bits(snap.radius[i], radius_of(id, s));
+                    same_bits(snap.radius[i], radius_of(id)) &&
+                    same_bits(snap.mass[i], mass_of(id)) &&
+                    snap.species[i] == static_cast<std::int8_t>(motion_of(id, s));
     if (!ok) out << " " << id;
   }
   return out.str();
 }
 
 void write_snapshots(const std::string& path, std::int64_t n_total, int n_snap) {
-  sbdem::ParticleSnapshotWriter writer(path, MPI_COMM_WORLD, n_total, "sbdem tests");
+  sbdem::SnapshotFileOptions opt{"sbdem tests", {{"scene", "[scene]\nkind = \"particles\"\n"}}, -1};
+  sbdem::ParticleSnapshotWriter writer(path, MPI_COMM_WORLD, n_total, opt);
   for (int s = 0; s < n_snap; ++s) writer.write(make_store(n_total, s), step_of(s), time_of(s));
   EXPECT_EQ(writer.snapshots_written(), n_snap);
   writer.close();
@@ -169,7 +181,7 @@ void check_round_trip(const std::string& path, std::int64_t n_total, int n_snap)
 // mem_type); an empty dims vector if the dataset cannot be opened or is not virtual.
 struct View {
   std::vector<hsize_t> dims;
-  std::vector<unsigned char> bytes;  // 8 bytes per value
+  std::vector<unsigned char> bytes;  // H5Tget_size(mem_type) bytes per value
 };
 View read_view(const std::string& path, const std::string& name, hid_t mem_type) {
   View v;
@@ -183,7 +195,8 @@ View read_view(const std::string& path, const std::string& name, hid_t mem_type)
     if (H5Pget_layout(dcpl) == H5D_VIRTUAL && ndims > 0) {
       v.dims.resize(static_cast<std::size_t>(ndims));
       H5Sget_simple_extent_dims(space, v.dims.data(), nullptr);
-      v.bytes.resize(8 * static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+      v.bytes.resize(H5Tget_size(mem_type) *
+                     static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
       if (!v.bytes.empty() &&
           H5Dread(dset, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.bytes.data()) < 0)
         v.dims.clear();
@@ -198,13 +211,13 @@ View read_view(const std::string& path, const std::string& name, hid_t mem_type)
 
 template <class T>
 bool same_bytes(const View& v, const std::vector<T>& ref) {
-  static_assert(sizeof(T) % 8 == 0);
   return v.bytes.size() == ref.size() * sizeof(T) &&
          (ref.empty() || std::memcmp(v.bytes.data(), ref.data(), v.bytes.size()) == 0);
 }
 
-// Rank 0: the five views of snapshot s have the shapes (N, 3) / (N) and the bits of the
-// H5MD rows of snapshot s (as read_snapshot reads them from /particles/all/NAME/value).
+// Rank 0: the views of snapshot s (the four time-dependent elements) and the constant ones
+// (/xdmf/radius_0, /xdmf/id_0) have the shapes (N, 3) / (N) and the bits of the H5MD rows of
+// snapshot s (as read_snapshot reads them from /particles/all/NAME/value).
 void check_views(const std::string& path, std::int64_t n_total, int s) {
   const ParticleSnapshot snap = sbdem::read_snapshot(path, s);
   const auto n = static_cast<hsize_t>(n_total);
@@ -212,19 +225,22 @@ void check_views(const std::string& path, std::int64_t n_total, int s) {
   const View pos = read_view(path, "/xdmf/position" + t, H5T_NATIVE_DOUBLE);
   const View vel = read_view(path, "/xdmf/velocity" + t, H5T_NATIVE_DOUBLE);
   const View ang = read_view(path, "/xdmf/angular_velocity" + t, H5T_NATIVE_DOUBLE);
-  const View rad = read_view(path, "/xdmf/radius" + t, H5T_NATIVE_DOUBLE);
-  const View ids = read_view(path, "/xdmf/id" + t, H5T_NATIVE_INT64);
+  const View spe = read_view(path, "/xdmf/species" + t, H5T_NATIVE_INT8);
+  const View rad = read_view(path, "/xdmf/radius_0", H5T_NATIVE_DOUBLE);
+  const View ids = read_view(path, "/xdmf/id_0", H5T_NATIVE_INT64);
   const std::vector<hsize_t> vec{n, 3}, scalar{n};
   EXPECT_EQ(pos.dims, vec) << "/xdmf/position" << t;
   EXPECT_EQ(vel.dims, vec) << "/xdmf/velocity" << t;
   EXPECT_EQ(ang.dims, vec) << "/xdmf/angular_velocity" << t;
-  EXPECT_EQ(rad.dims, scalar) << "/xdmf/radius" << t;
-  EXPECT_EQ(ids.dims, scalar) << "/xdmf/id" << t;
+  EXPECT_EQ(spe.dims, scalar) << "/xdmf/species" << t;
+  EXPECT_EQ(rad.dims, scalar) << "/xdmf/radius_0";
+  EXPECT_EQ(ids.dims, scalar) << "/xdmf/id_0";
   EXPECT_TRUE(same_bytes(pos, snap.position)) << "/xdmf/position" << t;
   EXPECT_TRUE(same_bytes(vel, snap.velocity)) << "/xdmf/velocity" << t;
   EXPECT_TRUE(same_bytes(ang, snap.angular_velocity)) << "/xdmf/angular_velocity" << t;
-  EXPECT_TRUE(same_bytes(rad, snap.radius)) << "/xdmf/radius" << t;
-  EXPECT_TRUE(same_bytes(ids, snap.id)) << "/xdmf/id" << t;
+  EXPECT_TRUE(same_bytes(spe, snap.species)) << "/xdmf/species" << t;
+  EXPECT_TRUE(same_bytes(rad, snap.radius)) << "/xdmf/radius_0";
+  EXPECT_TRUE(same_bytes(ids, snap.id)) << "/xdmf/id_0";
 }
 
 std::string read_text(const std::string& path) {
@@ -328,23 +344,28 @@ TEST_F(H5md, XdmfSidecarDescribesEverySnapshot) {
   const std::string text = read_text(xdmf);
   EXPECT_EQ(count_of(text, "CollectionType=\"Temporal\""), 1u);
   EXPECT_EQ(count_of(text, "GridType=\"Uniform\""), 3u);
-  EXPECT_EQ(count_of(text, "<Attribute "), 12u);
+  EXPECT_EQ(count_of(text, "<Attribute "), 18u);  // 6 per snapshot
   // Plain HDF DataItems naming the views (no HyperSlab: ParaView's Xdmf3 readers skip those).
   EXPECT_EQ(count_of(text, "HyperSlab"), 0u);
-  EXPECT_EQ(count_of(text, "<DataItem "), 18u);  // 5 elements and the topology, 3 snapshots
-  EXPECT_EQ(count_of(text, "Format=\"HDF\">particles.h5:/xdmf/"), 18u);
-  EXPECT_EQ(count_of(text, "particles.h5:/particles/"), 0u);
+  EXPECT_EQ(count_of(text, "<DataItem "), 24u);  // 7 elements and the topology, 3 snapshots
+  EXPECT_EQ(count_of(text, "Format=\"HDF\">particles.h5:/xdmf/"), 21u);
+  EXPECT_EQ(count_of(text, "Format=\"HDF\">particles.h5:/particles/all/mass<"), 3u);
   const std::string f8 = "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">";
   const std::string i8 = "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">";
+  const std::string c1 = "\" NumberType=\"Char\" Precision=\"1\" Format=\"HDF\">";
+  const std::string v = "particles.h5:/xdmf/";
   for (const std::string t : {"0", "2"}) {
-    const std::string v = "particles.h5:/xdmf/", end = "_" + t + "<";
+    const std::string end = "_" + t + "<";
     EXPECT_EQ(count_of(text, "Dimensions=\"50 3" + f8 + v + "position" + end), 1u) << t;
     EXPECT_EQ(count_of(text, "Dimensions=\"50 3" + f8 + v + "velocity" + end), 1u) << t;
     EXPECT_EQ(count_of(text, "Dimensions=\"50 3" + f8 + v + "angular_velocity" + end), 1u) << t;
-    EXPECT_EQ(count_of(text, "Dimensions=\"50" + f8 + v + "radius" + end), 1u) << t;
-    // Twice: the id attribute and the connectivity of the Polyvertex topology.
-    EXPECT_EQ(count_of(text, "Dimensions=\"50" + i8 + v + "id" + end), 2u) << t;
+    EXPECT_EQ(count_of(text, "Dimensions=\"50" + c1 + v + "species" + end), 1u) << t;
   }
+  // The constant elements' one view in every snapshot; the id twice (the attribute and the
+  // connectivity of the Polyvertex topology).
+  EXPECT_EQ(count_of(text, "Dimensions=\"50" + f8 + v + "radius_0<"), 3u);
+  EXPECT_EQ(count_of(text, "Dimensions=\"50" + i8 + v + "id_0<"), 6u);
+  EXPECT_EQ(count_of(text, v + "radius_1<"), 0u);
   EXPECT_NE(text.find("<Time Value=\"" + sbdem::json_number(time_of(2)) + "\"/>"),
             std::string::npos);
 }
@@ -363,12 +384,15 @@ for k, g in enumerate(grids):
     assert item.get("Dimensions") == "%d 3" % n and item.get("Format") == "HDF", item.attrib
     topo = g.find("Topology")
     assert topo.get("TopologyType") == "Polyvertex" and topo.get("NumberOfElements") == str(n)
-    assert topo.find("DataItem").text == "particles.h5:/xdmf/id_%d" % k, topo.find("DataItem")
+    assert topo.find("DataItem").text == "particles.h5:/xdmf/id_0", topo.find("DataItem")
     names = [a.get("Name") for a in g.findall("Attribute")]
-    assert names == ["velocity", "angular_velocity", "radius", "id"], names
+    assert names == ["velocity", "angular_velocity", "species", "radius", "id", "mass"], names
     for a in g.findall("Attribute"):
         item = a.find("DataItem")
-        assert item.text == "particles.h5:/xdmf/%s_%d" % (a.get("Name"), k), item.text
+        name = a.get("Name")
+        want = {"mass": "particles.h5:/particles/all/mass", "radius": "particles.h5:/xdmf/radius_0",
+                "id": "particles.h5:/xdmf/id_0"}.get(name, "particles.h5:/xdmf/%s_%d" % (name, k))
+        assert item.text == want, item.text
         assert list(item) == [], item  # a plain item, no HyperSlab children
 try:
     import h5py, numpy
@@ -378,19 +402,33 @@ with h5py.File(d + "/particles.h5", "r") as f:
     a = f["particles/all"]
     for name in ("position", "velocity", "angular_velocity"):
         assert a[name + "/value"].shape == (t, n, 3) and a[name + "/value"].dtype == "f8"
-    assert a["radius/value"].shape == (t, n) and a["radius/value"].dtype == "f8"
-    assert a["id/value"].shape == (t, n) and a["id/value"].dtype == "i8"
+    assert a["species/value"].shape == (t, n) and a["species/value"].dtype == "i1"
+    assert a["radius/value"].shape == (1, n) and a["radius/value"].dtype == "f8"
+    assert a["id/value"].shape == (1, n) and a["id/value"].dtype == "i8"
+    assert list(a["radius/step"][...]) == [5] and list(a["id/time"][...]) == list(a["radius/time"][...])
+    assert a["mass"].shape == (n,) and a["mass"].dtype == "f8" and a["mass"].attrs["unit"] == "kg"
     assert (a["id/value"][...] == numpy.arange(n)[None, :]).all()
     assert list(a["velocity/step"][...]) == [100 * s + 5 for s in range(t)]
+    assert list(a["species/step"][...]) == [100 * s + 5 for s in range(t)]
     assert list(f["h5md"].attrs["version"]) == [1, 1]
+    assert list(f["h5md/modules/units"].attrs["version"]) == [1, 0]
+    assert f["h5md/modules/units"].attrs["system"] == b"SI"
+    units = {"position": "m", "velocity": "m s-1", "angular_velocity": "rad s-1", "radius": "m"}
+    for e, u in units.items():
+        got = a[e + "/value"].attrs["unit"]
+        assert isinstance(got, str) and got == u, (e, got)  # variable length: h5py gives str
+    assert a["position/time"].attrs["unit"] == "s" and "unit" not in a["species/value"].attrs
+    assert f["parameters/scene"][()].decode().startswith("[scene]")
     assert a["position/value"].maxshape[0] is None
-    assert sorted(f["xdmf"]) == sorted("%s_%d" % (e, k) for k in range(t) for e in
-        ("position", "velocity", "angular_velocity", "radius", "id"))
+    assert sorted(f["xdmf"]) == sorted(["radius_0", "id_0"] + ["%s_%d" % (e, k) for k in range(t) for e in
+        ("position", "velocity", "angular_velocity", "species")])
     for k in (0, t - 1):
-        for e in ("position", "velocity", "angular_velocity", "radius", "id"):
+        for e in ("position", "velocity", "angular_velocity", "species"):
             v = f["xdmf/%s_%d" % (e, k)]
             assert v.is_virtual and v.dtype == a[e + "/value"].dtype, e
             assert v[...].tobytes() == a[e + "/value"][k].tobytes(), (e, k)
+    for e in ("radius", "id"):
+        assert f["xdmf/%s_0" % e][...].tobytes() == a[e + "/value"][0].tobytes(), e
 )PY";
 
 TEST_F(H5md, XdmfParsesAndH5pyReadsTheShapes) {
@@ -401,6 +439,47 @@ TEST_F(H5md, XdmfParsesAndH5pyReadsTheShapes) {
   const std::string script = dir_ + "/check.py";
   std::ofstream(script) << kPythonCheck;
   EXPECT_EQ(run("/usr/bin/python3 " + script + " " + dir_ + " 50 3"), 0);
+}
+
+// One series across a restart: a writer appending from step_of(2) keeps snapshots 0 and 1
+// of a file of 4 (dropping the two a stopped run wrote after its checkpoint, and their
+// views), and the snapshots it writes, on another ownership, follow them bit for bit.
+TEST_F(H5md, AppendContinuesTheSeries) {
+  write_snapshots(path_, 300, 4);
+  std::string problem;
+  if (root()) problem = sbdem::snapshot_append_problem(path_, 300);
+  EXPECT_EQ(problem, "");
+  {
+    sbdem::SnapshotFileOptions opt;
+    opt.append_from_step = step_of(2);
+    sbdem::ParticleSnapshotWriter w(path_, MPI_COMM_WORLD, 300, opt);
+    EXPECT_EQ(w.snapshots_written(), 2);
+    for (int s = 2; s < 5; ++s)
+      w.write(make_store(300, s + 1) /* other owners */, step_of(s), time_of(s));
+    EXPECT_EQ(w.snapshots_written(), 5);
+  }
+  if (!root()) return;
+  ASSERT_EQ(sbdem::count_snapshots(path_), 5);
+  for (int s = 0; s < 2; ++s) EXPECT_EQ(mismatches(sbdem::read_snapshot(path_, s), s), "") << s;
+  for (int s = 2; s < 5; ++s) {
+    const ParticleSnapshot snap = sbdem::read_snapshot(path_, s);
+    EXPECT_EQ(snap.step, step_of(s));
+    EXPECT_EQ(mismatches(snap, s + 1), "") << s;
+  }
+  for (int s = 0; s < 5; ++s) check_views(path_, 300, s);
+  const std::string text = read_text(dir_ + "/particles.xdmf");
+  EXPECT_EQ(count_of(text, "GridType=\"Uniform\""), 5u);
+  EXPECT_EQ(sbdem::read_h5md_info(path_).author, "sbdem tests");  // the file's metadata kept
+}
+
+TEST_F(H5md, AppendProblemsAreNamed) {
+  write_snapshots(path_, 20, 1);
+  if (!root()) return;
+  EXPECT_EQ(sbdem::snapshot_append_problem(path_, 20), "");
+  EXPECT_NE(sbdem::snapshot_append_problem(path_, 21).find("20 particles"), std::string::npos);
+  EXPECT_NE(sbdem::snapshot_append_problem(dir_ + "/none.h5", 20), "");
+  std::ofstream(dir_ + "/junk.h5") << "not hdf5";
+  EXPECT_NE(sbdem::snapshot_append_problem(dir_ + "/junk.h5", 20), "");
 }
 
 TEST_F(H5md, MissingDirectoryIsAnErrorNamingThePath) {

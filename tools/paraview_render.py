@@ -15,7 +15,8 @@ particles.h5, with plain HDF DataItems.) The reader OpenDataFile picks is printe
 Checks, for each reader (each failure is printed as "FAIL: ..." and the exit code is 1):
   - the time steps are the H5MD snapshot times (count and values);
   - at the first and the last step: N points and N polyvertex cells, N = rows of particles.h5;
-  - point arrays velocity (3), angular_velocity (3), radius (1), id (1);
+  - point arrays velocity (3), angular_velocity (3), radius (1), id (1), and species (1) and
+    mass (1) when particles.h5 has them;
   - at the first and the last step, position, velocity, radius and id equal the H5MD rows of
     that snapshot exactly (so the time series steps through the right rows).
 Then at the last step: speed = mag(velocity) (Calculator), spheres of the particles' radii
@@ -64,6 +65,7 @@ def check_step(reader, t, label, exp, k, n):
     arrays = {pd.GetArrayName(i): pd.GetArray(i).GetNumberOfComponents()
               for i in range(pd.GetNumberOfArrays())}
     want = {"velocity": 3, "angular_velocity": 3, "radius": 1, "id": 1}
+    want.update({a: 1 for a in ("species", "mass") if f"{a}_{k}" in exp})
     for name, ncomp in want.items():
         if name not in arrays:
             fail(f"{label} step: point array '{name}' missing (arrays: {sorted(arrays)})")
@@ -74,7 +76,8 @@ def check_step(reader, t, label, exp, k, n):
         ok(f"{label.split()[0]}: point arrays: " + ", ".join(f"{a} ({c})" for a, c in sorted(arrays.items())))
     worst = {}
     pairs = [("position", np.asarray(d.Points))] + [
-        (a, np.asarray(d.PointData[a])) for a in ("velocity", "radius", "id") if a in arrays]
+        (a, np.asarray(d.PointData[a])) for a in ("velocity", "radius", "id", "species", "mass")
+        if a in arrays and f"{a}_{k}" in exp]
     for name, got in pairs:
         ref = exp[f"{name}_{k}"]
         if got.shape != ref.shape and got.size == ref.size:
@@ -87,7 +90,7 @@ def check_step(reader, t, label, exp, k, n):
     if bad:
         fail(f"{label} step: values differ from particles.h5 snapshot {k}: max |diff| {bad}")
     else:
-        ok(f"{label} step: position, velocity, radius, id equal particles.h5 snapshot {k} exactly")
+        ok(f"{label} step: {', '.join(n for n, _ in pairs)} equal particles.h5 snapshot {k} exactly")
     return d
 
 

@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
   run->add_option(
       "--restart", opt.restart_path,
       "continue the run of this checkpoint.h5 bit for bit, up to the scene's last step; "
-      "snapshots go to particles_restart_STEP.h5, checkpoint.h5 and run.json are rewritten");
+      "snapshots are appended to particles.h5 (one series; particles_restart_STEP.h5 when that "
+      "file cannot be continued), checkpoint.h5 and run.json are rewritten");
   run->add_flag("--quiet", opt.quiet, "no progress lines");
   run->add_flag("--overwrite", opt.overwrite, "replace a run already in the output directory");
   CLI::App* check = app.add_subcommand("check", "validate a scene file and exit");

@@ -12,9 +12,10 @@
 // steps as the uninterrupted one and ends at the same final step.
 // Outputs: checkpoint.h5 every [output] checkpoint_interval of simulated time in every phase
 // and at the end; prepared.h5 after glue (or after resettle); particles.h5 (a restarted run
-// writes particles_restart_STEP.h5 instead, STEP the checkpoint's step, leaving the earlier
-// snapshot files as they are); run.json at the end (rewritten by a restart, with
-// "restarted_from"). Averaging accumulators go into checkpoints through extra_arrays().
+// appends to it, from the checkpoint's step on, so it holds one series; only when the file
+// there cannot be continued does it write particles_restart_STEP.h5 instead); run.json at the
+// end (rewritten by a restart, with "restarted_from"). Averaging accumulators go into
+// checkpoints through extra_arrays().
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -369,6 +370,7 @@ class Driver {
   std::array<double, 8> phase_seconds_here() const;
   JsonValue decomposition_json() const;
   void report_decomposition() const;
+  std::string snapshot_file(SnapshotFileOptions& opt) const;
   std::string out(const std::string& name) const {
     return (fs::path(ctx_.out_dir) / name).string();
   }
@@ -400,21 +402,65 @@ class Driver {
   bool wrote_prepared_ = false;
 };
 
+// The particles file's /parameters: the scene as run and where the run comes from.
+std::vector<std::pair<std::string, std::string>> snapshot_parameters(const RunContext& ctx) {
+  std::vector<std::pair<std::string, std::string>> p = {
+      {"scene", scene_as_run_text(ctx.scene)},
+      {"scene_file", ctx.scene.source_path},
+      {"sbdem_version", std::string(kBuildVersion) + " (git " + kBuildGitDescribe + ")"}};
+  if (ctx.provenance != nullptr) {
+    std::string line;
+    for (const std::string& a : ctx.provenance->command_line) line += (line.empty() ? "" : " ") + a;
+    p.emplace_back("command_line", line);
+    p.emplace_back("started", ctx.provenance->started);
+  }
+  return p;
+}
+
+// Where a continued run's snapshots go: appended to particles.h5 (one series), a new
+// particles.h5 when the output directory has none, or, when the one there cannot be continued
+// (written by an earlier version, unreadable after a crash), particles_restart_STEP.h5.
+std::string Driver::snapshot_file(SnapshotFileOptions& opt) const {
+  const std::string name = "particles.h5";
+  if (ctx_.restart == nullptr) return name;
+  int exists = rank_ == 0 && fs::exists(out(name)) ? 1 : 0;
+  std::string problem;
+  if (exists != 0) problem = snapshot_append_problem(out(name), sim_->total_particles());
+  MPI_Bcast(&exists, 1, MPI_INT, 0, ctx_.comm);
+  int length = static_cast<int>(problem.size());
+  MPI_Bcast(&length, 1, MPI_INT, 0, ctx_.comm);
+  problem.resize(static_cast<std::size_t>(length));
+  MPI_Bcast(problem.data(), length, MPI_CHAR, 0, ctx_.comm);
+  if (exists == 0) return name;
+  if (problem.empty()) {
+    opt.append_from_step = ctx_.restart->info.step;
+    return name;
+  }
+  const std::string other = "particles_restart_" + std::to_string(ctx_.restart->info.step) + ".h5";
+  if (rank_ == 0)
+    std::fprintf(stderr,
+                 "sbdem: warning: cannot continue the snapshots of %s (%s); they go to %s\n",
+                 out(name).c_str(), problem.c_str(), other.c_str());
+  return other;
+}
+
 void Driver::prolog() {
   if (rank_ == 0) fs::create_directories(ctx_.out_dir);
   MPI_Barrier(ctx_.comm);
-  std::string snapshots = "particles.h5";
   if (ctx_.restart != nullptr) {
     start_from_checkpoint(*ctx_.restart);
-    snapshots = "particles_restart_" + std::to_string(ctx_.restart->info.step) + ".h5";
   } else if (ctx_.packing != nullptr) {
     start_from_packing(*ctx_.packing);
   } else {
     start_fresh();
   }
   report_decomposition();
-  writer_ = std::make_unique<ParticleSnapshotWriter>(
-      out(snapshots), ctx_.comm, sim_->total_particles(), run_author(ctx_.scene));
+  SnapshotFileOptions snap;
+  snap.author = run_author(ctx_.scene);
+  snap.parameters = snapshot_parameters(ctx_);
+  const std::string snapshots = snapshot_file(snap);
+  writer_ = std::make_unique<ParticleSnapshotWriter>(out(snapshots), ctx_.comm,
+                                                     sim_->total_particles(), snap);
   guard_ = std::make_unique<StateGuard>(guard_limits(ctx_.scene, ctx_.derived), 2.0 * ctx_.derived.radius_mean_m);
   runner_ = std::make_unique<PhaseRunner>(
       ctx_, *sim_, *writer_, [this] { checkpoint(); }, [this] { after_step(); },

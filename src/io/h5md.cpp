@@ -1,12 +1,17 @@
 // H5MD particle snapshots with parallel HDF5 (see h5md.hpp for the layout).
+// Creating a file: rank 0 alone creates the whole structure with the serial driver (groups,
+// attributes, variable-length strings, empty extendible datasets with early allocation),
+// then every rank opens it with the MPI-IO driver; appending (a continued run) opens an
+// existing file the same way and drops its snapshots from the continued run's first step on.
 // Writing a snapshot: (1) sort the owned particles by id and check, with one all-reduce,
-// that the ranks together own each id 0..N-1 once; (2) send each particle, as one 88-byte
-// row, to the rank whose block of rows holds its id (rank r of P writes the ids
-// [N r / P, N (r+1) / P)), one MPI_Alltoallv; (3) extend every dataset by one snapshot
+// that the ranks together own each id 0..N-1 once; (2) send each particle, as one row, to
+// the rank whose block of rows holds its id (rank r of P writes the ids [N r / P,
+// N (r+1) / P)), one MPI_Alltoallv; (3) extend every time-dependent dataset by one snapshot
 // (collective); (4) for each element write the block as one hyperslab in one collective
-// H5Dwrite (an empty block selects nothing); (5) rank 0 writes step and time; (6) every
-// rank creates, with identical arguments, the snapshot's views /xdmf/NAME_T (one virtual
-// dataset per element: metadata only, no data copied); (7) flush, then rank 0 rewrites the
+// H5Dwrite (an empty block selects nothing); the constant elements (radius, id, mass) only at
+// the file's first snapshot; (5) rank 0 writes step and time; (6) every rank creates, with
+// identical arguments, the snapshot's views /xdmf/NAME_T (one virtual dataset per
+// time-dependent element: metadata only, no data copied); (7) flush, then rank 0 rewrites the
 // XDMF sidecar, whose DataItems are plain HDF references to the views.
 // Why views: ParaView 5.11's Xdmf3 readers (pvpython's default for .xdmf) read 0 points from
 // HyperSlab DataItems of the (T, N[, 3]) series; the legacy XDMF reader reads either.
@@ -16,6 +21,9 @@
 // of k hyperslabs in worse than O(k^2) time (16000 runs: 6 s), and even as a point
 // selection MPI-IO then writes 8-byte pieces: 1e6 particles scattered over 2 ranks took
 // 16 s per snapshot that way, about 1 s as blocks, the same as for contiguous ownership.
+// Why serial creation: the variable-length unit strings and /parameters live in the file's
+// global heap, which parallel HDF5 does not write; creating the structure once on one rank
+// also makes a new file and a continued one the same code path.
 // Every HDF5 call is checked; a failure throws std::runtime_error with the file, the
 // operation and the innermost message of the HDF5 error stack (automatic printing is off).
 #include "sbdem/io/h5md.hpp"
@@ -96,31 +104,85 @@ void write_ints_attr(hid_t obj, const std::string& name, const std::vector<int>&
   h5::check(H5Awrite(attr.get(), H5T_NATIVE_INT, v.data()), path, what);
 }
 
+// Variable-length string attribute (scalar): what h5py reads as str.
+void write_vl_string_attr(hid_t obj, const std::string& name, const std::string& value,
+                          const std::string& path) {
+  const std::string what = "write attribute " + name;
+  h5::H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, what);
+  h5::check(H5Tset_size(type.get(), H5T_VARIABLE), path, what);
+  h5::H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, path, what);
+  h5::H5Id attr =
+      checked(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+              H5Aclose, path, what);
+  const char* data = value.c_str();
+  h5::check(H5Awrite(attr.get(), type.get(), &data), path, what);
+}
+
+// Variable-length string dataset (scalar).
+void write_vl_string_dataset(hid_t parent, const std::string& name, const std::string& value,
+                             const std::string& path) {
+  const std::string what = "write dataset " + name;
+  h5::H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, what);
+  h5::check(H5Tset_size(type.get(), H5T_VARIABLE), path, what);
+  h5::check(H5Tset_cset(type.get(), H5T_CSET_UTF8), path, what);
+  h5::H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, path, what);
+  h5::H5Id dset = checked(H5Dcreate2(parent, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
+                                     H5P_DEFAULT, H5P_DEFAULT),
+                          H5Dclose, path, what);
+  const char* data = value.c_str();
+  h5::check(H5Dwrite(dset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &data), path, what);
+}
+
 // ---------------------------------------------------------------- layout
 
-// One per-particle H5MD element: /particles/all/NAME/value of shape (T, N) or (T, N, 3).
+enum class Storage {
+  series,  // time-dependent, one row per snapshot: value (T, N[, 3]) with the shared step, time
+  once,    // constant: value (1, N) written at the file's first snapshot, own step (1), time (1)
+  fixed,   // time-independent H5MD element: a dataset (N) directly under /particles/all
+};
+enum class Type { f64, i64, i8 };
+
+// One per-particle H5MD element under /particles/all.
 struct ElementSpec {
   const char* name;
   int ncomp;         // 1 (scalar per particle) or 3 (vector)
-  bool is_integer;   // int64 (the id) instead of float64
+  Type type;
+  Storage storage;
   int offset;        // first of its ncomp entries in SnapshotRow::value (float64 elements)
-  const char* unit;  // H5MD unit attribute of value ("" for none)
+  const char* unit;  // H5MD unit attribute ("" for none)
 };
 
 constexpr ElementSpec kElements[] = {
-    {"position", 3, false, 0, "m"},
-    {"velocity", 3, false, 3, "m s-1"},
-    {"angular_velocity", 3, false, 6, "rad s-1"},
-    {"radius", 1, false, 9, "m"},
-    {"id", 1, true, 0, ""},
+    {"position", 3, Type::f64, Storage::series, 0, "m"},
+    {"velocity", 3, Type::f64, Storage::series, 3, "m s-1"},
+    {"angular_velocity", 3, Type::f64, Storage::series, 6, "rad s-1"},
+    {"species", 1, Type::i8, Storage::series, 0, ""},
+    {"radius", 1, Type::f64, Storage::once, 9, "m"},
+    {"id", 1, Type::i64, Storage::once, 0, ""},
+    {"mass", 1, Type::f64, Storage::fixed, 10, "kg"},
 };
 constexpr std::size_t kNumElements = sizeof(kElements) / sizeof(kElements[0]);
-static_assert(kElements[kNumElements - 1].is_integer);  // the id, last (the XDMF topology)
-constexpr hsize_t kChunkBytes = 1 << 20;                // target size of one value chunk
-constexpr hsize_t kTimeChunk = 1024;                    // snapshots per chunk of step and time
+constexpr std::size_t kPosition = 0, kSpecies = 3, kRadius = 4, kId = 5, kMass = 6;
+static_assert(kElements[kId].type == Type::i64 && kElements[kRadius].storage == Storage::once);
+constexpr hsize_t kChunkBytes = 1 << 20;  // target size of one value chunk
+constexpr hsize_t kTimeChunk = 1024;      // snapshots per chunk of step and time
 
+hid_t file_type(Type t) {
+  return t == Type::f64 ? H5T_IEEE_F64LE : t == Type::i64 ? H5T_STD_I64LE : H5T_STD_I8LE;
+}
+hid_t memory_type(Type t) {
+  return t == Type::f64 ? H5T_NATIVE_DOUBLE : t == Type::i64 ? H5T_NATIVE_INT64 : H5T_NATIVE_INT8;
+}
+
+// /particles/all/NAME/LEAF; the element itself for an empty leaf or a time-independent one.
 std::string element_path(const ElementSpec& e, const char* leaf) {
+  if (e.storage == Storage::fixed || *leaf == '\0') return std::string("/particles/all/") + e.name;
   return std::string("/particles/all/") + e.name + "/" + leaf;
+}
+
+// The element whose step and time an element uses: position (series) or radius (once).
+const ElementSpec& clock_of(const ElementSpec& e) {
+  return e.storage == Storage::once ? kElements[kRadius] : kElements[kPosition];
 }
 
 // Trailing (per-snapshot) dimensions of an element's value: {N} or {N, 3}.
@@ -128,6 +190,18 @@ std::vector<hsize_t> row_shape(const ElementSpec& e, std::int64_t n_total) {
   std::vector<hsize_t> shape{static_cast<hsize_t>(n_total)};
   if (e.ncomp > 1) shape.push_back(static_cast<hsize_t>(e.ncomp));
   return shape;
+}
+
+// A dataset creation list: early allocation (as parallel HDF5 requires of the datasets it
+// writes), no fill, chunked when chunk is given.
+h5::H5Id creation_list(const std::vector<hsize_t>& chunk, const std::string& what,
+                       const std::string& path) {
+  h5::H5Id dcpl = checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, what);
+  if (!chunk.empty())
+    h5::check(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()), path, what);
+  h5::check(H5Pset_alloc_time(dcpl.get(), H5D_ALLOC_TIME_EARLY), path, what);
+  h5::check(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER), path, what);
+  return dcpl;
 }
 
 // A dataset (0, row...) extendible along its first axis, chunked (time_chunk, rows...).
@@ -146,31 +220,32 @@ h5::H5Id create_series(hid_t file, const std::string& name, hid_t type,
   if (row.size() > 1) chunk.push_back(row[1]);
   const std::string what = "create dataset " + name;
   h5::H5Id space = simple_space(dims, maxdims, path);
-  h5::H5Id dcpl = checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, what);
-  h5::check(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()), path, what);
-  h5::check(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER), path, what);
+  h5::H5Id dcpl = creation_list(chunk, what, path);
   return checked(
       H5Dcreate2(file, name.c_str(), type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
       H5Dclose, path, what);
 }
 
-// The XDMF view of snapshot t of an element: /xdmf/NAME_t, a virtual dataset (N[, 3]).
+// The XDMF view of snapshot t of an element: /xdmf/NAME_t, a virtual dataset (N[, 3]); the
+// constant elements have the one view /xdmf/NAME_0.
 std::string view_path(const ElementSpec& e, std::int64_t t) {
-  return std::string("/xdmf/") + e.name + "_" + std::to_string(t);
+  return std::string("/xdmf/") + e.name + "_" +
+         std::to_string(e.storage == Storage::series ? t : 0);
 }
 
-// Creates the view of snapshot t (the last of t + 1 rows) of an element: a virtual dataset
-// whose one mapping is row t of /particles/all/NAME/value in this same file (source file
-// name "."). Metadata only (a layout message, no data); collective, identical on every rank.
-void create_view(hid_t file, const ElementSpec& e, std::int64_t t, std::int64_t n_total,
+// Creates the view of row `row` (of rows + 1 at least) of an element: a virtual dataset whose
+// one mapping is that row of /particles/all/NAME/value in this same file (source file name
+// "."). Metadata only (a layout message, no data); collective, identical on every rank.
+void create_view(hid_t file, const ElementSpec& e, std::int64_t row, std::int64_t n_total,
                  const std::string& path) {
-  const std::string name = view_path(e, t), what = "create the virtual dataset " + name;
-  const std::vector<hsize_t> row = row_shape(e, n_total);
-  std::vector<hsize_t> source_dims{static_cast<hsize_t>(t) + 1}, start(row.size() + 1, 0), count{1};
-  source_dims.insert(source_dims.end(), row.begin(), row.end());
-  count.insert(count.end(), row.begin(), row.end());
-  start[0] = static_cast<hsize_t>(t);
-  h5::H5Id view_space = simple_space(row, {}, path);
+  const std::string name = view_path(e, row), what = "create the virtual dataset " + name;
+  const std::vector<hsize_t> shape = row_shape(e, n_total);
+  std::vector<hsize_t> source_dims{static_cast<hsize_t>(row) + 1}, start(shape.size() + 1, 0),
+      count{1};
+  source_dims.insert(source_dims.end(), shape.begin(), shape.end());
+  count.insert(count.end(), shape.begin(), shape.end());
+  start[0] = static_cast<hsize_t>(row);
+  h5::H5Id view_space = simple_space(shape, {}, path);
   h5::H5Id source_space = simple_space(source_dims, {}, path);
   if (n_total > 0)  // with N = 0 both spaces hold no element and stay "all" selected
     h5::check(H5Sselect_hyperslab(source_space.get(), H5S_SELECT_SET, start.data(), nullptr,
@@ -180,10 +255,9 @@ void create_view(hid_t file, const ElementSpec& e, std::int64_t t, std::int64_t 
   h5::check(H5Pset_virtual(dcpl.get(), view_space.get(), ".", element_path(e, "value").c_str(),
                            source_space.get()),
             path, what);
-  const hid_t type = e.is_integer ? H5T_STD_I64LE : H5T_IEEE_F64LE;
-  checked(
-      H5Dcreate2(file, name.c_str(), type, view_space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
-      H5Dclose, path, what);  // a temporary: closed at once
+  checked(H5Dcreate2(file, name.c_str(), file_type(e.type), view_space.get(), H5P_DEFAULT,
+                     dcpl.get(), H5P_DEFAULT),
+          H5Dclose, path, what);  // a temporary: closed at once
 }
 
 void write_h5md_metadata(hid_t file, const std::string& author, const std::string& path) {
@@ -194,6 +268,10 @@ void write_h5md_metadata(hid_t file, const std::string& author, const std::strin
   h5::H5Id creator = make_group(h5md.get(), "creator", path);
   write_string_attr(creator.get(), "name", "sbdem", path);
   write_string_attr(creator.get(), "version", SBDEM_VERSION, path);
+  h5::H5Id modules = make_group(h5md.get(), "modules", path);
+  h5::H5Id units = make_group(modules.get(), "units", path);
+  write_ints_attr(units.get(), "version", {1, 0}, false, path);
+  write_string_attr(units.get(), "system", "SI", path);
 }
 
 void write_box(hid_t all, const std::string& path) {
@@ -202,13 +280,74 @@ void write_box(hid_t all, const std::string& path) {
   write_strings_attr(box.get(), "boundary", {"none", "none", "none"}, false, path);
 }
 
+void write_parameters(hid_t file, const std::vector<std::pair<std::string, std::string>>& params,
+                      const std::string& path) {
+  h5::H5Id group = make_group(file, "parameters", path);
+  for (const auto& [name, value] : params) write_vl_string_dataset(group.get(), name, value, path);
+}
+
+// The element datasets, empty: values, the two clocks (step and time of the series, and of
+// the constant elements) hard-linked into the elements that share them, and mass.
+void create_elements(hid_t file, std::int64_t n_total, const std::string& path) {
+  h5::H5Id particles = make_group(file, "particles", path);
+  h5::H5Id all = make_group(particles.get(), "all", path);
+  write_box(all.get(), path);
+  for (const ElementSpec& e : kElements) {
+    h5::H5Id ds;
+    if (e.storage == Storage::fixed) {
+      const std::string what = "create dataset " + element_path(e, "");
+      const std::vector<hsize_t> dims = row_shape(e, n_total);
+      h5::H5Id space = simple_space(dims, {}, path);
+      h5::H5Id dcpl = creation_list({}, what, path);
+      ds = checked(H5Dcreate2(file, element_path(e, "").c_str(), file_type(e.type), space.get(),
+                              H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+                   H5Dclose, path, what);
+    } else {
+      make_group(all.get(), e.name, path);
+      ds = create_series(file, element_path(e, "value"), file_type(e.type), row_shape(e, n_total),
+                         1, path);
+    }
+    if (*e.unit != '\0') write_vl_string_attr(ds.get(), "unit", e.unit, path);
+  }
+  for (const std::size_t owner : {kPosition, kRadius}) {
+    const ElementSpec& c = kElements[owner];
+    create_series(file, element_path(c, "step"), H5T_STD_I64LE, {}, kTimeChunk, path);
+    h5::H5Id time =
+        create_series(file, element_path(c, "time"), H5T_IEEE_F64LE, {}, kTimeChunk, path);
+    write_vl_string_attr(time.get(), "unit", "s", path);
+  }
+  for (const ElementSpec& e : kElements) {
+    if (e.storage == Storage::fixed || &clock_of(e) == &e) continue;
+    for (const char* leaf : {"step", "time"})
+      h5::check(H5Lcreate_hard(file, element_path(clock_of(e), leaf).c_str(), file,
+                               element_path(e, leaf).c_str(), H5P_DEFAULT, H5P_DEFAULT),
+                path, std::string("link ") + element_path(e, leaf));
+  }
+  make_group(file, "xdmf", path);  // the views of each snapshot for XDMF readers
+}
+
+// Rank 0 alone: the whole structure of a new file, with the serial driver.
+void create_structure(const std::string& path, std::int64_t n_total, const std::string& author,
+                      const std::vector<std::pair<std::string, std::string>>& params) {
+  const std::string what = "create the file";
+  h5::H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, what);
+  h5::check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
+  h5::H5Id file = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose,
+                          path, what);
+  write_h5md_metadata(file.get(), author, path);
+  write_parameters(file.get(), params, path);
+  create_elements(file.get(), n_total, path);
+  h5::check(file.close(), path, "close the file after creating its structure");
+}
+
 // ---------------------------------------------------------------- rows and blocks
 
 // One particle as written to the file; sent between ranks as bytes.
 struct SnapshotRow {
   std::int64_t id = 0;
-  double value[10] = {};  // position xyz (m), velocity xyz (m/s), angular velocity (rad/s),
-                          // radius (m): the float64 elements at their ElementSpec::offset
+  double value[11] = {};  // position xyz (m), velocity xyz (m/s), angular velocity (rad/s),
+                          // radius (m), mass (kg): the float64 elements at their offset
+  std::int8_t species = 0;
 };
 
 // The rows [first, first + count) rank r of P writes: ids [N r / P, N (r+1) / P).
@@ -264,7 +403,12 @@ std::vector<SnapshotRow> owned_rows(const ParticleStore& store,
   for (std::size_t i = 0; i < order.size(); ++i) {
     const std::size_t k = order[i];
     const Vec3 x = store.position[k], v = store.velocity[k], w = store.angular_velocity[k];
-    rows[i] = {store.id[k], {x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z, store.radius[k]}};
+    SnapshotRow& row = rows[i];
+    row.id = store.id[k];
+    const double values[11] = {
+        x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z, store.radius[k], store.mass[k]};
+    std::copy(values, values + 11, row.value);
+    row.species = static_cast<std::int8_t>(store.motion[k]);
   }
   return rows;
 }
@@ -287,30 +431,41 @@ std::vector<int> exclusive_sum(const std::vector<int>& counts) {
   return displs;
 }
 
-// The block's rows of snapshot t: one hyperslab, or nothing for an empty block.
-void select_block(hid_t space, std::int64_t t, int ncomp, RowBlock block, const std::string& path) {
+// The block's rows of snapshot t (a fixed element: the block itself), one hyperslab, or
+// nothing for an empty block.
+void select_block(hid_t space, const ElementSpec& e, std::int64_t t, RowBlock block,
+                  const std::string& path) {
   const std::string what = "select the rows of this rank";
   if (block.count == 0) {
     h5::check(H5Sselect_none(space), path, what);
     return;
   }
-  const hsize_t start[3] = {static_cast<hsize_t>(t), static_cast<hsize_t>(block.first), 0};
-  const hsize_t count[3] = {1, static_cast<hsize_t>(block.count), static_cast<hsize_t>(ncomp)};
-  h5::check(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr), path, what);
+  std::vector<hsize_t> start, count;
+  if (e.storage != Storage::fixed) start.push_back(static_cast<hsize_t>(t)), count.push_back(1);
+  start.push_back(static_cast<hsize_t>(block.first));
+  count.push_back(static_cast<hsize_t>(block.count));
+  if (e.ncomp > 1) start.push_back(0), count.push_back(static_cast<hsize_t>(e.ncomp));
+  h5::check(
+      H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+      path, what);
 }
 
-std::vector<double> float_column(const std::vector<SnapshotRow>& rows, const ElementSpec& e) {
-  std::vector<double> out;
-  out.reserve(rows.size() * static_cast<std::size_t>(e.ncomp));
-  for (const SnapshotRow& row : rows)
-    out.insert(out.end(), row.value + e.offset, row.value + e.offset + e.ncomp);
-  return out;
-}
-
-std::vector<std::int64_t> id_column(const std::vector<SnapshotRow>& rows) {
-  std::vector<std::int64_t> out;
-  out.reserve(rows.size());
-  for (const SnapshotRow& row : rows) out.push_back(row.id);
+// The element's values of the rows, as its memory type: 8 bytes per value (float64, int64)
+// or 1 (int8).
+std::vector<unsigned char> column(const std::vector<SnapshotRow>& rows, const ElementSpec& e) {
+  std::vector<unsigned char> out;
+  auto append = [&out](const void* p, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    out.insert(out.end(), b, b + n);
+  };
+  for (const SnapshotRow& row : rows) {
+    if (e.type == Type::i64)
+      append(&row.id, sizeof row.id);
+    else if (e.type == Type::i8)
+      append(&row.species, sizeof row.species);
+    else
+      append(row.value + e.offset, sizeof(double) * static_cast<std::size_t>(e.ncomp));
+  }
   return out;
 }
 
@@ -354,13 +509,15 @@ std::string base_name(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
-// A plain HDF DataItem: the XDMF view of snapshot t of an element, shape (N[, 3]).
+// A plain HDF DataItem: the XDMF view of snapshot t of an element (mass: its dataset).
 std::string xdmf_item(const std::string& h5_name, const ElementSpec& e, std::int64_t t,
                       std::int64_t n, const std::string& pad) {
   const std::string dims = std::to_string(n) + (e.ncomp > 1 ? " 3" : "");
-  const std::string number = e.is_integer ? "Int" : "Float";
-  return pad + "<DataItem Dimensions=\"" + dims + "\" NumberType=\"" + number +
-         "\" Precision=\"8\" Format=\"HDF\">" + xml_escape(h5_name) + ":" + view_path(e, t) +
+  const char* number = e.type == Type::f64 ? "Float" : e.type == Type::i64 ? "Int" : "Char";
+  const int precision = e.type == Type::i8 ? 1 : 8;
+  const std::string ref = e.storage == Storage::fixed ? element_path(e, "") : view_path(e, t);
+  return pad + "<DataItem Dimensions=\"" + dims + "\" NumberType=\"" + number + "\" Precision=\"" +
+         std::to_string(precision) + "\" Format=\"HDF\">" + xml_escape(h5_name) + ":" + ref +
          "</DataItem>\n";
 }
 
@@ -373,10 +530,10 @@ std::string xdmf_grid(const std::string& h5_name, std::int64_t t, std::int64_t n
   // Row n is the particle with id n, so the id view is also the connectivity 0..N-1 (the
   // Xdmf3 readers make no cells from a Polyvertex topology without one).
   g += "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + std::to_string(n) +
-       "\" NodesPerElement=\"1\">\n" + xdmf_item(h5_name, kElements[kNumElements - 1], t, n, pad) +
+       "\" NodesPerElement=\"1\">\n" + xdmf_item(h5_name, kElements[kId], t, n, pad) +
        "        </Topology>\n";
-  g += "        <Geometry GeometryType=\"XYZ\">\n" + xdmf_item(h5_name, kElements[0], t, n, pad) +
-       "        </Geometry>\n";
+  g += "        <Geometry GeometryType=\"XYZ\">\n" +
+       xdmf_item(h5_name, kElements[kPosition], t, n, pad) + "        </Geometry>\n";
   for (std::size_t k = 1; k < kNumElements; ++k) {
     const ElementSpec& e = kElements[k];
     g += std::string("        <Attribute Name=\"") + e.name + "\" AttributeType=\"" +
@@ -411,6 +568,21 @@ std::string default_author() {
   return user != nullptr && *user != '\0' ? user : "unknown";
 }
 
+// Runs f on rank 0 and throws its error (as std::runtime_error) on every rank.
+template <class F>
+void on_rank0(int rank, MPI_Comm comm, F f) {
+  std::string error;
+  if (rank == 0) {
+    try {
+      f();
+    } catch (const std::exception& ex) {
+      error = ex.what();
+    }
+  }
+  broadcast_string(error, comm);
+  if (!error.empty()) throw std::runtime_error(error);
+}
+
 }  // namespace
 
 // ================================================================ writer
@@ -421,63 +593,90 @@ struct ParticleSnapshotWriter::Impl {
   MPI_Datatype row_type = MPI_DATATYPE_NULL;  // one SnapshotRow, as bytes
   int rank = 0, nranks = 1;
   std::int64_t n_total = 0;
-  RowBlock block;                                        // the rows this rank writes
-  h5::H5Id file, dxpl, step_ds, time_ds;                 // step_ds, time_ds: the shared series
+  RowBlock block;  // the rows this rank writes
+  h5::H5Id file, dxpl;
+  h5::H5Id step_ds, time_ds;                             // the series' step and time
+  h5::H5Id once_step_ds, once_time_ds;                   // the constant elements' step, time
   std::vector<h5::H5Id> values;                          // one per kElements entry
   std::vector<std::pair<std::int64_t, double>> history;  // (step, time s) of each snapshot
+  bool once_written = false;                             // radius, id, mass are in the file
 
   void open_file();
-  void create_layout();
+  void open_elements();
+  void continue_series(std::int64_t from_step);
   void extend(std::int64_t n_snap);
   std::vector<SnapshotRow> gather_block(const std::vector<SnapshotRow>& mine) const;
+  void write_rows(std::size_t element, std::int64_t t, const std::vector<SnapshotRow>& rows);
+  void write_once(const std::vector<SnapshotRow>& rows, std::int64_t step, double time_s);
   template <class T>
-  void write_rows(std::size_t element, const std::vector<T>& buf, hid_t mem_type);
-  template <class T>
-  void write_root_value(hid_t dset, T value, hid_t mem_type, const char* what);
+  void write_root_value(hid_t dset, hsize_t t, T value, hid_t mem_type, const char* what);
   void check_ownership(const OwnedLayout& L, std::int64_t snapshot_step) const;
   void flush_and_publish();
 };
 
 void ParticleSnapshotWriter::Impl::open_file() {
-  const std::string what = "create the file (parallel, MPI-IO)";
+  const std::string what = "open the file (parallel, MPI-IO)";
   h5::H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, what);
   h5::check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), path, what);
   h5::check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
   h5::check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, what);
   h5::check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
-  file = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose, path,
-                 what);
+  file = checked(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get()), H5Fclose, path, what);
   dxpl = checked(H5Pcreate(H5P_DATASET_XFER), H5Pclose, path, "create a transfer list");
   h5::check(H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE), path, "set collective transfers");
 }
 
-void ParticleSnapshotWriter::Impl::create_layout() {
-  h5::H5Id particles = make_group(file.get(), "particles", path);
-  h5::H5Id all = make_group(particles.get(), "all", path);
-  write_box(all.get(), path);
-  for (const ElementSpec& e : kElements) {
-    h5::H5Id group = make_group(all.get(), e.name, path);
-    const hid_t type = e.is_integer ? H5T_STD_I64LE : H5T_IEEE_F64LE;
-    values.push_back(
-        create_series(file.get(), element_path(e, "value"), type, row_shape(e, n_total), 1, path));
-    if (*e.unit != '\0') write_string_attr(values.back().get(), "unit", e.unit, path);
+void ParticleSnapshotWriter::Impl::open_elements() {
+  auto open = [&](const std::string& name) {
+    return checked(H5Dopen2(file.get(), name.c_str(), H5P_DEFAULT), H5Dclose, path,
+                   "open dataset " + name);
+  };
+  for (const ElementSpec& e : kElements) values.push_back(open(element_path(e, "value")));
+  step_ds = open(element_path(kElements[kPosition], "step"));
+  time_ds = open(element_path(kElements[kPosition], "time"));
+  once_step_ds = open(element_path(kElements[kRadius], "step"));
+  once_time_ds = open(element_path(kElements[kRadius], "time"));
+}
+
+// Dimensions of an open dataset.
+std::vector<hsize_t> extent_of(hid_t dset, const std::string& path) {
+  h5::H5Id space = checked(H5Dget_space(dset), H5Sclose, path, "query a dataspace");
+  const int rank = h5::check(H5Sget_simple_extent_ndims(space.get()), path, "query a rank");
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  h5::check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), path, "query a shape");
+  return dims;
+}
+
+// An existing file: keep the snapshots before from_step, drop the others and their views.
+void ParticleSnapshotWriter::Impl::continue_series(std::int64_t from_step) {
+  const hsize_t n_old = extent_of(step_ds.get(), path).at(0);
+  std::vector<std::int64_t> steps(n_old);
+  std::vector<double> times(n_old);
+  if (n_old > 0) {
+    h5::check(H5Dread(step_ds.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, steps.data()),
+              path, "read the step dataset");
+    h5::check(
+        H5Dread(time_ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times.data()),
+        path, "read the time dataset");
   }
-  step_ds = create_series(file.get(), element_path(kElements[0], "step"), H5T_STD_I64LE, {},
-                          kTimeChunk, path);
-  time_ds = create_series(file.get(), element_path(kElements[0], "time"), H5T_IEEE_F64LE, {},
-                          kTimeChunk, path);
-  write_string_attr(time_ds.get(), "unit", "s", path);
-  make_group(file.get(), "xdmf", path);  // the views of each snapshot for XDMF readers
-  for (std::size_t k = 1; k < kNumElements; ++k)
-    for (const char* leaf : {"step", "time"})
-      h5::check(H5Lcreate_hard(file.get(), element_path(kElements[0], leaf).c_str(), file.get(),
-                               element_path(kElements[k], leaf).c_str(), H5P_DEFAULT, H5P_DEFAULT),
-                path, "link " + element_path(kElements[k], leaf));
+  std::size_t keep = 0;
+  while (keep < steps.size() && steps[keep] < from_step) ++keep;
+  for (std::size_t t = 0; t < keep; ++t) history.emplace_back(steps[t], times[t]);
+  for (std::size_t t = keep; t < n_old; ++t)
+    for (const ElementSpec& e : kElements) {
+      if (e.storage != Storage::series) continue;
+      const std::string view = view_path(e, static_cast<std::int64_t>(t));
+      if (H5Lexists(file.get(), view.c_str(), H5P_DEFAULT) > 0)
+        h5::check(H5Ldelete(file.get(), view.c_str(), H5P_DEFAULT), path, "delete " + view);
+    }
+  extend(static_cast<std::int64_t>(keep));
+  once_written = extent_of(values[kRadius].get(), path).at(0) > 0;
 }
 
 void ParticleSnapshotWriter::Impl::extend(std::int64_t n_snap) {
   const auto t = static_cast<hsize_t>(n_snap);
   for (std::size_t k = 0; k < kNumElements; ++k) {
+    if (kElements[k].storage != Storage::series) continue;
     std::vector<hsize_t> dims{t};
     for (const hsize_t d : row_shape(kElements[k], n_total)) dims.push_back(d);
     h5::check(H5Dset_extent(values[k].get(), dims.data()), path,
@@ -506,31 +705,54 @@ std::vector<SnapshotRow> ParticleSnapshotWriter::Impl::gather_block(
   return rows;
 }
 
-template <class T>
-void ParticleSnapshotWriter::Impl::write_rows(std::size_t element, const std::vector<T>& buf,
-                                              hid_t mem_type) {
+// Collective: this rank's block of an element at row t (a fixed element: the block).
+void ParticleSnapshotWriter::Impl::write_rows(std::size_t element, std::int64_t t,
+                                              const std::vector<SnapshotRow>& rows) {
   const ElementSpec& e = kElements[element];
   const std::string what = "write " + element_path(e, "value");
   const hid_t dset = values[element].get();
+  const std::vector<unsigned char> buf = column(rows, e);
   h5::H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
-  select_block(fspace.get(), static_cast<std::int64_t>(history.size()), e.ncomp, block, path);
-  h5::H5Id mspace = memory_space(buf.size(), path);
-  const T dummy{};
-  h5::check(H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), dxpl.get(),
-                     buf.empty() ? &dummy : buf.data()),
+  select_block(fspace.get(), e, t, block, path);
+  h5::H5Id mspace = memory_space(rows.size() * static_cast<std::size_t>(e.ncomp), path);
+  const double dummy = 0.0;
+  h5::check(H5Dwrite(dset, memory_type(e.type), mspace.get(), fspace.get(), dxpl.get(),
+                     buf.empty() ? static_cast<const void*>(&dummy) : buf.data()),
             path, what);
 }
 
-// Writes element t = history.size() of a 1-D series from rank 0 (the others select nothing).
+// Collective, at the file's first snapshot: radius and id (row 0 with its step and time, and
+// their views), and mass.
+void ParticleSnapshotWriter::Impl::write_once(const std::vector<SnapshotRow>& rows,
+                                              std::int64_t step, double time_s) {
+  for (const std::size_t k : {kRadius, kId}) {
+    std::vector<hsize_t> dims{1};
+    for (const hsize_t d : row_shape(kElements[k], n_total)) dims.push_back(d);
+    h5::check(H5Dset_extent(values[k].get(), dims.data()), path,
+              "extend " + element_path(kElements[k], "value"));
+    write_rows(k, 0, rows);
+  }
+  const hsize_t one = 1;
+  h5::check(H5Dset_extent(once_step_ds.get(), &one), path, "extend radius/step");
+  h5::check(H5Dset_extent(once_time_ds.get(), &one), path, "extend radius/time");
+  write_root_value(once_step_ds.get(), 0, step, H5T_NATIVE_INT64, "write radius/step");
+  write_root_value(once_time_ds.get(), 0, time_s, H5T_NATIVE_DOUBLE, "write radius/time");
+  if (n_total > 0) write_rows(kMass, 0, rows);  // (an empty contiguous dataset has no storage)
+  for (const std::size_t k : {kRadius, kId})
+    create_view(file.get(), kElements[k], 0, n_total, path);
+  once_written = true;
+}
+
+// Writes element t of a 1-D series from rank 0 (the others select nothing).
 template <class T>
-void ParticleSnapshotWriter::Impl::write_root_value(hid_t dset, T value, hid_t mem_type,
+void ParticleSnapshotWriter::Impl::write_root_value(hid_t dset, hsize_t t, T value, hid_t mem_type,
                                                     const char* what) {
   h5::H5Id fspace = checked(H5Dget_space(dset), H5Sclose, path, what);
   h5::H5Id mspace = memory_space(rank == 0 ? 1 : 0, path);
-  const hsize_t start = history.size(), count = 1;
+  const hsize_t count = 1;
   if (rank == 0)
-    h5::check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, &start, nullptr, &count, nullptr),
-              path, what);
+    h5::check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, &t, nullptr, &count, nullptr), path,
+              what);
   else
     h5::check(H5Sselect_none(fspace.get()), path, what);
   h5::check(H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), dxpl.get(), &value), path, what);
@@ -555,20 +777,18 @@ void ParticleSnapshotWriter::Impl::check_ownership(const OwnedLayout& L,
 // Flushes the HDF5 file, then rank 0 rewrites the XDMF file; a failure throws on every rank.
 void ParticleSnapshotWriter::Impl::flush_and_publish() {
   h5::check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), path, "flush the file");
-  std::string error;
-  if (rank == 0) {
-    try {
-      write_text_file_atomic(xdmf_path, xdmf_document(base_name(path), n_total, history));
-    } catch (const std::exception& ex) {
-      error = ex.what();
-    }
-  }
-  broadcast_string(error, comm);
-  if (!error.empty()) throw std::runtime_error(error);
+  on_rank0(rank, comm, [&] {
+    write_text_file_atomic(xdmf_path, xdmf_document(base_name(path), n_total, history));
+  });
 }
 
 ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, MPI_Comm comm,
                                                std::int64_t n_total, const std::string& author)
+    : ParticleSnapshotWriter(path, comm, n_total, SnapshotFileOptions{author, {}, -1}) {}
+
+ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, MPI_Comm comm,
+                                               std::int64_t n_total,
+                                               const SnapshotFileOptions& options)
     : impl_(std::make_unique<Impl>()) {
   if (n_total < 0) throw std::invalid_argument(path + ": negative particle count");
   Impl& I = *impl_;
@@ -581,12 +801,15 @@ ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, MPI_Comm
   I.block = row_block(n_total, I.rank, I.nranks);
   MPI_Type_contiguous(static_cast<int>(sizeof(SnapshotRow)), MPI_BYTE, &I.row_type);
   MPI_Type_commit(&I.row_type);
-  std::string who = author.empty() ? default_author() : author;
-  broadcast_string(who, I.comm);  // attribute data must agree on every rank
   h5::silence_errors();
+  const bool append = options.append_from_step >= 0;
+  if (!append) {
+    const std::string who = options.author.empty() ? default_author() : options.author;
+    on_rank0(I.rank, I.comm, [&] { create_structure(path, n_total, who, options.parameters); });
+  }
   I.open_file();
-  write_h5md_metadata(I.file.get(), who, path);
-  I.create_layout();
+  I.open_elements();
+  if (append) I.continue_series(options.append_from_step);
   I.flush_and_publish();
 }
 
@@ -603,17 +826,17 @@ void ParticleSnapshotWriter::write(const ParticleStore& store, std::int64_t step
   const OwnedLayout L = owned_layout(store, I.n_total);
   I.check_ownership(L, step);
   const std::vector<SnapshotRow> rows = I.gather_block(owned_rows(store, L.order));
-  I.extend(static_cast<std::int64_t>(I.history.size()) + 1);
-  for (std::size_t k = 0; k < kNumElements; ++k) {
-    if (kElements[k].is_integer)
-      I.write_rows(k, id_column(rows), H5T_NATIVE_INT64);
-    else
-      I.write_rows(k, float_column(rows, kElements[k]), H5T_NATIVE_DOUBLE);
-  }
-  I.write_root_value(I.step_ds.get(), step, H5T_NATIVE_INT64, "write the step dataset");
-  I.write_root_value(I.time_ds.get(), time_s, H5T_NATIVE_DOUBLE, "write the time dataset");
   const auto t = static_cast<std::int64_t>(I.history.size());
-  for (const ElementSpec& e : kElements) create_view(I.file.get(), e, t, I.n_total, I.path);
+  I.extend(t + 1);
+  for (std::size_t k = 0; k < kNumElements; ++k)
+    if (kElements[k].storage == Storage::series) I.write_rows(k, t, rows);
+  I.write_root_value(I.step_ds.get(), static_cast<hsize_t>(t), step, H5T_NATIVE_INT64,
+                     "write the step dataset");
+  I.write_root_value(I.time_ds.get(), static_cast<hsize_t>(t), time_s, H5T_NATIVE_DOUBLE,
+                     "write the time dataset");
+  if (!I.once_written) I.write_once(rows, step, time_s);
+  for (const ElementSpec& e : kElements)
+    if (e.storage == Storage::series) create_view(I.file.get(), e, t, I.n_total, I.path);
   I.history.emplace_back(step, time_s);
   I.flush_and_publish();
 }
@@ -623,7 +846,8 @@ void ParticleSnapshotWriter::close() {
   if (I.file.get() < 0) return;
   herr_t status = 0;
   for (h5::H5Id& v : I.values) status = std::min(status, v.reset());
-  status = std::min({status, I.step_ds.reset(), I.time_ds.reset(), I.dxpl.reset()});
+  status = std::min({status, I.step_ds.reset(), I.time_ds.reset(), I.once_step_ds.reset(),
+                     I.once_time_ds.reset(), I.dxpl.reset()});
   status = std::min(status, I.file.reset());
   MPI_Type_free(&I.row_type);
   MPI_Comm_free(&I.comm);
@@ -693,20 +917,32 @@ void read_block(hid_t dset, std::vector<hsize_t> start, std::vector<hsize_t> cou
   h5::check(H5Dread(dset, mem_type, mspace.get(), fspace.get(), H5P_DEFAULT, buf), path, what);
 }
 
-// Row block t of an element's value, checked to be of shape (T, N[, 3]).
+// Row t of an element's value, checked to be of shape (T, N[, 3]); a constant element's one
+// row (1, N) (files of earlier versions stored it at every snapshot: then row t); a
+// time-independent element's (N) values. An element the file lacks (earlier versions: species,
+// mass) reads as empty.
 template <class T>
 std::vector<T> read_element_row(hid_t file, const ElementSpec& e, std::int64_t t,
                                 std::int64_t n_snap, std::int64_t n, hid_t mem_type,
                                 const std::string& path) {
   const std::string name = element_path(e, "value");
+  if (e.storage != Storage::series || e.type == Type::i8) {
+    if (H5Lexists(file, "/particles/all", H5P_DEFAULT) <= 0 ||
+        H5Lexists(file, element_path(e, "").c_str(), H5P_DEFAULT) <= 0)
+      return {};
+  }
   h5::H5Id dset = open_dataset(file, name, path);
-  std::vector<hsize_t> want{static_cast<hsize_t>(n_snap)};
-  for (const hsize_t d : row_shape(e, n)) want.push_back(d);
-  if (dataset_dims(dset.get(), name, path) != want)
+  const std::vector<hsize_t> dims = dataset_dims(dset.get(), name, path);
+  std::vector<hsize_t> want, start, count;
+  if (e.storage != Storage::fixed) {
+    const bool one_row = e.storage == Storage::once && !dims.empty() && dims[0] == 1;
+    want.push_back(one_row ? 1 : static_cast<hsize_t>(n_snap));
+    start.push_back(one_row ? 0 : static_cast<hsize_t>(t));
+    count.push_back(1);
+  }
+  for (const hsize_t d : row_shape(e, n)) want.push_back(d), start.push_back(0), count.push_back(d);
+  if (dims != want)
     throw std::runtime_error(path + ": " + name + " does not have the shape of position/value");
-  std::vector<hsize_t> start(want.size(), 0), count = want;
-  start[0] = static_cast<hsize_t>(t);
-  count[0] = 1;
   std::vector<T> out(static_cast<std::size_t>(n) * static_cast<std::size_t>(e.ncomp));
   read_block(dset.get(), start, count, out.data(), mem_type, "read " + name, path);
   return out;
@@ -788,9 +1024,41 @@ ParticleSnapshot read_snapshot(const std::string& path, std::int64_t t) {
   s.position = to_vec3(read_element_row<double>(f, kElements[0], t, n_snap, n, dbl, path));
   s.velocity = to_vec3(read_element_row<double>(f, kElements[1], t, n_snap, n, dbl, path));
   s.angular_velocity = to_vec3(read_element_row<double>(f, kElements[2], t, n_snap, n, dbl, path));
-  s.radius = read_element_row<double>(f, kElements[3], t, n_snap, n, dbl, path);
-  s.id = read_element_row<std::int64_t>(f, kElements[4], t, n_snap, n, H5T_NATIVE_INT64, path);
+  s.radius = read_element_row<double>(f, kElements[kRadius], t, n_snap, n, dbl, path);
+  s.id = read_element_row<std::int64_t>(f, kElements[kId], t, n_snap, n, H5T_NATIVE_INT64, path);
+  s.species =
+      read_element_row<std::int8_t>(f, kElements[kSpecies], t, n_snap, n, H5T_NATIVE_INT8, path);
+  s.mass = read_element_row<double>(f, kElements[kMass], t, n_snap, n, dbl, path);
   return s;
+}
+
+std::string snapshot_append_problem(const std::string& path, std::int64_t n_total) {
+  h5::silence_errors();
+  if (H5Fis_hdf5(path.c_str()) <= 0) return path + ": missing, or not an HDF5 file";
+  try {
+    h5::H5Id file = open_for_read(path);
+    const hid_t f = file.get();
+    const auto [n_snap, n] = snapshots_and_particles(f, path);
+    if (n != n_total)
+      return path + ": holds " + std::to_string(n) + " particles, the run " +
+             std::to_string(n_total);
+    for (const ElementSpec& e : kElements) {
+      if (H5Lexists(f, element_path(e, "").c_str(), H5P_DEFAULT) <= 0)
+        return path + ": has no " + element_path(e, "") + " (written by an earlier sbdem)";
+      h5::H5Id dset = open_dataset(f, element_path(e, "value"), path);
+      const std::vector<hsize_t> dims = dataset_dims(dset.get(), e.name, path);
+      const hsize_t rows = e.storage == Storage::fixed ? 0 : dims.at(0);
+      if (e.storage == Storage::series ? rows != static_cast<hsize_t>(n_snap) : rows > 1)
+        return path + ": " + element_path(e, "value") + " has " + std::to_string(rows) +
+               " rows (written by an earlier sbdem, or cut short)";
+    }
+    h5::H5Id step = open_dataset(f, element_path(kElements[kPosition], "step"), path);
+    if (dataset_dims(step.get(), "step", path).at(0) != static_cast<hsize_t>(n_snap))
+      return path + ": its step dataset does not match its snapshots (cut short?)";
+  } catch (const std::exception& ex) {
+    return ex.what();
+  }
+  return "";
 }
 
 H5mdInfo read_h5md_info(const std::string& path) {

@@ -4,8 +4,9 @@
 # 1 -> 2 ranks (restarting in the first run's directory, the default) and 2 -> 3 ranks (into
 # another --out). The final checkpoints must have the same /@state_checksum, a hash of the
 # bytes of every particle state field, every spring, the clock and the drive; h5diff then
-# also reports no difference in /particles and /springs. The continued run writes its
-# snapshots to particles_restart_STEP.h5 and rewrites run.json, which names the checkpoint.
+# also reports no difference in /particles and /springs. The continued run appends its
+# snapshots to particles.h5 (one series: every snapshot of the reference at the same steps,
+# bit for bit, and one at the restart step), and rewrites run.json, which names the checkpoint.
 # The run's energy balance continues through the checkpoint: the continued run.json reports
 # the same wall work, dissipation and residual as the uninterrupted one (to round-off: the
 # ledger is a sum over ranks, reordered when the rank count changes).
@@ -67,8 +68,23 @@ step=$(attr b/checkpoint.h5 /run/step)
   fail "restart of b on 2 ranks failed"
 same_state ref/checkpoint.h5 b/checkpoint.h5
 same_balance ref/run.json b/run.json
-[[ -f b/particles_restart_$step.h5 && -f b/particles_restart_$step.xdmf ]] ||
-  fail "b/particles_restart_$step.h5 (and .xdmf) not written"
+[[ ! -e b/particles_restart_$step.h5 ]] || fail "b/particles_restart_$step.h5 written: particles.h5 not continued"
+/usr/bin/python3 - ref/particles.h5 b/particles.h5 "$step" <<'PY' || fail "b/particles.h5 is not one series equal to the reference's"
+import sys, h5py, numpy as np
+a, b, restart = h5py.File(sys.argv[1], "r")["particles/all"], h5py.File(sys.argv[2], "r")["particles/all"], int(sys.argv[3])
+sa, sb = list(a["position/step"][()]), list(b["position/step"][()])
+assert sb == sorted(set(sb)), "steps not increasing"
+assert sorted(set(sb) - set(sa)) in ([], [restart]), (set(sb) - set(sa), restart)
+assert set(sa) <= set(sb), set(sa) - set(sb)
+for i, s in enumerate(sa):
+    j = sb.index(s)
+    for k in ("position", "velocity", "angular_velocity", "species"):
+        assert a[k + "/value"][i].tobytes() == b[k + "/value"][j].tobytes(), (k, s)
+for k in ("radius", "id"):
+    assert a[k + "/value"][()].tobytes() == b[k + "/value"][()].tobytes(), k
+print(f"b/particles.h5: one series of {len(sb)} snapshots, the reference's {len(sa)} bit for bit")
+PY
+grep -q "particles.h5:/xdmf/position_0<" b/particles.xdmf || fail "b/particles.xdmf does not list the series"
 grep -q '"restarted_from"' b/run.json || fail "b/run.json was not rewritten by the restart"
 grep -q '"ranks": 2' b/run.json || fail "b/run.json does not report the restart's 2 ranks"
 [[ "$(grep -m1 '"steps"' b/run.json)" == "$(grep -m1 '"steps"' ref/run.json)" ]] ||

@@ -41,7 +41,8 @@ grep -q -- "--restart" "$work/cut.log" || fail "the stop line does not say how t
 echo "1. $(grep 'stopped by' "$work/cut.log")"
 "$SBDEM_MPIRUN" -np 2 "$SBDEM_BIN" run "$scene" --restart "$work/cut/checkpoint.h5" "${short[@]}" "${steps[@]}" \
   > "$work/resume.log" 2>&1 || fail "restart after SIGTERM: $(tail -3 "$work/resume.log")"
-final_equal "$work/full/particles.h5" "$(ls "$work"/cut/particles_restart_*.h5 | head -1)" || fail "restart differs"
+final_equal "$work/full/particles.h5" "$work/cut/particles.h5" || fail "restart differs"
+ls "$work"/cut/particles_restart_*.h5 >/dev/null 2>&1 && fail "the restart did not continue particles.h5"
 
 # 2. The wall limit.
 "$SBDEM_MPIRUN" -np 1 "$SBDEM_BIN" run "$scene" --out "$work/wall" "${short[@]}" --set time.steps=10000000 \

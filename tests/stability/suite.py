@@ -291,6 +291,8 @@ def check_stable(case: Case, out: str, log: str) -> tuple[list[str], dict]:
     with h5py.File(os.path.join(out, "particles.h5"), "r") as f:
         grp = f["particles/all"]
         arrays = {k: grp[k]["value"][()] for k in ("position", "velocity", "angular_velocity", "radius")}
+    if len(arrays["radius"]) == 1:  # stored once (constant per particle) since issue 17
+        arrays["radius"] = np.repeat(arrays["radius"], len(arrays["position"]), axis=0)
     for k, a in arrays.items():
         bad = ~np.isfinite(a)
         if bad.any():

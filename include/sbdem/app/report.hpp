@@ -24,7 +24,7 @@ struct RunContext {
   std::string out_dir;
   bool quiet = false;
   // --restart: continue this checkpoint (validated against the scene by the caller). The
-  // snapshots of the continued run go to particles_restart_STEP.h5 in out_dir.
+  // snapshots of the continued run are appended to out_dir/particles.h5.
   const Checkpoint* restart = nullptr;
   // [preparation] packing of a split_bottom scene (when not restarting): start from this
   // prepared packing instead of filling and settling (validated by the caller).
