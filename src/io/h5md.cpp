@@ -340,6 +340,23 @@ void create_structure(const std::string& path, std::int64_t n_total, const std::
   h5::check(file.close(), path, "close the file after creating its structure");
 }
 
+// Rank 0 alone, before a continued run opens the file: its parameters beside the first
+// run's, as /parameters/continued_at_STEP/NAME (replacing those of an earlier continuation
+// from the same step).
+void record_continuation(const std::string& path, std::int64_t step,
+                         const std::vector<std::pair<std::string, std::string>>& params) {
+  const std::string what = "open the file to continue it";
+  h5::H5Id file = checked(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose, path, what);
+  if (H5Lexists(file.get(), "/parameters", H5P_DEFAULT) <= 0)
+    make_group(file.get(), "parameters", path);
+  const std::string name = "/parameters/continued_at_" + std::to_string(step);
+  if (H5Lexists(file.get(), name.c_str(), H5P_DEFAULT) > 0)
+    h5::check(H5Ldelete(file.get(), name.c_str(), H5P_DEFAULT), path, "replace " + name);
+  h5::H5Id group = make_group(file.get(), name, path);
+  for (const auto& [key, value] : params) write_vl_string_dataset(group.get(), key, value, path);
+  h5::check(file.close(), path, "close the file after recording the continuation");
+}
+
 // ---------------------------------------------------------------- rows and blocks
 
 // One particle as written to the file; sent between ranks as bytes.
@@ -806,6 +823,9 @@ ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, MPI_Comm
   if (!append) {
     const std::string who = options.author.empty() ? default_author() : options.author;
     on_rank0(I.rank, I.comm, [&] { create_structure(path, n_total, who, options.parameters); });
+  } else {
+    on_rank0(I.rank, I.comm,
+             [&] { record_continuation(path, options.append_from_step, options.parameters); });
   }
   I.open_file();
   I.open_elements();

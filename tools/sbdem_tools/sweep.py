@@ -111,7 +111,7 @@ SHORT = {"gravity.g": "g", "material.stiffness": "kn", "geometry.rotation_hz": "
          "geometry.fill_height": "H", "time.rotation_degrees": "deg", "particles.count": "N",
          "time.steps": "steps", "time.spinup_degrees": "spin"}
 NAME_ORDER = ["gravity.g", "material.stiffness", "geometry.rotation_hz"]
-OUTPUT_FILES = ("run.json", "particles.h5", "particles.xdmf", "fields.h5", "checkpoint.h5",
+OUTPUT_FILES = ("run.json", "particles.h5", "particles.xdmf", "fields.h5", "fields.xdmf", "checkpoint.h5",
                 "prepared.h5")
 
 EXIT_BAD_INPUT = 2

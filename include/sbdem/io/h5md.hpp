@@ -35,7 +35,7 @@
 // One series across restarts: a writer opened to append continues an existing file of this
 // layout, first dropping its snapshots at and after the continued run's first step (those a
 // crashed or stopped run wrote after its last checkpoint), so the file and the XDMF sidecar
-// hold one time series.
+// hold one time series; the continued run's parameters go to /parameters/continued_at_STEP.
 // Any HDF5 failure becomes a std::runtime_error naming the file and the operation.
 #pragma once
 #include <mpi.h>
