@@ -63,6 +63,25 @@ target_link_libraries(sbdem_core PUBLIC MPI::MPI_CXX ${HDF5_C_HL_LIBRARIES} ${HD
 add_executable(sbdem src/app/main.cpp)
 target_link_libraries(sbdem PRIVATE sbdem_core)
 
+# The man page, from the program's own --help (cmake/manpage.cmake).
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/sbdem.1
+  COMMAND ${CMAKE_COMMAND} -DSBDEM=$<TARGET_FILE:sbdem> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sbdem.1
+          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/manpage.cmake
+  DEPENDS sbdem ${CMAKE_CURRENT_SOURCE_DIR}/cmake/manpage.cmake
+  COMMENT "Writing the man page sbdem.1 from sbdem --help"
+  VERBATIM)
+add_custom_target(sbdem_manpage ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/sbdem.1)
+
+# cmake --install: the program and its man page, the scenes, the tools (run from the install
+# tree as from a clone: tools/sweep finds sbdem on PATH), the documents.
+include(GNUInstallDirs)
+install(TARGETS sbdem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sbdem.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(DIRECTORY inputs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sbdem/inputs)
+install(DIRECTORY tools/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sbdem/tools USE_SOURCE_PERMISSIONS
+        PATTERN "__pycache__" EXCLUDE PATTERN "*.pyc" EXCLUDE)
+install(FILES README.md LICENSE CHANGELOG.md CITATION.cff DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
 if(SBDEM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

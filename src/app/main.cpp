@@ -20,14 +20,11 @@ int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  CLI::App app{"sbdem: DEM of a split-bottom ring shear cell (MPI, toroidal averages in HDF5)"};
+  CLI::App app{"sbdem: DEM of a split-bottom ring shear cell (MPI, toroidal averages in HDF5)",
+               "sbdem"};
   app.require_subcommand(1);
   app.set_version_flag("--version", sbdem::version_text(),
                        "print the version (git describe), compiler, MPI and HDF5 libraries");
-  app.footer(
-      "Exit status: 0 done; 1 run-time failure; 2 bad input (nothing written); 3 stopped cleanly "
-      "before the end (SIGTERM, SIGINT, SIGUSR1 or [output] wall_limit): checkpoint.h5 is "
-      "consistent, continue with --restart.");
   sbdem::CommandOptions opt;
   opt.argv.assign(argv, argv + argc);
   CLI::App* run = app.add_subcommand("run", "run a scene");
@@ -46,6 +43,10 @@ int main(int argc, char** argv) {
   add_scene_options(check, opt);
   CLI::App* info = app.add_subcommand("info", "derived parameters, time scales, cost estimate");
   add_scene_options(info, opt);
+  app.footer(  // after the subcommands, which would inherit it
+      "Exit status: 0 done; 1 run-time failure; 2 bad input (nothing written); 3 stopped cleanly "
+      "before the end (SIGTERM, SIGINT, SIGUSR1 or [output] wall_limit): checkpoint.h5 is "
+      "consistent, continue with --restart.");
   int code = 0;
   try {
     app.parse(argc, argv);

@@ -164,7 +164,8 @@ class SlurmAndStops(Base):
         self.assertEqual(sw.launch_command(str(ROOT / "tools" / "mpirun"), 3)[-2:], ["-np", "3"])
         self.assertEqual(sw.stop_signal_for("mpirun"), signal.SIGUSR1)
         self.assertEqual(sw.stop_signal_for("/opt/openmpi/bin/mpiexec"), signal.SIGUSR1)
-        self.assertEqual(sw.stop_signal_for("srun"), signal.SIGTERM)
+        self.assertEqual(sw.stop_signal_for("srun --mpi=pmix"), signal.SIGUSR1)  # srun kills its step on SIGTERM
+        self.assertEqual(sw.stop_signal_for("/opt/site/bin/launch"), signal.SIGTERM)
         self.assertEqual(sw.stop_signal_for(str(ROOT / "tools" / "mpirun")), signal.SIGUSR1)  # it forwards both
 
     def test_slurm_keys(self):

@@ -2,7 +2,9 @@
 # Cluster-grade robustness of `sbdem run` (issue: signals, failing ranks, disks):
 #  1. SIGTERM mid-run: exit 3 (stopped, resumable), a line saying how to restart; the restart then ends in the same
 #     final state, bit for bit, as the uninterrupted run;
-#  2. [output] wall_limit stops the same way from inside;
+#  2. [output] wall_limit stops the same way from inside; plain Open MPI mpirun given SIGTERM
+#     exits 1 (its own doing) after sbdem stopped cleanly with a resumable run.json, and 3 on
+#     SIGUSR1;
 #  3. a rank that throws ends a 2-rank job in under 10 s with its message;
 #  4. an unwritable output directory and one that holds a run are refused cleanly (exit 2,
 #     message naming the directory), --overwrite replaces the run.
@@ -51,6 +53,31 @@ ls "$work"/cut/particles_restart_*.h5 >/dev/null 2>&1 && fail "the restart did n
 grep -q "wall limit" "$work/wall.log" || fail "wall limit: no stop line"
 [[ -f "$work/wall/checkpoint.h5" ]] || fail "wall limit: no checkpoint"
 echo "2. $(grep 'stopped at' "$work/wall.log" | cut -c1-80)..."
+
+# 2b. Plain Open MPI mpirun (not tools/mpirun): SIGTERM makes mpirun kill the job and exit 1
+# whatever the ranks return (README), but sbdem stops cleanly first and run.json says it is
+# resumable; SIGUSR1, which mpirun passes on, gives exit 3.
+if mpirun --version 2>/dev/null | grep -q "Open MPI"; then
+  plain=(mpirun --oversubscribe -np 2)
+  [[ "$(id -u)" == 0 ]] && plain=(mpirun --allow-run-as-root --oversubscribe -np 2)
+  for sig in TERM USR1; do
+    "${plain[@]}" "$SBDEM_BIN" run "$scene" --out "$work/plain_$sig" "${short[@]}" --set time.steps=10000000 \
+      > "$work/plain_$sig.log" 2>&1 &
+    runner=$!
+    for _ in $(seq 1 200); do [[ -f "$work/plain_$sig/particles.h5" ]] && break; sleep 0.1; done
+    sleep 1.5
+    kill "-$sig" "$runner"
+    wait "$runner"; code=$?
+    grep -q "stopped by SIG$sig" "$work/plain_$sig.log" || fail "plain mpirun, SIG$sig: sbdem did not stop cleanly: $(tail -3 "$work/plain_$sig.log")"
+    /usr/bin/python3 -c "import json, sys; j = json.load(open(sys.argv[1])); sys.exit(0 if j['resumable'] and not j['completed'] else 1)" \
+      "$work/plain_$sig/run.json" || fail "plain mpirun, SIG$sig: run.json does not say resumable"
+    want=$([[ $sig == USR1 ]] && echo 3 || echo 1)
+    [[ $code == "$want" ]] || fail "plain mpirun, SIG$sig: exit $code (expected $want)"
+    echo "2b. plain mpirun, SIG$sig: sbdem stopped cleanly, run.json resumable, mpirun exit $code"
+  done
+else
+  echo "2b. skipped: mpirun is not Open MPI's"
+fi
 
 # 3. A failing rank ends the job quickly with its message.
 start=$(date +%s.%N)

@@ -63,10 +63,10 @@ checkpoint), pending, changed (done, but the sweep file now asks for other overr
 the directory to run it again).
 
 Stopping runs: the sweep asks a run to stop by signalling its launcher only, never the whole
-process group: SIGUSR1 to mpirun/mpiexec (Open MPI passes SIGUSR1 on to the ranks, while it
-turns its own SIGTERM into a kill of the job and exits 1) and to tools/mpirun (which passes
-SIGTERM, SIGINT and SIGUSR1 on); SIGTERM to srun and other launchers. sbdem checkpoints and
-exits 3 on either.
+process group: SIGUSR1 to mpirun/mpiexec and srun, which pass SIGUSR1 on to the ranks (Open
+MPI's mpirun turns its own SIGTERM into a kill of the job and exits 1; srun, given SIGTERM,
+kills the job step at once), and to tools/mpirun (which passes SIGTERM, SIGINT and SIGUSR1 on);
+SIGTERM to other launchers. sbdem checkpoints and exits 3 on either.
 
 Exit status of --run: 0 all points done; 1 a point failed (or is still to run); 2 bad sweep
 file or command line; 3 no failure, but points stopped cleanly before their end (run the same
@@ -86,6 +86,7 @@ import math
 import os
 import re
 import shlex
+import shutil
 import signal
 import socket
 import subprocess
@@ -99,6 +100,27 @@ from . import tomlio
 
 TOOLS_DIR = Path(__file__).resolve().parent.parent
 REPO_DIR = TOOLS_DIR.parent
+
+
+def default_sbdem():
+    """build/sbdem of this clone, else sbdem on PATH (an installed copy of the tools)."""
+    built = REPO_DIR / "build" / "sbdem"
+    return built if built.exists() else (shutil.which("sbdem") or built)
+
+
+def default_mpirun():
+    """tools/mpirun beside this package (a clone or `cmake --install`), else mpirun."""
+    wrapper = TOOLS_DIR / "mpirun"
+    return str(wrapper) if wrapper.exists() else "mpirun"
+
+
+def sweep_command():
+    """How a Slurm task runs this tool: tools/sweep with Debian's python from a clone or a
+    `cmake --install` tree, else this interpreter with the installed package."""
+    script = TOOLS_DIR / "sweep"
+    if script.exists():
+        return ["/usr/bin/python3", str(script)]
+    return [sys.executable, "-m", "sbdem_tools.sweep"]
 
 # Override keys that do not change how the cell is filled and settled: points differing only in
 # these share one prepared packing (sbdem re-settles when g or k_n differ from the packing's).
@@ -116,8 +138,10 @@ OUTPUT_FILES = ("run.json", "particles.h5", "particles.xdmf", "fields.h5", "fiel
 
 EXIT_BAD_INPUT = 2
 EXIT_STOPPED = 3  # sbdem: stopped cleanly before the end (signal, wall limit); resumable
-# Launchers that turn their own SIGTERM into a kill of the job but pass SIGUSR1 on to the ranks.
-USR1_LAUNCHERS = ("mpirun", "mpiexec", "orterun", "mpiexec.hydra", "mpiexec.openmpi", "mpirun.openmpi")
+# Launchers that turn their own SIGTERM into a kill of the job but pass SIGUSR1 on to the ranks
+# (Open MPI's mpirun; srun, which on SIGTERM kills the step; tools/mpirun passes either on).
+USR1_LAUNCHERS = ("mpirun", "mpiexec", "orterun", "mpiexec.hydra", "mpiexec.openmpi", "mpirun.openmpi",
+                  "srun")
 
 
 class SweepError(Exception):
@@ -400,8 +424,8 @@ class Sweep:
         self.cadence = {k: float(s[k]) for k in ("averaging_interval_degrees", "snapshot_interval_degrees",
                                                    "checkpoint_interval_degrees") if k in s}
         self.slurm = doc.get("slurm", {})
-        self.sbdem = Path(sbdem or os.environ.get("SBDEM_BIN") or REPO_DIR / "build" / "sbdem").resolve()
-        self.mpirun = mpirun or os.environ.get("SBDEM_MPIRUN") or str(REPO_DIR / "tools" / "mpirun")
+        self.sbdem = Path(sbdem or os.environ.get("SBDEM_BIN") or default_sbdem()).resolve()
+        self.mpirun = mpirun or os.environ.get("SBDEM_MPIRUN") or default_mpirun()
         self.common = dict(doc.get("set", {}))
         self._check_overrides(self.common, "[set]")
         self.points = self._expand()
@@ -1230,7 +1254,7 @@ def array_spec(indices, throttle=None):
     return spec + (f"%{throttle}" if throttle else "")
 
 
-def slurm_script(sweep, path, sweep_tool):
+def slurm_script(sweep, path, sweep_tool=None):
     sl = slurm_options(sweep)
     n = len(sweep.points)
     logs = sweep.out / "_slurm"
@@ -1287,7 +1311,8 @@ def slurm_script(sweep, path, sweep_tool):
         'echo "sbdem sweep task $SLURM_ARRAY_TASK_ID: point $name on $(hostname), job ${SLURM_JOB_ID:-?}'
         ' (restart ${SLURM_RESTART_COUNT:-0})"',
         "# exec: the batch step is tools/sweep itself, so the time limit's SIGTERM reaches it",
-        "exec " + shlex.join(["/usr/bin/python3", str(sweep_tool), str(sweep.path), "--out", str(sweep.out),
+        "exec " + shlex.join((["/usr/bin/python3", str(sweep_tool)] if sweep_tool else sweep_command())
+                             + [str(sweep.path), "--out", str(sweep.out),
                               "--ranks", str(sweep.ranks), "--sbdem", str(sweep.sbdem), "--mpirun", mpirun])
         + ' --point "$name"',
         "",
@@ -1397,7 +1422,7 @@ def main(argv=None):
             return 0
         notes = sw.prepare_dirs()
         if a.slurm:
-            slurm_script(sw, Path(a.slurm).resolve(), TOOLS_DIR / "sweep")
+            slurm_script(sw, Path(a.slurm).resolve())
             print(f"[sweep] wrote {a.slurm}: {len(sw.points)} array tasks of {sw.ranks} rank(s); "
                   f"submit with: sbatch {a.slurm}")
             return 0
@@ -1414,3 +1439,7 @@ def main(argv=None):
     except SweepError as e:
         print(f"tools/sweep: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":  # python3 -m sbdem_tools.sweep (what an installed Slurm task runs)
+    sys.exit(main())

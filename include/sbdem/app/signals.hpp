@@ -1,6 +1,7 @@
 // SIGTERM and SIGINT (what Slurm at its time limit and a user's Ctrl-C send), and SIGUSR1
 // (which Open MPI's mpirun and Slurm's srun pass on to the ranks unchanged, whereas mpirun
-// turns its own SIGTERM into a kill of the job): the first one only records the request,
+// turns its own SIGTERM into a kill of the job and srun a kill of the step): the first one
+// only records the request,
 // which the run loop polls (collectively, every few steps) to checkpoint and stop cleanly
 // (exit status 3); a second one, a second or more after the first, exits at once, leaving the
 // last good checkpoint (checkpoints are written to a temporary name and renamed, so none is
