@@ -195,6 +195,28 @@ class SlurmAndStops(Base):
             with self.assertRaises(sw.SweepError, msg=bad):
                 sw.slurm_script(s3, f, ROOT / "tools" / "sweep")
 
+    def test_slurm_time_and_wall_limit_backstop(self):
+        self.assertEqual(sw.parse_slurm_time("0:45"), 45)
+        self.assertEqual(sw.parse_slurm_time("1:02:03"), 3723)
+        self.assertEqual(sw.parse_slurm_time("2-00:00:10"), 2 * 86400 + 10)
+        self.assertIsNone(sw.parse_slurm_time("UNLIMITED"))
+        s = self.sweep('[slurm]\nsignal_seconds = 60\n[[point]]\n"gravity.g" = 1.0\n')
+        old = os.environ.pop("SLURM_JOB_ID", None)
+        try:
+            self.assertEqual(sw.wall_limit_args(s, {}), [])  # not under Slurm
+            os.environ["SLURM_JOB_ID"] = "12345"
+            real = sw.slurm_seconds_left
+            sw.slurm_seconds_left = lambda job: 600
+            self.assertEqual(sw.wall_limit_args(s, {}), ["--set", "output.wall_limit=540"])
+            self.assertEqual(sw.wall_limit_args(s, {"output.wall_limit": 100.0}), [])  # the scene's is shorter
+            sw.slurm_seconds_left = lambda job: 30
+            self.assertEqual(sw.wall_limit_args(s, {}), [])  # less left than the margin: the signal's job
+            sw.slurm_seconds_left = real
+        finally:
+            os.environ.pop("SLURM_JOB_ID", None)
+            if old is not None:
+                os.environ["SLURM_JOB_ID"] = old
+
     def test_array_spec_and_resubmit(self):
         self.assertEqual(sw.array_spec(range(5)), "0-4")
         self.assertEqual(sw.array_spec([3, 1], 2), "1,3%2")

@@ -38,7 +38,9 @@ A sweep file (TOML) names a base scene and the points:
                                  # --ntasks=R, any other launcher -np R
     throttle = 4                 # at most this many array tasks at once (--array=0-N%4)
     signal_seconds = 300         # --signal=B:TERM@300: the batch step gets SIGTERM 300 s before
-                                 # the time limit and stops its run cleanly (0: no signal)
+                                 # the time limit and stops its run cleanly (0: no signal); and,
+                                 # in case the signal comes late, each run gets
+                                 # --set output.wall_limit=(time left - 300 s)
     requeue = true               # a point stopped cleanly before its end requeues its own task
                                  # (scontrol requeue; --requeue), up to max_requeues times
     max_requeues = 20
@@ -739,12 +741,13 @@ class Task:
         self.t0 = None
         self.restart = None
         self.outcome = None
+        self.extra_args = []  # more sbdem arguments (a Slurm task's wall limit)
 
     def command(self):
         cmd = launch_command(self.mpirun, self.ranks) + [str(self.sweep.sbdem), "run", "scene.toml", "--out", "."]
         if self.restart:
             cmd += ["--restart", self.restart]
-        return cmd
+        return cmd + self.extra_args
 
     def start(self, allow_restart=True):
         if not self.lock.acquire(blocking=False):
@@ -1132,6 +1135,43 @@ class Foreground:
         return rc
 
 
+def slurm_seconds_left(job_id):
+    """Seconds left before the time limit of a Slurm job (squeue %L), None if unknown."""
+    try:
+        r = subprocess.run(["squeue", "-h", "-j", str(job_id), "-o", "%L"], capture_output=True, text=True,
+                           timeout=30)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return parse_slurm_time(r.stdout.strip().splitlines()[0] if r.returncode == 0 and r.stdout.strip() else "")
+
+
+def parse_slurm_time(text):
+    """Seconds of a Slurm time ([days-]hours:minutes:seconds, or minutes:seconds); None for
+    UNLIMITED, NOT_SET, INVALID or anything else."""
+    m = re.fullmatch(r"(?:(\d+)-)?(?:(\d+):)?(\d+):(\d+)", text.strip())
+    if not m:
+        return None
+    days, hours, minutes, seconds = (int(g) if g else 0 for g in m.groups())
+    return ((days * 24 + hours) * 60 + minutes) * 60 + seconds
+
+
+def wall_limit_args(sweep, point_overrides):
+    """A Slurm task's backstop to --signal: sbdem's own [output] wall_limit, set to stop
+    signal_seconds before the job's time limit (Slurm may deliver the warning signal late, or,
+    seen with Slurm 22.05 after a requeue, at once), or the scene's own limit if shorter."""
+    job, margin = os.environ.get("SLURM_JOB_ID"), slurm_options(sweep).get("signal_seconds", 300)
+    if not job or not margin:
+        return []
+    left = slurm_seconds_left(job)
+    if left is None or left <= margin:
+        return []
+    limit = float(left - margin)
+    own = point_overrides.get("output.wall_limit", tomlio.get_dotted(sweep.base_doc, "output.wall_limit"))
+    if isinstance(own, (int, float)) and 0 < own < limit:
+        return []
+    return ["--set", f"output.wall_limit={limit:g}"]
+
+
 def requeue_this_task(sweep, name):
     """A point stopped cleanly before its end in a Slurm task: requeue the task (its job) so it
     continues from the checkpoint, unless [slurm] requeue = false or max_requeues is reached.
@@ -1180,6 +1220,7 @@ def run_one(sweep, name):
                 lock.release()
                 t = Task(sweep, "prep", g.name, g.dir, g.lock, sweep.ranks, sweep.mpirun)
                 sweep.write_group(g)
+                t.extra_args = wall_limit_args(sweep, g.overrides)
                 resume = g.interrupted()
                 rc = fg.run(t, allow_restart=resume)
                 if rc is not None:
@@ -1197,6 +1238,7 @@ def run_one(sweep, name):
         return stopped("the task")
     sweep.write_point(p)
     t = Task(sweep, "point", p.name, p.dir, p.lock, sweep.ranks, sweep.mpirun)
+    t.extra_args = wall_limit_args(sweep, p.overrides)
     rc = fg.run(t)
     if rc is None:
         if fg.stop_requested:
