@@ -1352,7 +1352,11 @@ def slurm_script(sweep, path, sweep_tool=None):
         'name="${points[$SLURM_ARRAY_TASK_ID]}"',
         'echo "sbdem sweep task $SLURM_ARRAY_TASK_ID: point $name on $(hostname), job ${SLURM_JOB_ID:-?}'
         ' (restart ${SLURM_RESTART_COUNT:-0})"',
-        "# exec: the batch step is tools/sweep itself, so the time limit's SIGTERM reaches it",
+        "# exec: the batch step is tools/sweep itself, so the time limit's SIGTERM reaches it. Until",
+        "# it installs its handler, SIGTERM is ignored: a job has its whole time limit ahead at this",
+        "# point, so a SIGTERM now is no warning of it (Slurm 22.05 sent one to a requeued task as it",
+        "# started); the run's --set output.wall_limit stops it in time should a warning be lost.",
+        "trap '' TERM",
         "exec " + shlex.join((["/usr/bin/python3", str(sweep_tool)] if sweep_tool else sweep_command())
                              + [str(sweep.path), "--out", str(sweep.out),
                               "--ranks", str(sweep.ranks), "--sbdem", str(sweep.sbdem), "--mpirun", mpirun])
