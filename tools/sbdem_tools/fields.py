@@ -43,7 +43,9 @@ class Run:
                 self.r_edges = np.asarray(g["r_edges"], dtype=float) if "r_edges" in g else _edges(self.r)
                 self.z_edges = np.asarray(g["z_edges"], dtype=float) if "z_edges" in g else _edges(self.z)
                 for name, ds in f["fields"].items():
-                    a = np.asarray(ds)
+                    if ds.attrs.get("CLASS") in (b"DIMENSION_SCALE", "DIMENSION_SCALE"):
+                        continue  # the coordinates r, z, component (for xarray), not fields
+                    a = np.asarray(ds)  # NaN in invalid bins (valid == 0), 0 before issue 17
                     if a.ndim == 3 and a.shape[2] == 9:
                         a = a.reshape(a.shape[0], a.shape[1], 3, 3)
                     self.fields[name] = a
