@@ -23,7 +23,7 @@ endif()
 
 find_package(MPI REQUIRED COMPONENTS C CXX)
 set(HDF5_PREFER_PARALLEL TRUE)
-find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(HDF5 REQUIRED COMPONENTS C HL)
 if(NOT HDF5_IS_PARALLEL)
   message(FATAL_ERROR "sbdem needs a parallel HDF5 (Debian: libhdf5-openmpi-dev); found a serial one")
 endif()
@@ -35,17 +35,52 @@ find_package(ZLIB REQUIRED)
 
 file(GLOB_RECURSE SBDEM_LIB_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER SBDEM_LIB_SOURCES EXCLUDE REGEX ".*/app/main\\.cpp$")
-add_library(sbdem_core STATIC ${SBDEM_LIB_SOURCES})
+# The build's identity for `sbdem --version` and run.json: git describe is taken at every
+# build (cmake/build_info.cmake rewrites the generated source only when it changes).
+set(SBDEM_GIT_DESCRIBE "" CACHE STRING "Version to record instead of git describe (e.g. for a release tarball)")
+set(SBDEM_BUILD_INFO ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info.cpp)
+string(JOIN " " SBDEM_FLAGS_TEXT ${SBDEM_CXX_FLAGS})
+set(SBDEM_BUILD_INFO_ARGS -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUT=${SBDEM_BUILD_INFO}
+    -DVERSION=${PROJECT_VERSION} "-DCOMPILER=${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+    -DBUILD_TYPE=${CMAKE_BUILD_TYPE} "-DFLAGS=${SBDEM_FLAGS_TEXT}" "-DGIT_DESCRIBE=${SBDEM_GIT_DESCRIBE}")
+execute_process(COMMAND ${CMAKE_COMMAND} ${SBDEM_BUILD_INFO_ARGS} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/build_info.cmake)
+add_custom_target(sbdem_build_info
+  COMMAND ${CMAKE_COMMAND} ${SBDEM_BUILD_INFO_ARGS} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/build_info.cmake
+  BYPRODUCTS ${SBDEM_BUILD_INFO}
+  COMMENT "Recording git describe for sbdem --version"
+  VERBATIM)
+
+add_library(sbdem_core STATIC ${SBDEM_LIB_SOURCES} ${SBDEM_BUILD_INFO})
+add_dependencies(sbdem_core sbdem_build_info)
 target_include_directories(sbdem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(sbdem_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_options(sbdem_core PUBLIC ${SBDEM_CXX_FLAGS})
 target_compile_definitions(sbdem_core PUBLIC SBDEM_VERSION="${PROJECT_VERSION}" OMPI_SKIP_MPICXX=1
                            MPICH_SKIP_MPICXX=1 ${HDF5_DEFINITIONS})
-target_link_libraries(sbdem_core PUBLIC MPI::MPI_CXX ${HDF5_C_LIBRARIES} METIS::METIS
+target_link_libraries(sbdem_core PUBLIC MPI::MPI_CXX ${HDF5_C_HL_LIBRARIES} ${HDF5_C_LIBRARIES} METIS::METIS
                       Eigen3::Eigen toml11::toml11 CLI11::CLI11 ZLIB::ZLIB)
 
 add_executable(sbdem src/app/main.cpp)
 target_link_libraries(sbdem PRIVATE sbdem_core)
+
+# The man page, from the program's own --help (cmake/manpage.cmake).
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/sbdem.1
+  COMMAND ${CMAKE_COMMAND} -DSBDEM=$<TARGET_FILE:sbdem> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sbdem.1
+          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/manpage.cmake
+  DEPENDS sbdem ${CMAKE_CURRENT_SOURCE_DIR}/cmake/manpage.cmake
+  COMMENT "Writing the man page sbdem.1 from sbdem --help"
+  VERBATIM)
+add_custom_target(sbdem_manpage ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/sbdem.1)
+
+# cmake --install: the program and its man page, the scenes, the tools (run from the install
+# tree as from a clone: tools/sweep finds sbdem on PATH), the documents.
+include(GNUInstallDirs)
+install(TARGETS sbdem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sbdem.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(DIRECTORY inputs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sbdem/inputs)
+install(DIRECTORY tools/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sbdem/tools USE_SOURCE_PERMISSIONS
+        PATTERN "__pycache__" EXCLUDE PATTERN "*.pyc" EXCLUDE)
+install(FILES README.md LICENSE CHANGELOG.md CITATION.cff DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 if(SBDEM_BUILD_TESTS)
   enable_testing()

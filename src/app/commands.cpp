@@ -10,6 +10,9 @@
 // file is bad input: exit 2. The output directory is locked for the whole run.
 #include "sbdem/app/commands.hpp"
 
+#include <cerrno>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -18,6 +21,7 @@
 #include "sbdem/app/out_dir.hpp"
 #include "sbdem/app/packing_import.hpp"
 #include "sbdem/app/rate_probe.hpp"
+#include "sbdem/app/provenance.hpp"
 #include "sbdem/app/report.hpp"
 #include "sbdem/app/setup.hpp"
 #include "sbdem/app/signals.hpp"
@@ -238,6 +242,7 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
     print_error(comm, e.what());
     return 2;
   }
+  const RunProvenance provenance = gather_provenance(comm, opt.argv, opt.overrides);
   try {
     RunContext ctx{comm,
                    p->scene,
@@ -247,11 +252,13 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
                    start.restart ? &*start.restart : nullptr,
                    start.packing ? &*start.packing : nullptr};
     ctx.imported = start.imported ? &*start.imported : nullptr;
+    ctx.provenance = &provenance;
     stop_if_requested(comm);
     run_scene(ctx);
   } catch (const RunStopped& e) {
     if (rank_of(comm) == 0) std::printf("sbdem: %s\n", e.what());
-    return 0;
+    std::fflush(stdout);
+    return kExitStopped;
   } catch (const RunFailure& e) {  // every rank: run.json says why, the checkpoint is kept
     if (rank_of(comm) == 0)
       std::fprintf(stderr,

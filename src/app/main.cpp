@@ -1,12 +1,13 @@
 // sbdem command line: sbdem run|check|info SCENE.toml [--set section.key=value]... [--out DIR]
-// [--restart FILE], and sbdem keys (the scene keys, docs/scene-keys.md). MPI is initialised
-// here and nowhere else; every rank parses the same arguments, only rank 0 prints.
+// [--restart FILE], sbdem keys (the scene keys, docs/scene-keys.md) and sbdem --version. MPI is
+// initialised here and nowhere else; every rank parses the same arguments, only rank 0 prints.
 #include <mpi.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 
 #include "sbdem/app/commands.hpp"
+#include "sbdem/app/provenance.hpp"
 
 namespace {
 void add_scene_options(CLI::App* cmd, sbdem::CommandOptions& opt) {
@@ -19,9 +20,13 @@ int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  CLI::App app{"sbdem: DEM of a split-bottom ring shear cell (MPI, toroidal averages in HDF5)"};
+  CLI::App app{"sbdem: DEM of a split-bottom ring shear cell (MPI, toroidal averages in HDF5)",
+               "sbdem"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", sbdem::version_text(),
+                       "print the version (git describe), compiler, MPI and HDF5 libraries");
   sbdem::CommandOptions opt;
+  opt.argv.assign(argv, argv + argc);
   CLI::App* run = app.add_subcommand("run", "run a scene");
   add_scene_options(run, opt);
   CLI::Option* out = run->add_option(
@@ -30,7 +35,8 @@ int main(int argc, char** argv) {
   run->add_option(
       "--restart", opt.restart_path,
       "continue the run of this checkpoint.h5 bit for bit, up to the scene's last step; "
-      "snapshots go to particles_restart_STEP.h5, checkpoint.h5 and run.json are rewritten");
+      "snapshots are appended to particles.h5 (one series; particles_restart_STEP.h5 when that "
+      "file cannot be continued), checkpoint.h5 and run.json are rewritten");
   run->add_flag("--quiet", opt.quiet, "no progress lines");
   run->add_flag("--overwrite", opt.overwrite, "replace a run already in the output directory");
   CLI::App* check = app.add_subcommand("check", "validate a scene file and exit");
@@ -38,6 +44,10 @@ int main(int argc, char** argv) {
   CLI::App* info = app.add_subcommand("info", "derived parameters, time scales, cost estimate");
   add_scene_options(info, opt);
   CLI::App* keys = app.add_subcommand("keys", "every scene key: type, default, unit, meaning");
+  app.footer(  // after the subcommands, which would inherit it
+      "Exit status: 0 done; 1 run-time failure; 2 bad input (nothing written); 3 stopped cleanly "
+      "before the end (SIGTERM, SIGINT, SIGUSR1 or [output] wall_limit): checkpoint.h5 is "
+      "consistent, continue with --restart.");
   int code = 0;
   try {
     app.parse(argc, argv);

@@ -18,10 +18,12 @@
 // "last_good_checkpoint") and leaves checkpoint.h5 as it was.
 // Outputs: checkpoint.h5 at the start of every phase, every [output] checkpoint_interval of
 // simulated time and at the end; prepared.h5 after glue (or after resettle); particles.h5 (a
-// restarted run writes particles_restart_STEP.h5 instead, STEP the checkpoint's step, leaving the
-// earlier snapshot files as they are); run.json at the end (rewritten by a restart, with
-// "restarted_from"). Averaging accumulators go into checkpoints through extra_arrays().
+// restarted run appends to it, from the checkpoint's step on, so it holds one series; only
+// when the file there cannot be continued does it write particles_restart_STEP.h5 instead);
+// run.json at the end (rewritten by a restart, with "restarted_from"). Averaging
+// accumulators go into checkpoints through extra_arrays().
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -32,6 +34,7 @@
 #include <numbers>
 #include <utility>
 
+#include "sbdem/app/commands.hpp"
 #include "sbdem/app/guards.hpp"
 #include "sbdem/app/report.hpp"
 #include "sbdem/app/signals.hpp"
@@ -393,6 +396,11 @@ class Driver {
   void write_run_json();
   JsonValue phase_seconds_json() const;
   JsonValue grid_json() const;
+  JsonValue phase_seconds_over_ranks_json() const;
+  std::array<double, 8> phase_seconds_here() const;
+  JsonValue decomposition_json() const;
+  void report_decomposition() const;
+  std::string snapshot_file(SnapshotFileOptions& opt) const;
   std::string out(const std::string& name) const {
     return (fs::path(ctx_.out_dir) / name).string();
   }
@@ -426,13 +434,53 @@ class Driver {
   bool wrote_prepared_ = false;
 };
 
+// The particles file's /parameters: the scene as run and where the run comes from.
+std::vector<std::pair<std::string, std::string>> snapshot_parameters(const RunContext& ctx) {
+  std::vector<std::pair<std::string, std::string>> p = {
+      {"scene", scene_as_run_text(ctx.scene)},
+      {"scene_file", ctx.scene.source_path},
+      {"sbdem_version", std::string(kBuildVersion) + " (git " + kBuildGitDescribe + ")"}};
+  if (ctx.provenance != nullptr) {
+    std::string line;
+    for (const std::string& a : ctx.provenance->command_line) line += (line.empty() ? "" : " ") + a;
+    p.emplace_back("command_line", line);
+    p.emplace_back("started", ctx.provenance->started);
+  }
+  return p;
+}
+
+// Where a continued run's snapshots go: appended to particles.h5 (one series), a new
+// particles.h5 when the output directory has none, or, when the one there cannot be continued
+// (written by an earlier version, unreadable after a crash), particles_restart_STEP.h5.
+std::string Driver::snapshot_file(SnapshotFileOptions& opt) const {
+  const std::string name = "particles.h5";
+  if (ctx_.restart == nullptr) return name;
+  int exists = rank_ == 0 && fs::exists(out(name)) ? 1 : 0;
+  std::string problem;
+  if (exists != 0) problem = snapshot_append_problem(out(name), sim_->total_particles());
+  MPI_Bcast(&exists, 1, MPI_INT, 0, ctx_.comm);
+  int length = static_cast<int>(problem.size());
+  MPI_Bcast(&length, 1, MPI_INT, 0, ctx_.comm);
+  problem.resize(static_cast<std::size_t>(length));
+  MPI_Bcast(problem.data(), length, MPI_CHAR, 0, ctx_.comm);
+  if (exists == 0) return name;
+  if (problem.empty()) {
+    opt.append_from_step = ctx_.restart->info.step;
+    return name;
+  }
+  const std::string other = "particles_restart_" + std::to_string(ctx_.restart->info.step) + ".h5";
+  if (rank_ == 0)
+    std::fprintf(stderr,
+                 "sbdem: warning: cannot continue the snapshots of %s (%s); they go to %s\n",
+                 out(name).c_str(), problem.c_str(), other.c_str());
+  return other;
+}
+
 void Driver::prolog() {
   if (rank_ == 0) fs::create_directories(ctx_.out_dir);
   MPI_Barrier(ctx_.comm);
-  std::string snapshots = "particles.h5";
   if (ctx_.restart != nullptr) {
     start_from_checkpoint(*ctx_.restart);
-    snapshots = "particles_restart_" + std::to_string(ctx_.restart->info.step) + ".h5";
   } else if (ctx_.packing != nullptr) {
     start_from_packing(*ctx_.packing);
   } else if (ctx_.imported != nullptr) {
@@ -440,8 +488,13 @@ void Driver::prolog() {
   } else {
     start_fresh();
   }
-  writer_ =
-      std::make_unique<ParticleSnapshotWriter>(out(snapshots), ctx_.comm, sim_->total_particles());
+  report_decomposition();
+  SnapshotFileOptions snap;
+  snap.author = run_author(ctx_.scene);
+  snap.parameters = snapshot_parameters(ctx_);
+  const std::string snapshots = snapshot_file(snap);
+  writer_ = std::make_unique<ParticleSnapshotWriter>(out(snapshots), ctx_.comm,
+                                                     sim_->total_particles(), snap);
   const GuardLimits limits = guard_limits(ctx_.scene, ctx_.derived);
   guard_ = std::make_unique<StateGuard>(limits, 2.0 * ctx_.derived.radius_mean_m);
   sim_->set_particle_bounds(particle_bounds(limits));
@@ -880,17 +933,49 @@ JsonValue Driver::protocol_json() const {
   return p;
 }
 
+constexpr int kPhaseParts = 8;
+constexpr const char* kPhaseNames[kPhaseParts] = {
+    "integrate", "rebuild_check", "rebuild", "ghosts", "pairs", "walls", "averaging", "output"};
+
+// This rank's wall seconds of each part of the stepping, in kPhaseNames order.
+std::array<double, kPhaseParts> Driver::phase_seconds_here() const {
+  const PhaseTimes& t = sim_->phase_times();
+  return {t.integrate,
+          t.rebuild_check,
+          t.rebuild,
+          t.ghosts,
+          t.pair_contacts,
+          t.wall_contacts,
+          runner_->averaging_seconds(),
+          runner_->output_seconds()};
+}
+
+// Collective: the min, mean and max over ranks of each part's wall seconds (LAMMPS' log).
+JsonValue Driver::phase_seconds_over_ranks_json() const {
+  std::array<double, kPhaseParts> lo = phase_seconds_here(), sum = lo, hi = lo;
+  MPI_Allreduce(MPI_IN_PLACE, lo.data(), kPhaseParts, MPI_DOUBLE, MPI_MIN, ctx_.comm);
+  MPI_Allreduce(MPI_IN_PLACE, sum.data(), kPhaseParts, MPI_DOUBLE, MPI_SUM, ctx_.comm);
+  MPI_Allreduce(MPI_IN_PLACE, hi.data(), kPhaseParts, MPI_DOUBLE, MPI_MAX, ctx_.comm);
+  int ranks = 1;
+  MPI_Comm_size(ctx_.comm, &ranks);
+  JsonValue j = JsonValue::object();
+  for (int k = 0; k < kPhaseParts; ++k) {
+    JsonValue part = JsonValue::object();
+    part.set("min", lo[k]).set("avg", sum[k] / ranks).set("max", hi[k]);
+    j.set(kPhaseNames[k], std::move(part));
+  }
+  j.set("ranks", ranks);
+  j.set("note", "wall seconds of each part: fastest rank, mean over ranks, slowest rank");
+  return j;
+}
+
 // Collective: wall seconds of each part of the stepping, slowest rank per part.
 JsonValue Driver::phase_seconds_json() const {
   const PhaseTimes& t = sim_->phase_times();
-  const char* names[] = {"integrate", "rebuild_check", "rebuild", "ghosts",
-                         "pairs",     "walls",         "averaging", "output"};
-  double seconds[] = {t.integrate,     t.rebuild_check, t.rebuild,
-                      t.ghosts,        t.pair_contacts, t.wall_contacts,
-                      runner_->averaging_seconds(), runner_->output_seconds()};
-  MPI_Allreduce(MPI_IN_PLACE, seconds, 8, MPI_DOUBLE, MPI_MAX, ctx_.comm);
+  std::array<double, kPhaseParts> seconds = phase_seconds_here();
+  MPI_Allreduce(MPI_IN_PLACE, seconds.data(), kPhaseParts, MPI_DOUBLE, MPI_MAX, ctx_.comm);
   JsonValue j = JsonValue::object();
-  for (int k = 0; k < 8; ++k) j.set(names[k], seconds[k]);
+  for (int k = 0; k < kPhaseParts; ++k) j.set(kPhaseNames[k], seconds[k]);
   j.set("steps", t.steps);
   j.set("note",
         "slowest rank per part; averaging includes the state guards after each step; output is "
@@ -908,6 +993,32 @@ JsonValue Driver::grid_json() const {
   j.set("note",
         "dr and dz are rounded so that whole bins tile the radial extent and the bed height");
   return j;
+}
+
+// run.json "decomposition": what the scene asked for and what the engine uses.
+JsonValue Driver::decomposition_json() const {
+  int ranks = 1;
+  MPI_Comm_size(ctx_.comm, &ranks);
+  JsonValue j = JsonValue::object();
+  j.set("requested", ctx_.scene.parallel.decomposition);
+  j.set("used", decomposition_name(sim_->domain().kind_in_use()));
+  j.set("ranks", ranks);
+  return j;
+}
+
+// The decomposition line of the run's start (rank 0).
+void Driver::report_decomposition() const {
+  int ranks = 1;
+  MPI_Comm_size(ctx_.comm, &ranks);
+  if (rank_ != 0 || ctx_.quiet) return;
+  const char* used = decomposition_name(sim_->domain().kind_in_use());
+  const bool automatic = ctx_.scene.parallel.decomposition == "auto";
+  std::printf("sbdem: decomposition %s on %d rank%s%s\n", used, ranks, ranks == 1 ? "" : "s",
+              !automatic ? ""
+              : sim_->domain().kind_in_use() == DecompositionKind::sectors
+                  ? " (auto: the sectors fit the ranks)"
+                  : " (auto: sectors do not fit this many ranks here)");
+  std::fflush(stdout);
 }
 
 void Driver::write_run_json() {
@@ -929,6 +1040,7 @@ void Driver::write_run_json() {
   j.set("wall_seconds_per_simulated_second", sim.time() > 0 ? wall_s / sim.time() : 0.0);
   j.set("neighbor_rebuilds", sim.rebuild_count());
   j.set("phase_seconds", phase_seconds_json());
+  j.set("phase_seconds_over_ranks", phase_seconds_over_ranks_json());
   j.set("completed", stopped_.empty() && failed_.empty());
   if (!stopped_.empty()) j.set("stopped", stopped_ + "; continue with: " + restart_command());
   if (!failed_.empty()) {
@@ -942,6 +1054,16 @@ void Driver::write_run_json() {
     if (last_checkpoint_step_ >= 0) j.set("last_good_checkpoint", std::move(c));
   }
   if (avg_) j.set("averaging_grid", grid_json());
+  j.set("resumable", !stopped_.empty());
+  j.set("exit_status", !failed_.empty() ? 1 : stopped_.empty() ? 0 : kExitStopped);
+  j.set("decomposition", decomposition_json());
+  j.set("build", build_json());
+  j.set("scene_as_run", scene_as_run_text(ctx_.scene));
+  const RunProvenance* prov = ctx_.provenance;
+  j.set("scene_overrides",
+        JsonValue::array_of(prov ? prov->overrides : std::vector<std::string>{}));
+  j.set("author", run_author(ctx_.scene));
+  if (prov != nullptr) j.set("invocation", invocation_json(*prov, iso_time_now()));
   if (ctx_.restart != nullptr) {
     JsonValue r = JsonValue::object();
     r.set("checkpoint", ctx_.restart->path).set("step", ctx_.restart->info.step);

@@ -224,7 +224,7 @@ FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<do
 #define SBDEM_OUTPUT_FIELD(name, nc, unit, doc)                                                \
   {                                                                                            \
     const std::size_t at = layout.offset[fi++], size = nb * (nc);                              \
-    f.fields.push_back({#name, shape_of(grid_, nc), fv.name, unit, doc});                      \
+    f.fields.push_back({#name, shape_of(grid_, nc), fv.name, unit, doc, !kept_in_invalid_bins(#name)}); \
     f.fields.push_back({#name "_stderr", shape_of(grid_, nc), slice(err.stderr_of, at, size),  \
                         unit, std::string("standard error of " #name ": ") + kErrorNote});     \
     f.fields.push_back({#name "_neff", shape_of(grid_, nc), slice(err.n_eff, at, size), "1",   \

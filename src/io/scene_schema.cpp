@@ -416,9 +416,12 @@ SectionSpec output_section() {
             "end only); 0 or at least dt.",
             "", number([](const Scene& s) { return s.output.checkpoint_interval_s; })},
            {"wall_limit", K::number, U::both, "s",
-            "Stop cleanly (checkpoint, run.json, exit 0) after this much wall-clock time (0: no "
-            "limit).",
-            "", number([](const Scene& s) { return s.output.wall_limit_s; })}}};
+            "Stop cleanly (checkpoint, run.json, exit 3: resumable) after this much wall-clock "
+            "time (0: no limit).",
+            "", number([](const Scene& s) { return s.output.wall_limit_s; })},
+           {"author", K::string, U::both, "",
+            "Author of the outputs (particles.h5 /h5md/author, run.json).", "$USER",
+            string([](const Scene& s) { return s.output.author; })}}};
 }
 
 SectionSpec parallel_section() {
@@ -427,9 +430,10 @@ SectionSpec parallel_section() {
           U::both,
           "Parallel decomposition.",
           {{"decomposition", K::string, U::both, "",
-            "How the ranks share the particles: `\"sectors\"` (azimuthal sectors, each one "
-            "interaction range wide at the inner radius) or `\"metis\"` (METIS parts of a cell "
-            "graph).",
+            "How the ranks share the particles: `\"auto\"` (the default: sectors where they fit "
+            "the ranks, METIS otherwise; the choice is printed and in run.json), `\"sectors\"` "
+            "(azimuthal sectors, each one interaction range wide at the inner radius) or "
+            "`\"metis\"` (METIS parts of a cell graph).",
             "", string([](const Scene& s) { return s.parallel.decomposition; })}}};
 }
 

@@ -19,13 +19,15 @@ sets=(--set time.rotation_degrees=1 --set averaging.start_degrees=0.5 --set prep
       --set preparation.allow_unsettled=true --set output.snapshot_interval=0 --set output.wall_limit=0.3)
 rm -rf out
 
-out=$("$SBDEM_BIN" run "$scene" --out out "${sets[@]}" --quiet 2>&1) || fail "first part: $out"
+# A part that stops at the wall limit exits 3 (stopped cleanly, resumable); 0 ends the run.
+ok_or_stopped() { local rc=$?; [[ $rc -eq 0 || $rc -eq 3 ]]; }
+out=$("$SBDEM_BIN" run "$scene" --out out "${sets[@]}" --quiet 2>&1); ok_or_stopped || fail "first part: $out"
 parts=1
 while grep -q "Continue with: " <<<"$out"; do
   hint=$(grep -o "Continue with: .*" <<<"$out" | sed 's/^Continue with: sbdem //')
   [[ $parts -eq 1 ]] && echo "1. hint: sbdem $hint"
   grep -q -- "--set time.rotation_degrees=1" <<<"$hint" || fail "the hint drops the overrides: $hint"
-  out=$(eval "\"$SBDEM_BIN\" $hint --quiet" 2>&1) || fail "part $((parts + 1)) ($hint): $out"
+  out=$(eval "\"$SBDEM_BIN\" $hint --quiet" 2>&1); ok_or_stopped || fail "part $((parts + 1)) ($hint): $out"
   parts=$((parts + 1))
   (( parts < 40 )) || fail "still not done after $parts parts"
 done

@@ -10,6 +10,7 @@
 
 #include "sbdem/app/compatibility.hpp"
 #include "sbdem/app/rate_probe.hpp"
+#include "sbdem/app/provenance.hpp"
 #include "sbdem/app/setup.hpp"
 #include "sbdem/averaging/band_centre.hpp"
 #include "sbdem/io/checkpoint.hpp"
@@ -26,7 +27,7 @@ struct RunContext {
   std::string out_dir;
   bool quiet = false;
   // --restart: continue this checkpoint (validated against the scene by the caller). The
-  // snapshots of the continued run go to particles_restart_STEP.h5 in out_dir.
+  // snapshots of the continued run are appended to out_dir/particles.h5.
   const Checkpoint* restart = nullptr;
   // [preparation] packing of a split_bottom scene (when not restarting): start from this
   // prepared packing instead of filling and settling (validated by the caller).
@@ -37,6 +38,8 @@ struct RunContext {
   // [preparation] packing given as a LAMMPS data file: its particles replace the fill (then
   // settle, glue, shear).
   const ImportedPacking* imported = nullptr;
+  // Command line, hosts and start time for run.json (null: tests; run.json then says less).
+  const RunProvenance* provenance = nullptr;
 };
 
 // Thrown by run_scene at RunContext::interrupt_at_step (on every rank).

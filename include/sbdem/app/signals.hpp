@@ -1,7 +1,12 @@
-// SIGTERM and SIGINT (what Slurm at its time limit and a user's Ctrl-C send): the first one
-// only records the request, which the run loop polls (collectively, every few steps) to
-// checkpoint and stop cleanly; a second one exits at once, leaving the last good checkpoint
-// (checkpoints are written to a temporary name and renamed, so none is ever half written).
+// SIGTERM and SIGINT (what Slurm at its time limit and a user's Ctrl-C send), and SIGUSR1
+// (which Open MPI's mpirun and Slurm's srun pass on to the ranks unchanged, whereas mpirun
+// turns its own SIGTERM into a kill of the job and srun a kill of the step): the first one
+// only records the request,
+// which the run loop polls (collectively, every few steps) to checkpoint and stop cleanly
+// (exit status 3); a second one, a second or more after the first, exits at once, leaving the
+// last good checkpoint (checkpoints are written to a temporary name and renamed, so none is
+// ever half written). Signals within that second are one request (a time limit's SIGTERM to
+// every process, then forwarded by the launcher). Installed by `run` before the scene is read.
 #pragma once
 #include <stdexcept>
 #include <string>
@@ -13,7 +18,8 @@ void install_stop_handlers();
 int stop_signal();
 const char* signal_name(int sig);
 
-// Thrown (on every rank) when a run stopped cleanly on request; the exit code is 0.
+// Thrown (on every rank) when a run stopped cleanly on request; the exit code is 3
+// (kExitStopped).
 struct RunStopped : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
