@@ -32,6 +32,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(toml11 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
 
 file(GLOB_RECURSE SBDEM_LIB_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER SBDEM_LIB_SOURCES EXCLUDE REGEX ".*/app/main\\.cpp$")
@@ -58,7 +60,8 @@ target_compile_options(sbdem_core PUBLIC ${SBDEM_CXX_FLAGS})
 target_compile_definitions(sbdem_core PUBLIC SBDEM_VERSION="${PROJECT_VERSION}" OMPI_SKIP_MPICXX=1
                            MPICH_SKIP_MPICXX=1 ${HDF5_DEFINITIONS})
 target_link_libraries(sbdem_core PUBLIC MPI::MPI_CXX ${HDF5_C_HL_LIBRARIES} ${HDF5_C_LIBRARIES} METIS::METIS
-                      Eigen3::Eigen toml11::toml11 CLI11::CLI11 ZLIB::ZLIB)
+                      Eigen3::Eigen toml11::toml11 CLI11::CLI11 ZLIB::ZLIB fmt::fmt
+                      nlohmann_json::nlohmann_json)
 
 add_executable(sbdem src/app/main.cpp)
 target_link_libraries(sbdem PRIVATE sbdem_core)

@@ -41,11 +41,13 @@
 #include "sbdem/app/setup.hpp"
 #include "sbdem/app/simulation.hpp"
 #include "sbdem/averaging/toroidal.hpp"
+#include "sbdem/io/scene_file.hpp"
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/lammps_data.hpp"
-#include "sbdem/io/scene.hpp"
+#include "sbdem/scene/scene.hpp"
+#include "sbdem/particles/sphere.hpp"
 
 namespace {
 

@@ -25,6 +25,7 @@
 #include "sbdem/app/report.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
+#include "sbdem/io/scene_file.hpp"
 
 namespace sbdem {
 namespace {

@@ -37,6 +37,7 @@
 #include "sbdem/averaging/band_centre.hpp"
 #include "sbdem/averaging/toroidal.hpp"
 #include "sbdem/io/fields_h5.hpp"
+#include "sbdem/particles/sphere.hpp"
 #include "support/beds.hpp"
 
 namespace {

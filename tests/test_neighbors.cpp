@@ -15,6 +15,7 @@
 
 #include "sbdem/app/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/particles/sphere.hpp"
 
 namespace {
 

@@ -13,8 +13,9 @@
 #include <vector>
 
 #include "sbdem/contact/contact_params.hpp"
-#include "sbdem/io/scene.hpp"
-#include "sbdem/io/scene_schema.hpp"
+#include "sbdem/io/scene_file.hpp"
+#include "sbdem/scene/schema.hpp"
+#include "sbdem/particles/sphere.hpp"
 
 namespace sbdem {
 namespace {

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "sbdem/app/setup.hpp"
-#include "sbdem/io/scene.hpp"
+#include "sbdem/io/scene_file.hpp"
 
 namespace {
 

@@ -18,6 +18,7 @@
 #include <optional>
 
 #include "sbdem/app/guards.hpp"
+#include "sbdem/io/scene_file.hpp"
 #include "sbdem/app/out_dir.hpp"
 #include "sbdem/app/packing_import.hpp"
 #include "sbdem/app/rate_probe.hpp"
@@ -26,8 +27,8 @@
 #include "sbdem/app/setup.hpp"
 #include "sbdem/app/signals.hpp"
 #include "sbdem/io/checkpoint.hpp"
-#include "sbdem/io/scene.hpp"
-#include "sbdem/io/scene_schema.hpp"
+#include "sbdem/scene/scene.hpp"
+#include "sbdem/scene/schema.hpp"
 
 namespace sbdem {
 

@@ -6,34 +6,20 @@
 #include "sbdem/app/compatibility.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cstdio>
 #include <optional>
 #include <tuple>
 #include <utility>
 
 #include "sbdem/app/setup.hpp"
+#include "sbdem/core/text.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
+#include "sbdem/io/scene_file.hpp"
 
 namespace sbdem {
 
 namespace {
 
-// Shortest text that reads back to the same double (so equal text is equal bits).
-std::string number(double v) {
-  char buf[40];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-std::string vec(Vec3 v) {
-  std::string out = "[";
-  out += number(v.x);
-  out += ", ";
-  out += number(v.y);
-  out += ", ";
-  out += number(v.z);
-  return out + "]";
-}
 
 // The keys that decide a run's trajectory, as (name, value) text.
 std::vector<std::pair<std::string, std::string>> physics_keys(const Scene& s) {
@@ -41,48 +27,48 @@ std::vector<std::pair<std::string, std::string>> physics_keys(const Scene& s) {
   const MaterialSpec& m = s.material;
   k.emplace_back("scene.kind", s.kind == SceneKind::split_bottom ? "split_bottom" : "particles");
   k.emplace_back("scene.seed", std::to_string(s.seed));
-  k.emplace_back("material.density", number(m.density_kg_m3));
-  k.emplace_back("material.stiffness", number(m.stiffness_N_m));
-  k.emplace_back("material.restitution", number(m.restitution));
-  k.emplace_back("material.friction", number(m.friction));
-  k.emplace_back("material.tangential_stiffness_ratio", number(m.tangential_stiffness_ratio));
-  k.emplace_back("material.tangential_damping_ratio", number(m.tangential_damping_ratio));
-  k.emplace_back("gravity.g", vec(s.gravity_m_s2));
-  k.emplace_back("time.dt_fraction", number(s.time.dt_fraction));
-  k.emplace_back("time.spinup_degrees", number(s.time.spinup_degrees));
+  k.emplace_back("material.density", shortest(m.density_kg_m3));
+  k.emplace_back("material.stiffness", shortest(m.stiffness_N_m));
+  k.emplace_back("material.restitution", shortest(m.restitution));
+  k.emplace_back("material.friction", shortest(m.friction));
+  k.emplace_back("material.tangential_stiffness_ratio", shortest(m.tangential_stiffness_ratio));
+  k.emplace_back("material.tangential_damping_ratio", shortest(m.tangential_damping_ratio));
+  k.emplace_back("gravity.g", shortest(s.gravity_m_s2));
+  k.emplace_back("time.dt_fraction", shortest(s.time.dt_fraction));
+  k.emplace_back("time.spinup_degrees", shortest(s.time.spinup_degrees));
   const GeometrySpec& g = s.geometry;
-  k.emplace_back("geometry.r_inner", number(g.r_inner_m));
-  k.emplace_back("geometry.r_split", number(g.r_split_m));
-  k.emplace_back("geometry.r_outer", number(g.r_outer_m));
-  k.emplace_back("geometry.sector_degrees", number(g.sector_degrees));
-  k.emplace_back("geometry.rotation_hz", number(g.rotation_hz));
-  k.emplace_back("geometry.fill_height", number(g.fill_height_m));
-  k.emplace_back("particles.radius_mean", number(s.particles.radius_mean_m));
-  k.emplace_back("particles.radius_ratio", number(s.particles.radius_ratio));
+  k.emplace_back("geometry.r_inner", shortest(g.r_inner_m));
+  k.emplace_back("geometry.r_split", shortest(g.r_split_m));
+  k.emplace_back("geometry.r_outer", shortest(g.r_outer_m));
+  k.emplace_back("geometry.sector_degrees", shortest(g.sector_degrees));
+  k.emplace_back("geometry.rotation_hz", shortest(g.rotation_hz));
+  k.emplace_back("geometry.fill_height", shortest(g.fill_height_m));
+  k.emplace_back("particles.radius_mean", shortest(s.particles.radius_mean_m));
+  k.emplace_back("particles.radius_ratio", shortest(s.particles.radius_ratio));
   k.emplace_back("particles.count", s.particles.count ? std::to_string(*s.particles.count) : "-");
   k.emplace_back("particles.file", s.particles.file);
   // Particles of a file are the file's (the checkpoint's own scene names it, unread).
   for (std::size_t i = 0; s.particles.file.empty() && i < s.particles.list.size(); ++i) {
     const ParticleEntry& p = s.particles.list[i];
     k.emplace_back("particles.list[" + std::to_string(i) + "]",
-                   vec(p.position_m) + vec(p.velocity_m_s) + vec(p.angular_velocity_rad_s) +
-                       number(p.radius_m) + (p.fixed ? "fixed" : ""));
+                   shortest(p.position_m) + shortest(p.velocity_m_s) + shortest(p.angular_velocity_rad_s) +
+                       shortest(p.radius_m) + (p.fixed ? "fixed" : ""));
   }
   if (s.particles.file.empty())
     k.emplace_back("particles.list (entries)", std::to_string(s.particles.list.size()));
   for (std::size_t i = 0; i < s.walls.size(); ++i) {
     const WallEntry& w = s.walls[i];
-    k.emplace_back("walls[" + std::to_string(i) + "]", w.kind + vec(w.point_m) + vec(w.normal) +
-                                                           vec(w.velocity_m_s) +
-                                                           number(w.radius_m) + w.side);
+    k.emplace_back("walls[" + std::to_string(i) + "]", w.kind + shortest(w.point_m) + shortest(w.normal) +
+                                                           shortest(w.velocity_m_s) +
+                                                           shortest(w.radius_m) + w.side);
   }
   k.emplace_back("walls (entries)", std::to_string(s.walls.size()));
-  k.emplace_back("neighbors.skin_fraction", number(s.neighbors.skin_fraction));
+  k.emplace_back("neighbors.skin_fraction", shortest(s.neighbors.skin_fraction));
   const PreparationSpec& p = s.preparation;
-  k.emplace_back("preparation.settle_ke_fraction", number(p.settle_ke_fraction));
-  k.emplace_back("preparation.settle_max", number(p.settle_max_s));
-  k.emplace_back("preparation.shell_radii", number(p.shell_radii));
-  k.emplace_back("preparation.fill_fraction", number(p.fill_fraction));
+  k.emplace_back("preparation.settle_ke_fraction", shortest(p.settle_ke_fraction));
+  k.emplace_back("preparation.settle_max", shortest(p.settle_max_s));
+  k.emplace_back("preparation.shell_radii", shortest(p.shell_radii));
+  k.emplace_back("preparation.fill_fraction", shortest(p.fill_fraction));
   k.emplace_back("preparation.packing", p.packing);
   return k;
 }
@@ -110,7 +96,7 @@ std::string grid_mismatch(const Scene& scene, const Scene& own, const Checkpoint
        {std::tuple{"averaging.dr", scene.averaging.dr_m, own.averaging.dr_m},
         std::tuple{"averaging.dz", scene.averaging.dz_m, own.averaging.dz_m}})
     if (a != b)
-      return std::string(key) + " is " + number(a) + " in the scene but " + number(b) +
+      return std::string(key) + " is " + shortest(a) + " in the scene but " + shortest(b) +
              " in the file's scene: the fields averaged so far are on its grid, which cannot "
              "change on a restart (start a new run for another grid)";
   if (scene.averaging.binning != own.averaging.binning)
@@ -123,18 +109,18 @@ std::string grid_mismatch(const Scene& scene, const Scene& own, const Checkpoint
 
 // The keys a restart may change, as (name, value) text.
 std::vector<std::pair<std::string, std::string>> run_keys(const Scene& s) {
-  const auto opt = [](const std::optional<double>& v) { return v ? number(*v) : "not set"; };
+  const auto opt = [](const std::optional<double>& v) { return v ? shortest(*v) : "not set"; };
   return {{"time.duration", opt(s.time.duration_s)},
           {"time.rotation_degrees", opt(s.time.rotation_degrees)},
           {"time.steps", s.time.steps ? std::to_string(*s.time.steps) : "not set"},
           {"time.allow_unstable_dt", s.time.allow_unstable_dt ? "true" : "false"},
           {"preparation.allow_unsettled", s.preparation.allow_unsettled ? "true" : "false"},
           {"averaging (section)", s.averaging.enabled ? "present" : "absent"},
-          {"averaging.start_degrees", number(s.averaging.start_degrees)},
-          {"averaging.interval", number(s.averaging.interval_s)},
-          {"output.snapshot_interval", number(s.output.snapshot_interval_s)},
-          {"output.checkpoint_interval", number(s.output.checkpoint_interval_s)},
-          {"output.wall_limit", number(s.output.wall_limit_s)},
+          {"averaging.start_degrees", shortest(s.averaging.start_degrees)},
+          {"averaging.interval", shortest(s.averaging.interval_s)},
+          {"output.snapshot_interval", shortest(s.output.snapshot_interval_s)},
+          {"output.checkpoint_interval", shortest(s.output.checkpoint_interval_s)},
+          {"output.wall_limit", shortest(s.output.wall_limit_s)},
           {"parallel.decomposition", s.parallel.decomposition}};
 }
 
@@ -160,7 +146,7 @@ std::string restart_mismatch(const Scene& scene, const Checkpoint& c) {
   const std::vector<double>* dt = find_array(c.protocol, "dt_s");
   const DerivedParameters d = derive_parameters(scene);
   if (dt == nullptr || dt->size() != 1 || (*dt)[0] != d.dt_s)
-    return "its time step differs from the scene's dt " + number(d.dt_s) + " s";
+    return "its time step differs from the scene's dt " + shortest(d.dt_s) + " s";
   if (scene.kind == SceneKind::particles && c.particles.size() != scene.particles.list.size())
     return "it holds " + std::to_string(c.particles.size()) + " particles, the scene lists " +
            std::to_string(scene.particles.list.size());

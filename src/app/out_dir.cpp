@@ -12,7 +12,7 @@
 #include <ctime>
 #include <filesystem>
 
-#include "sbdem/io/scene.hpp"
+#include "sbdem/core/error.hpp"
 
 namespace sbdem {
 

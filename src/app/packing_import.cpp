@@ -8,23 +8,19 @@
 #include <sstream>
 
 #include "sbdem/app/guards.hpp"
+#include "sbdem/core/text.hpp"
 
 namespace sbdem {
 
 namespace {
 
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 void check_density(const Scene& s, const ImportedPacking& pk, const std::string& key) {
   const double rho = s.material.density_kg_m3;
   if (std::abs(pk.density_kg_m3 - rho) > 1e-9 * rho)
     throw InputError(s.source_path + ": " + key + ": the file's particles have density " +
-                     fmt(pk.density_kg_m3) + " kg/m^3, the scene's material.density is " +
-                     fmt(rho) + " (set material.density = " + fmt(pk.density_kg_m3) + ")");
+                     g6(pk.density_kg_m3) + " kg/m^3, the scene's material.density is " +
+                     g6(rho) + " (set material.density = " + g6(pk.density_kg_m3) + ")");
 }
 
 // The largest wall overlap a starting packing may have: the overlap guard's stop limit.
@@ -41,9 +37,9 @@ void check_walls(const Scene& s, const ParticleStore& ps) {
       throw InputError(s.source_path + ": particles.file: atom " + std::to_string(k + 1) +
                        " (in id order) " +
                        (gap < 0.0 ? "lies behind walls[" + std::to_string(w) + "]"
-                                  : "overlaps walls[" + std::to_string(w) + "] by " + fmt(a - gap) +
-                                        " m, above the overlap limit " + fmt(limit) + " m") +
-                       " (distance " + fmt(gap) + " m, radius " + fmt(a) +
+                                  : "overlaps walls[" + std::to_string(w) + "] by " + g6(a - gap) +
+                                        " m, above the overlap limit " + g6(limit) + " m") +
+                       " (distance " + g6(gap) + " m, radius " + g6(a) +
                        " m): the walls must be those of the cell the packing was made in");
     }
 }
@@ -96,16 +92,16 @@ void check_packing_fits_cell(const Scene& s, const DerivedParameters& d,
     if (theta < 0.0) theta += 2.0 * std::numbers::pi;
     std::string why;
     if (a < d.radius_min_m * (1.0 - tol) || a > d.radius_max_m * (1.0 + tol))
-      why = "its radius " + fmt(a) + " m is outside the scene's radii [" + fmt(d.radius_min_m) +
-            ", " + fmt(d.radius_max_m) + "] m by more than 1 % (particles.radius_mean, " +
+      why = "its radius " + g6(a) + " m is outside the scene's radii [" + g6(d.radius_min_m) +
+            ", " + g6(d.radius_max_m) + "] m by more than 1 % (particles.radius_mean, " +
             "particles.radius_ratio: set them to the packing's)";
     else if (r - a < g.r_inner_m - limit || r + a > g.r_outer_m + limit || x.z - a < -limit)
-      why = "it lies outside the cell (r = " + fmt(r) + " m, z = " + fmt(x.z) + " m, radius " +
-            fmt(a) + " m; geometry.r_inner = " + fmt(g.r_inner_m) +
-            ", r_outer = " + fmt(g.r_outer_m) + ", bottom z = 0)";
+      why = "it lies outside the cell (r = " + g6(r) + " m, z = " + g6(x.z) + " m, radius " +
+            g6(a) + " m; geometry.r_inner = " + g6(g.r_inner_m) +
+            ", r_outer = " + g6(g.r_outer_m) + ", bottom z = 0)";
     else if (g.sector_degrees < 360.0 && theta >= wedge)
-      why = "it lies outside the wedge (theta = " + fmt(theta * 180.0 / std::numbers::pi) +
-            " degrees, geometry.sector_degrees = " + fmt(g.sector_degrees) + ")";
+      why = "it lies outside the wedge (theta = " + g6(theta * 180.0 / std::numbers::pi) +
+            " degrees, geometry.sector_degrees = " + g6(g.sector_degrees) + ")";
     if (!why.empty())
       throw InputError(key + "atom " + std::to_string(k + 1) + " (in id order): " + why +
                        ": a packing fits only the cell it was made in");

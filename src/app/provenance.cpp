@@ -140,8 +140,4 @@ std::string run_author(const Scene& scene) {
   return user_name();
 }
 
-std::string scene_as_run_text(const Scene& scene) {
-  return scene_as_run_toml(scene);  // every key, overrides applied, defaults expanded
-}
-
 }  // namespace sbdem

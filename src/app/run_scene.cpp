@@ -42,7 +42,7 @@
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
-#include "sbdem/io/scene_schema.hpp"
+#include "sbdem/scene/schema.hpp"
 
 namespace sbdem {
 
@@ -437,7 +437,7 @@ class Driver {
 // The particles file's /parameters: the scene as run and where the run comes from.
 std::vector<std::pair<std::string, std::string>> snapshot_parameters(const RunContext& ctx) {
   std::vector<std::pair<std::string, std::string>> p = {
-      {"scene", scene_as_run_text(ctx.scene)},
+      {"scene", scene_as_run_toml(ctx.scene)},
       {"scene_file", ctx.scene.source_path},
       {"sbdem_version", std::string(kBuildVersion) + " (git " + kBuildGitDescribe + ")"}};
   if (ctx.provenance != nullptr) {
@@ -1058,7 +1058,7 @@ void Driver::write_run_json() {
   j.set("exit_status", !failed_.empty() ? 1 : stopped_.empty() ? 0 : kExitStopped);
   j.set("decomposition", decomposition_json());
   j.set("build", build_json());
-  j.set("scene_as_run", scene_as_run_text(ctx_.scene));
+  j.set("scene_as_run", scene_as_run_toml(ctx_.scene));
   const RunProvenance* prov = ctx_.provenance;
   j.set("scene_overrides",
         JsonValue::array_of(prov ? prov->overrides : std::vector<std::string>{}));

@@ -12,10 +12,12 @@
 #include <sstream>
 
 #include "sbdem/app/report.hpp"
+#include "sbdem/core/text.hpp"
 #include "sbdem/averaging/toroidal_grid.hpp"
 #include "sbdem/domain/domain.hpp"
 #include "sbdem/domain/ownership.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
+#include "sbdem/particles/sphere.hpp"
 
 namespace sbdem {
 
@@ -202,12 +204,6 @@ DerivedParameters derive_parameters(const Scene& s) {
 }
 
 namespace {
-
-std::string g6(double v) {
-  std::ostringstream m;
-  m << v;
-  return m.str();
-}
 
 // The rotation angle of the drive at the end of the shear phase, degrees.
 double final_rotation_degrees(const DerivedParameters& d) {

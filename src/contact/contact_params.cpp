@@ -24,8 +24,4 @@ double restitution_of(double k_n, double eta_n, double reduced_mass_kg) {
   return std::exp(-eta_n * contact_time(k_n, eta_n, reduced_mass_kg) / (2.0 * reduced_mass_kg));
 }
 
-double sphere_mass(double radius_m, double density_kg_m3) {
-  return density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * radius_m * radius_m * radius_m;
-}
-
 }  // namespace sbdem

@@ -12,7 +12,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include "sbdem/io/scene.hpp"
+#include "sbdem/core/error.hpp"
 
 namespace sbdem {
 

@@ -6,7 +6,8 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "sbdem/contact/contact_params.hpp"
+
+#include "sbdem/particles/sphere.hpp"
 
 namespace sbdem {
 

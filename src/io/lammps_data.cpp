@@ -10,7 +10,7 @@
 #include <sstream>
 #include <vector>
 
-#include "sbdem/io/scene.hpp"
+#include "sbdem/core/error.hpp"
 
 namespace sbdem {
 

@@ -26,8 +26,10 @@
 #include <unordered_map>
 
 #include "sbdem/contact/contact_params.hpp"
-#include "sbdem/io/scene.hpp"
-#include "sbdem/io/scene_schema.hpp"
+#include "sbdem/core/text.hpp"
+#include "sbdem/io/scene_file.hpp"
+#include "sbdem/scene/schema.hpp"
+#include "sbdem/particles/sphere.hpp"
 
 namespace sbdem {
 namespace {
@@ -46,12 +48,6 @@ struct Ctx {
   throw InputError(c.file + ": " + key + ": " + reason);
 }
 
-// Shortest decimal text that reads back to the same double.
-std::string num(double v) {
-  std::array<char, 32> buf{};
-  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return std::string(buf.data(), r.ptr);
-}
 
 std::string type_name(const Value& v) {
   switch (v.type()) {
@@ -76,7 +72,7 @@ std::string type_name(const Value& v) {
 std::string describe(const Value& v) {
   if (v.is_array()) return "array of " + std::to_string(v.as_array().size()) + " elements";
   if (v.is_table()) return "table";
-  if (v.is_floating()) return "float " + num(v.as_floating());
+  if (v.is_floating()) return "float " + shortest(v.as_floating());
   std::string text = toml::format(v);
   if (text.size() > 40) text = text.substr(0, 37) + "...";
   return type_name(v) + " " + text;
@@ -257,7 +253,7 @@ double as_number(const Sec& s, std::string_view key, const Value& v) {
     x = v.as_floating();
   else
     s.wrong_type(key, "a number", v);
-  if (!std::isfinite(x)) s.fail(key, "must be finite (got " + num(x) + ")");
+  if (!std::isfinite(x)) s.fail(key, "must be finite (got " + shortest(x) + ")");
   return x;
 }
 
@@ -321,8 +317,8 @@ std::optional<double> checked(const Sec& s, std::string_view key, Range range) {
   const Value* v = s.find(key);
   if (v == nullptr) return std::nullopt;
   const double x = as_number(s, key, *v);
-  if (range == Range::positive && !(x > 0.0)) s.fail(key, "must be positive (got " + num(x) + ")");
-  if (range == Range::non_negative && !(x >= 0.0)) s.fail(key, "must be >= 0 (got " + num(x) + ")");
+  if (range == Range::positive && !(x > 0.0)) s.fail(key, "must be positive (got " + shortest(x) + ")");
+  if (range == Range::non_negative && !(x >= 0.0)) s.fail(key, "must be >= 0 (got " + shortest(x) + ")");
   return x;
 }
 
@@ -356,7 +352,7 @@ void read_material(const Sec& s, MaterialSpec& m) {
   m.stiffness_N_m = checked(s, "stiffness", Range::positive).value_or(m.stiffness_N_m);
   m.restitution = checked(s, "restitution", Range::any).value_or(m.restitution);
   if (!(m.restitution > 0.0 && m.restitution <= 1.0))
-    s.fail("restitution", "must be in (0, 1] (got " + num(m.restitution) + ")");
+    s.fail("restitution", "must be in (0, 1] (got " + shortest(m.restitution) + ")");
   m.friction = checked(s, "friction", Range::non_negative).value_or(m.friction);
   m.tangential_stiffness_ratio = checked(s, "tangential_stiffness_ratio", Range::non_negative)
                                      .value_or(m.tangential_stiffness_ratio);
@@ -364,8 +360,8 @@ void read_material(const Sec& s, MaterialSpec& m) {
                                    .value_or(m.tangential_damping_ratio);
   if (m.friction > 0.0 && !(m.tangential_stiffness_ratio > 0.0))
     s.fail("tangential_stiffness_ratio", "must be positive when material.friction > 0 (got " +
-                                             num(m.tangential_stiffness_ratio) + ", friction " +
-                                             num(m.friction) + ")");
+                                             shortest(m.tangential_stiffness_ratio) + ", friction " +
+                                             shortest(m.friction) + ")");
 }
 
 // g = magnitude along -z, or the full 3-vector.
@@ -378,7 +374,7 @@ Vec3 read_gravity(const Sec& s, Vec3 fallback) {
   const double g = as_number(s, "g", *v);
   if (g < 0.0)
     s.fail("g",
-           "a magnitude must be >= 0 (got " + num(g) + "); give a 3-vector for another direction");
+           "a magnitude must be >= 0 (got " + shortest(g) + "); give a 3-vector for another direction");
   return {0.0, 0.0, 0.0 - g};
 }
 
@@ -388,9 +384,9 @@ void read_time(const Sec& s, TimeSpec& t) {
   t.rotation_degrees = checked(s, "rotation_degrees", Range::positive);
   t.spinup_degrees = checked(s, "spinup_degrees", Range::non_negative).value_or(t.spinup_degrees);
   if (t.rotation_degrees && t.spinup_degrees > *t.rotation_degrees)
-    s.fail("spinup_degrees", "the spin-up (" + num(t.spinup_degrees) +
+    s.fail("spinup_degrees", "the spin-up (" + shortest(t.spinup_degrees) +
                                  " degrees) must not be longer than time.rotation_degrees (" +
-                                 num(*t.rotation_degrees) + ")");
+                                 shortest(*t.rotation_degrees) + ")");
   t.steps = positive_integer(s, "steps");
   t.allow_unstable_dt = get_bool(s, "allow_unstable_dt").value_or(t.allow_unstable_dt);
 }
@@ -401,14 +397,14 @@ void read_geometry(const Sec& s, GeometrySpec& g) {
   g.r_outer_m = checked(s, "r_outer", Range::positive).value_or(g.r_outer_m);
   g.sector_degrees = checked(s, "sector_degrees", Range::positive).value_or(g.sector_degrees);
   if (g.sector_degrees > 360.0)
-    s.fail("sector_degrees", "must be in (0, 360] (got " + num(g.sector_degrees) + ")");
+    s.fail("sector_degrees", "must be in (0, 360] (got " + shortest(g.sector_degrees) + ")");
   g.rotation_hz = checked(s, "rotation_hz", Range::non_negative).value_or(g.rotation_hz);
   g.fill_height_m = checked(s, "fill_height", Range::positive).value_or(g.fill_height_m);
   const auto order = [&](const std::string& a, double va, const std::string& b, double vb) {
     if (!(va < vb))
       throw_input(s.c, "geometry." + a + ", geometry." + b,
-                  "must satisfy 0 < r_inner < r_split < r_outer (got " + a + " = " + num(va) +
-                      ", " + b + " = " + num(vb) + ")");
+                  "must satisfy 0 < r_inner < r_split < r_outer (got " + a + " = " + shortest(va) +
+                      ", " + b + " = " + shortest(vb) + ")");
   };
   order("r_inner", g.r_inner_m, "r_split", g.r_split_m);
   order("r_split", g.r_split_m, "r_outer", g.r_outer_m);
@@ -431,7 +427,7 @@ void read_particles(const Sec& s, ParticlesSpec& p) {
   p.radius_mean_m = checked(s, "radius_mean", Range::positive).value_or(p.radius_mean_m);
   p.radius_ratio = checked(s, "radius_ratio", Range::any).value_or(p.radius_ratio);
   if (!(p.radius_ratio >= 1.0))
-    s.fail("radius_ratio", "must be >= 1 (it is a_max / a_min; got " + num(p.radius_ratio) + ")");
+    s.fail("radius_ratio", "must be >= 1 (it is a_max / a_min; got " + shortest(p.radius_ratio) + ")");
   p.count = positive_integer(s, "count");
   p.file = get_string(s, "file").value_or(p.file);
   const Value* list = s.find("list");
@@ -512,7 +508,7 @@ void read_averaging(const Sec& s, AveragingSpec& a) {
   a.min_material_fraction =
       checked(s, "min_material_fraction", Range::positive).value_or(a.min_material_fraction);
   if (a.min_material_fraction > 1.0)
-    s.fail("min_material_fraction", "must be in (0, 1] (got " + num(a.min_material_fraction) + ")");
+    s.fail("min_material_fraction", "must be in (0, 1] (got " + shortest(a.min_material_fraction) + ")");
 }
 
 void read_output(const Sec& s, OutputSpec& o) {
@@ -532,7 +528,7 @@ void read_preparation(const Sec& s, PreparationSpec& p) {
   p.shell_radii = checked(s, "shell_radii", Range::non_negative).value_or(p.shell_radii);
   p.fill_fraction = checked(s, "fill_fraction", Range::positive).value_or(p.fill_fraction);
   if (!(p.fill_fraction < 1.0))
-    s.fail("fill_fraction", "must be in (0, 1) (got " + num(p.fill_fraction) + ")");
+    s.fail("fill_fraction", "must be in (0, 1) (got " + shortest(p.fill_fraction) + ")");
   p.packing = get_string(s, "packing").value_or(p.packing);
 }
 
@@ -633,9 +629,9 @@ CellGrid make_grid(const std::vector<ParticleEntry>& list) {
   const double dist = norm(list[j].position_m - list[i].position_m);
   const double sum = list[i].radius_m + list[j].radius_m;
   throw_input(c, entry(j),
-              "overlaps " + entry(i) + " by " + num(sum - dist) + " m (centre distance " +
-                  num(dist) + " m, radii " + num(list[i].radius_m) + " m + " +
-                  num(list[j].radius_m) + " m)");
+              "overlaps " + entry(i) + " by " + shortest(sum - dist) + " m (centre distance " +
+                  shortest(dist) + " m, radii " + shortest(list[i].radius_m) + " m + " +
+                  shortest(list[j].radius_m) + " m)");
 }
 
 // Reports the pair (i, j), i < j, with the lowest j and then the lowest i.
@@ -664,11 +660,6 @@ void check_overlaps(const Ctx& c, const std::vector<ParticleEntry>& list) {
 }  // namespace
 
 // Signed distance from x to the wall surface, positive on the particle side.
-double wall_gap(const WallEntry& w, Vec3 x) {
-  if (w.kind != "cylinder") return dot(x - w.point_m, w.normal);
-  const double r = std::hypot(x.x, x.y);
-  return w.side == "inside" ? w.radius_m - r : r - w.radius_m;
-}
 
 namespace {
 
@@ -681,12 +672,12 @@ void check_wall_clearance(const Ctx& c, const std::vector<ParticleEntry>& list,
       const std::string wall = "walls[" + std::to_string(w) + "]";
       if (d < 0.0)
         throw_input(c, entry(i),
-                    "lies behind " + wall + " (signed distance " + num(d) +
-                        " m from the wall, radius " + num(a) + " m)");
+                    "lies behind " + wall + " (signed distance " + shortest(d) +
+                        " m from the wall, radius " + shortest(a) + " m)");
       if (d < a)
         throw_input(c, entry(i),
-                    "overlaps " + wall + " by " + num(a - d) + " m (distance " + num(d) +
-                        " m from the wall, radius " + num(a) + " m)");
+                    "overlaps " + wall + " by " + shortest(a - d) + " m (distance " + shortest(d) +
+                        " m from the wall, radius " + shortest(a) + " m)");
     }
 }
 
@@ -715,7 +706,7 @@ void check_split_bottom(const Ctx& c, Scene& s) {
   const double ratio = s.geometry.fill_height_m / s.geometry.r_split_m;
   if (ratio >= 0.5)
     s.warnings.push_back(
-        c.file + ": geometry.fill_height: fill_height / r_split = " + num(ratio) +
+        c.file + ": geometry.fill_height: fill_height / r_split = " + shortest(ratio) +
         " >= 0.5; the shear band may reach the inner cylinder (keep it below 0.5)");
 }
 
@@ -728,9 +719,9 @@ void check_mean_pair(const Ctx& c, const Scene& s) {
   const double t_c = contact_time(k, eta, m_r);
   if (!(t_c > 0.0) || !std::isfinite(t_c))
     throw_input(c, "material.restitution, material.stiffness",
-                "a pair of mean particles (radius " + num(a) + " m, reduced mass " + num(m_r) +
-                    " kg) has no real contact time (overdamped: k_n = " + num(k) +
-                    " N/m, eta_n = " + num(eta) + " kg/s)");
+                "a pair of mean particles (radius " + shortest(a) + " m, reduced mass " + shortest(m_r) +
+                    " kg) has no real contact time (overdamped: k_n = " + shortest(k) +
+                    " N/m, eta_n = " + shortest(eta) + " kg/s)");
 }
 
 void validate(const Ctx& c, const Table& root, Scene& s) {
@@ -786,7 +777,7 @@ void apply_override(const Ctx& c, Table& root, const std::string& ov) {
 
 std::string emit_value(const Value& v) {
   if (v.is_floating()) {
-    std::string t = num(v.as_floating());
+    std::string t = shortest(v.as_floating());
     if (t.find_first_of(".en") == std::string::npos) t += ".0";  // keep it a float
     return t;
   }

@@ -12,7 +12,7 @@
 #include <tuple>
 #include <utility>
 
-#include "sbdem/contact/lanes.hpp"
+#include "sbdem/core/lanes.hpp"
 
 // Pack-valued helpers below are only ever inlined into the flatten entry points.
 #pragma GCC diagnostic ignored "-Wpsabi"

@@ -8,7 +8,7 @@
 #include <exception>
 #include <string>
 
-#include "sbdem/io/scene.hpp"
+#include "sbdem/io/scene_file.hpp"
 
 namespace sbdem {
 double derive_for_fuzz(const Scene& s);

@@ -10,6 +10,7 @@
 
 #include "sbdem/app/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/particles/sphere.hpp"
 
 namespace sbdem::testing {
 

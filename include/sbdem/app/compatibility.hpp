@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "sbdem/io/checkpoint.hpp"
-#include "sbdem/io/scene.hpp"
+#include "sbdem/scene/scene.hpp"
 
 namespace sbdem {
 

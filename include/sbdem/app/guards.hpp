@@ -11,19 +11,14 @@
 //     (step, particle id, position, velocity, contact partners) is broadcast so every rank
 //     throws the same message.
 #pragma once
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "sbdem/app/setup.hpp"
+#include "sbdem/core/error.hpp"
 #include "sbdem/app/simulation.hpp"
 
 namespace sbdem {
-
-class RunFailure : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 struct GuardLimits {
   double overlap_warn_fraction = 0.05;  // of the mean diameter: warn once

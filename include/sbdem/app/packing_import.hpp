@@ -12,7 +12,7 @@
 
 #include "sbdem/app/setup.hpp"
 #include "sbdem/io/lammps_data.hpp"
-#include "sbdem/io/scene.hpp"
+#include "sbdem/scene/scene.hpp"
 
 namespace sbdem {
 

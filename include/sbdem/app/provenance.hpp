@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "sbdem/io/json.hpp"
-#include "sbdem/io/scene.hpp"
+#include "sbdem/scene/scene.hpp"
 
 namespace sbdem {
 
@@ -48,9 +48,5 @@ JsonValue slurm_json();
 // Author of the outputs: [output] author, else $USER, else the login name of this user.
 std::string run_author(const Scene& scene);
 
-// The scene as run, for run.json ("scene_as_run") and particles.h5 (/parameters/scene): the
-// fully resolved scene, every key with its value (overrides applied, defaults expanded), as
-// scene_as_run_toml renders it (it reads back to the same Scene).
-std::string scene_as_run_text(const Scene& scene);
 
 }  // namespace sbdem

@@ -16,7 +16,7 @@
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/json.hpp"
 #include "sbdem/io/lammps_data.hpp"
-#include "sbdem/io/scene.hpp"
+#include "sbdem/scene/scene.hpp"
 
 namespace sbdem {
 
@@ -40,11 +40,6 @@ struct RunContext {
   const ImportedPacking* imported = nullptr;
   // Command line, hosts and start time for run.json (null: tests; run.json then says less).
   const RunProvenance* provenance = nullptr;
-};
-
-// Thrown by run_scene at RunContext::interrupt_at_step (on every rank).
-struct RunInterrupted : std::runtime_error {
-  using std::runtime_error::runtime_error;
 };
 
 // Runs the scene's whole protocol and writes its outputs into ctx.out_dir.

@@ -9,7 +9,7 @@
 
 #include "sbdem/app/simulation.hpp"
 #include "sbdem/io/checkpoint.hpp"
-#include "sbdem/io/scene.hpp"
+#include "sbdem/scene/scene.hpp"
 
 namespace sbdem {
 

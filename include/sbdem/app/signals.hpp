@@ -8,8 +8,7 @@
 // ever half written). Signals within that second are one request (a time limit's SIGTERM to
 // every process, then forwarded by the launcher). Installed by `run` before the scene is read.
 #pragma once
-#include <stdexcept>
-#include <string>
+#include "sbdem/core/error.hpp"
 
 namespace sbdem {
 
@@ -17,11 +16,5 @@ void install_stop_handlers();
 // The signal number of the first stop request, 0 when none came.
 int stop_signal();
 const char* signal_name(int sig);
-
-// Thrown (on every rank) when a run stopped cleanly on request; the exit code is 3
-// (kExitStopped).
-struct RunStopped : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 }  // namespace sbdem

@@ -23,7 +23,5 @@ double damping_from_restitution(double k_n, double e, double reduced_mass_kg);
 double contact_time(double k_n, double eta_n, double reduced_mass_kg);
 // Normal restitution of the damped oscillator (exp(-eta t_c / (2 m_r))).
 double restitution_of(double k_n, double eta_n, double reduced_mass_kg);
-// Mass of a sphere of radius a and density rho.
-double sphere_mass(double radius_m, double density_kg_m3);
 
 }  // namespace sbdem

@@ -23,7 +23,7 @@
 // rescaling are selects, so a lane of a pack gives the bits of the scalar call.
 #pragma once
 #include "sbdem/contact/contact_params.hpp"
-#include "sbdem/contact/lanes.hpp"
+#include "sbdem/core/lanes.hpp"
 #include "sbdem/core/vec3.hpp"
 
 #pragma GCC diagnostic push

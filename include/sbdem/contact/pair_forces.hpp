@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "sbdem/contact/contact_params.hpp"
-#include "sbdem/contact/lanes.hpp"
+#include "sbdem/core/lanes.hpp"
 #include "sbdem/geometry/walls.hpp"
 #include "sbdem/geometry/wedge.hpp"
 #include "sbdem/neighbors/pair_list.hpp"

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "sbdem/geometry/walls.hpp"
-#include "sbdem/io/scene.hpp"
+#include "sbdem/scene/scene.hpp"
 #include "sbdem/particles/particle_store.hpp"
 
 namespace sbdem {

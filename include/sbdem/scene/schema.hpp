@@ -1,10 +1,10 @@
 // The one schema of scene files: every section and key with its type, the scene kinds that
 // use it, its unit, its meaning, its default and how to read its value off a Scene. From it:
-//   - the reader (scene_file.cpp) takes the names of sections and keys (unknown ones are
+//   - the reader (io/scene_file.cpp) takes the names of sections and keys (unknown ones are
 //     errors that suggest the closest known name; --set accepts exactly these keys);
 //   - `sbdem keys` prints the table as markdown: docs/scene-keys.md is that output (a test
 //     compares them);
-//   - scene_as_run_toml() (scene.hpp) renders a Scene key by key through the value getters,
+//   - scene_as_run_toml() (below) renders a Scene key by key through the value getters,
 //     so the scene as run has every key with its value.
 // A key's documented default is its value in a default Scene of its kind, unless the key
 // gives a default in words (a default that depends on other keys, or "not set").
@@ -16,7 +16,7 @@
 #include <string_view>
 #include <vector>
 
-#include "sbdem/io/scene.hpp"
+#include "sbdem/scene/scene.hpp"
 
 namespace sbdem {
 
@@ -52,8 +52,11 @@ const char* kind_name(SceneKind kind);
 // docs/scene-keys.md: every section and key with type, kinds, unit, default and meaning.
 std::string scene_keys_markdown();
 
-// Shortest decimal text that reads back to the same double, always with a '.' or exponent
-// (a TOML float).
-std::string toml_float(double v);
+// The scene as run, fully resolved: every key its kind uses with its value (defaults
+// expanded, --set overrides applied, unset optional keys as comments), in schema order, as
+// TOML text that parse_scene (io/scene_file.hpp) reads back to the same Scene (a scene whose
+// particles come from particles.file names the file instead of listing them). Written into
+// checkpoints, prepared packings, run.json and particles.h5.
+std::string scene_as_run_toml(const Scene& scene);
 
 }  // namespace sbdem

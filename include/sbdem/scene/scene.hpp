@@ -1,22 +1,17 @@
 // The scene as the engine sees it: every key of the scene file (SPEC section 7), parsed,
-// defaulted and validated. Produced only by io/scene_file.cpp (TOML), consumed by app/.
+// defaulted and validated. Read from TOML by io/scene_file.cpp; its keys are listed once, in
+// scene/schema.cpp.
 // All quantities SI; every member states its unit.
 #pragma once
 #include <cstdint>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "sbdem/core/error.hpp"
 #include "sbdem/core/vec3.hpp"
 
 namespace sbdem {
-
-// Bad input: the message names the file, the key and what is wrong. Exit code 2.
-class InputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 enum class SceneKind { split_bottom, particles };
 
@@ -133,21 +128,7 @@ struct Scene {
   std::vector<std::string> warnings;  // non-fatal notes from validation ("FILE: key: reason")
 };
 
-// Parse and validate a scene file; overrides are "section.key=value" (TOML value syntax).
-// Throws InputError naming the file, the key and the reason.
-Scene read_scene_file(const std::string& path, const std::vector<std::string>& overrides = {});
-// The same from TOML text (tests, and sweep tools); source_name is used in messages.
-Scene parse_scene(const std::string& toml_text, const std::string& source_name,
-                  const std::vector<std::string>& overrides = {});
-
 // Signed distance from x to a wall's surface, m (positive on the particle side).
 double wall_gap(const WallEntry& wall, Vec3 x);
-
-// The scene as run, fully resolved: every key its kind uses with its value (defaults
-// expanded, --set overrides applied, unset optional keys as comments), in schema order, as
-// TOML text that parse_scene reads back to the same Scene (a scene whose particles come
-// from particles.file names the file instead of listing them). Written into checkpoints and
-// prepared packings; see io/scene_schema.hpp.
-std::string scene_as_run_toml(const Scene& scene);
 
 }  // namespace sbdem

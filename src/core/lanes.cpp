@@ -1,5 +1,5 @@
 // The run-time choice of pack width (see lanes.hpp).
-#include "sbdem/contact/lanes.hpp"
+#include "sbdem/core/lanes.hpp"
 
 #include <stdexcept>
 #include <string>

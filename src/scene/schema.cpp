@@ -2,10 +2,10 @@
 // getter. The markdown page walks the table with a default Scene of each kind for the
 // defaults; the scene as run walks it with the scene itself. Numbers are written in
 // shortest round-trip form, so the scene as run reads back to the same bits.
-#include "sbdem/io/scene_schema.hpp"
+#include "sbdem/scene/schema.hpp"
 
-#include <array>
-#include <charconv>
+#include "sbdem/core/text.hpp"
+
 #include <cstdint>
 #include <sstream>
 #include <toml.hpp>
@@ -91,14 +91,6 @@ using U = KindUse;
 std::vector<SectionSpec> make_schema();
 
 }  // namespace
-
-std::string toml_float(double v) {
-  std::array<char, 32> buf{};
-  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  std::string t(buf.data(), r.ptr);
-  if (t.find_first_of(".en") == std::string::npos) t += ".0";  // keep it a float
-  return t;
-}
 
 bool kind_uses(KindUse use, SceneKind kind) {
   return use == KindUse::both ||
