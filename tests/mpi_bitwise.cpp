@@ -58,7 +58,7 @@ Gathered run(MPI_Comm comm, DecompositionKind kind) {
   };
   Gathered g;
   const std::vector<unsigned char> rows = gather(mine.data(), static_cast<int>(mine.size()));
-  const SpringArchive springs = sim.pair_springs();
+  const SpringArchive springs = sim.contact_history().pairs;
   std::vector<unsigned char> sp(springs.keys.size() * (sizeof(PairKey) + sizeof(Vec3)));
   for (std::size_t e = 0; e < springs.keys.size(); ++e) {
     std::memcpy(sp.data() + e * (sizeof(PairKey) + sizeof(Vec3)), &springs.keys[e], sizeof(PairKey));

@@ -62,8 +62,8 @@ bool same_bytes(const T& a, const T& b) {
   return std::memcmp(&a, &b, sizeof(T)) == 0;
 }
 
-CheckpointSprings some_springs(std::int64_t n) {
-  CheckpointSprings s;
+ContactHistory some_springs(std::int64_t n) {
+  ContactHistory s;
   for (std::int64_t lo = 0; lo + 2 < n; lo += 3) {
     s.pairs.keys.push_back({lo, lo + 2, static_cast<std::int8_t>(lo % 3 - 1)});
     s.pairs.springs.push_back({1e-6 * static_cast<double>(lo), -2e-7, std::ldexp(1.0, -1074)});
@@ -116,7 +116,7 @@ std::string read_error(const std::string& path) {
 TEST(Checkpoint, RoundTripIsBitForBit) {
   const std::size_t n = 57;
   const ParticleStore ps = random_store(n, 11);
-  const CheckpointSprings springs = some_springs(static_cast<std::int64_t>(n));
+  const ContactHistory springs = some_springs(static_cast<std::int64_t>(n));
   const std::string path = "roundtrip.h5";
   write_checkpoint(path, MPI_COMM_WORLD, some_info(), ps, static_cast<std::int64_t>(n), springs,
                    kProtocol, kExtra);
@@ -247,7 +247,7 @@ TEST(Checkpoint, BadOwnershipOrSpringsWriteNothing) {
                std::runtime_error);
   EXPECT_FALSE(fs::exists("bad_ids.h5"));
   EXPECT_FALSE(fs::exists("bad_ids.h5.tmp"));
-  CheckpointSprings s = some_springs(10);
+  ContactHistory s = some_springs(10);
   s.pairs.springs[1].x += 1.0;  // the repeated key now carries two different springs
   EXPECT_THROW(write_checkpoint("bad_springs.h5", MPI_COMM_WORLD, some_info(), random_store(10, 4),
                                 10, s, {}, {}),

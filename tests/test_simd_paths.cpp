@@ -43,7 +43,7 @@ Result run(SimdLevel level, bool store_pair_forces = true) {
     ps.pack_state(k, r.state.data() + static_cast<std::size_t>(ps.id[k]) * sb);
     r.forces[static_cast<std::size_t>(ps.id[k])] = ps.force[k];
   }
-  r.springs = sim->pair_springs();
+  r.springs = sim->contact_history().pairs;
   set_simd_level(best_simd_level());
   return r;
 }

@@ -876,7 +876,7 @@ void Driver::write_state(const std::string& file, const std::string& phase) {
   info.scene_text = scene_as_run_toml(ctx_.scene);
   info.scene_file = ctx_.scene.source_path;
   write_checkpoint(file, ctx_.comm, info, sim_->particles(), sim_->total_particles(),
-                   {sim_->pair_springs(), sim_->wall_springs()}, rec_.arrays(ctx_.derived.dt_s),
+                   sim_->contact_history(), rec_.arrays(ctx_.derived.dt_s),
                    extra_arrays());
 }
 

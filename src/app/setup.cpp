@@ -425,8 +425,7 @@ InitialState particles_scene_state(const Scene& s) {
 
 RestartState restart_state(const Checkpoint& c) {
   RestartState rs;
-  rs.pair_springs = c.springs.pairs;
-  rs.wall_springs = c.springs.walls;
+  rs.springs = c.springs;
   rs.time_s = c.info.time_s;
   rs.step = c.info.step;
   rs.drive = Drive{c.info.drive_omega_rad_s, c.info.drive_start_time_s};

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <unordered_map>
 
 #include "sbdem/core/heap.hpp"
 
@@ -68,20 +67,16 @@ Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore par
   domain_.discard_foreign(ps_);
   n_total_ = domain_.sum(static_cast<std::int64_t>(ps_.n_owned));
   domain_.check_count(ps_, n_total_);
-  std::vector<WallSpringArchive> wall_springs = restart.wall_springs;
-  wall_springs.resize(walls_.size());
-  relist(restart.pair_springs, wall_springs);
+  ContactHistory history = restart.springs;
+  history.walls.resize(walls_.size());
+  relist(history);
   release_free_memory();
 }
 
-SpringArchive Simulation::pair_springs() const {
-  return archive_springs(ps_, pairs_);
-}
-
-std::vector<WallSpringArchive> Simulation::wall_springs() const {
-  std::vector<WallSpringArchive> out;
-  for (const auto& wc : wall_contacts_) out.push_back(archive_wall_springs(ps_, wc));
-  return out;
+ContactHistory Simulation::contact_history(ArchiveOrder order) const {
+  ContactHistory h{archive_springs(ps_, pairs_, order), {}};
+  for (const auto& wc : wall_contacts_) h.walls.push_back(archive_wall_springs(ps_, wc));
+  return h;
 }
 
 double Simulation::global_max_radius(MPI_Comm comm, const ParticleStore& ps) {
@@ -290,64 +285,27 @@ double EnergyBalance::relative_error() const {
   return scale > 0.0 ? residual_J() / scale : 0.0;
 }
 
-namespace {
-// Re-express archived springs after wraps: a wrapped lower-id particle rotates its frame
-// (and the spring with it); either wrap changes the pair's relative image.
-void apply_wraps(const std::vector<WrapRecord>& wraps, const WedgeTransform& wedge,
-                 SpringArchive& pairs, std::vector<WallSpringArchive>& walls) {
-  if (wraps.empty()) return;
-  std::unordered_map<std::int64_t, int> img;
-  for (const auto& w : wraps) img[w.id] = w.image;
-  auto wrap_of = [&](std::int64_t id) {
-    auto it = img.find(id);
-    return it == img.end() ? 0 : it->second;
-  };
-  std::vector<std::pair<PairKey, Vec3>> kept;
-  for (std::size_t e = 0; e < pairs.keys.size(); ++e) {
-    PairKey k = pairs.keys[e];
-    const int w_lo = wrap_of(k.lo), w_hi = wrap_of(k.hi);
-    const int image = k.image + w_lo - w_hi;
-    if (image < -1 || image > 1) continue;
-    k.image = static_cast<std::int8_t>(image);
-    kept.push_back({k, wedge.apply(w_lo, pairs.springs[e])});
-  }
-  std::sort(kept.begin(), kept.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  pairs.keys.clear();
-  pairs.springs.clear();
-  for (auto& e : kept) {
-    pairs.keys.push_back(e.first);
-    pairs.springs.push_back(e.second);
-  }
-  for (auto& wa : walls)
-    for (std::size_t e = 0; e < wa.ids.size(); ++e)
-      wa.springs[e] = wedge.apply(wrap_of(wa.ids[e]), wa.springs[e]);
-}
-}  // namespace
-
 void Simulation::rebuild() {
-  SpringArchive pair_springs = archive_springs(ps_, pairs_, ArchiveOrder::grouped);
-  std::vector<WallSpringArchive> wall_springs;
-  for (const auto& wc : wall_contacts_) wall_springs.push_back(archive_wall_springs(ps_, wc));
+  ContactHistory history = contact_history(ArchiveOrder::grouped);
   ps_.drop_ghosts();
-  const std::vector<WrapRecord> wraps = domain_.wrap_owned(ps_);
-  apply_wraps(wraps, wedge_, pair_springs, wall_springs);
-  domain_.migrate(ps_, pair_springs, wall_springs);
+  rotate_wraps(domain_.wrap_owned(ps_), wedge_, history);
+  domain_.migrate(ps_, history);
   domain_.check_count(ps_, n_total_);
   for (std::size_t k = 0; k < ps_.n_owned; ++k) ps_.position_at_rebuild[k] = ps_.position[k];
-  relist(pair_springs, wall_springs);
+  relist(history);
 }
 
-void Simulation::relist(const SpringArchive& pair_springs,
-                        const std::vector<WallSpringArchive>& wall_springs) {
+void Simulation::relist(const ContactHistory& history) {
   const NeighborSettings ns{cfg_.skin_m, max_radius_m_};
   ps_.permute(spatial_order(ps_, ns));
   ps_.refresh_inverses();
   domain_.make_ghosts(ps_);
-  build_pair_list(ps_, domain_.bin_position(), domain_.image_shift(), ns, wedge_, pair_springs,
-                  pairs_);
-  for (std::size_t w = 0; w < walls_.size(); ++w)
-    build_wall_contacts(walls_[w], ps_, cfg_.skin_m, wall_springs[w], wall_contacts_[w]);
+  build_pair_list(ps_, domain_.bin_position(), domain_.image_shift(), ns, wedge_, pairs_);
+  restore_springs(ps_, history.pairs, pairs_);
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    build_wall_contacts(walls_[w], ps_, cfg_.skin_m, wall_contacts_[w]);
+    restore_wall_springs(ps_, history.walls[w], wall_contacts_[w]);
+  }
   rows_current_ = false;
   moving_prescribed_.clear();
   for (std::size_t k = 0; k < ps_.n_owned; ++k)

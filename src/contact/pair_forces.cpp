@@ -525,63 +525,6 @@ void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, Wall
   }
 }
 
-Vec3 WallSpringArchive::find(std::int64_t gid) const {
-  auto it = std::lower_bound(ids.begin(), ids.end(), gid);
-  if (it == ids.end() || *it != gid) return {};
-  return springs[static_cast<std::size_t>(it - ids.begin())];
-}
-
-void build_wall_contacts(const Wall& wall, const ParticleStore& ps, double skin_m,
-                         const WallSpringArchive& archive, WallContacts& contacts) {
-  contacts.particle.clear();
-  contacts.spring.clear();
-  contacts.force.clear();
-  std::visit(
-      [&](const auto& w) {
-        for (std::size_t k = 0; k < ps.n_owned; ++k) {
-          if (ps.motion[k] != static_cast<std::uint8_t>(Motion::free)) continue;
-          if (w.hit(ps.position[k]).gap_m >= ps.radius[k] + skin_m) continue;
-          contacts.particle.push_back(static_cast<std::uint32_t>(k));
-          contacts.spring.push_back(archive.ids.empty() ? Vec3{} : archive.find(ps.id[k]));
-          contacts.force.push_back(Vec3{});
-        }
-      },
-      wall);
-}
-
-WallSpringArchive archive_wall_springs(const ParticleStore& ps, const WallContacts& contacts) {
-  std::vector<std::pair<std::int64_t, Vec3>> live;
-  for (std::size_t q = 0; q < contacts.particle.size(); ++q)
-    if (!(contacts.spring[q] == Vec3{}))
-      live.push_back({ps.id[contacts.particle[q]], contacts.spring[q]});
-  std::sort(live.begin(), live.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  WallSpringArchive a;
-  for (auto& e : live) {
-    a.ids.push_back(e.first);
-    a.springs.push_back(e.second);
-  }
-  return a;
-}
-
-void merge_wall_springs(WallSpringArchive& archive,
-                        std::vector<std::pair<std::int64_t, Vec3>>& extra) {
-  if (extra.empty()) return;
-  for (std::size_t e = 0; e < archive.ids.size(); ++e)
-    extra.push_back({archive.ids[e], archive.springs[e]});
-  std::sort(extra.begin(), extra.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  extra.erase(std::unique(extra.begin(), extra.end(),
-                          [](const auto& a, const auto& b) { return a.first == b.first; }),
-              extra.end());
-  archive.ids.clear();
-  archive.springs.clear();
-  for (auto& e : extra) {
-    archive.ids.push_back(e.first);
-    archive.springs.push_back(e.second);
-  }
-}
-
 template void compute_pair_forces<true, true>(const ContactParams&, double, ParticleStore&,
                                               PairList&, PairScratch&, ContactPower&);
 template void compute_pair_forces<false, true>(const ContactParams&, double, ParticleStore&,

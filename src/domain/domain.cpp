@@ -18,20 +18,7 @@ namespace sbdem {
 
 namespace {
 
-using Bytes = std::vector<unsigned char>;
-
-template <class T>
-void put(Bytes& b, const T& v) {
-  const auto* p = reinterpret_cast<const unsigned char*>(&v);
-  b.insert(b.end(), p, p + sizeof(T));
-}
-template <class T>
-T get(const unsigned char*& p) {
-  T v;
-  std::memcpy(&v, p, sizeof(T));
-  p += sizeof(T);
-  return v;
-}
+constexpr unsigned char kParticleTag = 'P';  // a migrating particle's record
 
 // Exchange one byte buffer per peer (all ranks), returning what each peer sent us.
 std::vector<Bytes> exchange_all(MPI_Comm comm, const std::vector<Bytes>& out) {
@@ -216,7 +203,10 @@ class DestinationTable {
 };
 }  // namespace
 
-void Domain::migrate(ParticleStore& ps, SpringArchive& pairs, std::vector<WallSpringArchive>& walls) const {
+// Migration wire format: per destination rank one byte buffer of tagged records, in the order
+// packed: 'P' and ParticleStore::state_bytes() of a particle's whole state (the field list),
+// then the springs that go with the particles (SpringMail's 'S' and 'W' records).
+void Domain::migrate(ParticleStore& ps, ContactHistory& history) const {
   if (size_ == 1) return;
   std::vector<Bytes> out(size_);
   std::vector<bool> leaving(ps.n_owned, false);
@@ -229,53 +219,28 @@ void Domain::migrate(ParticleStore& ps, SpringArchive& pairs, std::vector<WallSp
     dest.add(ps.id[k], q);
     const std::size_t at = out[q].size();
     out[q].resize(at + sb + 1);
-    out[q][at] = 'P';
+    out[q][at] = kParticleTag;
     ps.pack_state(k, out[q].data() + at + 1);
   }
-  auto dest_of = [&](std::int64_t id) { return dest.find(id); };
-  for (std::size_t e = 0; e < pairs.keys.size(); ++e) {
-    const int q_lo = dest_of(pairs.keys[e].lo), q_hi = dest_of(pairs.keys[e].hi);
-    for (int q : {q_lo, q_hi == q_lo ? -1 : q_hi}) {
-      if (q < 0) continue;
-      out[q].push_back('S');
-      put(out[q], pairs.keys[e]);
-      put(out[q], pairs.springs[e]);
-    }
-  }
-  for (std::size_t w = 0; w < walls.size(); ++w)
-    for (std::size_t e = 0; e < walls[w].ids.size(); ++e) {
-      const int q = dest_of(walls[w].ids[e]);
-      if (q < 0) continue;
-      out[q].push_back('W');
-      put(out[q], static_cast<std::int32_t>(w));
-      put(out[q], walls[w].ids[e]);
-      put(out[q], walls[w].springs[e]);
-    }
+  SpringMail::pack(history, [&](std::int64_t id) { return dest.find(id); }, out);
   ps.remove_owned(leaving);
   const std::vector<Bytes> in = exchange_all(comm_, out);
-  std::vector<std::pair<PairKey, Vec3>> new_pairs;
-  std::vector<std::vector<std::pair<std::int64_t, Vec3>>> new_walls(walls.size());
+  SpringMail mail(history.walls.size());
   for (const Bytes& msg : in) {
     for (const unsigned char* p = msg.data(); p < msg.data() + msg.size();) {
       const unsigned char tag = *p++;
-      if (tag == 'P') {
-        const std::size_t k = ps.size();
-        ps.resize(k + 1);
-        ps.n_owned = k + 1;
-        ps.unpack_state(k, p);
-        p += sb;
-      } else if (tag == 'S') {
-        const auto key = get<PairKey>(p);
-        new_pairs.push_back({key, get<Vec3>(p)});
-      } else {
-        const auto w = static_cast<std::size_t>(get<std::int32_t>(p));
-        const auto id = get<std::int64_t>(p);
-        new_walls[w].push_back({id, get<Vec3>(p)});
+      if (tag != kParticleTag) {
+        p = mail.unpack(tag, p);
+        continue;
       }
+      const std::size_t k = ps.size();
+      ps.resize(k + 1);
+      ps.n_owned = k + 1;
+      ps.unpack_state(k, p);
+      p += sb;
     }
   }
-  merge_springs(pairs, new_pairs);
-  for (std::size_t w = 0; w < walls.size(); ++w) merge_wall_springs(walls[w], new_walls[w]);
+  mail.merge_into(history);
 }
 
 void Domain::check_count(const ParticleStore& ps, std::int64_t n_total) const {

@@ -334,7 +334,7 @@ std::pair<std::int64_t, std::int64_t> offsets(std::int64_t mine, MPI_Comm comm) 
   return {first, total};
 }
 
-void gather_springs(LocalBlock& B, const CheckpointSprings& springs, std::size_t n_walls,
+void gather_springs(LocalBlock& B, const ContactHistory& springs, std::size_t n_walls,
                     MPI_Comm comm) {
   auto valid = [&](std::int64_t id) { return id >= 0 && id < B.blocks.n; };
   std::vector<PairRec> pairs;
@@ -650,7 +650,7 @@ SpringColumns columns_of(const LocalBlock& B) {
   return c;
 }
 
-SpringColumns columns_of(const CheckpointSprings& s) {
+SpringColumns columns_of(const ContactHistory& s) {
   SpringColumns c;
   for (std::size_t e = 0; e < s.pairs.keys.size(); ++e) {
     c.lo.push_back(s.pairs.keys[e].lo);
@@ -762,7 +762,7 @@ void publish(const std::string& tmp, const std::string& path, MPI_Comm comm) {
 
 void write_checkpoint(const std::string& path, MPI_Comm comm, const CheckpointInfo& info_in,
                       const ParticleStore& ps, std::int64_t n_total,
-                      const CheckpointSprings& springs, const NamedArrays& protocol_in,
+                      const ContactHistory& springs, const NamedArrays& protocol_in,
                       const NamedArrays& extra_in) {
   int rank = 0, nranks = 1;
   MPI_Comm_rank(comm, &rank);
@@ -973,7 +973,7 @@ void read_particles(const Reader& R, std::int64_t n, ParticleStore& ps) {
             std::to_string(ps.id[static_cast<std::size_t>(k)]) + " (rows must be in id order)");
 }
 
-void read_springs(const Reader& R, std::int64_t n, std::int64_t n_walls, CheckpointSprings& s) {
+void read_springs(const Reader& R, std::int64_t n, std::int64_t n_walls, ContactHistory& s) {
   const auto lo = R.column<std::int64_t>("/springs/pairs/lo", -1, "");
   const auto m = static_cast<std::int64_t>(lo.size());
   const std::string why = " (M = " + std::to_string(m) + " from /springs/pairs/lo)";

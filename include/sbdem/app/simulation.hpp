@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/contact/history.hpp"
 #include "sbdem/contact/pair_forces.hpp"
 #include "sbdem/domain/domain.hpp"
 #include "sbdem/geometry/walls.hpp"
@@ -117,8 +118,7 @@ struct StepChecks {
 
 // What a checkpoint carries besides the particle state: springs by key, clock, drive.
 struct RestartState {
-  SpringArchive pair_springs;                   // union over ranks is fine (same bits per key)
-  std::vector<WallSpringArchive> wall_springs;  // one per wall
+  ContactHistory springs;  // union over ranks is fine (same bits per key); one archive per wall
   double time_s = 0.0;
   std::int64_t step = 0;
   Drive drive;
@@ -137,9 +137,8 @@ class Simulation {
   Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
              std::vector<Wall> walls, const RestartState& restart);
 
-  // This rank's springs by key (owned particles' contacts), for checkpoints.
-  SpringArchive pair_springs() const;
-  std::vector<WallSpringArchive> wall_springs() const;
+  // This rank's springs by key (owned particles' contacts), for checkpoints (sorted).
+  ContactHistory contact_history(ArchiveOrder order = ArchiveOrder::sorted) const;
 
   void step();
   void run_steps(std::int64_t n);
@@ -203,8 +202,7 @@ class Simulation {
   void book_energy(const ContactPower& power, double dt_s);
   double prescribed_power_W() const;
   void rebuild();
-  void relist(const SpringArchive& pair_springs,
-              const std::vector<WallSpringArchive>& wall_springs);
+  void relist(const ContactHistory& history);
   void select_kernel();
   // Moving walls at the drive's current rate (during a spin-up; their full rates otherwise).
   void apply_drive_to_walls();

@@ -17,23 +17,10 @@
 #include "sbdem/geometry/walls.hpp"
 #include "sbdem/geometry/wedge.hpp"
 #include "sbdem/neighbors/pair_list.hpp"
+#include "sbdem/neighbors/wall_list.hpp"
 #include "sbdem/particles/particle_store.hpp"
 
 namespace sbdem {
-
-// Contacts of one wall with owned particles, listed at rebuild with their springs.
-struct WallContacts {
-  std::vector<std::uint32_t> particle;  // local index (owned)
-  std::vector<Vec3> spring;             // m, tangential spring in the particle's frame
-  std::vector<Vec3> force;              // N, force of the wall on the particle (last pass)
-};
-
-// Springs of wall contacts kept across rebuilds, keyed by particle id (sorted).
-struct WallSpringArchive {
-  std::vector<std::int64_t> ids;
-  std::vector<Vec3> springs;
-  Vec3 find(std::int64_t id) const;
-};
 
 // One particle's kinematics as the pair pass reads them, 16 doubles (two cache lines): x, y,
 // z (m), radius (m), v_pred (m/s), w_pred (rad/s), v and w at the half step. Copied from the
@@ -94,13 +81,5 @@ void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps,
 template <bool kFriction>
 void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& contacts,
                      ParticleStore& ps, ContactPower& power);
-
-// List owned particles within skin of the wall, taking springs from the archive.
-void build_wall_contacts(const Wall& wall, const ParticleStore& ps, double skin_m,
-                         const WallSpringArchive& archive, WallContacts& contacts);
-WallSpringArchive archive_wall_springs(const ParticleStore& ps, const WallContacts& contacts);
-// Add springs received with migrating particles.
-void merge_wall_springs(WallSpringArchive& archive,
-                        std::vector<std::pair<std::int64_t, Vec3>>& extra);
 
 }  // namespace sbdem

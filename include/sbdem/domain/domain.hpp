@@ -17,18 +17,13 @@
 #include <string>
 #include <vector>
 
-#include "sbdem/contact/pair_forces.hpp"
+#include "sbdem/contact/history.hpp"
+#include "sbdem/core/bytes.hpp"
 #include "sbdem/domain/ownership.hpp"
 #include "sbdem/geometry/wedge.hpp"
-#include "sbdem/neighbors/pair_list.hpp"
 #include "sbdem/particles/particle_store.hpp"
 
 namespace sbdem {
-
-struct WrapRecord {  // a particle that was rotated back into the wedge at a rebuild
-  std::int64_t id;
-  int image;  // rotation applied to its state, in wedge steps
-};
 
 // automatic: sectors when the ranks fit them (a sector at least one interaction range wide at
 // the innermost particle), METIS otherwise; decided at every partition() from the particles.
@@ -53,7 +48,8 @@ class Domain {
   void discard_foreign(ParticleStore& ps) const;
   // Collective, rebuild steps. ps must hold no ghosts. Returns every rank's wraps.
   std::vector<WrapRecord> wrap_owned(ParticleStore& ps) const;
-  void migrate(ParticleStore& ps, SpringArchive& pairs, std::vector<WallSpringArchive>& walls) const;
+  // Particles that left this rank's region go to their owner with their springs.
+  void migrate(ParticleStore& ps, ContactHistory& history) const;
   // Throws std::runtime_error naming the lost or duplicated ids when the owned ids over all
   // ranks are not exactly 0..n_total-1.
   void check_count(const ParticleStore& ps, std::int64_t n_total) const;

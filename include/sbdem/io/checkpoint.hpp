@@ -32,8 +32,7 @@
 #include <utility>
 #include <vector>
 
-#include "sbdem/contact/pair_forces.hpp"
-#include "sbdem/neighbors/pair_list.hpp"
+#include "sbdem/contact/history.hpp"
 #include "sbdem/particles/particle_store.hpp"
 
 namespace sbdem {
@@ -57,11 +56,6 @@ struct CheckpointInfo {
   std::string sbdem_version;          // set by the writer; read back from the file
 };
 
-struct CheckpointSprings {
-  SpringArchive pairs;                   // sorted by key
-  std::vector<WallSpringArchive> walls;  // one per wall, ids sorted
-};
-
 struct CheckpointChecksums {
   std::uint64_t file = 0;   // /@checksum: everything in the file
   std::uint64_t state = 0;  // /@state_checksum: particles, springs and the run header without
@@ -72,7 +66,7 @@ struct Checkpoint {
   std::string path;  // file it was read from
   CheckpointInfo info;
   ParticleStore particles;        // the full set, entry n = id n, all owned, no ghosts
-  CheckpointSprings springs;      // the union over the writing ranks
+  ContactHistory springs;         // the union over the writing ranks (sorted by key)
   NamedArrays protocol;           // the run driver's numbers
   NamedArrays extra;              // the caller's arrays, in the order written
   CheckpointChecksums checksums;  // as stored (and verified)
@@ -85,7 +79,7 @@ struct Checkpoint {
 // PATH is then untouched.
 void write_checkpoint(const std::string& path, MPI_Comm comm, const CheckpointInfo& info,
                       const ParticleStore& ps, std::int64_t n_total,
-                      const CheckpointSprings& springs, const NamedArrays& protocol,
+                      const ContactHistory& springs, const NamedArrays& protocol,
                       const NamedArrays& extra);
 
 // Serial (any rank, any number of ranks at once). Validates everything (see above).

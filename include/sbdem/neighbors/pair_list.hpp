@@ -14,8 +14,9 @@
 // particle's force in an order fixed by ids and rebuild positions only. (Two copies of one
 // particle, an owned one and a seam image, have the same key; the wedge must be wide enough
 // that no particle touches both, as it must for a particle not to touch its own image.)
-// The tangential spring is keyed by (lower id, higher id, image) and carried across
-// rebuilds by that key.
+// The tangential spring of a pair lives in the list while it lasts; across rebuilds it is
+// carried by its key (lower id, higher id, image) in the contact history
+// (contact/history.hpp).
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -25,21 +26,6 @@
 #include "sbdem/particles/particle_store.hpp"
 
 namespace sbdem {
-
-struct PairKey {
-  std::int64_t lo, hi;  // global ids, lo < hi
-  std::int8_t image;    // rotation bringing hi into lo's frame
-  auto operator<=>(const PairKey&) const = default;
-};
-
-// Springs of the contacts alive at the end of a list's life, sorted by key (or grouped, see
-// archive_springs).
-struct SpringArchive {
-  std::vector<PairKey> keys;
-  std::vector<Vec3> springs;  // m, in lo's frame
-  // Spring stored for key, or zero when the pair had none.
-  Vec3 find(const PairKey& key) const;
-};
 
 // The list proper; PairList adds the side-force view.
 struct PairListData {
@@ -92,11 +78,12 @@ struct NeighborSettings {
 
 // Rebuild `list` from the particles (owned and ghosts). bin_position[k] is particle k's
 // position in the frame of this rank's cells (ghost images rotated), image_shift[k] the
-// wedge image that produced it (0 for owned particles). Springs are taken from `archive`.
-// Owned particles must be in spatial_order (order keys increasing).
+// wedge image that produced it (0 for owned particles). Springs start at zero (the contact
+// history restores them by key: contact/history.hpp). Owned particles must be in
+// spatial_order (order keys increasing).
 void build_pair_list(const ParticleStore& ps, const std::vector<Vec3>& bin_position,
                      const std::vector<std::int8_t>& image_shift, const NeighborSettings& cfg,
-                     const WedgeTransform& wedge, const SpringArchive& archive, PairList& list);
+                     const WedgeTransform& wedge, PairList& list);
 
 // Each owned particle's pairs, seen from it: the side indices (2p: it is first of pair p,
 // 2p+1: it is second) of row k are side[begin[k]] .. side[begin[k+1]-1], sorted by (partner id,
@@ -107,18 +94,6 @@ struct IncidenceRows {
   std::vector<std::uint32_t> side;
 };
 void build_incidence_rows(const ParticleStore& ps, const PairList& list, IncidenceRows& rows);
-
-// Springs of the pairs currently in contact (non-zero spring), for the next rebuild.
-// sorted: by key (what SpringArchive promises; for checkpoints and find()). grouped: each
-// lower id's entries together and sorted, the groups in list order (a cheaper archive that
-// only build_pair_list and the rebuild's wrap and migration steps take; they sort it when
-// they change it). A grouped archive holds no key twice.
-enum class ArchiveOrder { sorted, grouped };
-SpringArchive archive_springs(const ParticleStore& ps, const PairList& list,
-                              ArchiveOrder order = ArchiveOrder::sorted);
-
-// Add springs received with migrating particles (a key seen twice carries the same bits).
-void merge_springs(SpringArchive& archive, std::vector<std::pair<PairKey, Vec3>>& extra);
 
 // Cell of x in the global grid of edge cell_m, as its index along the Z-order (Morton) curve:
 // the first part of the order key, the same on every rank. (Neighbouring cells are close on
