@@ -38,8 +38,8 @@
 #include <utility>
 #include <vector>
 
-#include "sbdem/app/setup.hpp"
-#include "sbdem/app/simulation.hpp"
+#include "sbdem/protocol/setup.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/averaging/toroidal.hpp"
 #include "sbdem/io/scene_file.hpp"
 #include "sbdem/contact/contact_params.hpp"

@@ -11,7 +11,7 @@
 #include <cstring>
 #include <vector>
 
-#include "sbdem/app/setup.hpp"
+#include "sbdem/protocol/setup.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 #include "support/sheared_cell.hpp"
 

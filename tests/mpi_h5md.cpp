@@ -31,7 +31,7 @@
 #include <vector>
 
 #include "sbdem/io/h5md.hpp"
-#include "sbdem/io/json.hpp"
+#include "sbdem/core/text.hpp"
 
 namespace {
 
@@ -366,7 +366,7 @@ TEST_F(H5md, XdmfSidecarDescribesEverySnapshot) {
   EXPECT_EQ(count_of(text, "Dimensions=\"50" + f8 + v + "radius_0<"), 3u);
   EXPECT_EQ(count_of(text, "Dimensions=\"50" + i8 + v + "id_0<"), 6u);
   EXPECT_EQ(count_of(text, v + "radius_1<"), 0u);
-  EXPECT_NE(text.find("<Time Value=\"" + sbdem::json_number(time_of(2)) + "\"/>"),
+  EXPECT_NE(text.find("<Time Value=\"" + sbdem::shortest(time_of(2)) + "\"/>"),
             std::string::npos);
 }
 

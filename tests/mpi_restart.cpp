@@ -22,7 +22,8 @@
 #include <string>
 #include <vector>
 
-#include "sbdem/app/report.hpp"
+#include "sbdem/app/run.hpp"
+#include "sbdem/protocol/compatibility.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
 #include "sbdem/io/scene_file.hpp"

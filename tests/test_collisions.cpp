@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "sbdem/app/simulation.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/particles/sphere.hpp"
 

@@ -19,7 +19,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "sbdem/app/simulation.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/particles/sphere.hpp"
 

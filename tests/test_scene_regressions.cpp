@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "sbdem/app/setup.hpp"
+#include "sbdem/protocol/setup.hpp"
 #include "sbdem/io/scene_file.hpp"
 
 namespace {

@@ -13,7 +13,7 @@
 #include <cstdio>
 #include <numbers>
 
-#include "sbdem/app/simulation.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/particles/sphere.hpp"
 

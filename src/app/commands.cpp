@@ -24,9 +24,11 @@
 #include "sbdem/app/rate_probe.hpp"
 #include "sbdem/app/provenance.hpp"
 #include "sbdem/app/report.hpp"
-#include "sbdem/app/setup.hpp"
+#include "sbdem/app/run.hpp"
+#include "sbdem/app/run_plan.hpp"
 #include "sbdem/app/signals.hpp"
 #include "sbdem/io/checkpoint.hpp"
+#include "sbdem/protocol/compatibility.hpp"
 #include "sbdem/scene/scene.hpp"
 #include "sbdem/scene/schema.hpp"
 

@@ -73,12 +73,11 @@ std::string version_text() {
   return t;
 }
 
-JsonValue build_json() {
-  JsonValue j = JsonValue::object();
-  j.set("version", kBuildVersion).set("git_describe", kBuildGitDescribe);
-  j.set("compiler", kBuildCompiler).set("build_type", kBuildType).set("flags", kBuildFlags);
-  j.set("mpi_library", mpi_library_version()).set("hdf5_library", hdf5_library_version());
-  return j;
+Json build_json() {
+  return Json{{"version", kBuildVersion},       {"git_describe", kBuildGitDescribe},
+              {"compiler", kBuildCompiler},     {"build_type", kBuildType},
+              {"flags", kBuildFlags},           {"mpi_library", mpi_library_version()},
+              {"hdf5_library", hdf5_library_version()}};
 }
 
 std::string iso_time_now() {
@@ -103,11 +102,10 @@ RunProvenance gather_provenance(MPI_Comm comm, const std::vector<std::string>& a
   return p;
 }
 
-JsonValue slurm_json() {
+Json slurm_json() {
   const std::string job = env_or("SLURM_JOB_ID", "");
   if (job.empty()) return nullptr;
-  JsonValue j = JsonValue::object();
-  j.set("job_id", job);
+  Json j = {{"job_id", job}};
   for (const auto& [key, var] :
        {std::pair<const char*, const char*>{"array_job_id", "SLURM_ARRAY_JOB_ID"},
         {"array_task_id", "SLURM_ARRAY_TASK_ID"},
@@ -118,21 +116,21 @@ JsonValue slurm_json() {
         {"ntasks", "SLURM_NTASKS"},
         {"restart_count", "SLURM_RESTART_COUNT"}}) {
     const std::string v = env_or(var, "");
-    if (!v.empty()) j.set(key, v);
+    if (!v.empty()) j[key] = v;
   }
   return j;
 }
 
-JsonValue invocation_json(const RunProvenance& p, const std::string& finished) {
-  JsonValue j = JsonValue::object();
-  j.set("command_line", JsonValue::array_of(p.command_line));
+Json invocation_json(const RunProvenance& p, const std::string& finished) {
   std::error_code ec;
-  j.set("working_directory", std::filesystem::current_path(ec).string());
-  j.set("host", p.host).set("hosts", JsonValue::array_of(p.hosts));
-  j.set("user", user_name());
-  j.set("slurm", slurm_json());
-  j.set("started", p.started).set("finished", finished);
-  return j;
+  return Json{{"command_line", p.command_line},
+              {"working_directory", std::filesystem::current_path(ec).string()},
+              {"host", p.host},
+              {"hosts", p.hosts},
+              {"user", user_name()},
+              {"slurm", slurm_json()},
+              {"started", p.started},
+              {"finished", finished}};
 }
 
 std::string run_author(const Scene& scene) {

@@ -6,82 +6,85 @@
 #include <cmath>
 
 #include "sbdem/averaging/toroidal_grid.hpp"
+#include "sbdem/app/run_plan.hpp"
+#include "sbdem/core/text.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
+#include "sbdem/protocol/record.hpp"
 
 namespace sbdem {
 
 constexpr double kTypicalSettleTime_s = 0.6;  // s, settling of the demo cell (measured 0.58 s)
 
-double memory_per_particle_bytes() {
-  const double pairs_per_particle = 7.0;   // listed pairs (contacts and skin) per particle
-  const double pair_bytes = 2 * 4 + 1 + sizeof(Vec3) + 4 * sizeof(Vec3) + 2 * 4;  // list, spring, sides, rows
-  const double ghost_share = 0.2;          // ghosts per owned particle at moderate rank counts
-  return (1.0 + ghost_share) * ParticleStore::bytes_per_particle() + pairs_per_particle * pair_bytes;
+
+Json parameters_json(const Scene& s, const DerivedParameters& d) {
+  return Json{{"density_kg_m3", s.material.density_kg_m3},
+              {"radius_mean_m", d.radius_mean_m},
+              {"radius_min_m", d.radius_min_m},
+              {"radius_max_m", d.radius_max_m},
+              {"mass_mean_kg", d.mass_mean_kg},
+              {"k_n_N_m", d.contact.k_n},
+              {"eta_n_kg_s", d.contact.eta_n},
+              {"k_t_N_m", d.contact.k_t},
+              {"eta_t_kg_s", d.contact.eta_t},
+              {"mu_p", d.contact.mu_p},
+              {"restitution", s.material.restitution},
+              {"t_c_s", d.contact_time_s},
+              {"t_c_smallest_pair_s", d.contact_time_min_s},
+              {"dt_s", d.dt_s},
+              {"dt_fraction", s.time.dt_fraction},
+              {"steps_per_contact_smallest_pair", d.steps_per_contact_min},
+              {"skin_m", d.skin_m},
+              {"gravity_m_s2", d.gravity_m_s2},
+              {"omega_rad_s", d.omega_rad_s},
+              {"T_k_s", d.T_k_s},
+              {"T_eta_s", d.T_eta_s},
+              {"T_g_s", d.T_g_s},
+              {"T_Omega_s", d.T_omega_s},
+              {"kappa_g", d.kappa_g},
+              {"kappa", d.kappa},
+              {"steps", d.steps},
+              {"duration_s", d.duration_s}};
 }
 
-JsonValue parameters_json(const Scene& s, const DerivedParameters& d) {
-  JsonValue j = JsonValue::object();
-  j.set("density_kg_m3", s.material.density_kg_m3);
-  j.set("radius_mean_m", d.radius_mean_m).set("radius_min_m", d.radius_min_m);
-  j.set("radius_max_m", d.radius_max_m).set("mass_mean_kg", d.mass_mean_kg);
-  j.set("k_n_N_m", d.contact.k_n).set("eta_n_kg_s", d.contact.eta_n);
-  j.set("k_t_N_m", d.contact.k_t).set("eta_t_kg_s", d.contact.eta_t);
-  j.set("mu_p", d.contact.mu_p).set("restitution", s.material.restitution);
-  j.set("t_c_s", d.contact_time_s).set("t_c_smallest_pair_s", d.contact_time_min_s);
-  j.set("dt_s", d.dt_s).set("dt_fraction", s.time.dt_fraction);
-  j.set("steps_per_contact_smallest_pair", d.steps_per_contact_min);
-  j.set("skin_m", d.skin_m).set("gravity_m_s2", d.gravity_m_s2).set("omega_rad_s", d.omega_rad_s);
-  j.set("T_k_s", d.T_k_s).set("T_eta_s", d.T_eta_s).set("T_g_s", d.T_g_s);
-  j.set("T_Omega_s", d.T_omega_s).set("kappa_g", d.kappa_g).set("kappa", d.kappa);
-  j.set("steps", d.steps).set("duration_s", d.duration_s);
+Json energies_json(const Energies& e) {
+  Json j = to_json(e);
+  j["total_J"] = e.total();
   return j;
 }
 
-JsonValue energies_json(const Energies& e) {
-  JsonValue j = JsonValue::object();
-  j.set("kinetic_translational_J", e.kinetic_translational);
-  j.set("kinetic_rotational_J", e.kinetic_rotational);
-  j.set("potential_gravity_J", e.potential_gravity);
-  j.set("elastic_J", e.elastic).set("total_J", e.total());
-  return j;
+Json energy_balance_json(const EnergyBalance& b, Phase phase) {
+  return Json{{"phase", phase_name(phase)},
+              {"start_total_J", b.start.total()},
+              {"now_total_J", b.now.total()},
+              {"work_walls_J", b.work_walls_J},
+              {"dissipated_damping_J", b.dissipated_damping_J},
+              {"dissipated_sliding_J", b.dissipated_sliding_J},
+              {"residual_J", b.residual_J()},
+              {"relative_error", b.relative_error()},
+              {"definition",
+               "residual = (E_now - E_start) - W_walls + D_damping + D_sliding, E = kinetic + "
+               "gravity + elastic of the free particles and their contacts; relative to |E_now - "
+               "E_start| + |W_walls| + D + kinetic and elastic energy now"}};
 }
 
-JsonValue energy_balance_json(const EnergyBalance& b, const std::string& phase) {
-  JsonValue j = JsonValue::object();
-  j.set("phase", phase);
-  j.set("start_total_J", b.start.total()).set("now_total_J", b.now.total());
-  j.set("work_walls_J", b.work_walls_J);
-  j.set("dissipated_damping_J", b.dissipated_damping_J);
-  j.set("dissipated_sliding_J", b.dissipated_sliding_J);
-  j.set("residual_J", b.residual_J()).set("relative_error", b.relative_error());
-  j.set("definition",
-        "residual = (E_now - E_start) - W_walls + D_damping + D_sliding, E = kinetic + "
-        "gravity + elastic of the free particles and their contacts; relative to |E_now - "
-        "E_start| + |W_walls| + D + kinetic and elastic energy now");
-  return j;
-}
-
-JsonValue band_centre_json(const BandCentre& b) {
-  JsonValue j = JsonValue::object();
-  j.set("found", b.found);
-  if (!b.found) return j;
-  j.set("r_m", b.r_m).set("z_m", b.z_m).set("blocks", b.blocks);
-  j.set("mu", b.mu).set("mu_stderr", b.mu_stderr);
-  j.set("p_Pa", b.p_Pa).set("p_stderr_Pa", b.p_stderr_Pa);
-  j.set("nu", b.nu).set("nu_stderr", b.nu_stderr);
-  j.set("mu_neff", b.mu_neff).set("p_neff", b.p_neff).set("nu_neff", b.nu_neff);
-  j.set("gammadot_1_s", b.gammadot_1_s).set("I", b.I);
-  return j;
+Json band_centre_json(const BandCentre& b) {
+  if (!b.found) return Json{{"found", false}};
+  return Json{{"found", true},           {"r_m", b.r_m},
+              {"z_m", b.z_m},            {"blocks", b.blocks},
+              {"mu", b.mu},              {"mu_stderr", b.mu_stderr},
+              {"p_Pa", b.p_Pa},          {"p_stderr_Pa", b.p_stderr_Pa},
+              {"nu", b.nu},              {"nu_stderr", b.nu_stderr},
+              {"mu_neff", b.mu_neff},    {"p_neff", b.p_neff},
+              {"nu_neff", b.nu_neff},    {"gammadot_1_s", b.gammadot_1_s},
+              {"I", b.I}};
 }
 
 std::string progress_errors(const EnergyBalance& b, const BandCentre* band) {
-  char buf[200];
-  std::snprintf(buf, sizeof buf, "  Ebal %+.1e", b.relative_error());
-  std::string s = buf;
+  std::string s = fmt::format("  Ebal {:+.1e}", b.relative_error());
   if (band == nullptr || !band->found) return s;
-  std::snprintf(buf, sizeof buf, "  band mu %.3f+-%.3f p %.4g+-%.2g Pa nu %.3f+-%.3f", band->mu,
-                band->mu_stderr, band->p_Pa, band->p_stderr_Pa, band->nu, band->nu_stderr);
-  return s + buf;
+  return s + fmt::format("  band mu {:.3f}+-{:.3f} p {:.4g}+-{:.2g} Pa nu {:.3f}+-{:.3f}", band->mu,
+                         band->mu_stderr, band->p_Pa, band->p_stderr_Pa, band->nu,
+                         band->nu_stderr);
 }
 
 namespace {

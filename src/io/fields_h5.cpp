@@ -23,6 +23,7 @@
 #include <utility>
 
 #include "h5_common.hpp"
+#include "sbdem/core/text.hpp"
 #include "sbdem/io/json.hpp"
 
 namespace sbdem {
@@ -497,9 +498,9 @@ std::string xdmf_mesh(const FieldsFile& f) {
   for (const double r : f.r_edges)
     for (const double z : f.z_edges) {
       if (!xy.empty()) xy += ' ';
-      xy += json_number(r);
+      xy += shortest(r);
       xy += ' ';
-      xy += json_number(z);
+      xy += shortest(z);
     }
   return "      <Topology TopologyType=\"2DSMesh\" Dimensions=\"" + std::to_string(nr) + " " +
          std::to_string(nz) + "\"/>\n      <Geometry GeometryType=\"XY\">\n" +

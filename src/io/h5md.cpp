@@ -37,6 +37,7 @@
 #include <utility>
 
 #include "h5_common.hpp"
+#include "sbdem/core/text.hpp"
 #include "sbdem/io/json.hpp"
 
 #ifndef SBDEM_VERSION
@@ -543,7 +544,7 @@ std::string xdmf_grid(const std::string& h5_name, std::int64_t t, std::int64_t n
   const std::string pad = "          ";
   std::string g =
       "      <Grid Name=\"step_" + std::to_string(step_time.first) + "\" GridType=\"Uniform\">\n";
-  g += "        <Time Value=\"" + json_number(step_time.second) + "\"/>\n";
+  g += "        <Time Value=\"" + shortest(step_time.second) + "\"/>\n";
   // Row n is the particle with id n, so the id view is also the connectivity 0..N-1 (the
   // Xdmf3 readers make no cells from a Polyvertex topology without one).
   g += "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + std::to_string(n) +

@@ -87,6 +87,7 @@ Text kind_text(const Scene& s, std::size_t) {
 
 using K = KeyType;
 using U = KindUse;
+using R = OnRestart;
 
 std::vector<SectionSpec> make_schema();
 
@@ -104,6 +105,16 @@ const char* kind_name(SceneKind kind) {
 const std::vector<SectionSpec>& scene_schema() {
   static const std::vector<SectionSpec> schema = make_schema();
   return schema;
+}
+
+bool section_present(const SectionSpec& sec, const Scene& s) {
+  return !sec.present || sec.present(s);
+}
+
+std::size_t section_entries(const SectionSpec& sec, const Scene& s) {
+  if (!sec.tables) return 1;
+  if (sec.name == "walls") return s.walls.size();
+  return s.particles.file.empty() ? s.particles.list.size() : 0;  // a file's particles: unlisted
 }
 
 const SectionSpec* find_section_spec(std::string_view name) {
@@ -138,7 +149,7 @@ SectionSpec material_section() {
       "The contact law (SPEC 2), frictional Hookean spring-dashpot, the same for pairs and "
       "walls.",
       {{"density", K::number, U::both, "kg/m^3", "Particle density (> 0).", "",
-        number([](const Scene& s) { return s.material.density_kg_m3; })},
+        number([](const Scene& s) { return s.material.density_kg_m3; }), R::same_cell},
        {"stiffness", K::number, U::both, "N/m", "Normal spring constant k_n (> 0).", "",
         number([](const Scene& s) { return s.material.stiffness_N_m; })},
        {"restitution", K::number, U::both, "",
@@ -177,12 +188,12 @@ SectionSpec time_section() {
             "", number([](const Scene& s) { return s.time.dt_fraction; })},
            {"duration", K::number, U::both, "s",
             "Simulated time of the run (split_bottom: of the shear phase).", "not set",
-            optional_number([](const Scene& s) { return s.time.duration_s; })},
+            optional_number([](const Scene& s) { return s.time.duration_s; }), R::may_change},
            {"rotation_degrees", K::number, U::split_bottom, "degrees",
             "Length of the shear phase as the angle the drive turns (needs geometry.rotation_hz "
             "> 0).",
             "180 (half a revolution) when neither duration nor steps is given",
-            optional_number([](const Scene& s) { return s.time.rotation_degrees; })},
+            optional_number([](const Scene& s) { return s.time.rotation_degrees; }), R::may_change},
            {"spinup_degrees", K::number, U::split_bottom, "degrees",
             "The drive's rate rises linearly from 0 while it turns this angle (0: full rate at "
             "once); at most rotation_degrees.",
@@ -190,10 +201,10 @@ SectionSpec time_section() {
            {"steps", K::integer, U::both, "",
             "Run exactly this many steps (split_bottom: shear steps); wins over duration and "
             "rotation_degrees.",
-            "not set", integer([](const Scene& s) { return s.time.steps; })},
+            "not set", integer([](const Scene& s) { return s.time.steps; }), R::may_change},
            {"allow_unstable_dt", K::boolean, U::both, "",
             "Accept dt above the stability bound (the guards stop a run that blows up).", "",
-            boolean([](const Scene& s) { return s.time.allow_unstable_dt; })}}};
+            boolean([](const Scene& s) { return s.time.allow_unstable_dt; }), R::may_change}}};
 }
 
 SectionSpec geometry_section() {
@@ -202,19 +213,19 @@ SectionSpec geometry_section() {
           U::split_bottom,
           "The split-bottom cell (SPEC 3): a periodic wedge of an annulus about the z axis.",
           {{"r_inner", K::number, U::split_bottom, "m", "Radius of the static inner cylinder.", "",
-            number([](const Scene& s) { return s.geometry.r_inner_m; })},
+            number([](const Scene& s) { return s.geometry.r_inner_m; }), R::same_cell},
            {"r_split", K::number, U::split_bottom, "m",
             "Where the bottom splits: r < r_split is static, r > r_split turns with the outer "
             "cylinder.",
-            "", number([](const Scene& s) { return s.geometry.r_split_m; })},
+            "", number([](const Scene& s) { return s.geometry.r_split_m; }), R::same_cell},
            {"r_outer", K::number, U::split_bottom, "m",
             "Radius of the rotating outer cylinder; 0 < r_inner < r_split < r_outer.", "",
-            number([](const Scene& s) { return s.geometry.r_outer_m; })},
+            number([](const Scene& s) { return s.geometry.r_outer_m; }), R::same_cell},
            {"sector_degrees", K::number, U::split_bottom, "degrees",
             "Angle of the periodic wedge, in (0, 360] (360: the full ring, no seam). A wedge "
             "must be one interaction range (2 a_max + skin) wide at r_inner + a_min and hold one "
             "fill site (2.1 a_max) on the outer ring.",
-            "", number([](const Scene& s) { return s.geometry.sector_degrees; })},
+            "", number([](const Scene& s) { return s.geometry.sector_degrees; }), R::same_cell},
            {"rotation_hz", K::number, U::split_bottom, "1/s",
             "Omega / 2 pi of the outer cylinder and the outer bottom (>= 0; 0 needs "
             "time.duration or time.steps).",
@@ -234,9 +245,9 @@ SectionSpec particles_section() {
             "Mean radius: split_bottom radii are uniform in [a_min, a_max] with this mean; it "
             "sets the mean pair of the contact law and the default bins.",
             "0.0011 (split_bottom); the mean of the listed radii (particles)",
-            number([](const Scene& s) { return s.particles.radius_mean_m; })},
+            number([](const Scene& s) { return s.particles.radius_mean_m; }), R::same_cell},
            {"radius_ratio", K::number, U::split_bottom, "", "a_max / a_min (>= 1).", "",
-            number([](const Scene& s) { return s.particles.radius_ratio; })},
+            number([](const Scene& s) { return s.particles.radius_ratio; }), R::same_cell},
            {"count", K::integer, U::split_bottom, "",
             "Number of particles, instead of sizing by geometry.fill_height; the fill lattice "
             "must hold them below 10 fill heights.",
@@ -330,7 +341,7 @@ SectionSpec preparation_section() {
         "Glue and shear a bed that did not settle within settle_max (run.json then says "
         "so: protocol.settle.settled false, protocol.packing_source \"not settled\"). It "
         "may change on --restart.",
-        "", boolean([](const Scene& s) { return s.preparation.allow_unsettled; })},
+        "", boolean([](const Scene& s) { return s.preparation.allow_unsettled; }), R::may_change},
        {"shell_radii", K::number, U::split_bottom, "",
         "Thickness of the glued wall shells in mean radii (particles whose centre is this "
         "close to a wall; bottom particles near the split stay free).",
@@ -368,30 +379,31 @@ SectionSpec averaging_section() {
             "Radial bin size, rounded to tile the radial extent exactly (check, info and "
             "run.json say the size used). Cannot change on --restart.",
             "4 radius_mean (two mean diameters)",
-            number([](const Scene& s) { return s.averaging.dr_m; })},
+            number([](const Scene& s) { return s.averaging.dr_m; }), R::grid},
            {"dz", K::number, U::both, "m",
             "Vertical bin size, rounded to tile the bed height at the start of the main phase. "
             "Cannot change on --restart.",
-            "4 radius_mean", number([](const Scene& s) { return s.averaging.dz_m; })},
+            "4 radius_mean", number([](const Scene& s) { return s.averaging.dz_m; }), R::grid},
            {"start_degrees", K::number, U::both, "degrees",
             "split_bottom: samples start once the drive has turned this far (the steady state). "
             "It must lie before the end of the run (exit 2 for a run measured in rotation, a "
             "warning for one cut by time.steps or time.duration, which a restart may extend). "
             "particles: not used.",
-            "", number([](const Scene& s) { return s.averaging.start_degrees; })},
+            "", number([](const Scene& s) { return s.averaging.start_degrees; }), R::may_change},
            {"interval", K::number, U::both, "s", "Simulated time between samples (0: every step).",
-            "", number([](const Scene& s) { return s.averaging.interval_s; })},
+            "", number([](const Scene& s) { return s.averaging.interval_s; }), R::may_change},
            {"binning", K::string, U::both, "",
             "How particles and contacts are shared among the bins: \"volume\" (each particle, "
             "with its mass, momentum, fabric and stress moment, by the part of its sphere in "
             "each bin), \"branch\" (the same, but each contact's -l F along its branch vector) "
             "or \"centre\" (particles by centre, contacts by contact point). Cannot change on "
             "--restart.",
-            "", string([](const Scene& s) { return s.averaging.binning; })},
+            "", string([](const Scene& s) { return s.averaging.binning; }), R::grid},
            {"min_material_fraction", K::number, U::both, "1",
             "A bin is valid when at least this part of it is material (open to free particles, "
             "beyond the glued shells, and below the free surface), in (0, 1].",
-            "", number([](const Scene& s) { return s.averaging.min_material_fraction; })}}};
+            "", number([](const Scene& s) { return s.averaging.min_material_fraction; }), R::free}},
+          [](const Scene& s) { return s.averaging.enabled; }};
 }
 
 SectionSpec output_section() {
@@ -402,18 +414,18 @@ SectionSpec output_section() {
           {{"snapshot_interval", K::number, U::both, "s",
             "Simulated time between snapshots in particles.h5 (0: the first and final states "
             "only); 0 or at least dt.",
-            "", number([](const Scene& s) { return s.output.snapshot_interval_s; })},
+            "", number([](const Scene& s) { return s.output.snapshot_interval_s; }), R::may_change},
            {"checkpoint_interval", K::number, U::both, "s",
             "Simulated time between checkpoints (0: at the start of every phase and at the "
             "end only); 0 or at least dt.",
-            "", number([](const Scene& s) { return s.output.checkpoint_interval_s; })},
+            "", number([](const Scene& s) { return s.output.checkpoint_interval_s; }), R::may_change},
            {"wall_limit", K::number, U::both, "s",
             "Stop cleanly (checkpoint, run.json, exit 3: resumable) after this much wall-clock "
             "time (0: no limit).",
-            "", number([](const Scene& s) { return s.output.wall_limit_s; })},
+            "", number([](const Scene& s) { return s.output.wall_limit_s; }), R::may_change},
            {"author", K::string, U::both, "",
             "Author of the outputs (particles.h5 /h5md/author, run.json).", "$USER",
-            string([](const Scene& s) { return s.output.author; })}}};
+            string([](const Scene& s) { return s.output.author; }), R::free}}};
 }
 
 SectionSpec parallel_section() {
@@ -426,7 +438,7 @@ SectionSpec parallel_section() {
             "the ranks, METIS otherwise; the choice is printed and in run.json), `\"sectors\"` "
             "(azimuthal sectors, each one interaction range wide at the inner radius) or "
             "`\"metis\"` (METIS parts of a cell graph).",
-            "", string([](const Scene& s) { return s.parallel.decomposition; })}}};
+            "", string([](const Scene& s) { return s.parallel.decomposition; }), R::may_change}}};
 }
 
 std::vector<SectionSpec> make_schema() {
@@ -536,27 +548,19 @@ void toml_keys(std::ostringstream& os, const SectionSpec& sec, const Scene& s, s
 }
 
 void toml_section(std::ostringstream& os, const SectionSpec& sec, const Scene& s) {
-  if (sec.name == "averaging" && !s.averaging.enabled) {
-    os << "\n# [averaging] not given: no fields are averaged\n";
+  if (!section_present(sec, s)) {
+    os << "\n# [" << sec.name << "] not given: no fields are averaged\n";
     return;
   }
-  if (sec.name == "walls") {
-    for (std::size_t i = 0; i < s.walls.size(); ++i) {
-      os << "\n[[walls]]\n";
-      toml_keys(os, sec, s, i);
-    }
+  if (!sec.tables) {
+    os << "\n[" << sec.name << "]\n";
+    toml_keys(os, sec, s, 0);
     return;
   }
-  if (sec.name == "particles.list") {
-    if (!s.particles.file.empty()) return;  // the file's particles
-    for (std::size_t i = 0; i < s.particles.list.size(); ++i) {
-      os << "\n[[particles.list]]\n";
-      toml_keys(os, sec, s, i);
-    }
-    return;
+  for (std::size_t i = 0; i < section_entries(sec, s); ++i) {
+    os << "\n[[" << sec.name << "]]\n";
+    toml_keys(os, sec, s, i);
   }
-  os << "\n[" << sec.name << "]\n";
-  toml_keys(os, sec, s, 0);
 }
 
 }  // namespace

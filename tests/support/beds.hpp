@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "sbdem/app/simulation.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/particles/sphere.hpp"
 

@@ -4,7 +4,7 @@
 #pragma once
 #include <memory>
 
-#include "sbdem/app/setup.hpp"
+#include "sbdem/protocol/setup.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 
 namespace sbdem::testing {

@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "sbdem/app/setup.hpp"
+#include "sbdem/model/derived.hpp"
 #include "sbdem/core/error.hpp"
-#include "sbdem/app/simulation.hpp"
+#include "sbdem/engine/simulation.hpp"
 
 namespace sbdem {
 

@@ -10,7 +10,7 @@
 #pragma once
 #include <string>
 
-#include "sbdem/app/setup.hpp"
+#include "sbdem/model/derived.hpp"
 #include "sbdem/io/lammps_data.hpp"
 #include "sbdem/scene/scene.hpp"
 

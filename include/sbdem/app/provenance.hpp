@@ -25,7 +25,7 @@ std::string mpi_library_version();
 // `sbdem --version`: version and git describe, compiler and build type, MPI and HDF5.
 std::string version_text();
 // run.json "build": the same as an object.
-JsonValue build_json();
+Json build_json();
 
 // The invocation of this process, gathered once at start-up (collective: the hosts).
 struct RunProvenance {
@@ -42,9 +42,9 @@ RunProvenance gather_provenance(MPI_Comm comm, const std::vector<std::string>& a
 std::string iso_time_now();
 // run.json "invocation" (command line, host(s), Slurm job from the environment, start; the
 // end time is given by the caller as it is written last).
-JsonValue invocation_json(const RunProvenance& p, const std::string& finished);
+Json invocation_json(const RunProvenance& p, const std::string& finished);
 // The Slurm job of this process from SLURM_* variables (null when not under Slurm).
-JsonValue slurm_json();
+Json slurm_json();
 // Author of the outputs: [output] author, else $USER, else the login name of this user.
 std::string run_author(const Scene& scene);
 

@@ -13,7 +13,7 @@
 #include <cstdint>
 #include <string>
 
-#include "sbdem/app/setup.hpp"
+#include "sbdem/model/derived.hpp"
 
 namespace sbdem {
 

@@ -36,7 +36,7 @@
 #include <utility>
 #include <vector>
 
-#include "sbdem/app/simulation.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/averaging/band_centre.hpp"
 #include "sbdem/averaging/bin_shares.hpp"
 #include "sbdem/averaging/material_volume.hpp"

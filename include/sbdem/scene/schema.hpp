@@ -23,6 +23,16 @@ namespace sbdem {
 enum class KeyType { boolean, integer, number, string, vector3, number_or_vector3, tables };
 enum class KindUse { both, split_bottom, particles };
 
+// What a key may do between a checkpoint and the scene that continues it (or a prepared
+// packing and the scene that starts from it); protocol/compatibility.cpp derives its checks
+// from these rules, so a new key is classified where it is declared:
+//   same_run    decides the trajectory: a restart must have it equal (the default);
+//   same_cell   also decides which prepared packings fit (the cell, the density, the radii);
+//   grid        the averaging grid and binning: equal when the checkpoint holds fields;
+//   may_change  run length, outputs, decomposition: a restart may change it (and says so);
+//   free        changes nothing that a restart or a packing compares (author, masks).
+enum class OnRestart { same_run, same_cell, grid, may_change, free };
+
 struct KeySpec {
   std::string_view name;
   KeyType type;
@@ -33,6 +43,7 @@ struct KeySpec {
   // The key's value in the scene (entry: the index in an array of tables) as TOML text, or
   // nullopt when the key is not set (or does not apply to this entry).
   std::function<std::optional<std::string>(const Scene&, std::size_t entry)> value;
+  OnRestart on_restart = OnRestart::same_run;
 };
 
 struct SectionSpec {
@@ -41,6 +52,8 @@ struct SectionSpec {
   KindUse kinds;
   std::string_view meaning;
   std::vector<KeySpec> keys;
+  // An optional section: whether the scene has it (null: always there).
+  std::function<bool(const Scene&)> present;
 };
 
 // Sections in the order the scene as run writes them.
@@ -48,6 +61,11 @@ const std::vector<SectionSpec>& scene_schema();
 const SectionSpec* find_section_spec(std::string_view name);
 bool kind_uses(KindUse use, SceneKind kind);
 const char* kind_name(SceneKind kind);
+// Whether the scene has the section (an optional one may be absent).
+bool section_present(const SectionSpec& sec, const Scene& s);
+// The entries of the section in the scene: 1 for a table, the entries of an array of tables
+// (none for particles.list when the particles come from particles.file).
+std::size_t section_entries(const SectionSpec& sec, const Scene& s);
 
 // docs/scene-keys.md: every section and key with type, kinds, unit, default and meaning.
 std::string scene_keys_markdown();

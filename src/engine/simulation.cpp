@@ -1,6 +1,6 @@
 // The engine's step and its rebuild pipeline (archive springs, wrap and sort, ghosts,
 // pair and wall lists, restore springs by key).
-#include "sbdem/app/simulation.hpp"
+#include "sbdem/engine/simulation.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -251,13 +251,7 @@ double Simulation::prescribed_power_W() const {
 }
 
 void Simulation::book_energy(const ContactPower& power, double dt_s) {
-  const double walls_W = power.wall_W + prescribed_power_W();
-  const double half = 0.5 * dt_s;
-  ledger_.dissipated_damping_J += half * (ledger_.damping_W + power.dashpot_W);
-  ledger_.dissipated_sliding_J += half * (ledger_.sliding_W + power.sliding_W) + power.slide_J;
-  ledger_.work_walls_J += half * (ledger_.walls_W + walls_W);
-  ledger_.damping_W = power.dashpot_W, ledger_.sliding_W = power.sliding_W;
-  ledger_.walls_W = walls_W;
+  sbdem::book_energy(ledger_, power, power.wall_W + prescribed_power_W(), dt_s);
 }
 
 void Simulation::reset_energy_ledger() {
@@ -278,12 +272,6 @@ EnergyBalance Simulation::energy_balance() const {
   return b;
 }
 
-double EnergyBalance::relative_error() const {
-  const double scale = std::abs(now.total() - start.total()) + std::abs(work_walls_J) +
-                       dissipated_damping_J + dissipated_sliding_J + now.kinetic_translational +
-                       now.kinetic_rotational + now.elastic;
-  return scale > 0.0 ? residual_J() / scale : 0.0;
-}
 
 void Simulation::rebuild() {
   ContactHistory history = contact_history(ArchiveOrder::grouped);

@@ -11,16 +11,17 @@
 
 namespace sbdem {
 
-// Why a checkpoint cannot continue this scene ("" if it can): the scene's physics (every key
-// but [time] steps/duration/rotation_degrees, [output], [averaging] start_degrees/interval,
-// [parallel] and preparation.allow_unsettled) must equal the checkpoint's own scene, so the
-// continuation is the same run; a checkpoint holding fields needs the same averaging.dr, dz.
+// Why a checkpoint cannot continue this scene ("" if it can): every key whose schema rule is
+// same_run or same_cell (scene/schema.hpp: OnRestart) must equal the checkpoint's own scene,
+// so the continuation is the same run; a checkpoint holding fields needs the same grid keys;
+// its protocol record must read, its dt be the scene's.
 std::string restart_mismatch(const Scene& scene, const Checkpoint& c);
 // Why a prepared packing cannot be used by this scene ("" if it can): it must be a
-// split_bottom packing (phase "prepared") of the same cell geometry, density and radii.
+// split_bottom packing (phase "prepared") sharing the scene's same_cell keys (the cell, the
+// density and the radii).
 std::string packing_mismatch(const Scene& scene, const Checkpoint& c);
-// What the continued run does differently from the checkpoint's run: one note per key that
-// may change on a restart and did ("FILE: KEY is A here but was B in the run of CKPT ...").
+// What the continued run does differently from the checkpoint's run: one note per may_change
+// key that did ("FILE: KEY is A here but was B in the run of CKPT ...").
 std::vector<std::string> restart_notes(const Scene& scene, const Checkpoint& c);
 
 // The scene a checkpoint or packing was made with (its /run/scene, re-read).
