@@ -21,7 +21,7 @@ SCALARS = ("nu", "density", "p", "tau", "mu", "gammadot", "I", "I_k", "p_star", 
 class Run:
     """One run directory: run.json numbers and the fields of fields.h5 (None if absent)."""
 
-    def __init__(self, directory, name=None):
+    def __init__(self, directory, name=None, fields_file="fields.h5"):
         self.dir = Path(directory)
         self.name = name or self.dir.name
         self.run_json = _read_json(self.dir / "run.json") or {}
@@ -31,7 +31,8 @@ class Run:
         self.r = self.z = self.r_edges = self.z_edges = None
         self.valid = None
         self.error = None
-        path = self.dir / "fields.h5"
+        path = self.dir / fields_file
+        self.path = path
         if not path.exists():
             self.error = "no fields.h5"
             return
@@ -171,6 +172,22 @@ class Run:
         a = a.copy()
         a[~self.valid] = np.nan
         return a
+
+    def band_centre(self):
+        """(i, k) of the band centre bin as sbdem found it, or None. The band centre is defined
+        once, in C++ (src/averaging/band_centre.cpp: the valid bin of largest gammadot in the
+        row nearest half the top of the valid region), and written to run.json
+        (errors.band_centre: r_m, z_m, the bin's centre); this reads it back, it does not
+        compute it again."""
+        b = (self.run_json.get("errors") or {}).get("band_centre") or {}
+        if not b.get("found") or self.r is None or len(self.r) == 0 or len(self.z) == 0:
+            return None
+        i = int(np.argmin(np.abs(self.r - b["r_m"])))
+        k = int(np.argmin(np.abs(self.z - b["z_m"])))
+        scale = max(abs(self.r_edges[-1]), abs(self.z_edges[-1]), 1e-300)
+        if abs(self.r[i] - b["r_m"]) > 1e-9 * scale or abs(self.z[k] - b["z_m"]) > 1e-9 * scale:
+            return None  # run.json is not of this fields.h5
+        return i, k
 
     def stderr(self, name):
         a = self.fields.get(name + "_stderr")
