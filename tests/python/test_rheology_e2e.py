@@ -15,6 +15,8 @@ import subprocess
 import sys
 import tempfile
 import unittest
+
+import numpy as np
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -161,6 +163,31 @@ class FullSweep(unittest.TestCase):
                                      "g10_kn100_f2"]))
         qs = [k for k, r in self.fits["runs"].items() if r["quasistatic_set"]]
         self.assertEqual(len(qs), 12)
+
+
+class SeedsOfOnePoint(unittest.TestCase):
+    """Runs of one (g, k_n, Omega) with other seeds: the report gives their spread (the ensemble
+    error) beside the time error; a point with one seed gets no such row."""
+
+    def test_ensemble_error_beside_the_time_error(self):
+        with tempfile.TemporaryDirectory() as t:
+            root = Path(t) / "sweep"
+            for s in range(4):
+                synthetic.write_run(root / f"g10_kn100_f0.1_seed{s}", g=10, k_n=100, rotation_hz=0.1,
+                                    seed=100 + s, noise=0.02)
+            synthetic.write_run(root / "g20_kn100_f0.1", g=20, k_n=100, rotation_hz=0.1, seed=7)
+            p = rheology(root, "--out", Path(t) / "r")
+            self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+            fj = json.loads((Path(t) / "r" / "fits.json").read_text())
+            ens = fj["across"]["ensembles"]
+            self.assertEqual(len(ens), 1)
+            e = ens[0]
+            self.assertEqual((e["g"], e["k_n"], e["rotation_hz"], len(e["runs"])), (10.0, 100.0, 0.1, 4))
+            mus = [fj["runs"][n]["fits"]["origin_line"]["parameters"]["mu_0global"]["value"] for n in e["runs"]]
+            self.assertAlmostEqual(e["mu_0global_mean"], float(np.mean(mus)), places=12)
+            self.assertAlmostEqual(e["mu_0global_ensemble_error"], float(np.std(mus, ddof=1) / 2), places=12)
+            self.assertGreater(e["mu_0global_time_error"], 0.0)
+            self.assertIn("## Seeds of one point", (Path(t) / "r" / "report.md").read_text())
 
 
 class BrokenInputs(unittest.TestCase):
