@@ -62,6 +62,10 @@ AveragerConfig averaging(const BedSpec& b) {
   a.dr_m = 3e-3, a.dz_m = 3e-3, a.sector_degrees = b.sector_degrees;
   a.diameter_mean_m = b.a_min_m + b.a_max_m, a.density_kg_m3 = b.density_kg_m3;
   a.stiffness_N_m = b.stiffness_N_m;
+  // Three free layers have no bulk a diameter away from both the glued bottom and the
+  // surface; this test compares rank counts and restarts, so a thin margin keeps bins valid.
+  a.wall_margin_m = 0.25 * a.diameter_mean_m;
+  a.min_bulk_fraction = 0.5;
   return a;
 }
 

@@ -574,13 +574,13 @@ void Driver::start_averaging() {
   c.binning = a.binning == "centre"   ? Binning::centre
               : a.binning == "branch" ? Binning::branch
                                       : Binning::volume;
-  c.min_material_fraction = a.min_material_fraction;
+  c.min_bulk_fraction = a.min_bulk_fraction;
+  c.wall_margin_m = a.wall_margin_m.value_or(0.0);  // 0: one mean diameter
   avg_ = std::make_unique<ToroidalAverager>(c);
   sample_every_ = std::max<std::int64_t>(1, interval_steps(a.interval_s, ctx_.derived.dt_s));
-  if (ctx_.restart != nullptr && !ctx_.restart->extra.empty())
-    avg_->restore(ctx_.restart->extra, ctx_.comm);
-  else
-    avg_->set_walls(*sim_, ctx_.comm);  // the glued shells as they are when averaging starts
+  const bool continued = ctx_.restart != nullptr && !ctx_.restart->extra.empty() &&
+                         avg_->restore(ctx_.restart->extra, ctx_.comm);
+  if (!continued) avg_->set_walls(*sim_, ctx_.comm);  // the glued shells as they are now
 }
 
 // During a stiffness ramp: the contact law of the next step. The ramp changes the elastic

@@ -23,7 +23,8 @@ Vec3 rotate_z(Vec3 x, double angle) {
 
 }  // namespace
 
-MaterialVolume::MaterialVolume(const ToroidalGrid& g, double spacing_m) : grid_(g) {
+MaterialVolume::MaterialVolume(const ToroidalGrid& g, double spacing_m, double margin_m)
+    : grid_(g), margin_m_(margin_m) {
   if (!(spacing_m > 0.0)) throw std::invalid_argument("material volume: spacing must be > 0");
   sub_r_ = std::max(2, static_cast<int>(std::ceil(g.dr() / spacing_m)));
   sub_z_ = std::max(2, static_cast<int>(std::ceil(g.dz() / spacing_m)));
@@ -247,6 +248,8 @@ void MaterialVolume::restore_walls(const std::vector<double>& v) {
 void MaterialVolume::build_open_prefix() {
   const auto stride = static_cast<std::size_t>(n_z_ + 1);
   open_prefix_.assign(bottom_.size() * stride, 0);
+  bulk_prefix_.assign(bottom_.size() * stride, 0);
+  const double m = margin_m_;
   const auto nb = static_cast<std::size_t>(grid_.n_bins());
   std::vector<double> open(nb, 0.0);
   bin_weight_.assign(nb, 0.0);
@@ -255,15 +258,17 @@ void MaterialVolume::build_open_prefix() {
     const int ib = j / sub_r_;
     for (int i = 0; i < n_theta_; ++i) {
       std::uint16_t* p = open_prefix_.data() + column(j, i) * stride;
+      std::uint16_t* q = bulk_prefix_.data() + column(j, i) * stride;
       const double bottom = bottom_[column(j, i)];
-      std::uint16_t count = 0;
+      std::uint16_t count = 0, bulk = 0;
       for (int l = 0; l < n_z_; ++l) {
-        p[l] = count;
+        p[l] = count, q[l] = bulk;
         const std::size_t ray = static_cast<std::size_t>(i) * n_z_ + l;
-        const bool blocked = height(l) < bottom || r < inner_[ray] || r > outer_[ray];
-        if (!blocked) ++count;
+        const double z = height(l);
+        if (!(z < bottom || r < inner_[ray] || r > outer_[ray])) ++count;
+        if (!(z < bottom + m || r < inner_[ray] + m || r > outer_[ray] - m)) ++bulk;
       }
-      p[n_z_] = count;
+      p[n_z_] = count, q[n_z_] = bulk;
       for (int kb = 0; kb < grid_.nz; ++kb) {
         const std::size_t b = static_cast<std::size_t>(ib) * grid_.nz + kb;
         open[b] += r * (p[(kb + 1) * sub_z_] - p[kb * sub_z_]);
@@ -315,6 +320,13 @@ void MaterialVolume::find_surface(const ParticleStore& ps, double probe, MPI_Com
   if (surface_min_m_ >= 0.5 * kNone) surface_min_m_ = -kNone;
 }
 
+// Heights l with z_l below top (0 .. n_z).
+int MaterialVolume::heights_below(double top) const {
+  const double h_z = grid_.dz() / sub_z_;
+  const double t = std::clamp((top - grid_.z_min_m) / h_z - 0.5, -1.0, double(n_z_));
+  return std::clamp(static_cast<int>(std::ceil(t)), 0, n_z_);
+}
+
 double MaterialVolume::surface_height(Vec3 x) const {
   const double R = std::hypot(x.x, x.y), h_r = grid_.dr() / sub_r_;
   const int j = std::clamp(static_cast<int>(std::floor((R - grid_.r_min_m) / h_r)), 0, n_r_ - 1);
@@ -324,30 +336,32 @@ double MaterialVolume::surface_height(Vec3 x) const {
   return surface_[column(j, i)];
 }
 
-void MaterialVolume::add_sample_fractions(double* material, double* below,
+void MaterialVolume::add_sample_fractions(double* material, double* below, double* bulk,
                                           std::size_t stride) const {
   const auto nb = static_cast<std::size_t>(grid_.n_bins());
-  std::vector<double> m(nb, 0.0), s(nb, 0.0);
-  const double h_z = grid_.dz() / sub_z_;
+  std::vector<double> m(nb, 0.0), s(nb, 0.0), u(nb, 0.0);
   const auto pstride = static_cast<std::size_t>(n_z_ + 1);
   for (int j = 0; j < n_r_; ++j) {
     const double r = column_r(j);
     const std::size_t row0 = static_cast<std::size_t>(j / sub_r_) * grid_.nz;
     for (int i = 0; i < n_theta_; ++i) {
       const double top = surface_[column(j, i)];
-      const double t = std::clamp((top - grid_.z_min_m) / h_z - 0.5, -1.0, double(n_z_));
-      const int below_count = std::clamp(static_cast<int>(std::ceil(t)), 0, n_z_);
+      const int below_count = heights_below(top), bulk_count = heights_below(top - margin_m_);
       const std::uint16_t* p = open_prefix_.data() + column(j, i) * pstride;
+      const std::uint16_t* q = bulk_prefix_.data() + column(j, i) * pstride;
       for (int kb = 0; kb * sub_z_ < below_count; ++kb) {
         const int lo = kb * sub_z_, hi = std::min(below_count, lo + sub_z_);
         m[row0 + kb] += r * (p[hi] - p[lo]);
         s[row0 + kb] += r * (hi - lo);
+        const int hb = std::min(bulk_count, lo + sub_z_);
+        if (hb > lo) u[row0 + kb] += r * (q[hb] - q[lo]);
       }
     }
   }
   for (std::size_t b = 0; b < nb; ++b) {
     material[b * stride] += m[b] / bin_weight_[b];
     below[b * stride] += s[b] / bin_weight_[b];
+    bulk[b * stride] += u[b] / bin_weight_[b];
   }
 }
 

@@ -76,15 +76,17 @@ ToroidalAverager::ToroidalAverager(const AveragerConfig& cfg) : cfg_(cfg) {
           "sector_degrees must be in (0, 360]");
   require(cfg.diameter_mean_m > 0.0 && cfg.density_kg_m3 > 0.0 && cfg.stiffness_N_m > 0.0,
           "diameter, density and stiffness must be positive");
-  require(cfg.min_material_fraction > 0.0 && cfg.min_material_fraction <= 1.0,
-          "min_material_fraction must be in (0, 1]");
+  require(cfg.min_bulk_fraction > 0.0 && cfg.min_bulk_fraction <= 1.0,
+          "min_bulk_fraction must be in (0, 1]");
+  require(cfg.wall_margin_m >= 0.0, "wall_margin must not be negative");
   grid_ = ToroidalGrid::from_spacing(cfg.r_inner_m, cfg.r_outer_m, 0.0, cfg.z_top_m, cfg.dr_m,
                                      cfg.dz_m, cfg.sector_degrees * std::numbers::pi / 180.0);
   if (cfg_.ray_spacing_m <= 0.0)
     cfg_.ray_spacing_m =
         std::min({0.25 * cfg.diameter_mean_m, 0.25 * grid_.dr(), 0.25 * grid_.dz()});
   if (cfg_.probe_radius_m <= 0.0) cfg_.probe_radius_m = 0.5 * cfg.diameter_mean_m;
-  material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m);
+  if (cfg_.wall_margin_m <= 0.0) cfg_.wall_margin_m = cfg.diameter_mean_m;
+  material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m, cfg_.wall_margin_m);
   n_surface_ = grid_.nr * kSurfaceBinsPerBin;
 }
 
@@ -307,7 +309,8 @@ void ToroidalAverager::add_collective_terms(const Simulation& sim, double* block
   const ParticleStore& ps = sim.particles();
   if (cfg_.free_surface) material_->find_surface(ps, cfg_.probe_radius_m, comm);
   if (rank == 0)
-    material_->add_sample_fractions(block + kSumMaterial, block + kSumBelow, kSumFields);
+    material_->add_sample_fractions(block + kSumMaterial, block + kSumBelow, block + kSumBulk,
+                                    kSumFields);
   if (!cfg_.free_surface) return;
   double* surface = block + nb * kSumFields;
   const double depth = kSurfaceDepthDiameters * cfg_.diameter_mean_m;
@@ -328,7 +331,7 @@ void ToroidalAverager::add_collective_terms(const Simulation& sim, double* block
 // ---------------------------------------------------------------- checkpoint
 
 namespace {
-constexpr double kStateFormat = 2.0;
+constexpr double kStateFormat = 3.0;
 const char* const kStateName = "averaging_state";
 const char* const kBlocksName = "averaging_block_sums";
 const char* const kCountsName = "averaging_block_counts";
@@ -344,7 +347,7 @@ const std::vector<double>& find_array(const ToroidalAverager::Arrays& arrays,
 }  // namespace
 
 // format, nr, nz, r_min, r_max, z_max, wedge, binning, ray spacing, block length, samples,
-// t_first, t_last
+// t_first, t_last, probe radius, wall margin
 std::vector<double> ToroidalAverager::state_array() const {
   return {kStateFormat,
           static_cast<double>(grid_.nr),
@@ -358,7 +361,9 @@ std::vector<double> ToroidalAverager::state_array() const {
           static_cast<double>(block_length_),
           static_cast<double>(n_samples_),
           t_first_s_,
-          t_last_s_};
+          t_last_s_,
+          cfg_.probe_radius_m,
+          cfg_.wall_margin_m};
 }
 
 ToroidalAverager::Arrays ToroidalAverager::checkpoint_arrays(MPI_Comm comm) const {
@@ -371,16 +376,30 @@ ToroidalAverager::Arrays ToroidalAverager::checkpoint_arrays(MPI_Comm comm) cons
           {kEnvelopesName, material_->wall_envelopes()}};
 }
 
+// The sample count of a state array of any format (format 1: index 8, later: index 10).
+double samples_in(const std::vector<double>& state) {
+  const std::size_t at = state.empty() || state[0] == 1.0 ? 8 : 10;
+  return state.size() > at ? state[at] : -1.0;
+}
+
 // The checkpoint's grid top (state[5]) is adopted: it was chosen from the fill when the
-// averages began, and the same [averaging] settings must give the same bins with it.
-void ToroidalAverager::restore(const Arrays& arrays, MPI_Comm comm) {
+// averages began, and the same [averaging] settings must give the same bins with it; so are
+// the ray spacing, probe radius and wall margin the envelopes and sums were made with.
+bool ToroidalAverager::restore(const Arrays& arrays, MPI_Comm comm) {
   const std::vector<double>& state = find_array(arrays, kStateName);
-  if (state.size() != state_array().size() || state[0] != kStateFormat)
-    throw std::runtime_error(
-        "checkpoint: the toroidal averages are of another format (written by another sbdem "
-        "version, whose averages cannot be continued)");
-  const ToroidalGrid g = ToroidalGrid::from_spacing(cfg_.r_inner_m, cfg_.r_outer_m, 0.0, state[5],
+  const ToroidalGrid g = ToroidalGrid::from_spacing(cfg_.r_inner_m, cfg_.r_outer_m, 0.0,
+                                                    state.size() > 5 ? state[5] : cfg_.z_top_m,
                                                     cfg_.dr_m, cfg_.dz_m, grid_.wedge_rad);
+  if (state.size() != state_array().size() || state[0] != kStateFormat) {
+    if (samples_in(state) != 0.0)
+      throw std::runtime_error(
+          "checkpoint: the toroidal averages are of another format (written by another sbdem "
+          "version, whose averages cannot be continued)");
+    grid_ = g;  // nothing averaged yet: start afresh on the checkpoint's grid
+    material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m, cfg_.wall_margin_m);
+    n_surface_ = grid_.nr * kSurfaceBinsPerBin;
+    return false;
+  }
   const std::vector<double> mine = {kStateFormat,
                                     static_cast<double>(g.nr),
                                     static_cast<double>(g.nz),
@@ -396,7 +415,9 @@ void ToroidalAverager::restore(const Arrays& arrays, MPI_Comm comm) {
           "scene's [averaging] settings give (dr, dz, binning, sector or radii changed?)");
   grid_ = g;
   cfg_.ray_spacing_m = state[8];
-  material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m);
+  cfg_.probe_radius_m = state[13];
+  cfg_.wall_margin_m = state[14];
+  material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m, cfg_.wall_margin_m);
   n_surface_ = grid_.nr * kSurfaceBinsPerBin;
   material_->restore_walls(find_array(arrays, kEnvelopesName));
   const std::vector<double>& blocks = find_array(arrays, kBlocksName);
@@ -414,6 +435,7 @@ void ToroidalAverager::restore(const Arrays& arrays, MPI_Comm comm) {
   n_samples_ = static_cast<std::int64_t>(state[10]);
   t_first_s_ = state[11];
   t_last_s_ = state[12];
+  return true;
 }
 
 }  // namespace sbdem

@@ -40,6 +40,7 @@ void fill_bin(const ToroidalGrid& g, const FieldConstants& c, const double* s, d
   f.material_fraction[b] = material;
   f.open_fraction[b] = open;
   f.below_surface_fraction[b] = s[kSumBelow] / n_samples;
+  f.bulk_fraction[b] = s[kSumBulk] / n_samples;
   const double nv = s[kSumMaterial] * g.volume(i);  // samples x material volume
   const double mass = s[kSumMass];
   f.n_particles[b] = s[kSumCount] / n_samples;
@@ -59,7 +60,7 @@ void fill_bin(const ToroidalGrid& g, const FieldConstants& c, const double* s, d
   }
   const double p = (f.stress[9 * b] + f.stress[9 * b + 4] + f.stress[9 * b + 8]) / 3.0;
   f.valid[b] = n_samples >= 1.0 && mass > 0.0 && f.n_particles[b] >= c.min_particles &&
-               material >= c.min_material_fraction && p > 0.0;
+               f.bulk_fraction[b] >= c.min_bulk_fraction && p > 0.0;
 }
 
 // Derivative at index j of a field along one grid axis of n points, from valid neighbours:

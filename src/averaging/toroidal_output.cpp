@@ -158,7 +158,7 @@ std::vector<double> slice(const std::vector<double>& v, std::size_t at, std::siz
 
 FieldConstants ToroidalAverager::constants() const {
   return {cfg_.diameter_mean_m, cfg_.density_kg_m3, cfg_.stiffness_N_m, cfg_.min_particles,
-          cfg_.min_material_fraction};
+          cfg_.min_bulk_fraction};
 }
 
 // From global blocks (laid out as blocks_, with their sample counts): the fields of the whole
@@ -291,7 +291,9 @@ void ToroidalAverager::add_attributes(FieldsFile& f) const {
                     {"density_kg_m3", cfg_.density_kg_m3},
                     {"stiffness_N_m", cfg_.stiffness_N_m},
                     {"min_particles", cfg_.min_particles},
-                    {"min_material_fraction", cfg_.min_material_fraction},
+                    {"min_bulk_fraction", cfg_.min_bulk_fraction},
+                    {"wall_margin_m", cfg_.wall_margin_m},
+                    {"probe_radius_m", cfg_.probe_radius_m},
                     {"ray_spacing_m", cfg_.ray_spacing_m}};
   const char* binning =
       cfg_.binning == Binning::volume
@@ -314,9 +316,10 @@ void ToroidalAverager::add_attributes(FieldsFile& f) const {
        "free surface)"},
       {"valid",
        "valid = 1 where every field of the bin means what its name says: n_samples >= 1, "
-       "material_fraction >= min_material_fraction (the bin centre lies in the material), "
-       "n_particles >= min_particles and p > 0; elsewhere all fields but the three volume "
-       "fractions are 0"},
+       "bulk_fraction >= min_bulk_fraction (the bin is material, beyond the glued shells and "
+       "below the free surface, and out of the layered zone wall_margin_m wide next to both), "
+       "n_particles >= min_particles and p > 0; elsewhere all fields but the four volume "
+       "fractions are 0 (NaN in the file)"},
       {"errors", std::string("NAME_stderr: ") + kErrorNote +
                      "; NAME_neff: effective number of independent samples (in samples when "
                      "block_samples = 1 and the bin was valid in every block, else in blocks of "

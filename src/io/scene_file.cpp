@@ -509,10 +509,11 @@ void read_averaging(const Sec& s, AveragingSpec& a) {
     s.fail("binning", "must be \"volume\" (each particle and its stress shared among the bins "
                       "by its volume in each, the default), \"branch\" (contact stress shared "
                       "along the branch vectors) or \"centre\" (got \"" + a.binning + "\")");
-  a.min_material_fraction =
-      checked(s, "min_material_fraction", Range::positive).value_or(a.min_material_fraction);
-  if (a.min_material_fraction > 1.0)
-    s.fail("min_material_fraction", "must be in (0, 1] (got " + num(a.min_material_fraction) + ")");
+  a.min_bulk_fraction =
+      checked(s, "min_bulk_fraction", Range::positive).value_or(a.min_bulk_fraction);
+  if (a.min_bulk_fraction > 1.0)
+    s.fail("min_bulk_fraction", "must be in (0, 1] (got " + num(a.min_bulk_fraction) + ")");
+  a.wall_margin_m = checked(s, "wall_margin", Range::positive);
 }
 
 void read_output(const Sec& s, OutputSpec& o) {

@@ -396,10 +396,16 @@ SectionSpec averaging_section() {
             "or \"centre\" (particles by centre, contacts by contact point). Cannot change on "
             "--restart.",
             "", string([](const Scene& s) { return s.averaging.binning; })},
-           {"min_material_fraction", K::number, U::both, "1",
-            "A bin is valid when at least this part of it is material (open to free particles, "
-            "beyond the glued shells, and below the free surface), in (0, 1].",
-            "", number([](const Scene& s) { return s.averaging.min_material_fraction; })}}};
+           {"min_bulk_fraction", K::number, U::both, "1",
+            "A bin is valid when at least this part of it is bulk material: open to free "
+            "particles (beyond the glued shells), below the free surface, and at least "
+            "wall_margin from both. In (0, 1].",
+            "", number([](const Scene& s) { return s.averaging.min_bulk_fraction; })},
+           {"wall_margin", K::number, U::both, "m",
+            "The layered zone next to the glued walls and the free surface that is not bulk "
+            "(bulk_fraction in fields.h5). A restart keeps the checkpoint's value.",
+            "not set (one mean diameter)",
+            optional_number([](const Scene& s) { return s.averaging.wall_margin_m; })}}};
 }
 
 SectionSpec output_section() {

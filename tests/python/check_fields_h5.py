@@ -84,7 +84,8 @@ def check_h5(path):
             fv = ds.attrs.get("_FillValue")
             check(fv is not None and np.isnan(fv), f"{name}: _FillValue NaN")
             bad = valid == 0
-            if name in ("material_fraction", "open_fraction", "below_surface_fraction"):
+            if name in ("material_fraction", "open_fraction", "below_surface_fraction",
+                        "bulk_fraction"):
                 # the bin's own volume fractions, defined in every bin (why it is invalid)
                 check(bool(np.all(np.isfinite(a))), f"{name}: finite in every bin")
                 continue

@@ -5,7 +5,7 @@
 #  2. `sbdem check` on a sweep file says it is a sweep and names tools/sweep (it used to say
 #     "point: unknown section").
 #  3. `sbdem info` bases its time estimate on a speed measured now, and says which.
-#  4. dr = 0.0044 rounded to 0.0042 is said by check and info, not only in an HDF5 attribute
+#  4. dr = 0.0044 (the demo with two-diameter bins) rounded to 0.0042 is said by check and info, not only in an HDF5 attribute
 #     (run.json's averaging_grid says it too: script.restart_scene_as_run runs one).
 set -uo pipefail
 : "${SBDEM_BIN:?}" "${SBDEM_SOURCE_DIR:?}"
@@ -43,13 +43,13 @@ rc=$?
   fail "check on a sweep file: exit $rc: $out"
 echo "2. $(grep -o 'this is a sweep file.\{0,80\}' <<<"$out")..."
 
-out=$("$SBDEM_BIN" info "$src/inputs/demo.toml" 2>&1) || fail "info: $out"
+out=$("$SBDEM_BIN" info "$src/inputs/demo.toml" --set averaging.dr=0.0044 2>&1) || fail "info: $out"
 grep -q "^speed .*particle-steps/s measured now on 1 rank" <<<"$out" || fail "info has no measured speed: $out"
 grep -q "^time estimate " <<<"$out" || fail "info has no time estimate: $out"
 echo "3. $(grep '^speed' <<<"$out" | cut -c1-120)..."
 echo "   $(grep '^time estimate' <<<"$out" | cut -c1-100)..."
 grep -q "^averaging .*dr 0.0042 m (10 bins; asked 0.0044 m)" <<<"$out" || fail "info does not say dr is 0.0042: $out"
-out=$("$SBDEM_BIN" check "$src/inputs/demo.toml" 2>&1) || fail "check demo: $out"
+out=$("$SBDEM_BIN" check "$src/inputs/demo.toml" --set averaging.dr=0.0044 2>&1) || fail "check demo: $out"
 grep -q "averaging.dr: 0.0044 m does not tile the annulus .* 10 bins of 0.0042 m" <<<"$out" ||
   fail "check does not say dr is 0.0042: $out"
 echo "4. $(grep -o 'averaging.dr: .*bins of 0.0042 m' <<<"$out")"

@@ -21,8 +21,10 @@
 //     when lowered onto the free spheres (over a sphere's top, its top; gaps narrower than the
 //     ball are bridged, as between the glued spheres).
 // Per bin: open_fraction = the open part of its volume; per sample, the part both open and
-// below that sample's surface (the material fraction, the normaliser of the densities) and
-// the part below the surface alone. Volumes weigh each point by its radius (r dr dtheta dz).
+// below that sample's surface (the material fraction, the normaliser of the densities), the
+// part below the surface alone, and the bulk part: material at least margin_m away from the
+// closed glued envelopes and from the surface (the layered zone next to a wall or the surface
+// left out: a bin that is bulk has the structure of the bulk). Volumes weigh each point by its radius (r dr dtheta dz).
 // Envelopes are maxima (minima) over spheres, reduced over the ranks with MPI_MAX (MIN): the
 // same on any decomposition, bit for bit.
 #pragma once
@@ -39,7 +41,7 @@ namespace sbdem {
 class MaterialVolume {
  public:
   // Ray grid over g with spacing of about spacing_m (at least 2 parts per bin each way).
-  MaterialVolume(const ToroidalGrid& g, double spacing_m);
+  MaterialVolume(const ToroidalGrid& g, double spacing_m, double margin_m);
 
   // Collective: the envelopes of the glued shells from every rank's owned glued particles
   // (wedge images across the seam included), closed by the probe ball, then the open part of
@@ -56,7 +58,8 @@ class MaterialVolume {
   double surface_height(Vec3 x) const;
   // Adds to each bin b: material[b * stride] += part of the bin open and below the surface,
   // below[b * stride] += part below the surface (of the last find_surface).
-  void add_sample_fractions(double* material, double* below, std::size_t stride) const;
+  void add_sample_fractions(double* material, double* below, double* bulk,
+                            std::size_t stride) const;
 
   const std::vector<double>& open_fraction() const { return open_fraction_; }  // per bin
 
@@ -70,14 +73,17 @@ class MaterialVolume {
   template <class Visit>
   void for_each_image(Vec3 x, double a, Visit visit) const;
   void build_open_prefix();
+  int heights_below(double top_m) const;
   void close_bottom(double probe_m);
   void close_cylinder(std::vector<double>& env, double sign, double wall_m, double probe_m);
 
   ToroidalGrid grid_;
+  double margin_m_ = 0.0;  // m, the layered zone at walls and surface left out of the bulk
   int sub_r_ = 2, sub_z_ = 2;                   // ray parts per bin, radially and vertically
   int n_r_ = 0, n_z_ = 0, n_theta_ = 0;         // columns along r, heights, rays along theta
   std::vector<double> bottom_, inner_, outer_;  // m: envelopes (columns; theta x heights)
   std::vector<std::uint16_t> open_prefix_;      // per column, open heights below l, l = 0..n_z
+  std::vector<std::uint16_t> bulk_prefix_;      // the same for open and margin_ beyond walls
   std::vector<double> open_fraction_;           // per bin
   std::vector<double> bin_weight_;              // per bin: sum of column radii x rays x heights
   std::vector<double> cos_theta_, sin_theta_;   // of each ray's angle

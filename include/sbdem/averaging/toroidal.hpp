@@ -61,7 +61,8 @@ struct AveragerConfig {
   double density_kg_m3 = 0.0;               // particle material density rho (I, T_p)
   double stiffness_N_m = 0.0;               // k_n (p*)
   double min_particles = 1.0;               // valid bins: mean particle count at least this
-  double min_material_fraction = 0.9;       // valid bins: material fraction at least this
+  double min_bulk_fraction = 0.9;           // valid bins: bulk fraction at least this
+  double wall_margin_m = 0.0;  // the layered zone next to walls and surface (0: one mean d)
   bool free_surface = true;  // find the free surface (off: every bin counts as below it)
   Binning binning = Binning::volume;
   double ray_spacing_m = 0.0;   // material-volume rays (0: a quarter of d, at most dr/4, dz/4)
@@ -104,8 +105,10 @@ class ToroidalAverager {
   // sums, the others start from zero, so later samples continue the same totals. The grid's
   // top (z_top) is taken from the checkpoint, so a restart may construct the averager with any
   // z_top; everything else must give the same bins. Throws std::runtime_error if the arrays
-  // are missing or were made with another grid (dr, dz, radii, sector) or binning.
-  void restore(const Arrays& arrays, MPI_Comm comm);
+  // are missing or were made with another grid (dr, dz, radii, sector) or binning. Returns
+  // false when the checkpoint's averages had no sample yet and are of an earlier format: the
+  // grid's top is taken, nothing else, and the caller sets the walls (set_walls).
+  bool restore(const Arrays& arrays, MPI_Comm comm);
 
   const ToroidalGrid& grid() const { return grid_; }
   std::int64_t samples() const { return n_samples_; }

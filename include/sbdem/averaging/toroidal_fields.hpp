@@ -9,20 +9,21 @@
 //   over all ranks), so the kinetic stress is sum m v v - mean flow: the fluctuations about
 //   each sample's bin mean;
 //   material: sum over samples of the bin's fraction open to free particles and below the
-//   free surface; below surface: the same without the walls (material_volume.hpp).
+//   free surface; below surface: the same without the walls; bulk: the material at least a
+//   margin (one mean diameter) from the glued walls and the surface (material_volume.hpp).
 //
 // Derivation (derive_fields): densities divide by the material volume, V x (sum of material
 // fractions); the mean velocity is momentum / mass, the angular velocity the mass-weighted
 // mean of v_theta / r; the strain rate comes from gradients of the mean velocity on the grid
 // (d/dtheta = 0): central differences between valid neighbours, one-sided where only one
 // neighbour is valid; the scalar invariants use Eigen's SelfAdjointEigenSolver on the
-// symmetric part of a tensor. A bin is valid when it had at least one sample, its mean
-// material fraction is at least min_material_fraction (then its centre, where the gradients
-// and the grid put the value, lies in the material for a plane cut), its mean particle count
-// at least min_particles and its pressure positive: then every field of the bin means what
-// its name says. Every field but the three volume fractions is 0 in an invalid bin (never
-// NaN), and ratios with a zero denominator (1/gammadot of an unsheared bin, a shape factor of
-// an isotropic tensor) are 0 too.
+// symmetric part of a tensor. A bin is valid when it had at least one sample, its mean bulk
+// fraction is at least min_bulk_fraction (then it is material, its centre, where the
+// gradients and the grid put the value, lies in it, and it is out of the layered zone next to
+// the walls and the surface), its mean particle count at least min_particles and its
+// pressure positive: then every field of the bin means what its name says. Every field but
+// the four volume fractions is 0 in an invalid bin (never NaN), and ratios with a zero
+// denominator (1/gammadot of an unsheared bin, a shape factor of an isotropic tensor) are 0.
 #pragma once
 #include <cstdint>
 #include <string_view>
@@ -45,7 +46,8 @@ inline constexpr int kSumOmega = 34;     // kg rad/s, sum m v_theta / r
 inline constexpr int kSumMeanFlow = 35;  // kg m^2/s^2, 9 components (rank 0 books it)
 inline constexpr int kSumMaterial = 44;  // samples x material fraction (rank 0)
 inline constexpr int kSumBelow = 45;     // samples x fraction below the surface (rank 0)
-inline constexpr int kSumFields = 46;
+inline constexpr int kSumBulk = 46;      // samples x bulk fraction (rank 0)
+inline constexpr int kSumFields = 47;
 inline constexpr int kSampleFields = 4;  // per sample and bin, reduced: mass, momentum (3)
 // Surface profile, per radial surface bin: mass and sum m v_theta / r of the surface layer.
 inline constexpr int kSurfaceMass = 0, kSurfaceOmega = 1, kSurfaceFields = 2;
@@ -56,7 +58,7 @@ struct FieldConstants {
   double density_kg_m3;          // rho, particle material density (I, T_p)
   double stiffness_N_m;          // k_n (p*)
   double min_particles;          // valid bins: mean particle count at least this
-  double min_material_fraction;  // valid bins: mean material fraction at least this
+  double min_bulk_fraction;      // valid bins: mean bulk fraction at least this
 };
 
 // X(name, components, unit, description): every field of fields.h5 except valid.
@@ -99,12 +101,17 @@ struct FieldConstants {
     "fraction of the bin beyond the glued shells (open to free particles); kept in invalid bins")  \
   X(below_surface_fraction, 1, "1",                                                                \
     "mean fraction of the bin below the free surface (top of the free spheres); kept in invalid "  \
-    "bins")
+    "bins")                                                                                        \
+  X(bulk_fraction, 1, "1",                                                                         \
+    "mean fraction of the bin that is material at least wall_margin_m from the glued walls and "   \
+    "the free surface (out of their layered zone); valid needs min_bulk_fraction of it; kept in "  \
+    "invalid bins")
 
-// The three volume fractions describe the bin, not its material: kept where the bin is invalid.
+// The four volume fractions describe the bin, not its material: kept where the bin is invalid.
 inline bool kept_in_invalid_bins(const char* name) {
   const std::string_view n(name);
-  return n == "material_fraction" || n == "open_fraction" || n == "below_surface_fraction";
+  return n == "material_fraction" || n == "open_fraction" || n == "below_surface_fraction" ||
+         n == "bulk_fraction";
 }
 
 struct FieldValues {

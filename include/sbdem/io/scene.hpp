@@ -88,7 +88,8 @@ struct AveragingSpec {
   double start_degrees = 30.0;
   double interval_s = 0.0;      // simulated time between samples
   std::string binning = "volume";      // "volume", "branch" or "centre" (toroidal.hpp)
-  double min_material_fraction = 0.9;  // valid bins: at least this part of the bin is material
+  double min_bulk_fraction = 0.9;  // valid bins: at least this part of the bin is bulk material
+  std::optional<double> wall_margin_m;  // m, layered zone at walls and surface (unset: one d)
 };
 
 struct OutputSpec {
