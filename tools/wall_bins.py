@@ -72,12 +72,13 @@ def main(argv=None):
             rows.append((where, i, k))
     print(f"{a.run_dir}: {samples} samples, {int(valid.sum())} valid bins of {nr * nz}")
     print(f"{'where':9s} {'i':>2s} {'k':>2s} {'r mm':>6s} {'z mm':>6s} {'nu':>6s} {'szz/W':>6s} "
-          f"{'valid':>5s} {'open':>5s} {'mat':>5s}")
+          f"{'valid':>5s} {'open':>5s} {'mat':>5s} {'bulk':>5s}")
     for where, i, k in sorted(rows, key=lambda t: ("bottom inner outer surface interior".split().index(t[0]), t[1], t[2])):
         ratio = szz[i, k] / W[i, k] if W[i, k] > 0 and valid[i, k] else float("nan")
         frac = lambda n: F[n][i, k] if n in F else float("nan")  # noqa: E731
         print(f"{where:9s} {i:2d} {k:2d} {r[i]*1e3:6.1f} {z[k]*1e3:6.1f} {F['nu'][i, k]:6.3f} {ratio:6.2f} "
-              f"{int(valid[i, k]):5d} {frac('open_fraction'):5.2f} {frac('material_fraction'):5.2f}")
+              f"{int(valid[i, k]):5d} {frac('open_fraction'):5.2f} {frac('material_fraction'):5.2f} "
+              f"{frac('bulk_fraction'):5.2f}")
     return 0
 
 
