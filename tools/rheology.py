@@ -5,8 +5,9 @@ The analysis of SPEC section 6 over a sweep's runs (the point directories of too
 any folder of run directories, or one run directory): reads each run's fields.h5 and run.json,
 selects the shear-band bins (valid, gammadot > gammadot_c with gammadot_c = 10 Omega/2pi in
 the quasi-static analysis, Omega/2pi in the rheology one; fields.h5 marks a bin valid only where
-every field means what its name says: at least 90 % of it material, beyond the glued shells and
-below the free surface; --nu-min, default 0, can leave out dilute bins on top of that), fits the
+every field means what its name says: at least 90 % of it bulk material, a mean diameter or more
+beyond the glued shells and below the free surface; --nu-min, default 0, can leave out dilute
+bins on top of that), fits the
 laws with 1-sigma
 parameter errors (tools/sbdem_tools/fits.py: weighted by the NAME_stderr fields, errors
 scaled up by the reduced chi-square when the scatter exceeds the stated errors), and writes
