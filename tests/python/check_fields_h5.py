@@ -26,20 +26,9 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+from checklist import check, summary, text
 
 HERE = Path(__file__).resolve().parent
-failures = []
-
-
-def check(cond, msg):
-    if not cond:
-        failures.append(msg)
-        print("FAIL:", msg)
-    return cond
-
-
-def text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
 
 
 def scale_names(ds):
@@ -172,8 +161,7 @@ def main():
     check_xdmf(run, fields, r, z)
     check_xarray(run, fields, r, z)
     check_paraview(run, fields, re_, ze)
-    print("check_fields_h5: " + ("ok" if not failures else f"{len(failures)} failure(s)"))
-    return 1 if failures else 0
+    return summary("check_fields_h5")
 
 
 if __name__ == "__main__":

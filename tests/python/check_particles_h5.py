@@ -26,19 +26,7 @@ from pathlib import Path
 
 import h5py
 import numpy as np
-
-failures = []
-
-
-def check(cond, msg):
-    if not cond:
-        failures.append(msg)
-        print("FAIL:", msg)
-    return cond
-
-
-def text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
+from checklist import check, summary, text
 
 
 def check_h5(run):
@@ -153,8 +141,7 @@ def main():
     if len(sys.argv) > 2:
         check_series(run, Path(sys.argv[2]))
     check_mdanalysis(run, t, n)
-    print("check_particles_h5: " + ("ok" if not failures else f"{len(failures)} failure(s)"))
-    return 1 if failures else 0
+    return summary("check_particles_h5")
 
 
 if __name__ == "__main__":

@@ -17,15 +17,7 @@ import tomllib
 import subprocess
 import sys
 from pathlib import Path
-
-failures = []
-
-
-def check(cond, msg):
-    if not cond:
-        failures.append(msg)
-        print("FAIL:", msg)
-    return cond
+from checklist import check, summary
 
 
 OLD_KEYS = ["sbdem_version", "scene_file", "scene", "ranks", "particles", "steps", "simulated_time_s",
@@ -80,8 +72,7 @@ def main():
     print(f"run.json: build {b.get('git_describe')} ({b.get('compiler')}; {b.get('mpi_library', '')[:20]}...; HDF5 "
           f"{b.get('hdf5_library')}), {inv.get('started')} .. {inv.get('finished')} on {inv.get('host')}, "
           f"decomposition {d.get('requested')} -> {d.get('used')}; sbdem --version agrees")
-    print("check_run_json: " + ("ok" if not failures else f"{len(failures)} failure(s)"))
-    return 1 if failures else 0
+    return summary("check_run_json")
 
 
 if __name__ == "__main__":
