@@ -26,20 +26,9 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+from checklist import check, summary, text
 
 HERE = Path(__file__).resolve().parent
-failures = []
-
-
-def check(cond, msg):
-    if not cond:
-        failures.append(msg)
-        print("FAIL:", msg)
-    return cond
-
-
-def text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
 
 
 def scale_names(ds):
@@ -84,7 +73,8 @@ def check_h5(path):
             fv = ds.attrs.get("_FillValue")
             check(fv is not None and np.isnan(fv), f"{name}: _FillValue NaN")
             bad = valid == 0
-            if name in ("material_fraction", "open_fraction", "below_surface_fraction"):
+            if name in ("material_fraction", "open_fraction", "below_surface_fraction",
+                        "bulk_fraction"):
                 # the bin's own volume fractions, defined in every bin (why it is invalid)
                 check(bool(np.all(np.isfinite(a))), f"{name}: finite in every bin")
                 continue
@@ -171,8 +161,7 @@ def main():
     check_xdmf(run, fields, r, z)
     check_xarray(run, fields, r, z)
     check_paraview(run, fields, re_, ze)
-    print("check_fields_h5: " + ("ok" if not failures else f"{len(failures)} failure(s)"))
-    return 1 if failures else 0
+    return summary("check_fields_h5")
 
 
 if __name__ == "__main__":

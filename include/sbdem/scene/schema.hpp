@@ -53,7 +53,7 @@ struct SectionSpec {
   std::string_view meaning;
   std::vector<KeySpec> keys;
   // An optional section: whether the scene has it (null: always there).
-  std::function<bool(const Scene&)> present;
+  std::function<bool(const Scene&)> present = nullptr;
 };
 
 // Sections in the order the scene as run writes them.
