@@ -27,9 +27,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <memory>
 #include <numbers>
@@ -38,16 +38,16 @@
 #include <utility>
 #include <vector>
 
-#include "sbdem/protocol/setup.hpp"
-#include "sbdem/engine/simulation.hpp"
 #include "sbdem/averaging/toroidal.hpp"
-#include "sbdem/io/scene_file.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/lammps_data.hpp"
-#include "sbdem/scene/scene.hpp"
+#include "sbdem/io/scene_file.hpp"
 #include "sbdem/particles/sphere.hpp"
+#include "sbdem/protocol/setup.hpp"
+#include "sbdem/scene/scene.hpp"
 
 namespace {
 
@@ -186,9 +186,9 @@ double timed_steps(benchmark::State& state, Simulation& sim, std::int64_t steps)
     cpu_s += s[1];
   }
   report(state, sim, steps, total_s);
-  state.counters["cpu_particle_steps_per_s"] =
-      static_cast<double>(sim.total_particles()) * static_cast<double>(steps) *
-      static_cast<double>(state.iterations()) / cpu_s;
+  state.counters["cpu_particle_steps_per_s"] = static_cast<double>(sim.total_particles()) *
+                                               static_cast<double>(steps) *
+                                               static_cast<double>(state.iterations()) / cpu_s;
   return total_s;
 }
 
@@ -245,8 +245,9 @@ void Averaging(benchmark::State& state) {
   c.r_inner_m = 0.00735, c.r_outer_m = 0.055, c.z_top_m = 0.05, c.dr_m = 4.4e-3, c.dz_m = 4.4e-3;
   c.sector_degrees = 360.0, c.diameter_mean_m = 2.2e-3, c.density_kg_m3 = 2000.0;
   c.stiffness_N_m = 100.0;
-  c.binning = state.range(0) == 0 ? Binning::volume : state.range(0) == 1 ? Binning::branch
-                                                                          : Binning::centre;
+  c.binning = state.range(0) == 0   ? Binning::volume
+              : state.range(0) == 1 ? Binning::branch
+                                    : Binning::centre;
   ToroidalAverager avg(c);
   avg.set_walls(*sim, MPI_COMM_WORLD);
   const std::int64_t steps = 200, samples = 20;
@@ -318,7 +319,8 @@ BENCHMARK(ForcePass)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark:
 BENCHMARK(Shear)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(Frictionless)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(StaticWalls)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(Averaging)->Arg(0)->Arg(1)->Arg(2)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(Averaging)->Arg(0)->Arg(1)->Arg(2)->Iterations(2)->UseManualTime()->Unit(
+    benchmark::kMillisecond);
 BENCHMARK(CostVsN)
     ->Arg(10000)
     ->Arg(37000)

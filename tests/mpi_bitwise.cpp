@@ -11,8 +11,8 @@
 #include <cstring>
 #include <vector>
 
-#include "sbdem/protocol/setup.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
+#include "sbdem/protocol/setup.hpp"
 #include "support/sheared_cell.hpp"
 
 namespace {
@@ -61,8 +61,10 @@ Gathered run(MPI_Comm comm, DecompositionKind kind) {
   const SpringArchive springs = sim.contact_history().pairs;
   std::vector<unsigned char> sp(springs.keys.size() * (sizeof(PairKey) + sizeof(Vec3)));
   for (std::size_t e = 0; e < springs.keys.size(); ++e) {
-    std::memcpy(sp.data() + e * (sizeof(PairKey) + sizeof(Vec3)), &springs.keys[e], sizeof(PairKey));
-    std::memcpy(sp.data() + e * (sizeof(PairKey) + sizeof(Vec3)) + sizeof(PairKey), &springs.springs[e], sizeof(Vec3));
+    std::memcpy(sp.data() + e * (sizeof(PairKey) + sizeof(Vec3)), &springs.keys[e],
+                sizeof(PairKey));
+    std::memcpy(sp.data() + e * (sizeof(PairKey) + sizeof(Vec3)) + sizeof(PairKey),
+                &springs.springs[e], sizeof(Vec3));
   }
   const std::vector<unsigned char> all_springs = gather(sp.data(), static_cast<int>(sp.size()));
   if (rank != 0) return g;
@@ -72,13 +74,17 @@ Gathered run(MPI_Comm comm, DecompositionKind kind) {
     std::memcpy(&id, rows.data() + r * sb, sizeof(id));  // id is the first field of the list
     std::memcpy(g.state.data() + static_cast<std::size_t>(id) * sb, rows.data() + r * sb, sb);
   }
-  std::vector<std::pair<PairKey, Vec3>> entries(all_springs.size() / (sizeof(PairKey) + sizeof(Vec3)));
+  std::vector<std::pair<PairKey, Vec3>> entries(all_springs.size() /
+                                                (sizeof(PairKey) + sizeof(Vec3)));
   for (std::size_t e = 0; e < entries.size(); ++e) {
-    std::memcpy(&entries[e].first, all_springs.data() + e * (sizeof(PairKey) + sizeof(Vec3)), sizeof(PairKey));
-    std::memcpy(&entries[e].second, all_springs.data() + e * (sizeof(PairKey) + sizeof(Vec3)) + sizeof(PairKey),
+    std::memcpy(&entries[e].first, all_springs.data() + e * (sizeof(PairKey) + sizeof(Vec3)),
+                sizeof(PairKey));
+    std::memcpy(&entries[e].second,
+                all_springs.data() + e * (sizeof(PairKey) + sizeof(Vec3)) + sizeof(PairKey),
                 sizeof(Vec3));
   }
-  std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::sort(entries.begin(), entries.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
   for (std::size_t e = 0; e < entries.size(); ++e) {
     if (e > 0 && entries[e].first == entries[e - 1].first) {  // one pair on two ranks: same bits
       EXPECT_EQ(std::memcmp(&entries[e].second, &entries[e - 1].second, sizeof(Vec3)), 0);
@@ -105,10 +111,16 @@ void expect_same_bits(DecompositionKind kind) {
   ASSERT_EQ(world.keys.size(), alone.keys.size());
   EXPECT_GT(world.keys.size(), 100u) << "too few frictional contacts to test the springs";
   EXPECT_TRUE(world.keys == alone.keys);
-  EXPECT_EQ(std::memcmp(world.springs.data(), alone.springs.data(), world.springs.size() * sizeof(Vec3)), 0);
+  EXPECT_EQ(
+      std::memcmp(world.springs.data(), alone.springs.data(), world.springs.size() * sizeof(Vec3)),
+      0);
 }
 
-TEST(Bitwise, SectorsMatchSingleRank) { expect_same_bits(DecompositionKind::sectors); }
-TEST(Bitwise, MetisMatchesSingleRank) { expect_same_bits(DecompositionKind::metis); }
+TEST(Bitwise, SectorsMatchSingleRank) {
+  expect_same_bits(DecompositionKind::sectors);
+}
+TEST(Bitwise, MetisMatchesSingleRank) {
+  expect_same_bits(DecompositionKind::metis);
+}
 
 }  // namespace

@@ -30,8 +30,8 @@
 #include <string>
 #include <vector>
 
-#include "sbdem/io/h5md.hpp"
 #include "sbdem/core/text.hpp"
+#include "sbdem/io/h5md.hpp"
 
 namespace {
 
@@ -366,8 +366,7 @@ TEST_F(H5md, XdmfSidecarDescribesEverySnapshot) {
   EXPECT_EQ(count_of(text, "Dimensions=\"50" + f8 + v + "radius_0<"), 3u);
   EXPECT_EQ(count_of(text, "Dimensions=\"50" + i8 + v + "id_0<"), 6u);
   EXPECT_EQ(count_of(text, v + "radius_1<"), 0u);
-  EXPECT_NE(text.find("<Time Value=\"" + sbdem::shortest(time_of(2)) + "\"/>"),
-            std::string::npos);
+  EXPECT_NE(text.find("<Time Value=\"" + sbdem::shortest(time_of(2)) + "\"/>"), std::string::npos);
 }
 
 // The XML parses and its DataItems name the views of snapshots 0, 1, 2; h5py sees the H5MD

@@ -23,10 +23,10 @@
 #include <vector>
 
 #include "sbdem/app/run.hpp"
-#include "sbdem/protocol/compatibility.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
 #include "sbdem/io/scene_file.hpp"
+#include "sbdem/protocol/compatibility.hpp"
 
 namespace sbdem {
 namespace {

@@ -479,7 +479,7 @@ TEST(Averaging, FieldsFileLayout) {
   sim.run_steps(400);
   AveragerConfig ac = grid_config(b.r_inner_m, b.r_outer_m, 0.015, 4e-3, 4e-3, b.sector_degrees);
   ac.free_surface = true;
-  ac.wall_margin_m = 0.5e-3;  // four layers: a thin layered zone and a low threshold leave
+  ac.wall_margin_m = 0.5e-3;   // four layers: a thin layered zone and a low threshold leave
   ac.min_bulk_fraction = 0.5;  // bulk bins to mark valid
   ToroidalAverager avg(ac);
   avg.set_walls(sim, MPI_COMM_WORLD);

@@ -22,19 +22,19 @@
 #include <string>
 #include <vector>
 
-#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/particles/sphere.hpp"
 
 namespace {
 
 using namespace sbdem;
 
-constexpr double kRadius = 1.1e-3;   // m
-constexpr double kDensity = 2000.0;  // kg/m^3
-constexpr double kStiffness = 100.0; // N/m
-constexpr double kSpeed = 0.05;      // m/s, approach speed of each sphere (wall: of the sphere)
-constexpr int kPhases = 16;          // contact start phases inside one time step
+constexpr double kRadius = 1.1e-3;    // m
+constexpr double kDensity = 2000.0;   // kg/m^3
+constexpr double kStiffness = 100.0;  // N/m
+constexpr double kSpeed = 0.05;       // m/s, approach speed of each sphere (wall: of the sphere)
+constexpr int kPhases = 16;           // contact start phases inside one time step
 const std::vector<double> kFractions = {10.0, 20.0, 50.0, 100.0, 200.0};  // dt = t_c / fraction
 
 enum class Geometry { pair, wall };
@@ -68,12 +68,14 @@ Impact impact(Geometry g, double e, double fraction, int phase) {
   cfg.skin_m = 0.4 * kRadius;
   cfg.friction = false;
   const double closing = g == Geometry::pair ? 2.0 * kSpeed : kSpeed;  // m/s
-  const double gap0 = 1e-5 + closing * dt * phase / kPhases;          // m
+  const double gap0 = 1e-5 + closing * dt * phase / kPhases;           // m
   ParticleStore ps;
   std::vector<Wall> walls;
   if (g == Geometry::pair) {
-    ps.push_back(0, {-kRadius - 0.5 * gap0, 0, 0}, {kSpeed, 0, 0}, {}, kRadius, s.mass_kg, Motion::free);
-    ps.push_back(1, {kRadius + 0.5 * gap0, 0, 0}, {-kSpeed, 0, 0}, {}, kRadius, s.mass_kg, Motion::free);
+    ps.push_back(0, {-kRadius - 0.5 * gap0, 0, 0}, {kSpeed, 0, 0}, {}, kRadius, s.mass_kg,
+                 Motion::free);
+    ps.push_back(1, {kRadius + 0.5 * gap0, 0, 0}, {-kSpeed, 0, 0}, {}, kRadius, s.mass_kg,
+                 Motion::free);
   } else {
     ps.push_back(0, {0, 0, kRadius + gap0}, {0, 0, -kSpeed}, {}, kRadius, s.mass_kg, Motion::free);
     walls.push_back(PlaneWall{{0, 0, 0}, {0, 0, 1}, {}});
@@ -93,7 +95,8 @@ Impact impact(Geometry g, double e, double fraction, int phase) {
     return 2.0 * kRadius - (p.position[index_of(1)].x - p.position[index_of(0)].x);
   };
   double prev = overlap(), t_prev = 0.0, t_in = -1.0, t_out = -1.0;
-  const int max_steps = static_cast<int>(gap0 / closing / dt) + static_cast<int>(4 * fraction) + 100;
+  const int max_steps =
+      static_cast<int>(gap0 / closing / dt) + static_cast<int>(4 * fraction) + 100;
   for (int n = 0; n < max_steps && t_out < 0.0; ++n) {
     sim.step();
     const double o = overlap(), t = sim.time();
@@ -105,8 +108,8 @@ Impact impact(Geometry g, double e, double fraction, int phase) {
   EXPECT_GE(t_in, 0.0) << "no contact";
   EXPECT_GE(t_out, 0.0) << "contact did not end";
   const auto& p = sim.particles();
-  const double v_sep = g == Geometry::pair ? p.velocity[index_of(1)].x - p.velocity[index_of(0)].x
-                                           : p.velocity[0].z;
+  const double v_sep =
+      g == Geometry::pair ? p.velocity[index_of(1)].x - p.velocity[index_of(0)].x : p.velocity[0].z;
   return {v_sep / closing, t_out - t_in};
 }
 
@@ -145,8 +148,8 @@ std::vector<Sweep> run_and_print(Geometry g, double e) {
   for (double f : kFractions) {
     out.push_back(sweep(g, e, f));
     const Sweep& w = out.back();
-    std::printf("  t_c/%-5g %10.3e  %10.3e  %10.3e  %10.3e\n", f, w.max_abs_e, w.mean_e, w.max_abs_tc,
-                w.mean_tc);
+    std::printf("  t_c/%-5g %10.3e  %10.3e  %10.3e  %10.3e\n", f, w.max_abs_e, w.mean_e,
+                w.max_abs_tc, w.mean_tc);
   }
   return out;
 }
@@ -199,13 +202,25 @@ void check(Geometry g, double e, double tol_max_e, double tol_mean_e, bool check
 //     dashpot (v_pred = v + dt/2 a(t), accurate to O(dt^2)) leaves a second-order bias that
 //     grows with the damping (about -1.6e-3 at t_c/50 for e = 0.5, -3e-4 for e = 0.875); it
 //     is the known price of the explicit predictor, and it converges at order 2.
-TEST(Collision, PairRestitutionE0875) { check(Geometry::pair, 0.875, 5e-3, 5e-4, true); }
-TEST(Collision, PairRestitutionE0500) { check(Geometry::pair, 0.5, 5e-3, 2e-3, true); }
-TEST(Collision, PairRestitutionE1000) { check(Geometry::pair, 1.0, 5e-3, 5e-4, false); }
-TEST(Collision, WallRestitutionE0875) { check(Geometry::wall, 0.875, 5e-3, 5e-4, true); }
-TEST(Collision, WallRestitutionE1000) { check(Geometry::wall, 1.0, 5e-3, 5e-4, false); }
+TEST(Collision, PairRestitutionE0875) {
+  check(Geometry::pair, 0.875, 5e-3, 5e-4, true);
+}
+TEST(Collision, PairRestitutionE0500) {
+  check(Geometry::pair, 0.5, 5e-3, 2e-3, true);
+}
+TEST(Collision, PairRestitutionE1000) {
+  check(Geometry::pair, 1.0, 5e-3, 5e-4, false);
+}
+TEST(Collision, WallRestitutionE0875) {
+  check(Geometry::wall, 0.875, 5e-3, 5e-4, true);
+}
+TEST(Collision, WallRestitutionE1000) {
+  check(Geometry::wall, 1.0, 5e-3, 5e-4, false);
+}
 // The sphere-plane e = 0.5 case has the same predictor bias as the pair (same oscillator).
-TEST(Collision, WallRestitutionE0500) { check(Geometry::wall, 0.5, 5e-3, 2e-3, true); }
+TEST(Collision, WallRestitutionE0500) {
+  check(Geometry::wall, 0.5, 5e-3, 2e-3, true);
+}
 
 // A whole number of steps per contact (t_c/50 exactly) is a lucky case for a single impact:
 // the dashpot force jumps at both ends of the contact (+eta_n |v_in| when the spheres touch,
@@ -225,8 +240,8 @@ TEST(Collision, SingleImpactErrorAtFractionalStepsPerContact) {
     std::vector<Sweep> s;
     for (double f : {50.5, 100.5, 200.5}) {
       s.push_back(sweep(Geometry::pair, e, f));
-      std::printf("  %.3f  t_c/%-6g %10.3e  %10.3e  %10.3e\n", e, f, s.back().max_abs_e, s.back().mean_e,
-                  s.back().max_abs_tc);
+      std::printf("  %.3f  t_c/%-6g %10.3e  %10.3e  %10.3e\n", e, f, s.back().max_abs_e,
+                  s.back().mean_e, s.back().max_abs_tc);
     }
     std::printf("  %.3f  order of max|de| t_c/50.5 -> t_c/200.5: %.2f, of mean: %.2f\n", e,
                 order(s[0].max_abs_e, s[2].max_abs_e, 200.5 / 50.5),
@@ -239,7 +254,9 @@ TEST(Collision, SingleImpactErrorAtFractionalStepsPerContact) {
   }
 }
 
-std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
+std::uint64_t bits(double v) {
+  return std::bit_cast<std::uint64_t>(v);
+}
 
 // A compact cluster of overlapping spheres with random velocities and spins, friction on so
 // that the tangential forces and torques are exercised too. After each step every listed
@@ -309,8 +326,10 @@ TEST(Collision, PairForcesEqualAndOpposite) {
   EXPECT_GT(contacts_seen, 1000);
   EXPECT_GE(steps_with_contacts, 100);
   const Vec3 p1 = momentum();
-  std::printf("%d steps with contacts, %d contacting pairs checked; momentum drift over 200 steps: %.3e of sum m|v| = %.3e kg m/s\n", steps_with_contacts, contacts_seen, norm(p1 - p0) / p_scale,
-              p_scale);
+  std::printf(
+      "%d steps with contacts, %d contacting pairs checked; momentum drift over 200 steps: %.3e of "
+      "sum m|v| = %.3e kg m/s\n",
+      steps_with_contacts, contacts_seen, norm(p1 - p0) / p_scale, p_scale);
   EXPECT_LT(norm(p1 - p0), 1e-13 * p_scale);
 }
 

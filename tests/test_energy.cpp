@@ -15,14 +15,14 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 #include <vector>
 
-#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/particles/sphere.hpp"
 
 namespace {
@@ -33,7 +33,7 @@ constexpr double kDensity = 2000.0;   // kg/m^3
 constexpr double kStiffness = 100.0;  // N/m
 constexpr double kBox = 9.0e-3;       // m, cube [0, kBox]^3
 constexpr int kParticles = 64;
-constexpr double kGravity = 9.81;     // m/s^2
+constexpr double kGravity = 9.81;  // m/s^2
 
 // Mean-pair contact time (radius 1 mm, m_r = m/2), undamped.
 double mean_contact_time() {
@@ -51,7 +51,8 @@ ParticleStore cluster(std::uint64_t seed) {
   std::vector<double> r;
   while (static_cast<int>(x.size()) < kParticles) {
     const double a = 0.8e-3 + 0.4e-3 * u01(rng);
-    const Vec3 c{a + (kBox - 2 * a) * u01(rng), a + (kBox - 2 * a) * u01(rng), a + (kBox - 2 * a) * u01(rng)};
+    const Vec3 c{a + (kBox - 2 * a) * u01(rng), a + (kBox - 2 * a) * u01(rng),
+                 a + (kBox - 2 * a) * u01(rng)};
     bool free = true;
     for (std::size_t k = 0; k < x.size() && free; ++k) free = norm(c - x[k]) > a + r[k] + 1e-6;
     if (!free) continue;
@@ -67,14 +68,14 @@ ParticleStore cluster(std::uint64_t seed) {
 }
 
 std::vector<Wall> box_walls() {
-  return {PlaneWall{{0, 0, 0}, {0, 0, 1}, {}},     PlaneWall{{0, 0, kBox}, {0, 0, -1}, {}},
-          PlaneWall{{0, 0, 0}, {1, 0, 0}, {}},     PlaneWall{{kBox, 0, 0}, {-1, 0, 0}, {}},
-          PlaneWall{{0, 0, 0}, {0, 1, 0}, {}},     PlaneWall{{0, kBox, 0}, {0, -1, 0}, {}}};
+  return {PlaneWall{{0, 0, 0}, {0, 0, 1}, {}}, PlaneWall{{0, 0, kBox}, {0, 0, -1}, {}},
+          PlaneWall{{0, 0, 0}, {1, 0, 0}, {}}, PlaneWall{{kBox, 0, 0}, {-1, 0, 0}, {}},
+          PlaneWall{{0, 0, 0}, {0, 1, 0}, {}}, PlaneWall{{0, kBox, 0}, {0, -1, 0}, {}}};
 }
 
 struct Drift {
-  double max_rel_dev;   // max over steps of |E(t) - E(0)| / E(0)
-  double final_rel_dev; // (E(end) - E(0)) / E(0)
+  double max_rel_dev;    // max over steps of |E(t) - E(0)| / E(0)
+  double final_rel_dev;  // (E(end) - E(0)) / E(0)
   double initial_kinetic_fraction;
   std::int64_t contacts_seen;  // sum over steps of pair + wall contacts
   double max_overlap_rel;      // largest overlap / 1 mm seen at the sampled steps
@@ -113,12 +114,13 @@ TEST(Energy, ConservedOverHundredThousandSteps) {
   const double fraction = 50.0;
   const double duration = 1e5 * mean_contact_time() / fraction;
   const Drift d = run(fraction, duration, 2024);
-  std::printf("e = 1, %d spheres, box %.1f mm, t_c/50, 1e5 steps (%.3f s simulated):\n"
-              "  initial kinetic / total = %.3f, contacts per sampled step %.1f, max overlap %.2e a\n"
-              "  max |E - E0|/E0 = %.3e, final (E - E0)/E0 = %+.3e  [%.2f s wall]\n",
-              kParticles, kBox * 1e3, duration, d.initial_kinetic_fraction,
-              static_cast<double>(d.contacts_seen) / 1000.0, d.max_overlap_rel, d.max_rel_dev,
-              d.final_rel_dev, d.seconds);
+  std::printf(
+      "e = 1, %d spheres, box %.1f mm, t_c/50, 1e5 steps (%.3f s simulated):\n"
+      "  initial kinetic / total = %.3f, contacts per sampled step %.1f, max overlap %.2e a\n"
+      "  max |E - E0|/E0 = %.3e, final (E - E0)/E0 = %+.3e  [%.2f s wall]\n",
+      kParticles, kBox * 1e3, duration, d.initial_kinetic_fraction,
+      static_cast<double>(d.contacts_seen) / 1000.0, d.max_overlap_rel, d.max_rel_dev,
+      d.final_rel_dev, d.seconds);
   RecordProperty("max_rel_dev_tc50", std::to_string(d.max_rel_dev));
   RecordProperty("final_rel_dev_tc50", std::to_string(d.final_rel_dev));
   // Contacts must be frequent for the test to mean anything (several per step on average).
@@ -134,7 +136,8 @@ TEST(Energy, ConservedOverHundredThousandSteps) {
 TEST(Energy, DeviationConvergesWithDt) {
   const double duration = 2e4 * mean_contact_time() / 50.0;
   constexpr int kSeeds = 8;
-  std::printf("mean over %d clusters of max |E - E0|/E0 over %.3f s simulated:\n", kSeeds, duration);
+  std::printf("mean over %d clusters of max |E - E0|/E0 over %.3f s simulated:\n", kSeeds,
+              duration);
   std::vector<double> dev;
   const std::vector<double> fractions = {25.0, 50.0, 100.0};
   for (double f : fractions) {
@@ -147,7 +150,8 @@ TEST(Energy, DeviationConvergesWithDt) {
       seconds += d.seconds;
     }
     dev.push_back(mean);
-    std::printf("  t_c/%-4g mean %.3e  (range %.3e .. %.3e)  [%.2f s wall]\n", f, mean, lo, hi, seconds);
+    std::printf("  t_c/%-4g mean %.3e  (range %.3e .. %.3e)  [%.2f s wall]\n", f, mean, lo, hi,
+                seconds);
   }
   const double order_coarse = std::log(dev[0] / dev[1]) / std::log(2.0);
   const double order_fine = std::log(dev[1] / dev[2]) / std::log(2.0);
@@ -208,9 +212,10 @@ Figures box_run(double fraction, double e, double mu_p, double floor_speed, doub
 }
 
 void print(const char* what, double fraction, const Figures& f) {
-  std::printf("  %-28s t_c/%-4g max |rel. error| %.3e  dE %+.3e J  W %+.3e J  D_damp %.3e J"
-              "  D_slide %.3e J\n",
-              what, fraction, f.rel_error, f.delta_E_J, f.walls_J, f.damping_J, f.sliding_J);
+  std::printf(
+      "  %-28s t_c/%-4g max |rel. error| %.3e  dE %+.3e J  W %+.3e J  D_damp %.3e J"
+      "  D_slide %.3e J\n",
+      what, fraction, f.rel_error, f.delta_E_J, f.walls_J, f.damping_J, f.sliding_J);
 }
 
 }  // namespace balance
@@ -281,8 +286,7 @@ TEST(EnergyBalance, RotatingGluedParticlesDoWork) {
     for (int j = -2; j <= 2; ++j)
       ps.push_back(id++, {2e-3 * i + 1e-3, 2e-3 * j + 1e-3, 2.45e-3}, {}, {}, 0.9e-3,
                    sphere_mass(0.9e-3, kDensity), Motion::free);
-  Simulation sim(MPI_COMM_WORLD, cfg, std::move(ps),
-                 {PlaneWall{{0, 0, 0}, {0, 0, 1}, {}}});
+  Simulation sim(MPI_COMM_WORLD, cfg, std::move(ps), {PlaneWall{{0, 0, 0}, {0, 0, 1}, {}}});
   sim.run_steps(2000);  // settle into the hollows
   sim.start_drive(3.0);
   sim.reset_energy_ledger();
@@ -292,10 +296,11 @@ TEST(EnergyBalance, RotatingGluedParticlesDoWork) {
     if (n % 100 == 0) worst = std::max(worst, std::fabs(sim.energy_balance().relative_error()));
   }
   const EnergyBalance b = sim.energy_balance();
-  std::printf("  rotating glued floor, 3 rad/s: max |rel. error| %.3e  dE %+.3e J  W %+.3e J  "
-              "D_damp %.3e J  D_slide %.3e J\n",
-              worst, b.now.total() - b.start.total(), b.work_walls_J, b.dissipated_damping_J,
-              b.dissipated_sliding_J);
+  std::printf(
+      "  rotating glued floor, 3 rad/s: max |rel. error| %.3e  dE %+.3e J  W %+.3e J  "
+      "D_damp %.3e J  D_slide %.3e J\n",
+      worst, b.now.total() - b.start.total(), b.work_walls_J, b.dissipated_damping_J,
+      b.dissipated_sliding_J);
   EXPECT_GT(b.work_walls_J, 0.0);
   EXPECT_GT(b.now.kinetic_translational, 0.0);
   EXPECT_LT(worst, 1e-3);  // measured 5.8e-4

@@ -13,8 +13,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/particles/sphere.hpp"
 
 namespace {
@@ -50,16 +50,17 @@ Packing packing() {
     for (int j = 0; j < kSide; ++j)
       for (int k = 0; k < kSide; ++k) {
         const double a = 0.8e-3 + 0.4e-3 * u01(rng);
-        const Vec3 x{kSpacing * i + 2e-5 * u(rng), kSpacing * j + 2e-5 * u(rng), kSpacing * k + 2e-5 * u(rng)};
+        const Vec3 x{kSpacing * i + 2e-5 * u(rng), kSpacing * j + 2e-5 * u(rng),
+                     kSpacing * k + 2e-5 * u(rng)};
         const Vec3 v{0.2 * u(rng), 0.2 * u(rng), 0.2 * u(rng)};
         const Vec3 w{50.0 * u(rng), 50.0 * u(rng), 50.0 * u(rng)};
         // Ids in a scrambled order, so list order, id order and space order all differ.
         const std::int64_t gid = (id++ * 277) % (kSide * kSide * kSide);
         s.ps.push_back(gid, x, v, w, a, sphere_mass(a, kDensity), Motion::free);
       }
-  s.walls = {PlaneWall{{0, 0, kLo}, {0, 0, 1}, {}},  PlaneWall{{0, 0, kHiZ}, {0, 0, -1}, {}},
-             PlaneWall{{kLo, 0, 0}, {1, 0, 0}, {}},  PlaneWall{{kHiXY, 0, 0}, {-1, 0, 0}, {}},
-             PlaneWall{{0, kLo, 0}, {0, 1, 0}, {}},  PlaneWall{{0, kHiXY, 0}, {0, -1, 0}, {}}};
+  s.walls = {PlaneWall{{0, 0, kLo}, {0, 0, 1}, {}}, PlaneWall{{0, 0, kHiZ}, {0, 0, -1}, {}},
+             PlaneWall{{kLo, 0, 0}, {1, 0, 0}, {}}, PlaneWall{{kHiXY, 0, 0}, {-1, 0, 0}, {}},
+             PlaneWall{{0, kLo, 0}, {0, 1, 0}, {}}, PlaneWall{{0, kHiXY, 0}, {0, -1, 0}, {}}};
   return s;
 }
 
@@ -91,10 +92,12 @@ TEST(Neighbor, VerletListHoldsEveryContactAndRebuildsOnlyWhenNeeded) {
 
     // Rebuild iff some particle moved more than skin/2 since the last rebuild.
     double max_disp = 0.0;
-    for (std::size_t k = 0; k < n; ++k) max_disp = std::max(max_disp, norm(p.position[k] - at_rebuild.at(p.id[k])));
+    for (std::size_t k = 0; k < n; ++k)
+      max_disp = std::max(max_disp, norm(p.position[k] - at_rebuild.at(p.id[k])));
     if (sim.rebuild_count() != rebuilds) {
       ASSERT_EQ(sim.rebuild_count(), rebuilds + 1) << "step " << step;
-      EXPECT_GT(max_disp, 0.5 * kSkin) << "rebuild at step " << step << " with no particle past skin/2";
+      EXPECT_GT(max_disp, 0.5 * kSkin)
+          << "rebuild at step " << step << " with no particle past skin/2";
       rebuilds = sim.rebuild_count();
       record();
     } else {
@@ -131,7 +134,8 @@ TEST(Neighbor, VerletListHoldsEveryContactAndRebuildsOnlyWhenNeeded) {
     for (std::size_t w = 0; w < s.walls.size(); ++w) {
       const auto& wl = sim.wall_contacts()[w].particle;
       for (std::size_t k = 0; k < n; ++k) {
-        const double gap = std::visit([&](const auto& wall) { return wall.hit(p.position[k]).gap_m; }, s.walls[w]);
+        const double gap =
+            std::visit([&](const auto& wall) { return wall.hit(p.position[k]).gap_m; }, s.walls[w]);
         if (gap >= p.radius[k]) continue;
         ++wall_contacts;
         ASSERT_TRUE(std::find(wl.begin(), wl.end(), static_cast<std::uint32_t>(k)) != wl.end())
@@ -140,15 +144,17 @@ TEST(Neighbor, VerletListHoldsEveryContactAndRebuildsOnlyWhenNeeded) {
     }
   }
   const std::int64_t rebuilds_in_run = sim.rebuild_count() - 1;  // the first one is at construction
-  std::printf("%zu particles, %d steps: contacts per step mean %.1f max %lld, wall contacts per step %.1f,\n"
-              "  %lld rebuilds (one per %.1f steps), %zu listed pairs at the end\n",
-              n, steps, static_cast<double>(total_contacts) / steps, static_cast<long long>(max_contacts),
-              static_cast<double>(wall_contacts) / steps, static_cast<long long>(rebuilds_in_run),
-              static_cast<double>(steps) / std::max<std::int64_t>(rebuilds_in_run, 1), sim.pairs().size());
+  std::printf(
+      "%zu particles, %d steps: contacts per step mean %.1f max %lld, wall contacts per step "
+      "%.1f,\n"
+      "  %lld rebuilds (one per %.1f steps), %zu listed pairs at the end\n",
+      n, steps, static_cast<double>(total_contacts) / steps, static_cast<long long>(max_contacts),
+      static_cast<double>(wall_contacts) / steps, static_cast<long long>(rebuilds_in_run),
+      static_cast<double>(steps) / std::max<std::int64_t>(rebuilds_in_run, 1), sim.pairs().size());
   RecordProperty("rebuilds", std::to_string(rebuilds_in_run));
   EXPECT_GT(max_contacts, static_cast<std::int64_t>(n));  // a dense packing, not a gas
-  EXPECT_GE(rebuilds_in_run, 10);                          // the list did have to follow the motion
-  EXPECT_LT(rebuilds_in_run, steps / 5);                   // ... but not every step
+  EXPECT_GE(rebuilds_in_run, 10);                         // the list did have to follow the motion
+  EXPECT_LT(rebuilds_in_run, steps / 5);                  // ... but not every step
 }
 
 }  // namespace

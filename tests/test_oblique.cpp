@@ -19,8 +19,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/particles/sphere.hpp"
 
 namespace {
@@ -96,8 +96,10 @@ TEST(Oblique, GrossSlidingCoulombImpulseAndSpin) {
       const Outcome o = impact(ratio, fraction);
       std::printf("          %4.1f  t_c/%-4g %.6f      %.6f\n", ratio, fraction, o.impulse_ratio,
                   o.spin_ratio);
-      EXPECT_NEAR(o.impulse_ratio, 1.0, 0.01) << "v_t/v_n = " << ratio << " mu_p, dt = t_c/" << fraction;
-      EXPECT_NEAR(o.spin_ratio, 1.0, 0.01) << "v_t/v_n = " << ratio << " mu_p, dt = t_c/" << fraction;
+      EXPECT_NEAR(o.impulse_ratio, 1.0, 0.01)
+          << "v_t/v_n = " << ratio << " mu_p, dt = t_c/" << fraction;
+      EXPECT_NEAR(o.spin_ratio, 1.0, 0.01)
+          << "v_t/v_n = " << ratio << " mu_p, dt = t_c/" << fraction;
     }
   }
 }

@@ -14,8 +14,8 @@
 
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/io/scene_file.hpp"
-#include "sbdem/scene/schema.hpp"
 #include "sbdem/particles/sphere.hpp"
+#include "sbdem/scene/schema.hpp"
 
 namespace sbdem {
 namespace {

@@ -8,8 +8,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "sbdem/protocol/setup.hpp"
 #include "sbdem/io/scene_file.hpp"
+#include "sbdem/protocol/setup.hpp"
 
 namespace {
 

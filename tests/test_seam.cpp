@@ -13,8 +13,8 @@
 #include <cstdio>
 #include <numbers>
 
-#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/particles/sphere.hpp"
 
 namespace {
@@ -47,7 +47,9 @@ std::size_t index_of(const ParticleStore& p, std::int64_t id) {
   return 0;
 }
 
-double rel(Vec3 a, Vec3 b) { return norm(a - b) / std::max(norm(b), 1e-300); }
+double rel(Vec3 a, Vec3 b) {
+  return norm(a - b) / std::max(norm(b), 1e-300);
+}
 
 TEST(Seam, ParticleCrossingReappearsRotated) {
   const double theta = 90.0 * std::numbers::pi / 180.0;
@@ -89,8 +91,8 @@ ParticleStore contact_pair(double phase) {
   ParticleStore ps;
   ps.push_back(0, centre - 0.99 * kA * e_t, drift + 0.05 * e_t + 0.02 * e_r + Vec3{0, 0, 0.01},
                rotate_z({5.0, 0, 2.0}, phase), kA, m, Motion::free);
-  ps.push_back(1, centre + 0.99 * kA * e_t, drift - 0.05 * e_t - 0.02 * e_r, rotate_z({0, -3.0, 0}, phase), kA, m,
-               Motion::free);
+  ps.push_back(1, centre + 0.99 * kA * e_t, drift - 0.05 * e_t - 0.02 * e_r,
+               rotate_z({0, -3.0, 0}, phase), kA, m, Motion::free);
   return ps;
 }
 
@@ -129,10 +131,15 @@ void compare_seam_and_bulk(double sector_degrees) {
   // Round-off of the rotations, amplified by the cancellation in the overlap
   // (|x| / delta ~ 1e3) and by 70 steps of spring integration.
   EXPECT_LT(worst, 1e-9) << "seam and bulk copies of the contact disagree beyond round-off";
-  std::printf("wedge %.0f deg: largest relative difference seam vs bulk %.2e\n", sector_degrees, worst);
+  std::printf("wedge %.0f deg: largest relative difference seam vs bulk %.2e\n", sector_degrees,
+              worst);
 }
 
-TEST(Seam, ContactAcrossSeamMatchesBulkContact90) { compare_seam_and_bulk(90.0); }
-TEST(Seam, ContactAcrossSeamMatchesBulkContact60) { compare_seam_and_bulk(60.0); }
+TEST(Seam, ContactAcrossSeamMatchesBulkContact90) {
+  compare_seam_and_bulk(90.0);
+}
+TEST(Seam, ContactAcrossSeamMatchesBulkContact60) {
+  compare_seam_and_bulk(60.0);
+}
 
 }  // namespace

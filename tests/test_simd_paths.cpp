@@ -9,9 +9,9 @@
 #include <cstring>
 #include <vector>
 
-#include "sbdem/protocol/setup.hpp"
 #include "sbdem/contact/pair_forces.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
+#include "sbdem/protocol/setup.hpp"
 #include "support/sheared_cell.hpp"
 
 namespace {
@@ -77,9 +77,8 @@ TEST(SimdPaths, SkippingThePairForceStoreChangesNoBits) {
   const Result kept = run(best_simd_level(), true), skipped = run(best_simd_level(), false);
   ASSERT_EQ(kept.state.size(), skipped.state.size());
   EXPECT_EQ(std::memcmp(kept.state.data(), skipped.state.data(), kept.state.size()), 0);
-  EXPECT_EQ(std::memcmp(kept.forces.data(), skipped.forces.data(),
-                        kept.forces.size() * sizeof(Vec3)),
-            0);
+  EXPECT_EQ(
+      std::memcmp(kept.forces.data(), skipped.forces.data(), kept.forces.size() * sizeof(Vec3)), 0);
   EXPECT_TRUE(kept.springs.keys == skipped.springs.keys);
 }
 

@@ -15,8 +15,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/particles/sphere.hpp"
 
 namespace {
@@ -72,7 +72,8 @@ TEST(Static, FreeFallIsExact) {
     ASSERT_LT(ev, 1e-12) << "step " << n;
     ASSERT_TRUE(p.angular_velocity[0] == w0) << "free spin changed at step " << n;
   }
-  std::printf("free fall, 2000 steps: max relative error position %.2e, velocity %.2e\n", worst_x, worst_v);
+  std::printf("free fall, 2000 steps: max relative error position %.2e, velocity %.2e\n", worst_x,
+              worst_v);
 }
 
 TEST(Static, SphereRestingOnPlaneSettlesToWeightOverStiffness) {
@@ -90,8 +91,9 @@ TEST(Static, SphereRestingOnPlaneSettlesToWeightOverStiffness) {
   }
   const double delta = kRadius - sim.particles().position[0].z;
   const double rel = (delta - delta_eq) / delta_eq;
-  std::printf("resting sphere: overlap %.9e m, m g / k_n %.9e m, relative error %.2e (peak %.3f x)\n",
-              delta, delta_eq, rel, max_overlap / delta_eq);
+  std::printf(
+      "resting sphere: overlap %.9e m, m g / k_n %.9e m, relative error %.2e (peak %.3f x)\n",
+      delta, delta_eq, rel, max_overlap / delta_eq);
   EXPECT_LT(std::fabs(rel), 1e-6);
   EXPECT_LT(norm(sim.particles().velocity[0]), 1e-9);
   EXPECT_NEAR(sim.particles().position[0].x, 0.0, 1e-15);
@@ -109,13 +111,16 @@ TEST(Static, FixedStaysAndRotatingFollowsTheDrive) {
   ps.push_back(0, x_fixed, {}, {}, kRadius, m, Motion::fixed);
   ps.push_back(1, {0, 0.2e-3, 2 * kRadius + 1e-5}, {0.01, 0, -0.05}, {}, kRadius, m, Motion::free);
   ps.push_back(2, x_rot, {}, {}, kRadius, m, Motion::rotating);
-  ps.push_back(3, {x_rot.x + 2 * kRadius - 1e-5, x_rot.y, x_rot.z}, {}, {}, kRadius, m, Motion::free);
+  ps.push_back(3, {x_rot.x + 2 * kRadius - 1e-5, x_rot.y, x_rot.z}, {}, {}, kRadius, m,
+               Motion::free);
   Simulation sim(MPI_COMM_WORLD, cfg, std::move(ps), {});
   const double omega = 2.0;  // rad/s
   auto check_fixed = [&](int n) {
     const auto& p = sim.particles();
     const std::size_t k = index_of(p, 0);
-    ASSERT_EQ(std::bit_cast<std::uint64_t>(p.position[k].x), std::bit_cast<std::uint64_t>(x_fixed.x)) << n;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(p.position[k].x),
+              std::bit_cast<std::uint64_t>(x_fixed.x))
+        << n;
     ASSERT_TRUE(p.position[k] == x_fixed) << "fixed particle moved at step " << n;
     ASSERT_TRUE(p.velocity[k] == Vec3{}) << n;
     ASSERT_TRUE(p.angular_velocity[k] == Vec3{}) << n;
@@ -150,7 +155,8 @@ TEST(Static, FixedStaysAndRotatingFollowsTheDrive) {
   // The time is a sum of steps; it agrees with n dt to round-off.
   EXPECT_NEAR(sim.time(), 3200 * cfg.dt_s, 1e-12 * sim.time());
   const double turned = omega * (sim.time() - t_start);
-  std::printf("rotating particle: turned %.4f rad, max relative deviation from Rz x0 %.2e\n", turned, worst);
+  std::printf("rotating particle: turned %.4f rad, max relative deviation from Rz x0 %.2e\n",
+              turned, worst);
   EXPECT_TRUE(fixed_was_hit) << "the falling particle never touched the fixed one";
 }
 

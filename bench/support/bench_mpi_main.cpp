@@ -39,8 +39,8 @@ int main(int argc, char** argv) {
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
 
-  std::vector<char*> args = rank == 0 ? std::vector<char*>(argv, argv + argc + 1)
-                                      : WithoutOutputFile(argc, argv);
+  std::vector<char*> args =
+      rank == 0 ? std::vector<char*>(argv, argv + argc + 1) : WithoutOutputFile(argc, argv);
   int nargs = static_cast<int>(args.size()) - 1;
   benchmark::Initialize(&nargs, args.data());
   if (benchmark::ReportUnrecognizedArguments(nargs, args.data())) {

@@ -18,16 +18,17 @@
 #include <optional>
 
 #include "sbdem/app/guards.hpp"
-#include "sbdem/io/scene_file.hpp"
 #include "sbdem/app/out_dir.hpp"
 #include "sbdem/app/packing_import.hpp"
-#include "sbdem/app/rate_probe.hpp"
 #include "sbdem/app/provenance.hpp"
+#include "sbdem/app/rate_probe.hpp"
 #include "sbdem/app/report.hpp"
 #include "sbdem/app/run.hpp"
 #include "sbdem/app/run_plan.hpp"
 #include "sbdem/app/signals.hpp"
+#include "sbdem/domain/collective.hpp"
 #include "sbdem/io/checkpoint.hpp"
+#include "sbdem/io/scene_file.hpp"
 #include "sbdem/protocol/compatibility.hpp"
 #include "sbdem/scene/scene.hpp"
 #include "sbdem/scene/schema.hpp"
@@ -37,26 +38,6 @@ namespace sbdem {
 namespace fs = std::filesystem;
 
 namespace {
-
-int rank_of(MPI_Comm comm) {
-  int r = 0;
-  MPI_Comm_rank(comm, &r);
-  return r;
-}
-
-// Every rank throws the lowest failing rank's message as an InputError ("" : no failure).
-void agree_on_error(MPI_Comm comm, std::string error) {
-  int size = 1;
-  MPI_Comm_size(comm, &size);
-  int failing = error.empty() ? size : rank_of(comm);
-  MPI_Allreduce(MPI_IN_PLACE, &failing, 1, MPI_INT, MPI_MIN, comm);
-  if (failing == size) return;
-  unsigned long long len = error.size();
-  MPI_Bcast(&len, 1, MPI_UNSIGNED_LONG_LONG, failing, comm);
-  error.resize(len);
-  MPI_Bcast(error.data(), static_cast<int>(len), MPI_CHAR, failing, comm);
-  throw InputError(error);
-}
 
 void print_warnings(MPI_Comm comm, const std::vector<std::string>& warnings) {
   if (rank_of(comm) != 0) return;
@@ -86,7 +67,7 @@ std::optional<Prepared> prepare(MPI_Comm comm, const CommandOptions& opt) {
     } catch (const InputError& e) {
       error = e.what();
     }
-    agree_on_error(comm, error);
+    agree_on_error<InputError>(comm, error);
     print_warnings(comm, p.scene.warnings);
     print_warnings(comm, p.derived.warnings);
     return p;
@@ -111,7 +92,7 @@ T read_everywhere(MPI_Comm comm, Read read) {
   } catch (const std::exception& e) {
     error = e.what();
   }
-  agree_on_error(comm, error);
+  agree_on_error<InputError>(comm, error);
   return c;
 }
 

@@ -1,4 +1,5 @@
 // The course of a run (see driver.hpp): where it starts, the protocol table walked phase by
+// Over 400 lines: the run's whole course (starts, table walk, step loop) reads in one place.
 // phase, and the step loop. A settling phase (settle, resettle) runs frictionless until the
 // mean kinetic energy per particle is below preparation.settle_ke_fraction x E (E = m g d, or
 // m (d / t_c)^2 at g = 0), checked every kSettleCheckEvery steps after the phase's minimum
@@ -39,8 +40,7 @@ void inject_fault(int rank, std::int64_t step) {
   long long fault_step = -1;
   if (std::sscanf(spec, "%d:%lld", &fault_rank, &fault_step) == 2 && rank == fault_rank &&
       step == fault_step)
-    throw std::runtime_error("injected fault (SBDEM_FAULT_INJECT) at step " +
-                             std::to_string(step));
+    throw std::runtime_error("injected fault (SBDEM_FAULT_INJECT) at step " + std::to_string(step));
 }
 
 double drive_angle_deg(const Simulation& sim) {
@@ -104,10 +104,10 @@ void Driver::start_from_packing(const Checkpoint& p) {
   rec_.phase_min_time_s = sim_->time() + kResettleMinContactTimes * ctx_.derived.contact_time_s;
   const double k_old = own.material.stiffness_N_m;
   if (k_old < ctx_.derived.contact.k_n) {
-    rec_.stiffness_ramp = StiffnessRamp::into(ctx_.derived.contact, ctx_.derived.contact_time_s,
-                                              k_old, sim_->time());
-    rec_.phase_min_time_s = std::max(rec_.phase_min_time_s,
-                                     rec_.stiffness_ramp->start_s + rec_.stiffness_ramp->duration_s);
+    rec_.stiffness_ramp =
+        StiffnessRamp::into(ctx_.derived.contact, ctx_.derived.contact_time_s, k_old, sim_->time());
+    rec_.phase_min_time_s = std::max(
+        rec_.phase_min_time_s, rec_.stiffness_ramp->start_s + rec_.stiffness_ramp->duration_s);
   }
 }
 
@@ -124,8 +124,7 @@ void Driver::start_from_import() {
 // A new run: the scene's particles, or the filled cell about to settle. The settling KE
 // criterion counts once the top of the fill could have fallen to the bottom.
 void Driver::start_fresh() {
-  sim_ = fresh_simulation(ctx_.comm, ctx_.scene, ctx_.derived,
-                          [] { return stop_signal() != 0; });
+  sim_ = fresh_simulation(ctx_.comm, ctx_.scene, ctx_.derived, [] { return stop_signal() != 0; });
   if (!sim_)
     throw RunStopped(std::string("stopped by ") + signal_name(stop_signal()) +
                      " while filling the cell, before the first step: there is nothing to "
@@ -190,8 +189,8 @@ void Driver::settle(const PhaseStep& step) {
   apply_stiffness_ramp();
   step_until(rec_.phase_start_step + max_steps, true, threshold);
   sim_->set_contact_params(d.contact);  // the ramp's end, exactly
-  const double ke = sim_->energies().kinetic_translational /
-                    static_cast<double>(sim_->total_particles());
+  const double ke =
+      sim_->energies().kinetic_translational / static_cast<double>(sim_->total_particles());
   const SettleReport r{sim_->step_count() - rec_.phase_start_step, sim_->time(), ke, threshold,
                        ke < threshold};
   (step.phase == Phase::settle ? rec_.settle : rec_.resettle) = r;
@@ -217,7 +216,8 @@ void Driver::end_settling(const SettleReport& r) {
     return;
   }
   checkpoint();
-  throw RunFailure(why + ". Raise preparation.settle_max and run again, or shear the bed as it is: " +
+  throw RunFailure(why +
+                   ". Raise preparation.settle_max and run again, or shear the bed as it is: " +
                    restart_command() + " --set preparation.allow_unsettled=true");
 }
 
@@ -259,7 +259,8 @@ void Driver::step_until(std::int64_t end_step, bool until_settled, double ke_thr
       throw RunInterrupted("run interrupted after step " + std::to_string(step));
     }
     if (schedule_.stop_poll_due(step)) poll_stop_request();
-    if (schedule_.progress_check_due(step - start)) print_progress(step - start, end_step - start, t0);
+    if (schedule_.progress_check_due(step - start))
+      print_progress(step - start, end_step - start, t0);
   }
   particle_steps_ += static_cast<double>(sim_->step_count() - start) * n_total;
 }
@@ -391,8 +392,8 @@ void Driver::guard_state(bool warn, double known_overlap_m) {
 void Driver::stop_cleanly(const std::string& why) {
   stopped_ = why;
   epilog();
-  throw RunStopped(why + " at step " + std::to_string(sim_->step_count()) + " (t = " +
-                   std::to_string(sim_->time()) +
+  throw RunStopped(why + " at step " + std::to_string(sim_->step_count()) +
+                   " (t = " + std::to_string(sim_->time()) +
                    " s); outputs are consistent. Continue with: " + restart_command());
 }
 

@@ -30,8 +30,7 @@ std::vector<std::pair<std::string, std::string>> snapshot_parameters(const RunCo
       {"sbdem_version", std::string(kBuildVersion) + " (git " + kBuildGitDescribe + ")"}};
   if (ctx.provenance != nullptr) {
     std::string line;
-    for (const std::string& a : ctx.provenance->command_line)
-      line += (line.empty() ? "" : " ") + a;
+    for (const std::string& a : ctx.provenance->command_line) line += (line.empty() ? "" : " ") + a;
     p.emplace_back("command_line", line);
     p.emplace_back("started", ctx.provenance->started);
   }
@@ -64,8 +63,8 @@ void Driver::open_snapshots() {
   std::string name = "particles.h5";
   if (ctx_.restart != nullptr) {
     const bool exists = rank_ == 0 && fs::exists(out(name));
-    std::string problem = exists ? snapshot_append_problem(out(name), sim_->total_particles())
-                                 : std::string();
+    std::string problem =
+        exists ? snapshot_append_problem(out(name), sim_->total_particles()) : std::string();
     std::string verdict = exists ? "exists" : "";
     broadcast(verdict, 0, ctx_.comm);
     broadcast(problem, 0, ctx_.comm);
@@ -80,8 +79,8 @@ void Driver::open_snapshots() {
       name = other;
     }
   }
-  writer_ = std::make_unique<ParticleSnapshotWriter>(out(name), ctx_.comm,
-                                                     sim_->total_particles(), opt);
+  writer_ =
+      std::make_unique<ParticleSnapshotWriter>(out(name), ctx_.comm, sim_->total_particles(), opt);
 }
 
 void Driver::snapshot() {
@@ -163,9 +162,10 @@ void Driver::report_decomposition() const {
   const bool automatic = ctx_.scene.parallel.decomposition == "auto";
   std::printf("sbdem: decomposition %s on %d rank%s%s\n", decomposition_name(used), ranks,
               ranks == 1 ? "" : "s",
-              !automatic                             ? ""
-              : used == DecompositionKind::sectors ? " (auto: the sectors fit the ranks)"
-                                                   : " (auto: sectors do not fit this many ranks here)");
+              !automatic ? ""
+              : used == DecompositionKind::sectors
+                  ? " (auto: the sectors fit the ranks)"
+                  : " (auto: sectors do not fit this many ranks here)");
   std::fflush(stdout);
 }
 
@@ -186,10 +186,10 @@ BandCentre Driver::current_band_centre() const {
 
 // Collective: run.json's "errors", the run's own accuracy figures beside its cost.
 Json Driver::errors_json(const EnergyBalance& b, const ContactStats& cs) const {
-  Json j = {{"energy_balance_relative_error", b.relative_error()},
-            {"max_overlap_over_mean_diameter",
-             cs.max_overlap_m / (2.0 * ctx_.derived.radius_mean_m)},
-            {"steps_per_contact_smallest_pair", ctx_.derived.steps_per_contact_min}};
+  Json j = {
+      {"energy_balance_relative_error", b.relative_error()},
+      {"max_overlap_over_mean_diameter", cs.max_overlap_m / (2.0 * ctx_.derived.radius_mean_m)},
+      {"steps_per_contact_smallest_pair", ctx_.derived.steps_per_contact_min}};
   if (avg_) j["band_centre"] = band_centre_json(current_band_centre());
   return j;
 }
@@ -249,8 +249,8 @@ void Driver::write_run_json() {
   if (avg_) j["averaging_grid"] = grid_json(ctx_.scene.averaging, avg_->grid());
   j["resumable"] = !stopped_.empty();
   j["exit_status"] = !failed_.empty() ? 1 : stopped_.empty() ? 0 : kExitStopped;
-  j["decomposition"] = decomposition_json(ctx_.comm, ctx_.scene.parallel.decomposition,
-                                          sim.domain().kind_in_use());
+  j["decomposition"] =
+      decomposition_json(ctx_.comm, ctx_.scene.parallel.decomposition, sim.domain().kind_in_use());
   j["build"] = build_json();
   j["scene_as_run"] = scene_as_run_toml(ctx_.scene);
   const RunProvenance* prov = ctx_.provenance;

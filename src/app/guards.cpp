@@ -11,16 +11,18 @@ namespace sbdem {
 
 namespace {
 
-bool finite(Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite(Vec3 v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 std::string describe_particle(const Simulation& sim, std::size_t k, const std::string& what) {
   const ParticleStore& ps = sim.particles();
   const Vec3 x = ps.position[k], v = ps.velocity[k];
   std::ostringstream m;
   m.precision(6);
-  m << "step " << sim.step_count() << " (t = " << sim.time() << " s): particle " << ps.id[k] << " " << what
-    << "; position (" << x.x << ", " << x.y << ", " << x.z << ") m, velocity (" << v.x << ", " << v.y << ", " << v.z
-    << ") m/s, radius " << ps.radius[k] << " m; contact partners:";
+  m << "step " << sim.step_count() << " (t = " << sim.time() << " s): particle " << ps.id[k] << " "
+    << what << "; position (" << x.x << ", " << x.y << ", " << x.z << ") m, velocity (" << v.x
+    << ", " << v.y << ", " << v.z << ") m/s, radius " << ps.radius[k] << " m; contact partners:";
   const PairList& pl = sim.pairs();
   const IncidenceRows& rows = sim.incidence_rows();
   int shown = 0;
@@ -99,18 +101,20 @@ std::vector<std::string> StateGuard::check(const Simulation& sim, bool warn,
   std::vector<std::string> warnings;
   if (now > limits_.overlap_stop_fraction) {
     std::ostringstream m;
-    m << "step " << sim.step_count() << ": an overlap of " << now * 100.0 << " % of the mean diameter exceeds the limit of "
-      << limits_.overlap_stop_fraction * 100.0 << " %: the contacts are too soft for this load (raise "
-      << "material.stiffness or lower gravity.g), the drive starts too abruptly (time.spinup_degrees) "
+    m << "step " << sim.step_count() << ": an overlap of " << now * 100.0
+      << " % of the mean diameter exceeds the limit of " << limits_.overlap_stop_fraction * 100.0
+      << " %: the contacts are too soft for this load (raise "
+      << "material.stiffness or lower gravity.g), the drive starts too abruptly "
+         "(time.spinup_degrees) "
       << "or particles are trapped between moving walls";
     throw RunFailure(m.str());
   }
   if (warn && now > limits_.overlap_warn_fraction && !warned_overlap_) {
     warned_overlap_ = true;
     std::ostringstream m;
-    m << "step " << sim.step_count() << ": largest overlap " << now * 100.0 << " % of the mean diameter (above "
-      << limits_.overlap_warn_fraction * 100.0 << " %; the run stops above " << limits_.overlap_stop_fraction * 100.0
-      << " %)";
+    m << "step " << sim.step_count() << ": largest overlap " << now * 100.0
+      << " % of the mean diameter (above " << limits_.overlap_warn_fraction * 100.0
+      << " %; the run stops above " << limits_.overlap_stop_fraction * 100.0 << " %)";
     warnings.push_back(m.str());
   }
   return warnings;

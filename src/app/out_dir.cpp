@@ -13,18 +13,13 @@
 #include <filesystem>
 
 #include "sbdem/core/error.hpp"
+#include "sbdem/domain/collective.hpp"
 
 namespace sbdem {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-int rank_of(MPI_Comm comm) {
-  int r = 0;
-  MPI_Comm_rank(comm, &r);
-  return r;
-}
 
 std::string lock_path(const std::string& dir) {
   return (fs::path(dir) / ".sbdem.lock").string();

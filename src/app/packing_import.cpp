@@ -14,13 +14,12 @@ namespace sbdem {
 
 namespace {
 
-
 void check_density(const Scene& s, const ImportedPacking& pk, const std::string& key) {
   const double rho = s.material.density_kg_m3;
   if (std::abs(pk.density_kg_m3 - rho) > 1e-9 * rho)
     throw InputError(s.source_path + ": " + key + ": the file's particles have density " +
-                     g6(pk.density_kg_m3) + " kg/m^3, the scene's material.density is " +
-                     g6(rho) + " (set material.density = " + g6(pk.density_kg_m3) + ")");
+                     g6(pk.density_kg_m3) + " kg/m^3, the scene's material.density is " + g6(rho) +
+                     " (set material.density = " + g6(pk.density_kg_m3) + ")");
 }
 
 // The largest wall overlap a starting packing may have: the overlap guard's stop limit.
@@ -97,8 +96,8 @@ void check_packing_fits_cell(const Scene& s, const DerivedParameters& d,
             "particles.radius_ratio: set them to the packing's)";
     else if (r - a < g.r_inner_m - limit || r + a > g.r_outer_m + limit || x.z - a < -limit)
       why = "it lies outside the cell (r = " + g6(r) + " m, z = " + g6(x.z) + " m, radius " +
-            g6(a) + " m; geometry.r_inner = " + g6(g.r_inner_m) +
-            ", r_outer = " + g6(g.r_outer_m) + ", bottom z = 0)";
+            g6(a) + " m; geometry.r_inner = " + g6(g.r_inner_m) + ", r_outer = " + g6(g.r_outer_m) +
+            ", bottom z = 0)";
     else if (g.sector_degrees < 360.0 && theta >= wedge)
       why = "it lies outside the wedge (theta = " + g6(theta * 180.0 / std::numbers::pi) +
             " degrees, geometry.sector_degrees = " + g6(g.sector_degrees) + ")";

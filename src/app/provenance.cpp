@@ -74,9 +74,12 @@ std::string version_text() {
 }
 
 Json build_json() {
-  return Json{{"version", kBuildVersion},       {"git_describe", kBuildGitDescribe},
-              {"compiler", kBuildCompiler},     {"build_type", kBuildType},
-              {"flags", kBuildFlags},           {"mpi_library", mpi_library_version()},
+  return Json{{"version", kBuildVersion},
+              {"git_describe", kBuildGitDescribe},
+              {"compiler", kBuildCompiler},
+              {"build_type", kBuildType},
+              {"flags", kBuildFlags},
+              {"mpi_library", mpi_library_version()},
               {"hdf5_library", hdf5_library_version()}};
 }
 

@@ -2,15 +2,14 @@
 // fixed number of steps and one rebuild, slowest rank.
 #include "sbdem/app/rate_probe.hpp"
 
-#include "sbdem/protocol/setup.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
-#include "sbdem/engine/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/particles/sphere.hpp"
+#include "sbdem/protocol/setup.hpp"
 
 namespace sbdem {
 

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "sbdem/averaging/toroidal_grid.hpp"
 #include "sbdem/app/run_plan.hpp"
+#include "sbdem/averaging/toroidal_grid.hpp"
 #include "sbdem/core/text.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/protocol/record.hpp"
@@ -14,7 +14,6 @@
 namespace sbdem {
 
 constexpr double kTypicalSettleTime_s = 0.6;  // s, settling of the demo cell (measured 0.58 s)
-
 
 Json parameters_json(const Scene& s, const DerivedParameters& d) {
   return Json{{"density_kg_m3", s.material.density_kg_m3},
@@ -69,13 +68,20 @@ Json energy_balance_json(const EnergyBalance& b, Phase phase) {
 
 Json band_centre_json(const BandCentre& b) {
   if (!b.found) return Json{{"found", false}};
-  return Json{{"found", true},           {"r_m", b.r_m},
-              {"z_m", b.z_m},            {"blocks", b.blocks},
-              {"mu", b.mu},              {"mu_stderr", b.mu_stderr},
-              {"p_Pa", b.p_Pa},          {"p_stderr_Pa", b.p_stderr_Pa},
-              {"nu", b.nu},              {"nu_stderr", b.nu_stderr},
-              {"mu_neff", b.mu_neff},    {"p_neff", b.p_neff},
-              {"nu_neff", b.nu_neff},    {"gammadot_1_s", b.gammadot_1_s},
+  return Json{{"found", true},
+              {"r_m", b.r_m},
+              {"z_m", b.z_m},
+              {"blocks", b.blocks},
+              {"mu", b.mu},
+              {"mu_stderr", b.mu_stderr},
+              {"p_Pa", b.p_Pa},
+              {"p_stderr_Pa", b.p_stderr_Pa},
+              {"nu", b.nu},
+              {"nu_stderr", b.nu_stderr},
+              {"mu_neff", b.mu_neff},
+              {"p_neff", b.p_neff},
+              {"nu_neff", b.nu_neff},
+              {"gammadot_1_s", b.gammadot_1_s},
               {"I", b.I}};
 }
 
@@ -83,8 +89,7 @@ std::string progress_errors(const EnergyBalance& b, const BandCentre* band) {
   std::string s = fmt::format("  Ebal {:+.1e}", b.relative_error());
   if (band == nullptr || !band->found) return s;
   return s + fmt::format("  band mu {:.3f}+-{:.3f} p {:.4g}+-{:.2g} Pa nu {:.3f}+-{:.3f}", band->mu,
-                         band->mu_stderr, band->p_Pa, band->p_stderr_Pa, band->nu,
-                         band->nu_stderr);
+                         band->mu_stderr, band->p_Pa, band->p_stderr_Pa, band->nu, band->nu_stderr);
 }
 
 namespace {
@@ -154,12 +159,16 @@ void print_info(const Scene& s, const DerivedParameters& d, const MeasuredRate& 
                s.kind == SceneKind::split_bottom ? "split_bottom" : "particles");
   std::fprintf(out, "radii            mean %.4g m, min %.4g m, max %.4g m\n", d.radius_mean_m,
                d.radius_min_m, d.radius_max_m);
-  std::fprintf(out, "masses           mean %.4g kg, smallest %.4g kg\n", d.mass_mean_kg, d.mass_min_kg);
-  std::fprintf(out, "contact          k_n %.4g N/m, eta_n %.4g kg/s, k_t %.4g N/m, eta_t %.4g kg/s, mu_p %.4g\n",
-               d.contact.k_n, d.contact.eta_n, d.contact.k_t, d.contact.eta_t, d.contact.mu_p);
+  std::fprintf(out, "masses           mean %.4g kg, smallest %.4g kg\n", d.mass_mean_kg,
+               d.mass_min_kg);
+  std::fprintf(
+      out,
+      "contact          k_n %.4g N/m, eta_n %.4g kg/s, k_t %.4g N/m, eta_t %.4g kg/s, mu_p %.4g\n",
+      d.contact.k_n, d.contact.eta_n, d.contact.k_t, d.contact.eta_t, d.contact.mu_p);
   std::fprintf(out, "contact time     t_c %.4g s (mean pair), %.4g s (smallest pair)\n",
                d.contact_time_s, d.contact_time_min_s);
-  std::fprintf(out, "time step        dt %.4g s = t_c/%g; %.1f steps per contact of the smallest pair\n",
+  std::fprintf(out,
+               "time step        dt %.4g s = t_c/%g; %.1f steps per contact of the smallest pair\n",
                d.dt_s, s.time.dt_fraction, d.steps_per_contact_min);
   std::fprintf(out, "time scales      T_k %.4g s, T_eta %.4g s, T_g %.4g s, T_Omega %.4g s\n",
                d.T_k_s, d.T_eta_s, d.T_g_s, d.T_omega_s);
@@ -168,12 +177,14 @@ void print_info(const Scene& s, const DerivedParameters& d, const MeasuredRate& 
   std::fprintf(out, "run              %lld steps, %.4g s simulated\n",
                static_cast<long long>(d.steps), d.duration_s);
   const double n = scene_particle_count(s, d);
-  std::fprintf(out, "particles        %.0f%s\n", n, s.kind == SceneKind::split_bottom && !s.particles.count
-                                                      ? " (from fill_height at the assumed packing fraction)" : "");
+  std::fprintf(out, "particles        %.0f%s\n", n,
+               s.kind == SceneKind::split_bottom && !s.particles.count
+                   ? " (from fill_height at the assumed packing fraction)"
+                   : "");
   print_grid(s, out);
   print_cost(s, d, n, out);
-  std::fprintf(out, "memory           about %.0f bytes per particle, %.3g MB in all\n", memory_per_particle_bytes(),
-               n * memory_per_particle_bytes() / 1e6);
+  std::fprintf(out, "memory           about %.0f bytes per particle, %.3g MB in all\n",
+               memory_per_particle_bytes(), n * memory_per_particle_bytes() / 1e6);
   print_time_estimate(s, d, rate, n, out);
 }
 

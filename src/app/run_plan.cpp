@@ -9,17 +9,19 @@
 
 #include "sbdem/averaging/toroidal_grid.hpp"
 #include "sbdem/core/text.hpp"
-#include "sbdem/domain/ownership.hpp"
 #include "sbdem/domain/domain.hpp"
+#include "sbdem/domain/ownership.hpp"
 #include "sbdem/particles/particle_store.hpp"
 
 namespace sbdem {
 
 double memory_per_particle_bytes() {
-  const double pairs_per_particle = 7.0;   // listed pairs (contacts and skin) per particle
-  const double pair_bytes = 2 * 4 + 1 + sizeof(Vec3) + 4 * sizeof(Vec3) + 2 * 4;  // list, spring, sides, rows
-  const double ghost_share = 0.2;          // ghosts per owned particle at moderate rank counts
-  return (1.0 + ghost_share) * ParticleStore::bytes_per_particle() + pairs_per_particle * pair_bytes;
+  const double pairs_per_particle = 7.0;  // listed pairs (contacts and skin) per particle
+  const double pair_bytes =
+      2 * 4 + 1 + sizeof(Vec3) + 4 * sizeof(Vec3) + 2 * 4;  // list, spring, sides, rows
+  const double ghost_share = 0.2;  // ghosts per owned particle at moderate rank counts
+  return (1.0 + ghost_share) * ParticleStore::bytes_per_particle() +
+         pairs_per_particle * pair_bytes;
 }
 
 namespace {
@@ -175,16 +177,19 @@ void check_decomposition(const Scene& s, const DerivedParameters& d, int ranks) 
   double r_min = s.geometry.r_inner_m + d.radius_min_m;
   if (s.kind == SceneKind::particles) {
     r_min = 1e300;
-    for (const ParticleEntry& p : s.particles.list) r_min = std::min(r_min, std::hypot(p.position_m.x, p.position_m.y));
+    for (const ParticleEntry& p : s.particles.list)
+      r_min = std::min(r_min, std::hypot(p.position_m.x, p.position_m.y));
   }
   const WedgeTransform wedge(s.kind == SceneKind::split_bottom ? s.geometry.sector_degrees : 360.0);
   const int max_ranks = SectorMap::max_ranks(wedge, r_min, 2.0 * d.radius_max_m + d.skin_m);
-  if (ranks > max_ranks) throw InputError(s.source_path + ": " + sectors_limit_message(ranks, max_ranks));
+  if (ranks > max_ranks)
+    throw InputError(s.source_path + ": " + sectors_limit_message(ranks, max_ranks));
 }
 
 void check_memory(const Scene& s, const DerivedParameters& d, int ranks) {
   const double n = scene_particle_count(s, d);
-  const double machine = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
+  const double machine =
+      static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
   // Every rank builds the initial set before keeping its share: the full set must fit once.
   const double need = n * (static_cast<double>(ParticleStore::bytes_per_particle()) +
                            memory_per_particle_bytes() / std::max(1, ranks));

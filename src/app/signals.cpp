@@ -57,7 +57,9 @@ void install_stop_handlers() {
   sigaction(SIGUSR1, &sa, nullptr);
 }
 
-int stop_signal() { return g_first_signal; }
+int stop_signal() {
+  return g_first_signal;
+}
 
 const char* signal_name(int sig) {
   switch (sig) {

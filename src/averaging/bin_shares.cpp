@@ -16,7 +16,7 @@ constexpr int kGaussPoints = 6;  // per lens piece; see the header for the accur
 constexpr double kHuge = 1e300;
 
 struct GaussRule {
-  std::vector<double> x, w;  // nodes and weights on [-1, 1]
+  std::vector<double> x, w;                            // nodes and weights on [-1, 1]
   std::vector<double> sin_half_pi_x, w_cos_half_pi_x;  // sin(pi x / 2), w cos(pi x / 2)
 };
 

@@ -294,7 +294,8 @@ void MaterialVolume::find_surface(const ParticleStore& ps, double probe, MPI_Com
       if (is_free(ps, k)) radius_max_m_ = std::max(radius_max_m_, ps.radius[k]);
     MPI_Allreduce(MPI_IN_PLACE, &radius_max_m_, 1, MPI_DOUBLE, MPI_MAX, comm);
   }
-  const double cutoff = surface_min_m_ > -0.5 * kNone ? surface_min_m_ - 4.0 * radius_max_m_ : -kNone;
+  const double cutoff =
+      surface_min_m_ > -0.5 * kNone ? surface_min_m_ - 4.0 * radius_max_m_ : -kNone;
   for (int pass = 0; pass < 2; ++pass) {
     const double cut = pass == 0 ? cutoff : -kNone;
     std::fill(surface_.begin(), surface_.end(), -kNone);

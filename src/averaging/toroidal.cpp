@@ -1,4 +1,5 @@
 // Toroidal averager: sampling (particle and contact sums per bin, see toroidal.hpp), the
+// Over 400 lines: one sampler's bins, shares and accumulators; split with bin_shares.cpp.
 // blocks that hold them and their checkpoint. The reduction, the error analysis and the
 // fields file are in toroidal_output.cpp.
 #include "sbdem/averaging/toroidal.hpp"

@@ -1,4 +1,5 @@
 // Toroidal averager output: one MPI_Reduce of every block to rank 0, which derives the fields
+// Over 400 lines: the fields.h5 and checkpoint layouts of the averager, one per dataset.
 // of the whole window and their errors by blocking (blocking.hpp): level 0 is the kept blocks,
 // each next level merges neighbouring pairs of raw sums, and at every level each block's
 // fields are derived from its sums (the right estimator of a ratio such as mu = tau / p). Per
@@ -224,7 +225,8 @@ FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<do
 #define SBDEM_OUTPUT_FIELD(name, nc, unit, doc)                                                \
   {                                                                                            \
     const std::size_t at = layout.offset[fi++], size = nb * (nc);                              \
-    f.fields.push_back({#name, shape_of(grid_, nc), fv.name, unit, doc, !kept_in_invalid_bins(#name)}); \
+    f.fields.push_back(                                                                        \
+        {#name, shape_of(grid_, nc), fv.name, unit, doc, !kept_in_invalid_bins(#name)});       \
     f.fields.push_back({#name "_stderr", shape_of(grid_, nc), slice(err.stderr_of, at, size),  \
                         unit, std::string("standard error of " #name ": ") + kErrorNote});     \
     f.fields.push_back({#name "_neff", shape_of(grid_, nc), slice(err.n_eff, at, size), "1",   \

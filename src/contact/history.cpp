@@ -47,7 +47,8 @@ SpringArchive archive_springs(const ParticleStore& ps, const PairList& list, Arc
     std::int64_t top = 0;
     for (const Group& g : groups) top = std::max(top, g.lo);
     std::vector<std::uint8_t> seen(static_cast<std::size_t>(top) + 1, 0);
-    for (const Group& g : groups) copies |= std::exchange(seen[static_cast<std::size_t>(g.lo)], 1) != 0;
+    for (const Group& g : groups)
+      copies |= std::exchange(seen[static_cast<std::size_t>(g.lo)], 1) != 0;
   }
   if (order == ArchiveOrder::sorted || copies)
     std::sort(groups.begin(), groups.end(),
@@ -80,7 +81,6 @@ SpringArchive archive_springs(const ParticleStore& ps, const PairList& list, Arc
   a.keys.resize(kept), a.springs.resize(kept);
   return a;
 }
-
 
 WallSpringArchive archive_wall_springs(const ParticleStore& ps, const WallContacts& contacts) {
   std::vector<std::pair<std::int64_t, Vec3>> live;
@@ -136,7 +136,6 @@ void restore_springs(const ParticleStore& ps, const SpringArchive& archive, Pair
   }
 }
 
-
 // ---------------------------------------------------------------- merging
 
 namespace {
@@ -180,7 +179,6 @@ void merge_springs(SpringArchive& archive, std::vector<std::pair<PairKey, Vec3>>
   archive = std::move(merged);
 }
 
-
 void merge_wall_springs(WallSpringArchive& archive,
                         std::vector<std::pair<std::int64_t, Vec3>>& extra) {
   if (extra.empty()) return;
@@ -198,7 +196,6 @@ void merge_wall_springs(WallSpringArchive& archive,
     archive.springs.push_back(e.second);
   }
 }
-
 
 // ---------------------------------------------------------------- the periodic wedge
 

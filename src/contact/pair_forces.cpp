@@ -1,4 +1,5 @@
 // The contact passes: build kinematics per contact (or per pack of contacts), call the one
+// Over 400 lines: the SIMD pair passes (issue 15 rewrites them; not split here).
 // Hookean kernel, add the results in list order (see the header).
 #include "sbdem/contact/pair_forces.hpp"
 

@@ -1,4 +1,5 @@
 // Ghost exchange and migration over MPI on top of an ownership map (see the header).
+// Over 400 lines: the plan, ghosts and migration of one halo API (domain.hpp).
 // Messages: byte buffers per peer rank; counts go through MPI_Alltoall on rebuild steps,
 // payloads through MPI_Alltoallv (rebuilds) or point-to-point to the planned peers (steps).
 // Sends to oneself (the periodic seam of a single sector) use the same buffers.
@@ -26,11 +27,12 @@ std::vector<Bytes> exchange_all(MPI_Comm comm, const std::vector<Bytes>& out) {
   std::vector<int> send_count(n), recv_count(n), sdispl(n + 1, 0), rdispl(n + 1, 0);
   for (int q = 0; q < n; ++q) send_count[q] = static_cast<int>(out[q].size());
   MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm);
-  for (int q = 0; q < n; ++q) sdispl[q + 1] = sdispl[q] + send_count[q], rdispl[q + 1] = rdispl[q] + recv_count[q];
+  for (int q = 0; q < n; ++q)
+    sdispl[q + 1] = sdispl[q] + send_count[q], rdispl[q + 1] = rdispl[q] + recv_count[q];
   Bytes send(static_cast<std::size_t>(sdispl[n])), recv(static_cast<std::size_t>(rdispl[n]));
   for (int q = 0; q < n; ++q) std::copy(out[q].begin(), out[q].end(), send.begin() + sdispl[q]);
-  MPI_Alltoallv(send.data(), send_count.data(), sdispl.data(), MPI_BYTE, recv.data(), recv_count.data(),
-                rdispl.data(), MPI_BYTE, comm);
+  MPI_Alltoallv(send.data(), send_count.data(), sdispl.data(), MPI_BYTE, recv.data(),
+                recv_count.data(), rdispl.data(), MPI_BYTE, comm);
   std::vector<Bytes> in(n);
   for (int q = 0; q < n; ++q) in[q].assign(recv.begin() + rdispl[q], recv.begin() + rdispl[q + 1]);
   return in;
@@ -46,7 +48,8 @@ void rotate_state(ParticleStore& ps, std::size_t k, const WedgeTransform& w, int
   ps.ang_accel_prev[k] = w.apply(img, ps.ang_accel_prev[k]);
 }
 
-CellMap::Grid cell_grid(MPI_Comm comm, const ParticleStore& ps, const WedgeTransform& wedge, double range) {
+CellMap::Grid cell_grid(MPI_Comm comm, const ParticleStore& ps, const WedgeTransform& wedge,
+                        double range) {
   double lo[3] = {1e300, 1e300, 0.0}, hi[3] = {-1e300, -1e300, 0.0};  // r, z
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
     const Vec3 x = ps.position[k];
@@ -58,7 +61,8 @@ CellMap::Grid cell_grid(MPI_Comm comm, const ParticleStore& ps, const WedgeTrans
   MPI_Allreduce(MPI_IN_PLACE, hi, 2, MPI_DOUBLE, MPI_MAX, comm);
   CellMap::Grid g;
   g.theta_span = wedge.has_seam() ? wedge.sector_rad() : 2.0 * M_PI;
-  g.r_lo = lo[0], g.r_hi = std::max(hi[0], lo[0] + range), g.z_lo = lo[1], g.z_hi = std::max(hi[1], lo[1] + range);
+  g.r_lo = lo[0], g.r_hi = std::max(hi[0], lo[0] + range), g.z_lo = lo[1],
+  g.z_hi = std::max(hi[1], lo[1] + range);
   g.n_r = std::max(1, static_cast<int>((g.r_hi - g.r_lo) / range));
   g.n_z = std::max(1, static_cast<int>((g.z_hi - g.z_lo) / range));
   g.n_theta = std::max(1, static_cast<int>(g.theta_span * g.r_lo / range));
@@ -70,9 +74,11 @@ CellMap::Grid cell_grid(MPI_Comm comm, const ParticleStore& ps, const WedgeTrans
 
 std::string sectors_limit_message(int n_ranks, int max_ranks) {
   std::ostringstream m;
-  m << "parallel.decomposition: \"sectors\" cannot run on " << n_ranks << " ranks: a sector must be at "
-    << "least one interaction range wide at the innermost particle, which allows at most " << max_ranks
-    << " ranks here; run on " << max_ranks << " ranks or fewer, or set decomposition = \"metis\"";
+  m << "parallel.decomposition: \"sectors\" cannot run on " << n_ranks
+    << " ranks: a sector must be at "
+    << "least one interaction range wide at the innermost particle, which allows at most "
+    << max_ranks << " ranks here; run on " << max_ranks
+    << " ranks or fewer, or set decomposition = \"metis\"";
   return m.str();
 }
 
@@ -97,7 +103,8 @@ void Domain::partition(const ParticleStore& ps) {
   map_.clear();
   if (kind_ != DecompositionKind::metis) {
     double r_min = 1e300;
-    for (std::size_t k = 0; k < ps.n_owned; ++k) r_min = std::min(r_min, std::hypot(ps.position[k].x, ps.position[k].y));
+    for (std::size_t k = 0; k < ps.n_owned; ++k)
+      r_min = std::min(r_min, std::hypot(ps.position[k].x, ps.position[k].y));
     MPI_Allreduce(MPI_IN_PLACE, &r_min, 1, MPI_DOUBLE, MPI_MIN, comm_);
     const int max_ranks = SectorMap::max_ranks(wedge_, r_min, range_m_);
     const bool fits = size_ <= max_ranks;
@@ -110,10 +117,12 @@ void Domain::partition(const ParticleStore& ps) {
     }
   }
   const CellMap::Grid g = cell_grid(comm_, ps, wedge_, range_m_);
-  CellMap probe(wedge_, g, std::vector<int>(static_cast<std::size_t>(g.n_theta) * g.n_r * g.n_z, 0));
+  CellMap probe(wedge_, g,
+                std::vector<int>(static_cast<std::size_t>(g.n_theta) * g.n_r * g.n_z, 0));
   std::vector<std::int64_t> weight(static_cast<std::size_t>(g.n_theta) * g.n_r * g.n_z, 0);
   for (std::size_t k = 0; k < ps.n_owned; ++k) ++weight[probe.cell_of(ps.position[k])];
-  MPI_Allreduce(MPI_IN_PLACE, weight.data(), static_cast<int>(weight.size()), MPI_INT64_T, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, weight.data(), static_cast<int>(weight.size()), MPI_INT64_T, MPI_SUM,
+                comm_);
   std::vector<int> part(weight.size(), 0);
   if (rank_ == 0) part = partition_cells(g, true, weight, size_);
   MPI_Bcast(part.data(), static_cast<int>(part.size()), MPI_INT, 0, comm_);
@@ -150,7 +159,8 @@ std::vector<WrapRecord> Domain::wrap_owned(ParticleStore& ps) const {
   MPI_Allgather(&my_bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
   for (int q = 0; q < size_; ++q) displ[q + 1] = displ[q] + counts[q];
   Bytes all(static_cast<std::size_t>(displ[size_]));
-  MPI_Allgatherv(mine.data(), my_bytes, MPI_BYTE, all.data(), counts.data(), displ.data(), MPI_BYTE, comm_);
+  MPI_Allgatherv(mine.data(), my_bytes, MPI_BYTE, all.data(), counts.data(), displ.data(), MPI_BYTE,
+                 comm_);
   std::vector<WrapRecord> wraps;
   for (const unsigned char* p = all.data(); p < all.data() + all.size();) {
     const auto id = get<std::int64_t>(p);
@@ -181,7 +191,9 @@ class DestinationTable {
     int rank = -1;
   };
   std::size_t slot(std::int64_t id) const {
-    return static_cast<std::size_t>((static_cast<std::uint64_t>(id) * 0x9E3779B97F4A7C15ull) >> 32) & mask_;
+    return static_cast<std::size_t>((static_cast<std::uint64_t>(id) * 0x9E3779B97F4A7C15ull) >>
+                                    32) &
+           mask_;
   }
   void build() {
     std::size_t n = 16;
@@ -222,7 +234,8 @@ void Domain::migrate(ParticleStore& ps, ContactHistory& history) const {
     out[q][at] = kParticleTag;
     ps.pack_state(k, out[q].data() + at + 1);
   }
-  SpringMail::pack(history, [&](std::int64_t id) { return dest.find(id); }, out);
+  SpringMail::pack(
+      history, [&](std::int64_t id) { return dest.find(id); }, out);
   ps.remove_owned(leaving);
   const std::vector<Bytes> in = exchange_all(comm_, out);
   SpringMail mail(history.walls.size());
@@ -253,9 +266,9 @@ void Domain::check_count(const ParticleStore& ps, std::int64_t n_total) const {
   // Closed forms of sum id and sum id^2 over 0..N-1, modulo 2^64 like the sums above.
   __extension__ typedef unsigned __int128 u128;
   const auto n128 = static_cast<u128>(n_total);
-  const std::uint64_t expect[3] = {static_cast<std::uint64_t>(n_total),
-                                   static_cast<std::uint64_t>(n128 * (n128 - 1) / 2),
-                                   static_cast<std::uint64_t>((n128 - 1) * n128 * (2 * n128 - 1) / 6)};
+  const std::uint64_t expect[3] = {
+      static_cast<std::uint64_t>(n_total), static_cast<std::uint64_t>(n128 * (n128 - 1) / 2),
+      static_cast<std::uint64_t>((n128 - 1) * n128 * (2 * n128 - 1) / 6)};
   if (sums[0] == expect[0] && sums[1] == expect[1] && sums[2] == expect[2]) return;
   // Diagnostic path: gather every owned id with its rank and position on rank 0.
   std::vector<std::int64_t> mine;
@@ -265,16 +278,19 @@ void Domain::check_count(const ParticleStore& ps, std::int64_t n_total) const {
   MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
   for (int q = 0; q < size_; ++q) displ[q + 1] = displ[q] + counts[q];
   std::vector<std::int64_t> all(static_cast<std::size_t>(displ[size_]));
-  MPI_Allgatherv(mine.data(), n, MPI_INT64_T, all.data(), counts.data(), displ.data(), MPI_INT64_T, comm_);
+  MPI_Allgatherv(mine.data(), n, MPI_INT64_T, all.data(), counts.data(), displ.data(), MPI_INT64_T,
+                 comm_);
   std::ostringstream m;
-  m << "particle count check failed: " << sums[0] << " particles owned, " << n_total << " expected;";
+  m << "particle count check failed: " << sums[0] << " particles owned, " << n_total
+    << " expected;";
   std::unordered_map<std::int64_t, std::vector<int>> where;
   for (int q = 0; q < size_; ++q)
     for (int e = displ[q]; e < displ[q + 1]; ++e) where[all[e]].push_back(q);
   int shown = 0;
   for (std::int64_t id = 0; id < n_total && shown < 10; ++id) {
     auto it = where.find(id);
-    if (it == where.end()) m << " id " << id << " lost;", ++shown;
+    if (it == where.end())
+      m << " id " << id << " lost;", ++shown;
     else if (it->second.size() > 1) {
       m << " id " << id << " owned by ranks";
       for (int q : it->second) m << " " << q;
@@ -322,7 +338,8 @@ void Domain::make_ghosts(ParticleStore& ps) {
     next += recv_count_[q];
   }
   bin_position_.resize(ps.size());
-  for (std::size_t k = 0; k < ps.size(); ++k) bin_position_[k] = wedge_.apply(image_shift_[k], ps.position[k]);
+  for (std::size_t k = 0; k < ps.size(); ++k)
+    bin_position_[k] = wedge_.apply(image_shift_[k], ps.position[k]);
 }
 
 void Domain::update_ghosts(ParticleStore& ps) const {
@@ -344,7 +361,8 @@ void Domain::update_ghosts(ParticleStore& ps) const {
       *v++ = ps.position[k], *v++ = ps.velocity[k], *v++ = ps.angular_velocity[k];
       *v++ = ps.velocity_pred[k], *v++ = ps.angular_velocity_pred[k];
     }
-    if (q == rank_) in[q] = b;
+    if (q == rank_)
+      in[q] = b;
     else if (!b.empty()) {
       req.emplace_back();
       MPI_Isend(b.data(), static_cast<int>(b.size()), MPI_BYTE, q, 7, comm_, &req.back());

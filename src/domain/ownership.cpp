@@ -34,26 +34,36 @@ double azimuth_0_2pi(Vec3 x) {
 }
 
 SectorMap::SectorMap(const WedgeTransform& wedge, int n_ranks)
-    : wedge_(wedge), n_(n_ranks), width_rad_((wedge.has_seam() ? wedge.sector_rad() : kTwoPi) / n_ranks) {}
+    : wedge_(wedge),
+      n_(n_ranks),
+      width_rad_((wedge.has_seam() ? wedge.sector_rad() : kTwoPi) / n_ranks) {}
 
 int SectorMap::owner(Vec3 x) const {
   double t = azimuth_0_2pi(x);
   // Points a rounding error outside the wedge belong to the sector they touch.
-  if (wedge_.has_seam() && t >= wedge_.sector_rad()) t = (t - wedge_.sector_rad() < 0.5 * (kTwoPi - wedge_.sector_rad())) ? wedge_.sector_rad() : 0.0;
+  if (wedge_.has_seam() && t >= wedge_.sector_rad())
+    t = (t - wedge_.sector_rad() < 0.5 * (kTwoPi - wedge_.sector_rad())) ? wedge_.sector_rad()
+                                                                         : 0.0;
   return std::clamp(static_cast<int>(t / width_rad_), 0, n_ - 1);
 }
 
 void SectorMap::ghost_targets(Vec3 x, int me, double range_m, std::vector<GhostTarget>& out) const {
   const bool seam = wedge_.has_seam();
   if (distance_to_half_plane(x, me * width_rad_) < range_m) {  // lower boundary
-    if (me > 0) add_target(out, {me - 1, 0});
-    else if (seam) add_target(out, {n_ - 1, +1});
-    else if (n_ > 1) add_target(out, {n_ - 1, 0});
+    if (me > 0)
+      add_target(out, {me - 1, 0});
+    else if (seam)
+      add_target(out, {n_ - 1, +1});
+    else if (n_ > 1)
+      add_target(out, {n_ - 1, 0});
   }
   if (distance_to_half_plane(x, (me + 1) * width_rad_) < range_m) {  // upper boundary
-    if (me < n_ - 1) add_target(out, {me + 1, 0});
-    else if (seam) add_target(out, {0, -1});
-    else if (n_ > 1) add_target(out, {0, 0});
+    if (me < n_ - 1)
+      add_target(out, {me + 1, 0});
+    else if (seam)
+      add_target(out, {0, -1});
+    else if (n_ > 1)
+      add_target(out, {0, 0});
   }
 }
 
@@ -71,8 +81,10 @@ void CellMap::indices(Vec3 x, int& it, int& ir, int& iz) const {
   const double r = std::sqrt(x.x * x.x + x.y * x.y);
   const double t = azimuth_0_2pi(x);
   it = std::clamp(static_cast<int>(t / grid_.theta_span * grid_.n_theta), 0, grid_.n_theta - 1);
-  ir = std::clamp(static_cast<int>((r - grid_.r_lo) / (grid_.r_hi - grid_.r_lo) * grid_.n_r), 0, grid_.n_r - 1);
-  iz = std::clamp(static_cast<int>((x.z - grid_.z_lo) / (grid_.z_hi - grid_.z_lo) * grid_.n_z), 0, grid_.n_z - 1);
+  ir = std::clamp(static_cast<int>((r - grid_.r_lo) / (grid_.r_hi - grid_.r_lo) * grid_.n_r), 0,
+                  grid_.n_r - 1);
+  iz = std::clamp(static_cast<int>((x.z - grid_.z_lo) / (grid_.z_hi - grid_.z_lo) * grid_.n_z), 0,
+                  grid_.n_z - 1);
 }
 
 std::size_t CellMap::cell_of(Vec3 x) const {
@@ -124,7 +136,8 @@ std::vector<int> partition_cells(const CellMap::Grid& g, bool periodic_theta,
               const idx_t self = (static_cast<idx_t>(iz) * g.n_r + ir) * g.n_theta + it;
               const idx_t other = (static_cast<idx_t>(jz) * g.n_r + jr) * g.n_theta + jt;
               const auto row = adj.begin() + xadj.back();
-              if (other != self && std::find(row, adj.end(), other) == adj.end()) adj.push_back(other);
+              if (other != self && std::find(row, adj.end(), other) == adj.end())
+                adj.push_back(other);
             }
         xadj.push_back(static_cast<idx_t>(adj.size()));
       }
@@ -134,9 +147,11 @@ std::vector<int> partition_cells(const CellMap::Grid& g, bool periodic_theta,
   options[METIS_OPTION_SEED] = 1;
   std::vector<idx_t> out(weight.size());
   idx_t nv = n;
-  const int status = METIS_PartGraphKway(&nv, &ncon, xadj.data(), adj.data(), vwgt.data(), nullptr, nullptr,
-                                         &nparts, nullptr, nullptr, options, &objval, out.data());
-  if (status != METIS_OK) throw std::runtime_error("METIS_PartGraphKway failed with status " + std::to_string(status));
+  const int status =
+      METIS_PartGraphKway(&nv, &ncon, xadj.data(), adj.data(), vwgt.data(), nullptr, nullptr,
+                          &nparts, nullptr, nullptr, options, &objval, out.data());
+  if (status != METIS_OK)
+    throw std::runtime_error("METIS_PartGraphKway failed with status " + std::to_string(status));
   for (std::size_t c = 0; c < out.size(); ++c) part[c] = static_cast<int>(out[c]);
   return part;
 }

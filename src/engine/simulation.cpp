@@ -94,7 +94,8 @@ void Simulation::repartition() {
 
 void Simulation::select_kernel() {
   using Pass = ContactPower (Simulation::*)(double);
-  static constexpr Pass kPasses[2][2] = {  // [friction][store_pair_forces]
+  static constexpr Pass kPasses[2][2] = {
+      // [friction][store_pair_forces]
       {&Simulation::compute_forces<false, false>, &Simulation::compute_forces<false, true>},
       {&Simulation::compute_forces<true, false>, &Simulation::compute_forces<true, true>}};
   force_pass_ = kPasses[cfg_.friction][cfg_.store_pair_forces];
@@ -235,8 +236,7 @@ ContactPower Simulation::compute_forces(double spring_dt_s) {
                                                pair_scratch_, power);
   clock.lap(times_.pair_contacts);
   for (std::size_t w = 0; w < walls_.size(); ++w)
-    add_wall_forces<kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_,
-                               power);
+    add_wall_forces<kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_, power);
   clock.lap(times_.wall_contacts);
   return power;
 }
@@ -271,7 +271,6 @@ EnergyBalance Simulation::energy_balance() const {
   b.work_walls_J = sums[2];
   return b;
 }
-
 
 void Simulation::rebuild() {
   ContactHistory history = contact_history(ArchiveOrder::grouped);

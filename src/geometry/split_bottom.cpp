@@ -6,7 +6,6 @@
 #include <numbers>
 #include <stdexcept>
 
-
 #include "sbdem/particles/sphere.hpp"
 
 namespace sbdem {
@@ -17,7 +16,8 @@ std::vector<Wall> split_bottom_walls(const GeometrySpec& g, double omega_rad_s) 
 }
 
 double hashed_uniform(std::uint64_t seed, std::int64_t id, std::uint64_t stream) {
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(id) * 0xBF58476D1CE4E5B9ull +
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull +
+                    static_cast<std::uint64_t>(id) * 0xBF58476D1CE4E5B9ull +
                     stream * 0x94D049BB133111EBull;
   for (int round = 0; round < 2; ++round) {
     z += 0x9E3779B97F4A7C15ull;
@@ -37,10 +37,13 @@ double split_bottom_count_estimate(const Scene& s, double a_min, double a_max) {
   if (s.particles.count) return static_cast<double>(*s.particles.count);
   const GeometrySpec& g = s.geometry;
   const double wedge = g.sector_degrees * std::numbers::pi / 180.0;
-  const double volume = 0.5 * wedge * (g.r_outer_m * g.r_outer_m - g.r_inner_m * g.r_inner_m) * g.fill_height_m;
-  // Mean sphere volume for radii uniform in [a_min, a_max]: <a^3> = (a_max^4 - a_min^4) / (4 (a_max - a_min)).
-  const double mean_a3 = a_max > a_min ? (std::pow(a_max, 4) - std::pow(a_min, 4)) / (4.0 * (a_max - a_min))
-                                       : a_min * a_min * a_min;
+  const double volume =
+      0.5 * wedge * (g.r_outer_m * g.r_outer_m - g.r_inner_m * g.r_inner_m) * g.fill_height_m;
+  // Mean sphere volume for radii uniform in [a_min, a_max]: <a^3> = (a_max^4 - a_min^4) / (4 (a_max
+  // - a_min)).
+  const double mean_a3 = a_max > a_min
+                             ? (std::pow(a_max, 4) - std::pow(a_min, 4)) / (4.0 * (a_max - a_min))
+                             : a_min * a_min * a_min;
   const double particle_volume = 4.0 / 3.0 * std::numbers::pi * mean_a3;
   return s.preparation.fill_fraction * volume / particle_volume;
 }
@@ -101,7 +104,8 @@ ParticleStore fill_split_bottom(const Scene& s, double a_min, double a_max, std:
         const Vec3 x{r * std::cos(theta) + jitter * (2.0 * hashed_uniform(s.seed, id, 2) - 1.0),
                      r * std::sin(theta) + jitter * (2.0 * hashed_uniform(s.seed, id, 3) - 1.0),
                      z + jitter * (2.0 * hashed_uniform(s.seed, id, 4) - 1.0)};
-        ps.push_back(id, x, {}, {}, radius, sphere_mass(radius, s.material.density_kg_m3), Motion::free);
+        ps.push_back(id, x, {}, {}, radius, sphere_mass(radius, s.material.density_kg_m3),
+                     Motion::free);
       }
     }
     if (id == before)  // check_cell_fits refuses such a cell; never loop on it
@@ -117,11 +121,16 @@ GlueCounts glue_wall_shells(ParticleStore& ps, const GeometrySpec& g, double she
     const Vec3 x = ps.position[k];
     const double r = std::sqrt(x.x * x.x + x.y * x.y);
     Motion m = Motion::free;
-    if (r - g.r_inner_m < shell_m) m = Motion::fixed, ++c.inner;
-    else if (g.r_outer_m - r < shell_m) m = Motion::rotating, ++c.outer;
-    else if (x.z < shell_m && std::fabs(r - g.r_split_m) < shell_m) m = Motion::free;  // split gap
-    else if (x.z < shell_m && r < g.r_split_m) m = Motion::fixed, ++c.bottom_static;
-    else if (x.z < shell_m) m = Motion::rotating, ++c.bottom_rotating;
+    if (r - g.r_inner_m < shell_m)
+      m = Motion::fixed, ++c.inner;
+    else if (g.r_outer_m - r < shell_m)
+      m = Motion::rotating, ++c.outer;
+    else if (x.z < shell_m && std::fabs(r - g.r_split_m) < shell_m)
+      m = Motion::free;  // split gap
+    else if (x.z < shell_m && r < g.r_split_m)
+      m = Motion::fixed, ++c.bottom_static;
+    else if (x.z < shell_m)
+      m = Motion::rotating, ++c.bottom_rotating;
     if (m == Motion::free) continue;
     ps.motion[k] = static_cast<std::uint8_t>(m);
     ps.anchor[k] = x;  // prescribed motion starts from here (a re-settle moves no glued particle)

@@ -28,6 +28,8 @@ struct Describe {
 };
 }  // namespace
 
-std::string describe(const Wall& wall) { return std::visit(Describe{}, wall); }
+std::string describe(const Wall& wall) {
+  return std::visit(Describe{}, wall);
+}
 
 }  // namespace sbdem

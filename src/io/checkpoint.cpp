@@ -1,4 +1,5 @@
 // Checkpoint files (layout in checkpoint.hpp).
+// Over 400 lines: writer, reader and checksums of one layout (a split is left to do).
 // Writing: (1) route every owned particle (its whole serialised state), every pair spring (by
 // lower id) and every wall spring (by id) to the rank whose block of ids holds it, one
 // MPI_Alltoallv each; each rank places its particles by id and checks its block is complete,
@@ -28,6 +29,8 @@
 #include <utility>
 
 #include "h5_common.hpp"
+#include "sbdem/domain/collective.hpp"
+#include "sbdem/domain/id_blocks.hpp"
 
 #ifndef SBDEM_VERSION
 #define SBDEM_VERSION "unknown"
@@ -105,31 +108,16 @@ std::uint64_t header_hash(const CheckpointInfo& info, std::int64_t n_total, std:
 
 // ---------------------------------------------------------------- HDF5 handles and errors
 
-h5::H5Id checked(hid_t id, h5::H5Id::Closer closer, const std::string& path,
-                 const std::string& what) {
-  return h5::H5Id(h5::check(id, path, what), closer);
-}
-
-h5::H5Id simple_space(const std::vector<hsize_t>& dims, const std::string& path) {
-  return checked(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
-                 path, "create a dataspace");
-}
+using h5::checked;
+using h5::simple_space;
 
 // Groups that remember the creation order of their links (named arrays keep their order).
 h5::H5Id make_group(hid_t parent, const std::string& name, const std::string& path) {
-  const std::string what = "create group " + name;
-  h5::H5Id gcpl = checked(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, path, what);
-  h5::check(H5Pset_link_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED),
-            path, what);
-  return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
-                 path, what);
+  return h5::make_group(parent, name, path, true);
 }
 
 h5::H5Id string_type(std::size_t length, const std::string& path) {
-  h5::H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, "make a string type");
-  h5::check(H5Tset_size(type.get(), std::max<std::size_t>(1, length)), path, "make a string type");
-  h5::check(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), path, "make a string type");
-  return type;
+  return h5::string_type(std::max<std::size_t>(1, length), H5T_STR_NULLPAD, path);
 }
 
 // ---------------------------------------------------------------- field types
@@ -182,67 +170,8 @@ std::string shape_text(const std::vector<hsize_t>& dims) {
 
 // ---------------------------------------------------------------- blocks and routing
 
-// Rank r of P holds ids [first(r), first(r + 1)) with first(r) = N r / P.
-struct Blocks {
-  std::int64_t n = 0;
-  int nranks = 1;
-  std::int64_t first(int r) const { return n * r / nranks; }
-  int owner(std::int64_t id) const {  // id in [0, n)
-    int r = static_cast<int>(id * nranks / std::max<std::int64_t>(n, 1));
-    r = std::clamp(r, 0, nranks - 1);
-    while (r + 1 < nranks && first(r + 1) <= id) ++r;
-    while (r > 0 && first(r) > id) --r;
-    return r;
-  }
-};
-
-std::vector<int> exclusive_sum(const std::vector<int>& c) {
-  std::vector<int> d(c.size(), 0);
-  for (std::size_t i = 1; i < c.size(); ++i) d[i] = d[i - 1] + c[i - 1];
-  return d;
-}
-
-// Sends records of rec_bytes bytes each to rank dest[k]; returns what this rank received, in
-// order of source rank (and within one source, in its order).
-std::vector<unsigned char> exchange_records(const std::vector<unsigned char>& recs,
-                                            std::size_t rec_bytes, const std::vector<int>& dest,
-                                            MPI_Comm comm) {
-  int nranks = 1;
-  MPI_Comm_size(comm, &nranks);
-  std::vector<int> send_counts(static_cast<std::size_t>(nranks), 0);
-  for (const int d : dest) ++send_counts[static_cast<std::size_t>(d)];
-  std::vector<int> send_displs = exclusive_sum(send_counts), cursor = send_displs;
-  std::vector<unsigned char> sorted(recs.size());
-  for (std::size_t k = 0; k < dest.size(); ++k)
-    std::memcpy(
-        &sorted[static_cast<std::size_t>(cursor[static_cast<std::size_t>(dest[k])]++) * rec_bytes],
-        &recs[k * rec_bytes], rec_bytes);
-  std::vector<int> recv_counts(send_counts.size());
-  MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm);
-  const std::vector<int> recv_displs = exclusive_sum(recv_counts);
-  std::vector<unsigned char> received(
-      static_cast<std::size_t>(recv_displs.back() + recv_counts.back()) * rec_bytes + 1);
-  MPI_Datatype rec_type;
-  MPI_Type_contiguous(static_cast<int>(rec_bytes), MPI_BYTE, &rec_type);
-  MPI_Type_commit(&rec_type);
-  MPI_Alltoallv(sorted.data(), send_counts.data(), send_displs.data(), rec_type, received.data(),
-                recv_counts.data(), recv_displs.data(), rec_type, comm);
-  MPI_Type_free(&rec_type);
-  received.pop_back();
-  return received;
-}
-
-template <class Rec>
-std::vector<Rec> exchange(const std::vector<Rec>& recs, const std::vector<int>& dest,
-                          MPI_Comm comm) {
-  static_assert(std::is_trivially_copyable_v<Rec>);
-  std::vector<unsigned char> bytes(recs.size() * sizeof(Rec));
-  if (!recs.empty()) std::memcpy(bytes.data(), recs.data(), bytes.size());
-  const std::vector<unsigned char> got = exchange_records(bytes, sizeof(Rec), dest, comm);
-  std::vector<Rec> out(got.size() / sizeof(Rec));
-  if (!out.empty()) std::memcpy(out.data(), got.data(), got.size());
-  return out;
-}
+// The routing of rows to the ranks' id blocks is domain/'s (domain/id_blocks.hpp): this file
+// makes no MPI call of its own beyond handing the communicator to parallel HDF5.
 
 struct PairRec {  // one pair spring on the wire (zero-initialised, so padding is defined)
   std::int64_t lo = 0, hi = 0;
@@ -262,7 +191,7 @@ bool same_bits(Vec3 a, Vec3 b) {
 
 // What this rank writes: its block of particle rows and of spring keys, with checksums.
 struct LocalBlock {
-  Blocks blocks;
+  IdBlocks blocks;
   std::int64_t first = 0, count = 0;  // particle rows [first, first + count)
   ParticleStore particles;            // the rows, in id order
   std::vector<PairRec> pairs;         // sorted, unique; global rows from pair_first
@@ -274,7 +203,7 @@ struct LocalBlock {
 
 void gather_particles(LocalBlock& B, const ParticleStore& ps, MPI_Comm comm) {
   const std::size_t rb = ParticleStore::state_bytes();
-  std::vector<unsigned char> recs(ps.n_owned * rb);
+  Bytes recs(ps.n_owned * rb);
   std::vector<int> dest(ps.n_owned);
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
     ps.pack_state(k, &recs[k * rb]);
@@ -287,7 +216,7 @@ void gather_particles(LocalBlock& B, const ParticleStore& ps, MPI_Comm comm) {
       dest[k] = B.blocks.owner(id);
     }
   }
-  const std::vector<unsigned char> got = exchange_records(recs, rb, dest, comm);
+  const Bytes got = send_records(comm, recs, rb, dest);
   B.particles.resize(static_cast<std::size_t>(B.count));
   B.particles.n_owned = B.particles.size();
   std::vector<char> seen(static_cast<std::size_t>(B.count), 0);
@@ -323,17 +252,6 @@ void sort_unique(std::vector<Rec>& recs, Key key, std::string& error, const char
   recs = std::move(out);
 }
 
-// Global offset of this rank's rows and the total, from the per-rank counts.
-std::pair<std::int64_t, std::int64_t> offsets(std::int64_t mine, MPI_Comm comm) {
-  std::int64_t first = 0, total = 0;
-  MPI_Exscan(&mine, &first, 1, MPI_INT64_T, MPI_SUM, comm);
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
-  if (rank == 0) first = 0;
-  MPI_Allreduce(&mine, &total, 1, MPI_INT64_T, MPI_SUM, comm);
-  return {first, total};
-}
-
 void gather_springs(LocalBlock& B, const ContactHistory& springs, std::size_t n_walls,
                     MPI_Comm comm) {
   auto valid = [&](std::int64_t id) { return id >= 0 && id < B.blocks.n; };
@@ -350,11 +268,12 @@ void gather_springs(LocalBlock& B, const ContactHistory& springs, std::size_t n_
     pairs.push_back(r);
     dest.push_back(B.blocks.owner(k.lo));
   }
-  B.pairs = exchange(pairs, dest, comm);
+  B.pairs = send_records(comm, pairs, dest);
   sort_unique(
       B.pairs, [](const PairRec& r) { return std::tuple(r.lo, r.hi, r.image); }, B.error,
       "pair key");
-  std::tie(B.pair_first, B.pair_total) = offsets(static_cast<std::int64_t>(B.pairs.size()), comm);
+  std::tie(B.pair_first, B.pair_total) =
+      row_offsets(comm, static_cast<std::int64_t>(B.pairs.size()));
 
   std::vector<WallRec> walls;
   dest.clear();
@@ -372,13 +291,13 @@ void gather_springs(LocalBlock& B, const ContactHistory& springs, std::size_t n_
     }
   }
   if (springs.walls.size() > n_walls) B.error = "springs for more walls than the checkpoint has";
-  std::vector<WallRec> got = exchange(walls, dest, comm);
+  std::vector<WallRec> got = send_records(comm, walls, dest);
   B.walls.assign(n_walls, {});
   for (const WallRec& r : got) B.walls[static_cast<std::size_t>(r.wall)].push_back(r);
   for (std::size_t w = 0; w < n_walls; ++w) {
     sort_unique(
         B.walls[w], [](const WallRec& r) { return r.id; }, B.error, "wall contact");
-    const auto [first, total] = offsets(static_cast<std::int64_t>(B.walls[w].size()), comm);
+    const auto [first, total] = row_offsets(comm, static_cast<std::int64_t>(B.walls[w].size()));
     B.wall_first.push_back(first);
     B.wall_total.push_back(total);
   }
@@ -386,39 +305,21 @@ void gather_springs(LocalBlock& B, const ContactHistory& springs, std::size_t n_
 
 // ---------------------------------------------------------------- MPI agreement
 
-void broadcast_string(std::string& s, int root, MPI_Comm comm) {
-  unsigned long long len = s.size();
-  MPI_Bcast(&len, 1, MPI_UNSIGNED_LONG_LONG, root, comm);
-  s.resize(len);
-  if (len > 0) MPI_Bcast(s.data(), static_cast<int>(len), MPI_CHAR, root, comm);
-}
-
 // Throws on every rank the message of the lowest rank that has one.
 void agree_on_error(const std::string& error, const std::string& path, MPI_Comm comm) {
-  int rank = 0, nranks = 1;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &nranks);
-  int failing = error.empty() ? nranks : rank;
-  MPI_Allreduce(MPI_IN_PLACE, &failing, 1, MPI_INT, MPI_MIN, comm);
-  if (failing == nranks) return;
-  std::string msg = error;
-  broadcast_string(msg, failing, comm);
-  throw std::runtime_error(path + ": cannot write the checkpoint: " + msg);
+  const RankMessage m = first_message(comm, error);
+  if (!m.empty()) throw std::runtime_error(path + ": cannot write the checkpoint: " + m.text);
 }
 
 // Named arrays as rank 0 has them, on every rank (names and sizes; values on rank 0).
 NamedArrays rank0_arrays(const NamedArrays& mine, MPI_Comm comm) {
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
-  unsigned long long n = mine.size();
-  MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG_LONG, 0, comm);
-  NamedArrays out(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (rank == 0) out[i] = mine[i];
-    broadcast_string(out[i].first, 0, comm);
-    unsigned long long len = out[i].second.size();
-    MPI_Bcast(&len, 1, MPI_UNSIGNED_LONG_LONG, 0, comm);
-    if (rank != 0) out[i].second.assign(len, 0.0);  // values are written by rank 0 only
+  const bool root = rank_of(comm) == 0;
+  NamedArrays out(from_rank0(comm, mine.size()));
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (root) out[i] = mine[i];
+    broadcast(out[i].first, 0, comm);
+    const std::uint64_t len = from_rank0(comm, out[i].second.size());
+    if (!root) out[i].second.assign(len, 0.0);  // values are written by rank 0 only
   }
   return out;
 }
@@ -744,33 +645,27 @@ void write_layout(Writer& W, const CheckpointInfo& info, std::int64_t n_total, s
 
 // Rank 0: fsync PATH.tmp and rename it onto PATH; the result is agreed over ranks.
 void publish(const std::string& tmp, const std::string& path, MPI_Comm comm) {
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
   std::string error;
-  if (rank == 0) {
+  if (rank_of(comm) == 0) {
     const int fd = ::open(tmp.c_str(), O_RDONLY);
     if (fd < 0 || ::fsync(fd) != 0) error = tmp + ": cannot sync: " + std::strerror(errno);
     if (fd >= 0) ::close(fd);
     if (error.empty() && std::rename(tmp.c_str(), path.c_str()) != 0)
       error = "cannot rename " + tmp + " onto " + path + ": " + std::strerror(errno);
   }
-  broadcast_string(error, 0, comm);
+  broadcast(error, 0, comm);
   if (!error.empty()) throw std::runtime_error(error);
 }
 
 }  // namespace
 
 void write_checkpoint(const std::string& path, MPI_Comm comm, const CheckpointInfo& info_in,
-                      const ParticleStore& ps, std::int64_t n_total,
-                      const ContactHistory& springs, const NamedArrays& protocol_in,
-                      const NamedArrays& extra_in) {
-  int rank = 0, nranks = 1;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &nranks);
+                      const ParticleStore& ps, std::int64_t n_total, const ContactHistory& springs,
+                      const NamedArrays& protocol_in, const NamedArrays& extra_in) {
+  const int rank = rank_of(comm), nranks = size_of(comm);
   CheckpointInfo info = info_in;
   info.sbdem_version = SBDEM_VERSION;
-  unsigned long long n_walls = springs.walls.size();
-  MPI_Bcast(&n_walls, 1, MPI_UNSIGNED_LONG_LONG, 0, comm);
+  const std::uint64_t n_walls = from_rank0(comm, springs.walls.size());
 
   LocalBlock B;
   B.blocks = {n_total, nranks};
@@ -795,8 +690,7 @@ void write_checkpoint(const std::string& path, MPI_Comm comm, const CheckpointIn
   std::vector<std::uint64_t> sums;
   for (const DatasetView& d : views) sums.push_back(view_sum(d));
   sums.resize(n_distributed + protocol.size() + extra.size(), 0);
-  MPI_Allreduce(MPI_IN_PLACE, sums.data(), static_cast<int>(sums.size()), MPI_UINT64_T, MPI_SUM,
-                comm);
+  sum_in_place(comm, sums);
   views.resize(n_distributed);
   add_array_views(views, "/protocol/", protocol);
   add_array_views(views, "/extra/", extra);

@@ -1,4 +1,5 @@
 // fields.h5 writer and reader (layout in fields_h5.hpp). Serial HDF5 (default file driver):
+// Over 400 lines: the CF writer and the reader of one layout (fields.h5, fields.xdmf).
 // the caller writes from one rank. The root group keeps its attributes in dense storage
 // (attribute phase change 0/0, file format 1.8 or later), which lifts the 64 KiB limit of
 // compact attributes, so the echoed scene text may be of any length.
@@ -80,26 +81,12 @@ namespace {
 
 // ---------------------------------------------------------------- errors and handles
 
-h5::H5Id checked(hid_t id, h5::H5Id::Closer closer, const std::string& path,
-                 const std::string& what) {
-  return h5::H5Id(h5::check(id, path, what), closer);
-}
+using h5::checked;
+using h5::scalar_space;
+using h5::simple_space;
 
-h5::H5Id simple_space(const std::vector<hsize_t>& dims, const std::string& path) {
-  return checked(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
-                 path, "create a dataspace");
-}
-
-h5::H5Id scalar_space(const std::string& path) {
-  return checked(H5Screate(H5S_SCALAR), H5Sclose, path, "create a scalar dataspace");
-}
-
-// Fixed-length, null-terminated ASCII string type of the given width (bytes incl. the NUL).
 h5::H5Id string_type(std::size_t width, const std::string& path) {
-  h5::H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, "make a string type");
-  h5::check(H5Tset_size(type.get(), width), path, "size a string type");
-  h5::check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), path, "pad a string type");
-  return type;
+  return h5::string_type(width, H5T_STR_NULLTERM, path);
 }
 
 // ---------------------------------------------------------------- writing

@@ -1,12 +1,15 @@
-// HDF5 helpers shared by the io/ writers and readers (private to src/io): errors become
-// std::runtime_error naming the file, the operation and HDF5's innermost message; H5Id owns
-// one identifier and closes it with the matching H5?close.
+// The HDF5 layer shared by the io/ writers and readers (private to src/io: H5MD snapshots,
+// checkpoints, fields.h5): errors become std::runtime_error naming the file, the operation and
+// HDF5's innermost message; H5Id owns one identifier and closes it with the matching H5?close;
+// checked() makes one from a call's result; dataspaces, string types and groups once.
 #pragma once
 #include <hdf5.h>
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace sbdem::h5 {
 
@@ -64,5 +67,49 @@ class H5Id {
   hid_t id_ = -1;
   Closer closer_ = nullptr;
 };
+
+// The identifier a call returned, owned, or the error naming path and what.
+inline H5Id checked(hid_t id, H5Id::Closer closer, const std::string& path,
+                    const std::string& what) {
+  return H5Id(check(id, path, what), closer);
+}
+
+// A simple dataspace of dims (maxdims: its limits, empty for dims).
+inline H5Id simple_space(const std::vector<hsize_t>& dims, const std::vector<hsize_t>& maxdims,
+                         const std::string& path) {
+  return checked(H5Screate_simple(static_cast<int>(dims.size()), dims.data(),
+                                  maxdims.empty() ? nullptr : maxdims.data()),
+                 H5Sclose, path, "create a dataspace");
+}
+inline H5Id simple_space(const std::vector<hsize_t>& dims, const std::string& path) {
+  return simple_space(dims, {}, path);
+}
+inline H5Id scalar_space(const std::string& path) {
+  return checked(H5Screate(H5S_SCALAR), H5Sclose, path, "create a scalar dataspace");
+}
+
+// A fixed-length string type of length bytes, padded as pad says (H5T_STR_NULLPAD,
+// H5T_STR_NULLTERM).
+inline H5Id string_type(std::size_t length, H5T_str_t pad, const std::string& path) {
+  H5Id type = checked(H5Tcopy(H5T_C_S1), H5Tclose, path, "make a string type");
+  check(H5Tset_size(type.get(), length), path, "size a string type");
+  check(H5Tset_strpad(type.get(), pad), path, "pad a string type");
+  return type;
+}
+
+// A group; with track_order its links remember their creation order (named arrays keep
+// their order when read back).
+inline H5Id make_group(hid_t parent, const std::string& name, const std::string& path,
+                       bool track_order = false) {
+  const std::string what = "create group " + name;
+  if (!track_order)
+    return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                   H5Gclose, path, what);
+  H5Id gcpl = checked(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, path, what);
+  check(H5Pset_link_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED), path,
+        what);
+  return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
+                 path, what);
+}
 
 }  // namespace sbdem::h5

@@ -1,4 +1,5 @@
 // H5MD particle snapshots with parallel HDF5 (see h5md.hpp for the layout).
+// Over 400 lines: writer, appender, XDMF and reader of one layout (a split is left to do).
 // Creating a file: rank 0 alone creates the whole structure with the serial driver (groups,
 // attributes, variable-length strings, empty extendible datasets with early allocation),
 // then every rank opens it with the MPI-IO driver; appending (a continued run) opens an
@@ -38,6 +39,8 @@
 
 #include "h5_common.hpp"
 #include "sbdem/core/text.hpp"
+#include "sbdem/domain/collective.hpp"
+#include "sbdem/domain/id_blocks.hpp"
 #include "sbdem/io/json.hpp"
 
 #ifndef SBDEM_VERSION
@@ -50,22 +53,9 @@ namespace {
 
 // ---------------------------------------------------------------- handles
 
-h5::H5Id checked(hid_t id, h5::H5Id::Closer closer, const std::string& path,
-                 const std::string& what) {
-  return h5::H5Id(h5::check(id, path, what), closer);
-}
-
-h5::H5Id simple_space(const std::vector<hsize_t>& dims, const std::vector<hsize_t>& maxdims,
-                      const std::string& path) {
-  return checked(H5Screate_simple(static_cast<int>(dims.size()), dims.data(),
-                                  maxdims.empty() ? nullptr : maxdims.data()),
-                 H5Sclose, path, "create a dataspace");
-}
-
-h5::H5Id make_group(hid_t parent, const std::string& name, const std::string& path) {
-  return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                 path, "create group " + name);
-}
+using h5::checked;
+using h5::make_group;
+using h5::simple_space;
 
 // ---------------------------------------------------------------- attributes
 
@@ -146,7 +136,7 @@ enum class Type { f64, i64, i8 };
 // One per-particle H5MD element under /particles/all.
 struct ElementSpec {
   const char* name;
-  int ncomp;         // 1 (scalar per particle) or 3 (vector)
+  int ncomp;  // 1 (scalar per particle) or 3 (vector)
   Type type;
   Storage storage;
   int offset;        // first of its ncomp entries in SnapshotRow::value (float64 elements)
@@ -387,17 +377,6 @@ struct OwnedLayout {
   std::uint64_t id_sq_sum = 0;     // that catches an id owned by two ranks)
 };
 
-// {sum of n for n < count, sum of n^2 for n < count}, modulo 2^64 like the per-rank sums.
-std::pair<std::uint64_t, std::uint64_t> id_sums_of_all(std::int64_t count) {
-  const auto n = static_cast<std::uint64_t>(count);
-  if (n == 0) return {0, 0};
-  std::uint64_t a = n - 1, b = n, c = 2 * n - 1;  // sum = a b / 2, squares = a b c / 6
-  (a % 2 == 0 ? a : b) /= 2;
-  const std::uint64_t sum = a * b;
-  (a % 3 == 0 ? a : (b % 3 == 0 ? b : c)) /= 3;
-  return {sum, a * b * c};
-}
-
 OwnedLayout owned_layout(const ParticleStore& store, std::int64_t n_total) {
   OwnedLayout L;
   L.order.resize(store.n_owned);
@@ -429,24 +408,6 @@ std::vector<SnapshotRow> owned_rows(const ParticleStore& store,
     row.species = static_cast<std::int8_t>(store.motion[k]);
   }
   return rows;
-}
-
-// How many of the rows (sorted by id) fall into each rank's block.
-std::vector<int> rows_per_block(const std::vector<SnapshotRow>& rows, std::int64_t n_total,
-                                int nranks) {
-  std::vector<int> counts(static_cast<std::size_t>(nranks), 0);
-  int r = 0;
-  for (const SnapshotRow& row : rows) {
-    while (row.id >= n_total * (r + 1) / nranks) ++r;  // the end of block r
-    ++counts[static_cast<std::size_t>(r)];
-  }
-  return counts;
-}
-
-std::vector<int> exclusive_sum(const std::vector<int>& counts) {
-  std::vector<int> displs(counts.size(), 0);
-  std::exclusive_scan(counts.begin(), counts.end(), displs.begin(), 0);
-  return displs;
 }
 
 // The block's rows of snapshot t (a fixed element: the block itself), one hyperslab, or
@@ -574,31 +535,9 @@ std::string xdmf_document(const std::string& h5_name, std::int64_t n,
 
 // ---------------------------------------------------------------- MPI helpers
 
-void broadcast_string(std::string& s, MPI_Comm comm) {
-  unsigned long long len = s.size();
-  MPI_Bcast(&len, 1, MPI_UNSIGNED_LONG_LONG, 0, comm);
-  s.resize(len);
-  MPI_Bcast(s.data(), static_cast<int>(len), MPI_CHAR, 0, comm);
-}
-
 std::string default_author() {
   const char* user = std::getenv("USER");
   return user != nullptr && *user != '\0' ? user : "unknown";
-}
-
-// Runs f on rank 0 and throws its error (as std::runtime_error) on every rank.
-template <class F>
-void on_rank0(int rank, MPI_Comm comm, F f) {
-  std::string error;
-  if (rank == 0) {
-    try {
-      f();
-    } catch (const std::exception& ex) {
-      error = ex.what();
-    }
-  }
-  broadcast_string(error, comm);
-  if (!error.empty()) throw std::runtime_error(error);
 }
 
 }  // namespace
@@ -608,7 +547,6 @@ void on_rank0(int rank, MPI_Comm comm, F f) {
 struct ParticleSnapshotWriter::Impl {
   std::string path, xdmf_path;
   MPI_Comm comm = MPI_COMM_NULL;
-  MPI_Datatype row_type = MPI_DATATYPE_NULL;  // one SnapshotRow, as bytes
   int rank = 0, nranks = 1;
   std::int64_t n_total = 0;
   RowBlock block;  // the rows this rank writes
@@ -708,15 +646,10 @@ void ParticleSnapshotWriter::Impl::extend(std::int64_t n_snap) {
 // the rows of this rank's block, in id order.
 std::vector<SnapshotRow> ParticleSnapshotWriter::Impl::gather_block(
     const std::vector<SnapshotRow>& mine) const {
-  const std::vector<int> send_counts = rows_per_block(mine, n_total, nranks);
-  std::vector<int> recv_counts(send_counts.size());
-  MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm);
-  const std::vector<int> send_displs = exclusive_sum(send_counts);
-  const std::vector<int> recv_displs = exclusive_sum(recv_counts);
-  std::vector<SnapshotRow> received(
-      static_cast<std::size_t>(recv_displs.back() + recv_counts.back()));
-  MPI_Alltoallv(mine.data(), send_counts.data(), send_displs.data(), row_type, received.data(),
-                recv_counts.data(), recv_displs.data(), row_type, comm);
+  const IdBlocks blocks{n_total, nranks};
+  std::vector<int> dest(mine.size());
+  for (std::size_t k = 0; k < mine.size(); ++k) dest[k] = blocks.owner(mine[k].id);
+  const std::vector<SnapshotRow> received = send_records(comm, mine, dest);
   std::vector<SnapshotRow> rows(static_cast<std::size_t>(block.count));
   for (const SnapshotRow& row : received)
     rows[static_cast<std::size_t>(row.id - block.first)] = row;
@@ -778,24 +711,19 @@ void ParticleSnapshotWriter::Impl::write_root_value(hid_t dset, hsize_t t, T val
 
 void ParticleSnapshotWriter::Impl::check_ownership(const OwnedLayout& L,
                                                    std::int64_t snapshot_step) const {
-  std::uint64_t sums[4] = {L.order.size(), static_cast<std::uint64_t>(L.n_bad), L.id_sum,
-                           L.id_sq_sum};
-  MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_UINT64_T, MPI_SUM, comm);
-  const auto [sum, sq_sum] = id_sums_of_all(n_total);
-  if (sums[0] == static_cast<std::uint64_t>(n_total) && sums[1] == 0 && sums[2] == sum &&
-      sums[3] == sq_sum)
-    return;
-  throw std::runtime_error(path + ": snapshot at step " + std::to_string(snapshot_step) +
-                           ": the ranks own " + std::to_string(sums[0]) + " particles, " +
-                           std::to_string(sums[1]) + " of them with an id out of range or " +
-                           "repeated on a rank; expected each id 0.." +
-                           std::to_string(n_total - 1) + " exactly once");
+  std::vector<std::uint64_t> sums = {L.order.size(), static_cast<std::uint64_t>(L.n_bad), L.id_sum,
+                                     L.id_sq_sum};
+  sum_in_place(comm, sums);
+  const IdCensus census{sums[0], sums[1], sums[2], sums[3]};
+  if (census.complete(n_total)) return;
+  throw std::runtime_error(path + ": snapshot at step " + std::to_string(snapshot_step) + ": " +
+                           census.problem(n_total));
 }
 
 // Flushes the HDF5 file, then rank 0 rewrites the XDMF file; a failure throws on every rank.
 void ParticleSnapshotWriter::Impl::flush_and_publish() {
   h5::check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), path, "flush the file");
-  on_rank0(rank, comm, [&] {
+  on_rank0<std::runtime_error>(comm, [&] {
     write_text_file_atomic(xdmf_path, xdmf_document(base_name(path), n_total, history));
   });
 }
@@ -814,19 +742,18 @@ ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, MPI_Comm
   I.xdmf_path = xdmf_path_for(path);
   I.n_total = n_total;
   MPI_Comm_dup(comm, &I.comm);
-  MPI_Comm_rank(I.comm, &I.rank);
-  MPI_Comm_size(I.comm, &I.nranks);
+  I.rank = rank_of(I.comm);
+  I.nranks = size_of(I.comm);
   I.block = row_block(n_total, I.rank, I.nranks);
-  MPI_Type_contiguous(static_cast<int>(sizeof(SnapshotRow)), MPI_BYTE, &I.row_type);
-  MPI_Type_commit(&I.row_type);
   h5::silence_errors();
   const bool append = options.append_from_step >= 0;
   if (!append) {
     const std::string who = options.author.empty() ? default_author() : options.author;
-    on_rank0(I.rank, I.comm, [&] { create_structure(path, n_total, who, options.parameters); });
+    on_rank0<std::runtime_error>(I.comm,
+                                 [&] { create_structure(path, n_total, who, options.parameters); });
   } else {
-    on_rank0(I.rank, I.comm,
-             [&] { record_continuation(path, options.append_from_step, options.parameters); });
+    on_rank0<std::runtime_error>(
+        I.comm, [&] { record_continuation(path, options.append_from_step, options.parameters); });
   }
   I.open_file();
   I.open_elements();
@@ -870,7 +797,6 @@ void ParticleSnapshotWriter::close() {
   status = std::min({status, I.step_ds.reset(), I.time_ds.reset(), I.once_step_ds.reset(),
                      I.once_time_ds.reset(), I.dxpl.reset()});
   status = std::min(status, I.file.reset());
-  MPI_Type_free(&I.row_type);
   MPI_Comm_free(&I.comm);
   h5::check(status, I.path, "close the file");
 }

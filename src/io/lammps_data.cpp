@@ -48,7 +48,9 @@ class LineReader {
   long number_ = 0;
 };
 
-bool blank(const std::string& s) { return s.find_first_not_of(" \t") == std::string::npos; }
+bool blank(const std::string& s) {
+  return s.find_first_not_of(" \t") == std::string::npos;
+}
 
 void read_atoms(LineReader& in, long long n, std::vector<Atom>& atoms) {
   std::string line;
@@ -80,7 +82,8 @@ void read_velocities(LineReader& in, std::vector<Atom>& atoms) {
     std::istringstream s(line);
     long long id;
     Vec3 v, w;
-    if (!(s >> id >> v.x >> v.y >> v.z >> w.x >> w.y >> w.z)) in.fail("expected 'id vx vy vz wx wy wz'");
+    if (!(s >> id >> v.x >> v.y >> v.z >> w.x >> w.y >> w.z))
+      in.fail("expected 'id vx vy vz wx wy wz'");
     const std::size_t k = find(id);
     if (k == atoms.size()) in.fail("velocity for an unknown atom id " + std::to_string(id));
     atoms[k].v = v, atoms[k].w = w, ++seen;
@@ -97,16 +100,19 @@ ImportedPacking read_lammps_data(const std::string& path) {
   in.next(line);  // the title line
   while (in.next(line)) {
     if (blank(line)) continue;
-    if (line.find(" atoms") != std::string::npos && n < 0) n = std::stoll(line);
+    if (line.find(" atoms") != std::string::npos && n < 0)
+      n = std::stoll(line);
     else if (line.rfind("Atoms", 0) == 0) {
       if (n < 0) in.fail("Atoms section before the 'N atoms' header line");
       read_atoms(in, n, atoms);
-      std::sort(atoms.begin(), atoms.end(), [](const Atom& a, const Atom& b) { return a.file_id < b.file_id; });
+      std::sort(atoms.begin(), atoms.end(),
+                [](const Atom& a, const Atom& b) { return a.file_id < b.file_id; });
     } else if (line.rfind("Velocities", 0) == 0) {
       read_velocities(in, atoms);
     }
   }
-  if (atoms.empty()) throw InputError(path + ": no Atoms section (or no atoms) in the LAMMPS data file");
+  if (atoms.empty())
+    throw InputError(path + ": no Atoms section (or no atoms) in the LAMMPS data file");
   ImportedPacking out;
   out.atoms = static_cast<std::int64_t>(atoms.size());
   out.density_kg_m3 = atoms.front().density;

@@ -1,4 +1,5 @@
 // Scene files (SPEC section 7): TOML read with toml11 3.7 into one document tree, then
+// Over 400 lines: the typed reader of every section, with suggestions for unknown keys.
 //   1. the --set overrides are written into the tree (each value parsed as a TOML value,
 //      a bare string when it does not parse);
 //   2. the tree is checked against a fixed schema: an unknown section or key is an error
@@ -9,6 +10,8 @@
 // Every error is an InputError "FILE: KEY: REASON". The scene as run (source_text) is the
 // file's own text when there are no overrides; otherwise the merged tree written back in
 // schema order, floats in shortest round-trip form, so it re-parses to the same Scene.
+#include "sbdem/io/scene_file.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -27,9 +30,8 @@
 
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/core/text.hpp"
-#include "sbdem/io/scene_file.hpp"
-#include "sbdem/scene/schema.hpp"
 #include "sbdem/particles/sphere.hpp"
+#include "sbdem/scene/schema.hpp"
 
 namespace sbdem {
 namespace {
@@ -40,14 +42,14 @@ using Array = Value::array_type;
 
 // ---------------------------------------------------------------- messages
 
-struct Ctx {
+struct SceneSource {
   std::string file;  // the name every message starts with
 };
 
-[[noreturn]] void throw_input(const Ctx& c, const std::string& key, const std::string& reason) {
+[[noreturn]] void throw_input(const SceneSource& c, const std::string& key,
+                              const std::string& reason) {
   throw InputError(c.file + ": " + key + ": " + reason);
 }
-
 
 std::string type_name(const Value& v) {
   switch (v.type()) {
@@ -114,7 +116,7 @@ std::string did_you_mean(const std::string& hint) {
 
 // ---------------------------------------------------------------- schema
 
-// The key names of a section of the schema (io/scene_schema.cpp).
+// The key names of a section of the schema (scene/schema.cpp).
 std::vector<std::string_view> key_names(const SectionSpec& s) {
   std::vector<std::string_view> out;
   for (const KeySpec& k : s.keys) out.push_back(k.name);
@@ -158,7 +160,7 @@ std::string same_key_elsewhere(std::string_view key) {
   return {};
 }
 
-[[noreturn]] void unknown_key(const Ctx& c, const std::string& path, const std::string& key,
+[[noreturn]] void unknown_key(const SceneSource& c, const std::string& path, const std::string& key,
                               const std::vector<std::string_view>& keys, bool top_section) {
   std::string hint = closest(key, keys);
   if (!hint.empty()) hint = path + "." + hint;
@@ -166,7 +168,7 @@ std::string same_key_elsewhere(std::string_view key) {
   throw_input(c, path + "." + key, "unknown key" + did_you_mean(hint));
 }
 
-void check_entries(const Ctx& c, const Value& v, const std::string& path,
+void check_entries(const SceneSource& c, const Value& v, const std::string& path,
                    const std::vector<std::string_view>& keys) {
   if (!v.is_array())
     throw_input(c, path, "expected an array of tables ([[" + path + "]]), found " + describe(v));
@@ -179,7 +181,8 @@ void check_entries(const Ctx& c, const Value& v, const std::string& path,
   }
 }
 
-void check_section(const Ctx& c, const std::string& name, const Value& v, const SectionSpec& s) {
+void check_section(const SceneSource& c, const std::string& name, const Value& v,
+                   const SectionSpec& s) {
   const std::vector<std::string_view> keys = key_names(s);
   if (s.tables) return check_entries(c, v, name, keys);
   if (!v.is_table())
@@ -191,7 +194,7 @@ void check_section(const Ctx& c, const std::string& name, const Value& v, const 
 }
 
 // A sweep file (tools/sweep) is not a scene: say so instead of "unknown section".
-void check_not_a_sweep(const Ctx& c, const Table& root) {
+void check_not_a_sweep(const SceneSource& c, const Table& root) {
   if (root.count("sweep") == 0) return;
   throw InputError(c.file +
                    ": this is a sweep file ([sweep] section), not a scene: run its points with "
@@ -202,7 +205,7 @@ void check_not_a_sweep(const Ctx& c, const Table& root) {
                    "point overrides");
 }
 
-void check_schema(const Ctx& c, const Table& root) {
+void check_schema(const SceneSource& c, const Table& root) {
   check_not_a_sweep(c, root);
   std::vector<std::string_view> names;
   for (const SectionSpec& s : scene_schema())
@@ -221,8 +224,8 @@ void check_schema(const Ctx& c, const Table& root) {
 // ---------------------------------------------------------------- typed access
 
 // One table of the tree (a section or a list entry) and its name in messages.
-struct Sec {
-  const Ctx& c;
+struct SectionReader {
+  const SceneSource& c;
   const Table* t;    // nullptr when the section is absent
   std::string path;  // "material", "walls[2]", "particles.list[7]"
 
@@ -240,12 +243,12 @@ struct Sec {
   }
 };
 
-Sec section(const Ctx& c, const Table& root, std::string_view name) {
+SectionReader section(const SceneSource& c, const Table& root, std::string_view name) {
   const auto it = root.find(std::string(name));
-  return Sec{c, it == root.end() ? nullptr : &it->second.as_table(), std::string(name)};
+  return SectionReader{c, it == root.end() ? nullptr : &it->second.as_table(), std::string(name)};
 }
 
-double as_number(const Sec& s, std::string_view key, const Value& v) {
+double as_number(const SectionReader& s, std::string_view key, const Value& v) {
   double x = 0.0;
   if (v.is_integer())
     x = static_cast<double>(v.as_integer());
@@ -257,7 +260,7 @@ double as_number(const Sec& s, std::string_view key, const Value& v) {
   return x;
 }
 
-Vec3 as_vec3(const Sec& s, std::string_view key, const Value& v) {
+Vec3 as_vec3(const SectionReader& s, std::string_view key, const Value& v) {
   const std::string expected = "an array of 3 numbers";
   if (!v.is_array() || v.as_array().size() != 3) s.wrong_type(key, expected, v);
   std::array<double, 3> xyz{};
@@ -270,20 +273,20 @@ Vec3 as_vec3(const Sec& s, std::string_view key, const Value& v) {
   return {xyz[0], xyz[1], xyz[2]};
 }
 
-std::optional<Vec3> get_vec3(const Sec& s, std::string_view key) {
+std::optional<Vec3> get_vec3(const SectionReader& s, std::string_view key) {
   const Value* v = s.find(key);
   if (v == nullptr) return std::nullopt;
   return as_vec3(s, key, *v);
 }
 
-Vec3 required_vec3(const Sec& s, std::string_view key) {
+Vec3 required_vec3(const SectionReader& s, std::string_view key) {
   const auto v = get_vec3(s, key);
   if (!v) s.fail(key, "missing (required, an array of 3 numbers)");
   return *v;
 }
 
 // The TOML reader clamps integers beyond 64 bits to the int64 limits: those are refused.
-std::optional<std::int64_t> get_integer(const Sec& s, std::string_view key) {
+std::optional<std::int64_t> get_integer(const SectionReader& s, std::string_view key) {
   const Value* v = s.find(key);
   if (v == nullptr) return std::nullopt;
   if (!v->is_integer()) s.wrong_type(key, "an integer", *v);
@@ -296,14 +299,14 @@ std::optional<std::int64_t> get_integer(const Sec& s, std::string_view key) {
   return n;
 }
 
-std::optional<bool> get_bool(const Sec& s, std::string_view key) {
+std::optional<bool> get_bool(const SectionReader& s, std::string_view key) {
   const Value* v = s.find(key);
   if (v == nullptr) return std::nullopt;
   if (!v->is_boolean()) s.wrong_type(key, "a boolean", *v);
   return v->as_boolean();
 }
 
-std::optional<std::string> get_string(const Sec& s, std::string_view key) {
+std::optional<std::string> get_string(const SectionReader& s, std::string_view key) {
   const Value* v = s.find(key);
   if (v == nullptr) return std::nullopt;
   if (!v->is_string()) s.wrong_type(key, "a string", *v);
@@ -313,16 +316,18 @@ std::optional<std::string> get_string(const Sec& s, std::string_view key) {
 enum class Range { any, positive, non_negative };
 
 // A number, checked against range when present.
-std::optional<double> checked(const Sec& s, std::string_view key, Range range) {
+std::optional<double> checked(const SectionReader& s, std::string_view key, Range range) {
   const Value* v = s.find(key);
   if (v == nullptr) return std::nullopt;
   const double x = as_number(s, key, *v);
-  if (range == Range::positive && !(x > 0.0)) s.fail(key, "must be positive (got " + shortest(x) + ")");
-  if (range == Range::non_negative && !(x >= 0.0)) s.fail(key, "must be >= 0 (got " + shortest(x) + ")");
+  if (range == Range::positive && !(x > 0.0))
+    s.fail(key, "must be positive (got " + shortest(x) + ")");
+  if (range == Range::non_negative && !(x >= 0.0))
+    s.fail(key, "must be >= 0 (got " + shortest(x) + ")");
   return x;
 }
 
-std::optional<std::int64_t> positive_integer(const Sec& s, std::string_view key) {
+std::optional<std::int64_t> positive_integer(const SectionReader& s, std::string_view key) {
   const auto n = get_integer(s, key);
   if (n && *n <= 0) s.fail(key, "must be positive (got " + std::to_string(*n) + ")");
   return n;
@@ -330,7 +335,7 @@ std::optional<std::int64_t> positive_integer(const Sec& s, std::string_view key)
 
 // ---------------------------------------------------------------- sections
 
-SceneKind read_kind(const Sec& s) {
+SceneKind read_kind(const SectionReader& s) {
   const auto kind = get_string(s, "kind");
   if (!kind) s.fail("kind", "missing (required: \"split_bottom\" or \"particles\")");
   if (*kind == "split_bottom") return SceneKind::split_bottom;
@@ -338,7 +343,7 @@ SceneKind read_kind(const Sec& s) {
   s.fail("kind", "must be \"split_bottom\" or \"particles\" (got \"" + *kind + "\")");
 }
 
-void read_scene_section(const Sec& s, Scene& out) {
+void read_scene_section(const SectionReader& s, Scene& out) {
   out.kind = read_kind(s);
   if (const auto seed = get_integer(s, "seed")) {
     if (*seed < 0)
@@ -347,7 +352,7 @@ void read_scene_section(const Sec& s, Scene& out) {
   }
 }
 
-void read_material(const Sec& s, MaterialSpec& m) {
+void read_material(const SectionReader& s, MaterialSpec& m) {
   m.density_kg_m3 = checked(s, "density", Range::positive).value_or(m.density_kg_m3);
   m.stiffness_N_m = checked(s, "stiffness", Range::positive).value_or(m.stiffness_N_m);
   m.restitution = checked(s, "restitution", Range::any).value_or(m.restitution);
@@ -360,12 +365,12 @@ void read_material(const Sec& s, MaterialSpec& m) {
                                    .value_or(m.tangential_damping_ratio);
   if (m.friction > 0.0 && !(m.tangential_stiffness_ratio > 0.0))
     s.fail("tangential_stiffness_ratio", "must be positive when material.friction > 0 (got " +
-                                             shortest(m.tangential_stiffness_ratio) + ", friction " +
-                                             shortest(m.friction) + ")");
+                                             shortest(m.tangential_stiffness_ratio) +
+                                             ", friction " + shortest(m.friction) + ")");
 }
 
 // g = magnitude along -z, or the full 3-vector.
-Vec3 read_gravity(const Sec& s, Vec3 fallback) {
+Vec3 read_gravity(const SectionReader& s, Vec3 fallback) {
   const Value* v = s.find("g");
   if (v == nullptr) return fallback;
   if (v->is_array()) return as_vec3(s, "g", *v);
@@ -373,12 +378,12 @@ Vec3 read_gravity(const Sec& s, Vec3 fallback) {
     s.wrong_type("g", "a number (magnitude along -z) or an array of 3 numbers", *v);
   const double g = as_number(s, "g", *v);
   if (g < 0.0)
-    s.fail("g",
-           "a magnitude must be >= 0 (got " + shortest(g) + "); give a 3-vector for another direction");
+    s.fail("g", "a magnitude must be >= 0 (got " + shortest(g) +
+                    "); give a 3-vector for another direction");
   return {0.0, 0.0, 0.0 - g};
 }
 
-void read_time(const Sec& s, TimeSpec& t) {
+void read_time(const SectionReader& s, TimeSpec& t) {
   t.dt_fraction = checked(s, "dt_fraction", Range::positive).value_or(t.dt_fraction);
   t.duration_s = checked(s, "duration", Range::positive);
   t.rotation_degrees = checked(s, "rotation_degrees", Range::positive);
@@ -391,7 +396,7 @@ void read_time(const Sec& s, TimeSpec& t) {
   t.allow_unstable_dt = get_bool(s, "allow_unstable_dt").value_or(t.allow_unstable_dt);
 }
 
-void read_geometry(const Sec& s, GeometrySpec& g) {
+void read_geometry(const SectionReader& s, GeometrySpec& g) {
   g.r_inner_m = checked(s, "r_inner", Range::positive).value_or(g.r_inner_m);
   g.r_split_m = checked(s, "r_split", Range::positive).value_or(g.r_split_m);
   g.r_outer_m = checked(s, "r_outer", Range::positive).value_or(g.r_outer_m);
@@ -410,7 +415,7 @@ void read_geometry(const Sec& s, GeometrySpec& g) {
   order("r_split", g.r_split_m, "r_outer", g.r_outer_m);
 }
 
-ParticleEntry read_list_entry(const Sec& e) {
+ParticleEntry read_list_entry(const SectionReader& e) {
   ParticleEntry p;
   p.position_m = required_vec3(e, "position");
   p.velocity_m_s = get_vec3(e, "velocity").value_or(Vec3{});
@@ -422,24 +427,25 @@ ParticleEntry read_list_entry(const Sec& e) {
   return p;
 }
 
-void read_particles(const Sec& s, ParticlesSpec& p) {
+void read_particles(const SectionReader& s, ParticlesSpec& p) {
   p.radius_mean_given = s.find("radius_mean") != nullptr;
   p.radius_mean_m = checked(s, "radius_mean", Range::positive).value_or(p.radius_mean_m);
   p.radius_ratio = checked(s, "radius_ratio", Range::any).value_or(p.radius_ratio);
   if (!(p.radius_ratio >= 1.0))
-    s.fail("radius_ratio", "must be >= 1 (it is a_max / a_min; got " + shortest(p.radius_ratio) + ")");
+    s.fail("radius_ratio",
+           "must be >= 1 (it is a_max / a_min; got " + shortest(p.radius_ratio) + ")");
   p.count = positive_integer(s, "count");
   p.file = get_string(s, "file").value_or(p.file);
   const Value* list = s.find("list");
   if (list == nullptr) return;
   const Array& a = list->as_array();
   for (std::size_t i = 0; i < a.size(); ++i)
-    p.list.push_back(
-        read_list_entry(Sec{s.c, &a[i].as_table(), "particles.list[" + std::to_string(i) + "]"}));
+    p.list.push_back(read_list_entry(
+        SectionReader{s.c, &a[i].as_table(), "particles.list[" + std::to_string(i) + "]"}));
 }
 
 // Unit vector along n; scaled first so that tiny or huge components do not under/overflow.
-Vec3 unit_normal(const Sec& w, Vec3 n) {
+Vec3 unit_normal(const SectionReader& w, Vec3 n) {
   const double scale = std::max({std::abs(n.x), std::abs(n.y), std::abs(n.z)});
   if (!(scale > 0.0)) w.fail("normal", "must be non-zero (got [0, 0, 0])");
   n = Vec3{n.x / scale, n.y / scale, n.z / scale};
@@ -448,7 +454,8 @@ Vec3 unit_normal(const Sec& w, Vec3 n) {
 }
 
 // Keys of one wall kind are errors on a wall of the other kind (they would be ignored).
-void refuse_keys(const Sec& w, const std::string& kind, std::initializer_list<const char*> keys) {
+void refuse_keys(const SectionReader& w, const std::string& kind,
+                 std::initializer_list<const char*> keys) {
   for (const char* k : keys)
     if (w.find(k) != nullptr)
       w.fail(k, "not a key of a " + kind +
@@ -456,7 +463,7 @@ void refuse_keys(const Sec& w, const std::string& kind, std::initializer_list<co
                     "cylinder walls: radius, side)");
 }
 
-void read_cylinder(const Sec& w, WallEntry& out) {
+void read_cylinder(const SectionReader& w, WallEntry& out) {
   refuse_keys(w, "cylinder", {"point", "normal", "velocity"});
   const auto radius = checked(w, "radius", Range::positive);
   if (!radius) w.fail("radius", "missing (required for a cylinder, a positive number)");
@@ -467,7 +474,7 @@ void read_cylinder(const Sec& w, WallEntry& out) {
                        out.side + "\")");
 }
 
-WallEntry read_wall(const Sec& w) {
+WallEntry read_wall(const SectionReader& w) {
   WallEntry out;
   out.kind = get_string(w, "kind").value_or(out.kind);
   if (out.kind == "cylinder") {
@@ -484,17 +491,18 @@ WallEntry read_wall(const Sec& w) {
   return out;
 }
 
-std::vector<WallEntry> read_walls(const Ctx& c, const Table& root) {
+std::vector<WallEntry> read_walls(const SceneSource& c, const Table& root) {
   std::vector<WallEntry> walls;
   const auto it = root.find("walls");
   if (it == root.end()) return walls;
   const Array& a = it->second.as_array();
   for (std::size_t i = 0; i < a.size(); ++i)
-    walls.push_back(read_wall(Sec{c, &a[i].as_table(), "walls[" + std::to_string(i) + "]"}));
+    walls.push_back(
+        read_wall(SectionReader{c, &a[i].as_table(), "walls[" + std::to_string(i) + "]"}));
   return walls;
 }
 
-void read_averaging(const Sec& s, AveragingSpec& a) {
+void read_averaging(const SectionReader& s, AveragingSpec& a) {
   a.enabled = s.t != nullptr;
   a.dr_m = checked(s, "dr", Range::positive).value_or(a.dr_m);
   a.dz_m = checked(s, "dz", Range::positive).value_or(a.dz_m);
@@ -502,9 +510,11 @@ void read_averaging(const Sec& s, AveragingSpec& a) {
   a.interval_s = checked(s, "interval", Range::non_negative).value_or(a.interval_s);
   a.binning = get_string(s, "binning").value_or(a.binning);
   if (a.binning != "volume" && a.binning != "branch" && a.binning != "centre")
-    s.fail("binning", "must be \"volume\" (each particle and its stress shared among the bins "
-                      "by its volume in each, the default), \"branch\" (contact stress shared "
-                      "along the branch vectors) or \"centre\" (got \"" + a.binning + "\")");
+    s.fail("binning",
+           "must be \"volume\" (each particle and its stress shared among the bins "
+           "by its volume in each, the default), \"branch\" (contact stress shared "
+           "along the branch vectors) or \"centre\" (got \"" +
+               a.binning + "\")");
   a.min_bulk_fraction =
       checked(s, "min_bulk_fraction", Range::positive).value_or(a.min_bulk_fraction);
   if (a.min_bulk_fraction > 1.0)
@@ -512,7 +522,7 @@ void read_averaging(const Sec& s, AveragingSpec& a) {
   a.wall_margin_m = checked(s, "wall_margin", Range::positive);
 }
 
-void read_output(const Sec& s, OutputSpec& o) {
+void read_output(const SectionReader& s, OutputSpec& o) {
   o.snapshot_interval_s =
       checked(s, "snapshot_interval", Range::non_negative).value_or(o.snapshot_interval_s);
   o.checkpoint_interval_s =
@@ -521,7 +531,7 @@ void read_output(const Sec& s, OutputSpec& o) {
   o.author = get_string(s, "author").value_or(o.author);
 }
 
-void read_preparation(const Sec& s, PreparationSpec& p) {
+void read_preparation(const SectionReader& s, PreparationSpec& p) {
   p.settle_ke_fraction =
       checked(s, "settle_ke_fraction", Range::positive).value_or(p.settle_ke_fraction);
   p.settle_max_s = checked(s, "settle_max", Range::positive).value_or(p.settle_max_s);
@@ -533,7 +543,7 @@ void read_preparation(const Sec& s, PreparationSpec& p) {
   p.packing = get_string(s, "packing").value_or(p.packing);
 }
 
-void read_parallel(const Sec& s, ParallelSpec& p) {
+void read_parallel(const SectionReader& s, ParallelSpec& p) {
   p.decomposition = get_string(s, "decomposition").value_or(p.decomposition);
   if (p.decomposition != "auto" && p.decomposition != "sectors" && p.decomposition != "metis")
     s.fail("decomposition",
@@ -547,7 +557,7 @@ bool has_key(const Table& root, const std::string& sec, const std::string& key) 
 
 // Sections and keys that only one kind uses (the schema says which) are errors in the other
 // (they would be ignored). An empty particles.list is no particle list.
-void check_kind_usage(const Ctx& c, const Table& root, SceneKind kind) {
+void check_kind_usage(const SceneSource& c, const Table& root, SceneKind kind) {
   const auto only = [&](const std::string& key, KindUse use) {
     throw_input(c, key,
                 std::string("only used by kind \"") +
@@ -569,7 +579,7 @@ void check_kind_usage(const Ctx& c, const Table& root, SceneKind kind) {
   }
 }
 
-void read_all(const Ctx& c, const Table& root, Scene& s) {
+void read_all(const SceneSource& c, const Table& root, Scene& s) {
   read_scene_section(section(c, root, "scene"), s);
   check_kind_usage(c, root, s.kind);
   read_material(section(c, root, "material"), s.material);
@@ -625,7 +635,7 @@ CellGrid make_grid(const std::vector<ParticleEntry>& list) {
   return CellGrid{lo, std::max(2.0 * a_max, extent / 1048576.0)};
 }
 
-[[noreturn]] void report_overlap(const Ctx& c, const std::vector<ParticleEntry>& list,
+[[noreturn]] void report_overlap(const SceneSource& c, const std::vector<ParticleEntry>& list,
                                  std::size_t i, std::size_t j) {
   const double dist = norm(list[j].position_m - list[i].position_m);
   const double sum = list[i].radius_m + list[j].radius_m;
@@ -636,7 +646,7 @@ CellGrid make_grid(const std::vector<ParticleEntry>& list) {
 }
 
 // Reports the pair (i, j), i < j, with the lowest j and then the lowest i.
-void check_overlaps(const Ctx& c, const std::vector<ParticleEntry>& list) {
+void check_overlaps(const SceneSource& c, const std::vector<ParticleEntry>& list) {
   const CellGrid grid = make_grid(list);
   std::unordered_map<std::uint64_t, std::vector<std::size_t>> cells;
   for (std::size_t j = 0; j < list.size(); ++j) {
@@ -664,7 +674,7 @@ void check_overlaps(const Ctx& c, const std::vector<ParticleEntry>& list) {
 
 namespace {
 
-void check_wall_clearance(const Ctx& c, const std::vector<ParticleEntry>& list,
+void check_wall_clearance(const SceneSource& c, const std::vector<ParticleEntry>& list,
                           const std::vector<WallEntry>& walls) {
   for (std::size_t i = 0; i < list.size(); ++i)
     for (std::size_t w = 0; w < walls.size(); ++w) {
@@ -682,7 +692,7 @@ void check_wall_clearance(const Ctx& c, const std::vector<ParticleEntry>& list,
     }
 }
 
-void check_particles_kind(const Ctx& c, const Table& root, Scene& s) {
+void check_particles_kind(const SceneSource& c, const Table& root, Scene& s) {
   const auto& list = s.particles.list;
   if (!s.particles.file.empty()) {
     if (!list.empty())
@@ -703,7 +713,7 @@ void check_particles_kind(const Ctx& c, const Table& root, Scene& s) {
   check_wall_clearance(c, list, s.walls);
 }
 
-void check_split_bottom(const Ctx& c, Scene& s) {
+void check_split_bottom(const SceneSource& c, Scene& s) {
   const double ratio = s.geometry.fill_height_m / s.geometry.r_split_m;
   if (ratio >= 0.5)
     s.warnings.push_back(
@@ -712,7 +722,7 @@ void check_split_bottom(const Ctx& c, Scene& s) {
 }
 
 // The contact law needs a real (underdamped) contact time for a pair of mean particles.
-void check_mean_pair(const Ctx& c, const Scene& s) {
+void check_mean_pair(const SceneSource& c, const Scene& s) {
   const double a = s.particles.radius_mean_m;
   const double m_r = 0.5 * sphere_mass(a, s.material.density_kg_m3);
   const double k = s.material.stiffness_N_m;
@@ -720,12 +730,12 @@ void check_mean_pair(const Ctx& c, const Scene& s) {
   const double t_c = contact_time(k, eta, m_r);
   if (!(t_c > 0.0) || !std::isfinite(t_c))
     throw_input(c, "material.restitution, material.stiffness",
-                "a pair of mean particles (radius " + shortest(a) + " m, reduced mass " + shortest(m_r) +
-                    " kg) has no real contact time (overdamped: k_n = " + shortest(k) +
-                    " N/m, eta_n = " + shortest(eta) + " kg/s)");
+                "a pair of mean particles (radius " + shortest(a) + " m, reduced mass " +
+                    shortest(m_r) + " kg) has no real contact time (overdamped: k_n = " +
+                    shortest(k) + " N/m, eta_n = " + shortest(eta) + " kg/s)");
 }
 
-void validate(const Ctx& c, const Table& root, Scene& s) {
+void validate(const SceneSource& c, const Table& root, Scene& s) {
   if (s.kind == SceneKind::particles)
     check_particles_kind(c, root, s);
   else
@@ -755,7 +765,7 @@ Value parse_override_value(const std::string& text) {
   return Value(text);
 }
 
-void apply_override(const Ctx& c, Table& root, const std::string& ov) {
+void apply_override(const SceneSource& c, Table& root, const std::string& ov) {
   const std::string shown = "--set " + ov;
   const auto eq = ov.find('=');
   const std::string path = trim(std::string_view(ov).substr(0, eq));
@@ -806,7 +816,8 @@ void emit_entries(std::ostringstream& os, const Value& v, std::string_view heade
   }
 }
 
-std::string emit_scene(const Ctx& c, const Table& root, const std::vector<std::string>& overrides) {
+std::string emit_scene(const SceneSource& c, const Table& root,
+                       const std::vector<std::string>& overrides) {
   std::ostringstream os;
   os << "# Scene as run: " << c.file << " with overrides:\n";
   for (std::string o : overrides) {
@@ -830,7 +841,7 @@ std::string emit_scene(const Ctx& c, const Table& root, const std::vector<std::s
 
 // ---------------------------------------------------------------- input
 
-Value parse_toml(const Ctx& c, const std::string& text) {
+Value parse_toml(const SceneSource& c, const std::string& text) {
   std::istringstream is(text);
   try {
     return toml::parse<toml::discard_comments, std::map, std::vector>(is, c.file);
@@ -859,7 +870,7 @@ std::string read_text(const std::string& path) {
 
 Scene parse_scene(const std::string& toml_text, const std::string& source_name,
                   const std::vector<std::string>& overrides) {
-  const Ctx c{source_name};
+  const SceneSource c{source_name};
   Value doc = parse_toml(c, toml_text);
   Table& root = doc.as_table();
   for (const auto& o : overrides) apply_override(c, root, o);

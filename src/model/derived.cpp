@@ -48,8 +48,9 @@ void check_time_step(const Scene& s, DerivedParameters& d) {
     throw InputError(m.str());
   }
   if (d.steps_per_contact_min < 10.0) {
-    m << s.source_path << ": time.dt_fraction: dt = " << d.dt_s << " s resolves the contact of the smallest pair (t_c = "
-      << d.contact_time_min_s << " s) with only " << d.steps_per_contact_min
+    m << s.source_path << ": time.dt_fraction: dt = " << d.dt_s
+      << " s resolves the contact of the smallest pair (t_c = " << d.contact_time_min_s
+      << " s) with only " << d.steps_per_contact_min
       << " steps (fewer than 10): restitution and contact forces of small particles lose accuracy";
     d.warnings.push_back(m.str());
   }
@@ -94,8 +95,8 @@ void run_length(const Scene& s, DerivedParameters& d) {
     duration = *s.time.duration_s;
   } else if (s.kind == SceneKind::split_bottom && s.geometry.rotation_hz > 0.0) {
     // The spin-up turns the drive half as far as the full rate would in the same time.
-    duration = s.time.rotation_degrees.value_or(180.0) / 360.0 / s.geometry.rotation_hz +
-               0.5 * d.spinup_s;
+    duration =
+        s.time.rotation_degrees.value_or(180.0) / 360.0 / s.geometry.rotation_hz + 0.5 * d.spinup_s;
   }
   d.steps = static_cast<std::int64_t>(std::ceil(duration / d.dt_s - 1e-9));
   d.duration_s = static_cast<double>(d.steps) * d.dt_s;
@@ -144,8 +145,9 @@ void check_cell_fits(const Scene& s, const DerivedParameters& d) {
   const GeometrySpec& g = s.geometry;
   std::ostringstream m;
   if (!(g.r_outer_m - g.r_inner_m >= 4.0 * d.radius_max_m))
-    m << s.source_path << ": geometry.r_outer, geometry.r_inner: the annulus is " << g.r_outer_m - g.r_inner_m
-      << " m wide, narrower than two of the largest particles (" << 4.0 * d.radius_max_m << " m)";
+    m << s.source_path << ": geometry.r_outer, geometry.r_inner: the annulus is "
+      << g.r_outer_m - g.r_inner_m << " m wide, narrower than two of the largest particles ("
+      << 4.0 * d.radius_max_m << " m)";
   else if (!(g.fill_height_m >= 2.0 * d.radius_max_m) || !std::isfinite(g.fill_height_m))
     m << s.source_path << ": geometry.fill_height: " << g.fill_height_m
       << " m does not hold one layer of the largest particles (" << 2.0 * d.radius_max_m << " m)";
@@ -177,9 +179,11 @@ DerivedParameters derive_parameters(const Scene& s) {
   d.steps_per_contact_min = d.contact_time_min_s / d.dt_s;
   check_time_step(s, d);
   d.gravity_m_s2 = norm(s.gravity_m_s2);
-  d.omega_rad_s = s.kind == SceneKind::split_bottom ? 2.0 * std::numbers::pi * s.geometry.rotation_hz : 0.0;
-  d.spinup_s = d.omega_rad_s > 0.0 ? 2.0 * s.time.spinup_degrees * std::numbers::pi / 180.0 / d.omega_rad_s
-                                   : 0.0;
+  d.omega_rad_s =
+      s.kind == SceneKind::split_bottom ? 2.0 * std::numbers::pi * s.geometry.rotation_hz : 0.0;
+  d.spinup_s = d.omega_rad_s > 0.0
+                   ? 2.0 * s.time.spinup_degrees * std::numbers::pi / 180.0 / d.omega_rad_s
+                   : 0.0;
   d.skin_m = s.neighbors.skin_fraction * 2.0 * d.radius_mean_m;
   check_cell_fits(s, d);
   const double diameter = 2.0 * d.radius_mean_m;
@@ -205,6 +209,5 @@ double scene_particle_count(const Scene& s, const DerivedParameters& d) {
   if (s.kind == SceneKind::particles) return static_cast<double>(s.particles.list.size());
   return split_bottom_count_estimate(s, d.radius_min_m, d.radius_max_m);
 }
-
 
 }  // namespace sbdem

@@ -41,7 +41,8 @@ std::vector<KeyText> keys_of(const Scene& s, const std::function<bool(OnRestart)
         keys.push_back(&k);
     if (keys.empty()) continue;
     const std::string name(sec.name);
-    if (sec.present) out.push_back({name + " (section)", section_present(sec, s) ? "present" : "absent"});
+    if (sec.present)
+      out.push_back({name + " (section)", section_present(sec, s) ? "present" : "absent"});
     const std::size_t n = section_entries(sec, s);
     if (sec.tables) out.push_back({name + " (entries)", std::to_string(n)});
     for (std::size_t e = 0; e < n; ++e)
@@ -53,16 +54,19 @@ std::vector<KeyText> keys_of(const Scene& s, const std::function<bool(OnRestart)
   return out;
 }
 
-bool decides_run(OnRestart r) { return r == OnRestart::same_run || r == OnRestart::same_cell; }
+bool decides_run(OnRestart r) {
+  return r == OnRestart::same_run || r == OnRestart::same_cell;
+}
 
 std::string first_difference(const Scene& a, const Scene& b,
                              const std::function<bool(OnRestart)>& wanted) {
   const std::vector<KeyText> ka = keys_of(a, wanted), kb = keys_of(b, wanted);
   for (std::size_t i = 0; i < std::min(ka.size(), kb.size()); ++i) {
     if (ka[i] == kb[i]) continue;
-    return ka[i].name == kb[i].name ? ka[i].name + " is " + ka[i].value + " in the scene but " +
-                                          kb[i].value + " in the file's scene"
-                                    : "the scene's " + ka[i].name + " differs from the file's scene";
+    return ka[i].name == kb[i].name
+               ? ka[i].name + " is " + ka[i].value + " in the scene but " + kb[i].value +
+                     " in the file's scene"
+               : "the scene's " + ka[i].name + " differs from the file's scene";
   }
   if (ka.size() != kb.size()) return "the particle list or walls differ from the file's scene";
   return "";

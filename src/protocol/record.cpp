@@ -30,10 +30,10 @@ namespace {
 std::string packing_source(const ProtocolRecord& rec, const Scene& scene) {
   const bool settled = rec.settle && rec.settle->settled;
   const bool resettled = !rec.resettle || rec.resettle->settled;
-  const std::string not_settled = std::string(" (not settled") +
-                                  (scene.preparation.allow_unsettled
-                                       ? ": sheared as it was, preparation.allow_unsettled)"
-                                       : ")");
+  const std::string not_settled =
+      std::string(" (not settled") + (scene.preparation.allow_unsettled
+                                          ? ": sheared as it was, preparation.allow_unsettled)"
+                                          : ")");
   const std::string& packing = scene.preparation.packing;
   if (packing.empty())
     return settled ? "filled and settled in this run" : "filled in this run" + not_settled;
@@ -45,9 +45,11 @@ std::string packing_source(const ProtocolRecord& rec, const Scene& scene) {
 }
 
 nlohmann::ordered_json settle_json(const SettleReport& r) {
-  nlohmann::ordered_json j = to_json(r);
+  nlohmann::ordered_json j = to_json(r);  // the criterion goes before "settled", as before
+  j.erase("settled");
   j["criterion"] =
       "mean KE per particle < settle_ke_fraction * E, E = m g d (m (d/t_c)^2 at g = 0)";
+  j["settled"] = r.settled;
   return j;
 }
 

@@ -52,9 +52,8 @@ RestartState restart_state(const Checkpoint& c) {
   return rs;
 }
 
-
-PackingReport packing_report(const Scene& scene, const DerivedParameters& d,
-                             const Simulation& sim, const GlueCounts& glued) {
+PackingReport packing_report(const Scene& scene, const DerivedParameters& d, const Simulation& sim,
+                             const GlueCounts& glued) {
   const GeometrySpec& g = scene.geometry;
   const ParticleStore& ps = sim.particles();
   double zmax = 0.0, volume = 0.0;
@@ -75,8 +74,12 @@ PackingReport packing_report(const Scene& scene, const DerivedParameters& d,
   const double wedge = g.sector_degrees * std::numbers::pi / 180.0;
   const double region = 0.5 * wedge * (r1 * r1 - r0 * r0) * std::max(0.0, z1 - z0);
   const Domain& dm = sim.domain();
-  return {zmax, region > 0 ? volume / region : 0.0, dm.sum(glued.inner), dm.sum(glued.outer),
-          dm.sum(glued.bottom_static), dm.sum(glued.bottom_rotating)};
+  return {zmax,
+          region > 0 ? volume / region : 0.0,
+          dm.sum(glued.inner),
+          dm.sum(glued.outer),
+          dm.sum(glued.bottom_static),
+          dm.sum(glued.bottom_rotating)};
 }
 
 std::vector<Wall> phase_walls(const Scene& scene, double omega_rad_s) {

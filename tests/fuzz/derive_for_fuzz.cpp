@@ -2,5 +2,7 @@
 #include "sbdem/protocol/setup.hpp"
 
 namespace sbdem {
-double derive_for_fuzz(const Scene& s) { return derive_parameters(s).dt_s; }
+double derive_for_fuzz(const Scene& s) {
+  return derive_parameters(s).dt_s;
+}
 }  // namespace sbdem

@@ -4,12 +4,12 @@
 // The seeds are real checkpoints (tools/fuzz makes one with sbdem), so mutations reach deep
 // into the HDF5 structures. MPI is initialised once (the reader itself is serial).
 #include <mpi.h>
+#include <unistd.h>
 
 #include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <string>
-#include <unistd.h>
 
 #include "sbdem/io/checkpoint.hpp"
 

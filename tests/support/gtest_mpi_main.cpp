@@ -35,7 +35,7 @@ class RankFailurePrinter final : public ::testing::EmptyTestEventListener {
   }
 
  private:
-  int rank_;                                   // rank in MPI_COMM_WORLD
+  int rank_;                                    // rank in MPI_COMM_WORLD
   std::string test_name_ = "(outside a test)";  // SUITE.TEST now running
 };
 
@@ -48,12 +48,14 @@ class RankFailurePrinter final : public ::testing::EmptyTestEventListener {
 // gets a session directory base of its own, removed after MPI_Finalize. Returns that base
 // (empty when not a singleton).
 std::string SpeedUpSingletonStart() {
-  if (std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMIX_RANK") != nullptr) return {};
+  if (std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMIX_RANK") != nullptr)
+    return {};
   setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
   setenv("OMPI_MCA_pml", "ob1", 0);
   if (std::getenv("OMPI_MCA_orte_tmpdir_base") != nullptr) return {};
   const char* tmp = std::getenv("TMPDIR");
-  std::string base = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/sbdem-test-XXXXXX";
+  std::string base =
+      std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/sbdem-test-XXXXXX";
   if (mkdtemp(base.data()) == nullptr) return {};
   setenv("OMPI_MCA_orte_tmpdir_base", base.c_str(), 1);
   return base;
@@ -80,8 +82,9 @@ int main(int argc, char** argv) {
   int any_failed = 0;
   MPI_Allreduce(&local_failed, &any_failed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
   if (rank == 0 && any_failed != 0 && local_failed == 0) {
-    std::fprintf(stderr, "[rank 0] all tests passed on rank 0 but failed on another rank "
-                         "(see the [rank N] lines)\n");
+    std::fprintf(stderr,
+                 "[rank 0] all tests passed on rank 0 but failed on another rank "
+                 "(see the [rank N] lines)\n");
   }
 
   MPI_Finalize();

@@ -4,8 +4,8 @@
 #pragma once
 #include <memory>
 
-#include "sbdem/protocol/setup.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
+#include "sbdem/protocol/setup.hpp"
 
 namespace sbdem::testing {
 
@@ -14,9 +14,9 @@ inline std::unique_ptr<Simulation> sheared_cell(MPI_Comm comm, const Scene& s, E
   const DerivedParameters d = derive_parameters(s);
   cfg.friction = false;
   const std::int64_t n = split_bottom_count(s, d.radius_min_m, d.radius_max_m);
-  auto sim = std::make_unique<Simulation>(
-      comm, cfg, fill_split_bottom(s, d.radius_min_m, d.radius_max_m, n),
-      split_bottom_walls(s.geometry, 0.0));
+  auto sim = std::make_unique<Simulation>(comm, cfg,
+                                          fill_split_bottom(s, d.radius_min_m, d.radius_max_m, n),
+                                          split_bottom_walls(s.geometry, 0.0));
   sim->run_steps(settle_steps);  // falling and settling, frictionless
   glue_wall_shells(sim->particles(), s.geometry, 2.0 * d.radius_mean_m);
   sim->set_walls(split_bottom_walls(s.geometry, d.omega_rad_s));

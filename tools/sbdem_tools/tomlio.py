@@ -1,17 +1,17 @@
 """TOML in and out for scene files.
 
-Reading uses the standard library (tomllib, Python >= 3.11). Writing is a small serializer
-for what scene files hold: tables, arrays of tables ([[walls]], [[particles.list]]), numbers,
-strings, booleans and (nested) arrays. Floats are written with repr(), which round-trips
+Reading uses the standard library (tomllib, Python >= 3.11), writing tomli_w (Debian's
+python3-tomli-w, installed by tools/setup). Floats are written with repr(), which round-trips
 exactly, so a scene written here runs exactly the numbers it was given.
 """
 from __future__ import annotations
 
 import copy
 import json
-import math
 import re
 import tomllib
+
+import tomli_w
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 
@@ -56,53 +56,16 @@ def _key(k):
 
 
 def format_value(v):
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
+    """One value as TOML text on one line (for messages and headers); tomli_w writes it."""
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(format_value(x) for x in v) + "]"
     if isinstance(v, dict):  # inline table
         return "{" + ", ".join(f"{_key(k)} = {format_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
-
-
-def _is_table_array(v):
-    return isinstance(v, list) and len(v) > 0 and all(isinstance(x, dict) for x in v)
-
-
-def _emit(table, prefix, lines):
-    scalars = [(k, v) for k, v in table.items() if not isinstance(v, dict) and not _is_table_array(v)]
-    for k, v in scalars:
-        lines.append(f"{_key(k)} = {format_value(v)}")
-    for k, v in table.items():
-        name = f"{prefix}.{_key(k)}" if prefix else _key(k)
-        if isinstance(v, dict):
-            lines.append("")
-            lines.append(f"[{name}]")
-            _emit(v, name, lines)
-        elif _is_table_array(v):
-            for item in v:
-                lines.append("")
-                lines.append(f"[[{name}]]")
-                _emit(item, name, lines)
+    return tomli_w.dumps({"v": v}).split(" = ", 1)[1].strip()
 
 
 def dumps(doc, header=""):
-    lines = []
-    if header:
-        lines += ["# " + h if h else "#" for h in header.rstrip("\n").split("\n")]
-        lines.append("")
-    body = []
-    _emit(doc, "", body)
-    while body and body[0] == "":
-        body.pop(0)
-    return "\n".join(lines + body) + "\n"
+    """doc as TOML text (tomli_w: floats exact, tables and arrays of tables), after header as
+    comment lines."""
+    lines = [("# " + h if h else "#") for h in header.rstrip("\n").split("\n")] if header else []
+    return ("\n".join(lines) + "\n\n" if lines else "") + tomli_w.dumps(doc)

@@ -91,7 +91,7 @@ class Driver {
   std::unique_ptr<StateGuard> guard_;
   OutputSchedule schedule_;
   ProtocolRecord rec_;
-  std::int64_t sample_every_ = 0;        // steps between field samples
+  std::int64_t sample_every_ = 0;  // steps between field samples
   std::int64_t last_snapshot_step_ = -1;
   std::int64_t last_checkpoint_step_ = -1;
   Phase last_checkpoint_phase_ = Phase::done;

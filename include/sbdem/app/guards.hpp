@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "sbdem/model/derived.hpp"
 #include "sbdem/core/error.hpp"
 #include "sbdem/engine/simulation.hpp"
+#include "sbdem/model/derived.hpp"
 
 namespace sbdem {
 

@@ -32,7 +32,9 @@ class OutputSchedule {
   bool checkpoint_due(std::int64_t step) const {
     return checkpoint_every_ > 0 && step % checkpoint_every_ == 0;
   }
-  bool interrupt_due(std::int64_t step) const { return interrupt_at_ >= 0 && step >= interrupt_at_; }
+  bool interrupt_due(std::int64_t step) const {
+    return interrupt_at_ >= 0 && step >= interrupt_at_;
+  }
   bool stop_poll_due(std::int64_t step) const { return step % kStopPollEvery == 0; }
   // steps_in_phase: steps since the loop began (the progress line counts from there).
   bool progress_check_due(std::int64_t steps_in_phase) const {

@@ -10,8 +10,8 @@
 #pragma once
 #include <string>
 
-#include "sbdem/model/derived.hpp"
 #include "sbdem/io/lammps_data.hpp"
+#include "sbdem/model/derived.hpp"
 #include "sbdem/scene/scene.hpp"
 
 namespace sbdem {

@@ -48,5 +48,4 @@ Json slurm_json();
 // Author of the outputs: [output] author, else $USER, else the login name of this user.
 std::string run_author(const Scene& scene);
 
-
 }  // namespace sbdem

@@ -24,9 +24,9 @@
 // below that sample's surface (the material fraction, the normaliser of the densities), the
 // part below the surface alone, and the bulk part: material at least margin_m away from the
 // closed glued envelopes and from the surface (the layered zone next to a wall or the surface
-// left out: a bin that is bulk has the structure of the bulk). Volumes weigh each point by its radius (r dr dtheta dz).
-// Envelopes are maxima (minima) over spheres, reduced over the ranks with MPI_MAX (MIN): the
-// same on any decomposition, bit for bit.
+// left out: a bin that is bulk has the structure of the bulk). Volumes weigh each point by its
+// radius (r dr dtheta dz). Envelopes are maxima (minima) over spheres, reduced over the ranks with
+// MPI_MAX (MIN): the same on any decomposition, bit for bit.
 #pragma once
 #include <mpi.h>
 
@@ -78,8 +78,8 @@ class MaterialVolume {
   void close_cylinder(std::vector<double>& env, double sign, double wall_m, double probe_m);
 
   ToroidalGrid grid_;
-  double margin_m_ = 0.0;  // m, the layered zone at walls and surface left out of the bulk
-  int sub_r_ = 2, sub_z_ = 2;                   // ray parts per bin, radially and vertically
+  double margin_m_ = 0.0;      // m, the layered zone at walls and surface left out of the bulk
+  int sub_r_ = 2, sub_z_ = 2;  // ray parts per bin, radially and vertically
   int n_r_ = 0, n_z_ = 0, n_theta_ = 0;         // columns along r, heights, rays along theta
   std::vector<double> bottom_, inner_, outer_;  // m: envelopes (columns; theta x heights)
   std::vector<std::uint16_t> open_prefix_;      // per column, open heights below l, l = 0..n_z

@@ -36,12 +36,12 @@
 #include <utility>
 #include <vector>
 
-#include "sbdem/engine/simulation.hpp"
 #include "sbdem/averaging/band_centre.hpp"
 #include "sbdem/averaging/bin_shares.hpp"
 #include "sbdem/averaging/material_volume.hpp"
 #include "sbdem/averaging/toroidal_fields.hpp"
 #include "sbdem/averaging/toroidal_grid.hpp"
+#include "sbdem/engine/simulation.hpp"
 #include "sbdem/io/fields_h5.hpp"
 
 namespace sbdem {
@@ -63,7 +63,7 @@ struct AveragerConfig {
   double min_particles = 1.0;               // valid bins: mean particle count at least this
   double min_bulk_fraction = 0.9;           // valid bins: bulk fraction at least this
   double wall_margin_m = 0.0;  // the layered zone next to walls and surface (0: one mean d)
-  bool free_surface = true;  // find the free surface (off: every bin counts as below it)
+  bool free_surface = true;    // find the free surface (off: every bin counts as below it)
   Binning binning = Binning::volume;
   double ray_spacing_m = 0.0;   // material-volume rays (0: a quarter of d, at most dr/4, dz/4)
   double probe_radius_m = 0.0;  // ball that finds the space open to free particles (0: d/2)

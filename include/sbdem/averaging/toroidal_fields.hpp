@@ -54,11 +54,11 @@ inline constexpr int kSurfaceMass = 0, kSurfaceOmega = 1, kSurfaceFields = 2;
 
 // Material constants of the derived numbers.
 struct FieldConstants {
-  double diameter_m;             // d, mean particle diameter
-  double density_kg_m3;          // rho, particle material density (I, T_p)
-  double stiffness_N_m;          // k_n (p*)
-  double min_particles;          // valid bins: mean particle count at least this
-  double min_bulk_fraction;      // valid bins: mean bulk fraction at least this
+  double diameter_m;         // d, mean particle diameter
+  double density_kg_m3;      // rho, particle material density (I, T_p)
+  double stiffness_N_m;      // k_n (p*)
+  double min_particles;      // valid bins: mean particle count at least this
+  double min_bulk_fraction;  // valid bins: mean bulk fraction at least this
 };
 
 // X(name, components, unit, description): every field of fields.h5 except valid.

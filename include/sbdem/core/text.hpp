@@ -18,6 +18,8 @@ std::string shortest(double v);
 std::string toml_float(double v);
 // "[x, y, z]" of shortest().
 std::string shortest(Vec3 v);
-inline std::string g6(double v) { return fmt::format("{:g}", v); }
+inline std::string g6(double v) {
+  return fmt::format("{:g}", v);
+}
 
 }  // namespace sbdem

@@ -59,6 +59,7 @@ struct IdCensus {
 // sorted_ids: the same ids sorted, when the caller has them (repeats on one rank are then
 // counted as bad; without them the sums alone catch a repeat).
 IdCensus take_id_census(MPI_Comm comm, const std::int64_t* ids, std::size_t n_owned,
-                        std::int64_t n_total, const std::vector<std::int64_t>* sorted_ids = nullptr);
+                        std::int64_t n_total,
+                        const std::vector<std::int64_t>* sorted_ids = nullptr);
 
 }  // namespace sbdem

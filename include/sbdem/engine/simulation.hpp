@@ -182,7 +182,7 @@ class Simulation {
   Domain domain_;
   ParticleStore ps_;
   PairList pairs_;
-  mutable IncidenceRows rows_;       // of pairs_, when rows_current_
+  mutable IncidenceRows rows_;  // of pairs_, when rows_current_
   mutable bool rows_current_ = false;
   PairScratch pair_scratch_;
   std::vector<Wall> walls_;

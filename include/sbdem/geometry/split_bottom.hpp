@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "sbdem/geometry/walls.hpp"
-#include "sbdem/scene/scene.hpp"
 #include "sbdem/particles/particle_store.hpp"
+#include "sbdem/scene/scene.hpp"
 
 namespace sbdem {
 
@@ -29,9 +29,9 @@ double split_bottom_count_estimate(const Scene& s, double radius_min_m, double r
 // narrow for one site on any ring), layers and the height of the top of the fill.
 struct FillPlan {
   double sites_per_layer = 0.0;  // (a double: no overflow for absurd cells)
-  double count = 0.0;   // particles to place
-  double layers = 0.0;  // layers they need
-  double top_m = 0.0;   // m, top of the highest particle of the lattice
+  double count = 0.0;            // particles to place
+  double layers = 0.0;           // layers they need
+  double top_m = 0.0;            // m, top of the highest particle of the lattice
 };
 FillPlan fill_plan(const Scene& s, double radius_min_m, double radius_max_m);
 

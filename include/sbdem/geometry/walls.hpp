@@ -20,17 +20,17 @@ struct WallHit {
 };
 
 struct PlaneWall {
-  Vec3 point_m;        // any point of the plane
-  Vec3 normal;         // unit, points into the particle side
-  Vec3 velocity_m_s;   // rigid translation velocity of the wall (the plane itself stays put)
+  Vec3 point_m;       // any point of the plane
+  Vec3 normal;        // unit, points into the particle side
+  Vec3 velocity_m_s;  // rigid translation velocity of the wall (the plane itself stays put)
   WallHit hit(Vec3 x) const { return {dot(x - point_m, normal), normal}; }
   Vec3 velocity_at(Vec3) const { return velocity_m_s; }
 };
 
 struct CylinderWall {
-  double radius_m;            // cylinder radius about the z axis
-  bool particles_inside;      // true: outer wall (particles at r < R); false: inner wall
-  double omega_rad_s = 0.0;   // rotation rate about +z
+  double radius_m;           // cylinder radius about the z axis
+  bool particles_inside;     // true: outer wall (particles at r < R); false: inner wall
+  double omega_rad_s = 0.0;  // rotation rate about +z
   WallHit hit(Vec3 x) const {
     const double r = std::sqrt(x.x * x.x + x.y * x.y);
     const Vec3 e_r = r > 0.0 ? Vec3{x.x / r, x.y / r, 0.0} : Vec3{1.0, 0.0, 0.0};
@@ -41,9 +41,9 @@ struct CylinderWall {
 };
 
 struct SplitBottomWall {
-  double z0_m = 0.0;          // height of the bottom plane
-  double r_split_m;           // r > r_split rotates with omega, r < r_split is static
-  double omega_rad_s = 0.0;   // rotation rate of the outer part about +z
+  double z0_m = 0.0;         // height of the bottom plane
+  double r_split_m;          // r > r_split rotates with omega, r < r_split is static
+  double omega_rad_s = 0.0;  // rotation rate of the outer part about +z
   WallHit hit(Vec3 x) const { return {x.z - z0_m, {0.0, 0.0, 1.0}}; }
   Vec3 velocity_at(Vec3 p) const {
     if (p.x * p.x + p.y * p.y <= r_split_m * r_split_m) return {};
@@ -55,9 +55,15 @@ using Wall = std::variant<PlaneWall, CylinderWall, SplitBottomWall>;
 
 // Whether any point of the wall moves (the contact pass is specialised on it: a static wall
 // has no velocity to evaluate and does no work).
-inline bool moves(const PlaneWall& w) { return !(w.velocity_m_s == Vec3{}); }
-inline bool moves(const CylinderWall& w) { return w.omega_rad_s != 0.0; }
-inline bool moves(const SplitBottomWall& w) { return w.omega_rad_s != 0.0; }
+inline bool moves(const PlaneWall& w) {
+  return !(w.velocity_m_s == Vec3{});
+}
+inline bool moves(const CylinderWall& w) {
+  return w.omega_rad_s != 0.0;
+}
+inline bool moves(const SplitBottomWall& w) {
+  return w.omega_rad_s != 0.0;
+}
 inline bool moves(const Wall& w) {
   return std::visit([](const auto& wl) { return moves(wl); }, w);
 }

@@ -78,9 +78,8 @@ struct Checkpoint {
 // taken from rank 0. Throws std::runtime_error (on every rank) naming the file on failure;
 // PATH is then untouched.
 void write_checkpoint(const std::string& path, MPI_Comm comm, const CheckpointInfo& info,
-                      const ParticleStore& ps, std::int64_t n_total,
-                      const ContactHistory& springs, const NamedArrays& protocol,
-                      const NamedArrays& extra);
+                      const ParticleStore& ps, std::int64_t n_total, const ContactHistory& springs,
+                      const NamedArrays& protocol, const NamedArrays& extra);
 
 // Serial (any rank, any number of ranks at once). Validates everything (see above).
 Checkpoint read_checkpoint(const std::string& path);

@@ -10,7 +10,7 @@
 namespace sbdem {
 
 struct ImportedPacking {
-  ParticleStore particles;  // all free, masses from diameter and density
+  ParticleStore particles;     // all free, masses from diameter and density
   double density_kg_m3 = 0.0;  // the (first) density in the file
   std::int64_t atoms = 0;
 };

@@ -28,9 +28,9 @@ struct DerivedParameters {
   double skin_m;
   // Time scales and dimensionless numbers of SPEC section 4.
   double T_k_s, T_eta_s, T_g_s, T_omega_s, kappa_g, kappa;
-  double duration_s;             // simulated time of the run
-  std::int64_t steps;            // steps of the run
-  double dt_stable_s;            // stability bound of the explicit scheme (see derived.cpp)
+  double duration_s;                  // simulated time of the run
+  std::int64_t steps;                 // steps of the run
+  double dt_stable_s;                 // stability bound of the explicit scheme (see derived.cpp)
   std::vector<std::string> warnings;  // "FILE: KEY: reason" notes that do not stop the run
 };
 

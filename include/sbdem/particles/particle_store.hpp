@@ -5,9 +5,9 @@
 // packing, migration, checkpoints and HDF5 output iterate over that list, so adding a field
 // cannot miss a path. Work arrays (forces, torques) are not state and are not in the list.
 #pragma once
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
-#include <algorithm>
 #include <vector>
 
 #include "sbdem/core/vec3.hpp"
@@ -22,16 +22,16 @@ enum class Motion : std::uint8_t {
 };
 
 // X(type, name, unit/meaning). State that defines a particle and must travel with it.
-#define SBDEM_PARTICLE_STATE_FIELDS(X)                                                   \
-  X(std::int64_t, id, "global id, unique, stable for the whole run")                     \
-  X(Vec3, position, "m, centre position")                                                \
-  X(Vec3, velocity, "m/s, centre velocity")                                              \
-  X(Vec3, angular_velocity, "rad/s")                                                     \
-  X(double, radius, "m")                                                                 \
-  X(double, mass, "kg")                                                                  \
-  X(std::uint8_t, motion, "Motion enum")                                                 \
-  X(Vec3, anchor, "m, position at rotation angle 0 (rotating particles), else unused")   \
-  X(Vec3, position_at_rebuild, "m, position at the last neighbour-list rebuild")           \
+#define SBDEM_PARTICLE_STATE_FIELDS(X)                                                       \
+  X(std::int64_t, id, "global id, unique, stable for the whole run")                         \
+  X(Vec3, position, "m, centre position")                                                    \
+  X(Vec3, velocity, "m/s, centre velocity")                                                  \
+  X(Vec3, angular_velocity, "rad/s")                                                         \
+  X(double, radius, "m")                                                                     \
+  X(double, mass, "kg")                                                                      \
+  X(std::uint8_t, motion, "Motion enum")                                                     \
+  X(Vec3, anchor, "m, position at rotation angle 0 (rotating particles), else unused")       \
+  X(Vec3, position_at_rebuild, "m, position at the last neighbour-list rebuild")             \
   X(Vec3, accel_prev, "m/s^2, acceleration of the last force evaluation (integrator state)") \
   X(Vec3, ang_accel_prev, "rad/s^2, angular acceleration of the last force evaluation")
 
@@ -41,9 +41,9 @@ struct ParticleStore {
 #undef SBDEM_DECLARE_FIELD
 
   // Work arrays, sized like the state, not communicated as state.
-  std::vector<Vec3> force;          // N, total force of the current step
-  std::vector<Vec3> torque;         // N m, total torque of the current step
-  std::vector<Vec3> velocity_pred;  // m/s, velocity predicted at t+dt (dashpots)
+  std::vector<Vec3> force;                  // N, total force of the current step
+  std::vector<Vec3> torque;                 // N m, total torque of the current step
+  std::vector<Vec3> velocity_pred;          // m/s, velocity predicted at t+dt (dashpots)
   std::vector<Vec3> angular_velocity_pred;  // rad/s, predicted at t+dt
   // 1/kg and 1/(kg m^2): 1/mass and 1/(2/5 m a^2) of the owned particles, derived from mass
   // and radius by refresh_inverses() (the engine calls it after every reordering, i.e. every
@@ -52,16 +52,22 @@ struct ParticleStore {
 
   std::size_t n_owned = 0;  // particles [0, n_owned) are owned by this rank
 
-  std::size_t size() const { return id.size(); }
-  std::size_t n_ghost() const { return size() - n_owned; }
+  std::size_t size() const {
+    return id.size();
+  }
+  std::size_t n_ghost() const {
+    return size() - n_owned;
+  }
 
   // Append one particle (as owned if no ghosts exist yet); returns its local index.
-  std::size_t push_back(std::int64_t gid, Vec3 x, Vec3 v, Vec3 w, double radius_m,
-                        double mass_kg, Motion motion_kind);
+  std::size_t push_back(std::int64_t gid, Vec3 x, Vec3 v, Vec3 w, double radius_m, double mass_kg,
+                        Motion motion_kind);
   // Resize every field (state and work, not the derived inverses) to n entries.
   void resize(std::size_t n);
   // Drop all ghosts: size() becomes n_owned.
-  void drop_ghosts() { resize(n_owned); }
+  void drop_ghosts() {
+    resize(n_owned);
+  }
   // Capacity of every array down to its size (after a large removal).
   void shrink_to_fit();
   // inv_mass and inv_inertia of the owned particles from their mass and radius.

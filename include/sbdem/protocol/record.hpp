@@ -152,9 +152,9 @@ struct ProtocolRecord {
   std::int64_t phase_start_step = 0;  // step at which the phase began
   double phase_min_time_s = 0.0;      // settle/resettle: the criterion counts after this time, s
   std::optional<SettleReport> settle;
-  std::optional<SettleReport> resettle;    // a packing settled under other g or k_n
+  std::optional<SettleReport> resettle;  // a packing settled under other g or k_n
   std::optional<PackingReport> packing;
-  std::optional<Energies> energy_initial;  // at the start of the main phase
+  std::optional<Energies> energy_initial;       // at the start of the main phase
   std::optional<StiffnessRamp> stiffness_ramp;  // re-settling into stiffer contacts
   std::optional<Energies> energy_start;         // at the start of the current phase's balance
   std::optional<EnergyLedger> energy_ledger;    // the engine's ledger, summed over the ranks

@@ -46,15 +46,15 @@ inline constexpr PhaseStep kProtocol[] = {
 
 // How a run begins, and the phase it enters the table at.
 enum class StartKind {
-  fill,             // split_bottom: the lattice fill                       -> settle
-  lammps_packing,   // split_bottom, [preparation] packing a LAMMPS data file -> settle
-  prepared,         // a prepared.h5 of the same g and k_n                  -> prepared
-  prepared_other,   // a prepared.h5 settled under another g or k_n         -> resettle
-  particles,        // kind particles: the listed particles                 -> run
-  checkpoint,       // --restart                                   -> the checkpoint's phase
+  fill,            // split_bottom: the lattice fill                       -> settle
+  lammps_packing,  // split_bottom, [preparation] packing a LAMMPS data file -> settle
+  prepared,        // a prepared.h5 of the same g and k_n                  -> prepared
+  prepared_other,  // a prepared.h5 settled under another g or k_n         -> resettle
+  particles,       // kind particles: the listed particles                 -> run
+  checkpoint,      // --restart                                   -> the checkpoint's phase
 };
 
-inline constexpr std::int64_t kSettleCheckEvery = 200;  // steps between KE checks
+inline constexpr std::int64_t kSettleCheckEvery = 200;    // steps between KE checks
 inline constexpr double kResettleMinContactTimes = 50.0;  // a resettle runs at least this many t_c
 
 const PhaseStep& protocol_step(Phase phase);

@@ -30,8 +30,8 @@ InitialState particles_scene_state(const Scene& scene);
 
 // Collective: the prepared packing's report (fill height, packing fraction of the free
 // particles below it, over the wedge annulus; the glued shells summed over the ranks).
-PackingReport packing_report(const Scene& scene, const DerivedParameters& d,
-                             const Simulation& sim, const GlueCounts& glued);
+PackingReport packing_report(const Scene& scene, const DerivedParameters& d, const Simulation& sim,
+                             const GlueCounts& glued);
 
 // The walls of a phase (a split_bottom cell's rotating ones at omega; a particles scene's
 // as given) and its engine configuration (friction on or off).

@@ -17,21 +17,21 @@ enum class SceneKind { split_bottom, particles };
 
 struct MaterialSpec {
   double density_kg_m3 = 2000.0;
-  double stiffness_N_m = 100.0;             // k_n
-  double restitution = 0.875;               // e of a pair of mean particles, in (0, 1]
-  double friction = 0.01;                   // mu_p
+  double stiffness_N_m = 100.0;                   // k_n
+  double restitution = 0.875;                     // e of a pair of mean particles, in (0, 1]
+  double friction = 0.01;                         // mu_p
   double tangential_stiffness_ratio = 2.0 / 7.0;  // k_t / k_n
   double tangential_damping_ratio = 0.25;         // eta_t / eta_n
 };
 
 struct TimeSpec {
-  double dt_fraction = 50.0;                   // dt = t_c / dt_fraction
-  std::optional<double> duration_s;            // simulated time to run
-  std::optional<double> rotation_degrees;      // split_bottom: run length as rotation angle
-  double spinup_degrees = 0.0;                 // split_bottom: the rate rises linearly from 0
-                                               // while the drive turns this angle (0: at once)
-  std::optional<std::int64_t> steps;           // run exactly this many steps (overrides both)
-  bool allow_unstable_dt = false;              // accept dt above the stability bound
+  double dt_fraction = 50.0;               // dt = t_c / dt_fraction
+  std::optional<double> duration_s;        // simulated time to run
+  std::optional<double> rotation_degrees;  // split_bottom: run length as rotation angle
+  double spinup_degrees = 0.0;             // split_bottom: the rate rises linearly from 0
+                                           // while the drive turns this angle (0: at once)
+  std::optional<std::int64_t> steps;       // run exactly this many steps (overrides both)
+  bool allow_unstable_dt = false;          // accept dt above the stability bound
 };
 
 struct GeometrySpec {  // split_bottom cell (defaults: the published quarter cell)
@@ -39,7 +39,7 @@ struct GeometrySpec {  // split_bottom cell (defaults: the published quarter cel
   double r_split_m = 0.085;
   double r_outer_m = 0.110;
   double sector_degrees = 90.0;
-  double rotation_hz = 0.01;   // Omega / 2 pi, 1/s
+  double rotation_hz = 0.01;  // Omega / 2 pi, 1/s
   double fill_height_m = 0.040;
 };
 
@@ -53,16 +53,16 @@ struct ParticleEntry {  // one explicit particle of kind "particles"
 
 struct ParticlesSpec {
   double radius_mean_m = 1.1e-3;
-  bool radius_mean_given = false;           // the scene sets it (else: kind particles takes
-                                            // the mean of the list's radii)
-  double radius_ratio = 2.0;                // a_max / a_min
-  std::optional<std::int64_t> count;        // generated packings: number of spheres
-  std::vector<ParticleEntry> list;          // kind "particles" (or read from file)
-  std::string file;                         // kind "particles": LAMMPS/LIGGGHTS data file the
-                                            // list is read from (app/packing_import.cpp)
+  bool radius_mean_given = false;     // the scene sets it (else: kind particles takes
+                                      // the mean of the list's radii)
+  double radius_ratio = 2.0;          // a_max / a_min
+  std::optional<std::int64_t> count;  // generated packings: number of spheres
+  std::vector<ParticleEntry> list;    // kind "particles" (or read from file)
+  std::string file;                   // kind "particles": LAMMPS/LIGGGHTS data file the
+                                      // list is read from (app/packing_import.cpp)
 };
 
-struct WallEntry {  // kind "particles": [[walls]]
+struct WallEntry {              // kind "particles": [[walls]]
   std::string kind = "plane";   // "plane" | "cylinder" (about the z axis)
   Vec3 point_m;                 // plane: a point of the plane at t = 0
   Vec3 normal;                  // plane: unit after validation, points into the particle side
@@ -78,11 +78,11 @@ struct NeighborSpec {
 };
 
 struct AveragingSpec {
-  bool enabled = false;         // true when the scene has an [averaging] section
+  bool enabled = false;  // true when the scene has an [averaging] section
   double dr_m = 0.0, dz_m = 0.0;
   double start_degrees = 30.0;
-  double interval_s = 0.0;      // simulated time between samples
-  std::string binning = "volume";      // "volume", "branch" or "centre" (toroidal.hpp)
+  double interval_s = 0.0;         // simulated time between samples
+  std::string binning = "volume";  // "volume", "branch" or "centre" (toroidal.hpp)
   double min_bulk_fraction = 0.9;  // valid bins: at least this part of the bin is bulk material
   std::optional<double> wall_margin_m;  // m, layered zone at walls and surface (unset: one d)
 };
@@ -90,11 +90,11 @@ struct AveragingSpec {
 struct OutputSpec {
   double snapshot_interval_s = 0.0;    // 0: only the final state
   double checkpoint_interval_s = 0.0;  // 0: only at the end
-  double wall_limit_s = 0.0;           // stop cleanly (checkpoint) after this much wall time; 0: none
-  std::string author;                  // author of the outputs (H5MD /h5md/author); "": $USER
+  double wall_limit_s = 0.0;  // stop cleanly (checkpoint) after this much wall time; 0: none
+  std::string author;         // author of the outputs (H5MD /h5md/author); "": $USER
 };
 
-struct PreparationSpec {  // split_bottom: fill, settle, glue (SPEC section 3)
+struct PreparationSpec {             // split_bottom: fill, settle, glue (SPEC section 3)
   double settle_ke_fraction = 1e-4;  // settled when mean KE per particle < this * m g d
   double settle_max_s = 5.0;         // simulated seconds of settling at most
   bool allow_unsettled = false;      // shear a bed that did not meet the criterion (else exit 1)
