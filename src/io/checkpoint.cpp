@@ -333,16 +333,8 @@ struct Writer {
   h5::H5Id file, dxpl;
 
   void open() {
-    const std::string what = "create the file (parallel, MPI-IO)";
-    h5::H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, what);
-    h5::check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), path, what);
-    h5::check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
-    h5::check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, what);
-    h5::check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
-    file = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose, path,
-                   what);
-    dxpl = checked(H5Pcreate(H5P_DATASET_XFER), H5Pclose, path, "create a transfer list");
-    h5::check(H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE), path, "set collective I/O");
+    h5::ParallelFile f = h5::open_parallel(path, comm, true);
+    file = std::move(f.file), dxpl = std::move(f.dxpl);
   }
 
   // Collective: dataset name of rows x ncomp; this rank writes rows [first, first + count).

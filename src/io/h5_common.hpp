@@ -112,4 +112,25 @@ inline H5Id make_group(hid_t parent, const std::string& name, const std::string&
                  path, what);
 }
 
+// A file opened (or, with create, truncated) by every rank of comm through MPI-IO, with
+// collective metadata operations, and its collective transfer list.
+struct ParallelFile {
+  H5Id file, dxpl;
+};
+inline ParallelFile open_parallel(const std::string& path, MPI_Comm comm, bool create) {
+  const std::string what = std::string(create ? "create" : "open") + " the file (parallel, MPI-IO)";
+  H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, what);
+  check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), path, what);
+  check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
+  check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, what);
+  check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
+  ParallelFile f;
+  f.file = create ? checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()),
+                            H5Fclose, path, what)
+                  : checked(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get()), H5Fclose, path, what);
+  f.dxpl = checked(H5Pcreate(H5P_DATASET_XFER), H5Pclose, path, "create a transfer list");
+  check(H5Pset_dxpl_mpio(f.dxpl.get(), H5FD_MPIO_COLLECTIVE), path, "set collective transfers");
+  return f;
+}
+
 }  // namespace sbdem::h5

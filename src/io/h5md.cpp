@@ -571,15 +571,8 @@ struct ParticleSnapshotWriter::Impl {
 };
 
 void ParticleSnapshotWriter::Impl::open_file() {
-  const std::string what = "open the file (parallel, MPI-IO)";
-  h5::H5Id fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, what);
-  h5::check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), path, what);
-  h5::check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
-  h5::check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, what);
-  h5::check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
-  file = checked(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get()), H5Fclose, path, what);
-  dxpl = checked(H5Pcreate(H5P_DATASET_XFER), H5Pclose, path, "create a transfer list");
-  h5::check(H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE), path, "set collective transfers");
+  h5::ParallelFile f = h5::open_parallel(path, comm, false);
+  file = std::move(f.file), dxpl = std::move(f.dxpl);
 }
 
 void ParticleSnapshotWriter::Impl::open_elements() {
