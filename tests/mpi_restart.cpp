@@ -22,9 +22,11 @@
 #include <string>
 #include <vector>
 
-#include "sbdem/app/report.hpp"
+#include "sbdem/app/run.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/h5md.hpp"
+#include "sbdem/io/scene_file.hpp"
+#include "sbdem/protocol/compatibility.hpp"
 
 namespace sbdem {
 namespace {

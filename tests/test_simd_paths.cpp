@@ -9,9 +9,9 @@
 #include <cstring>
 #include <vector>
 
-#include "sbdem/app/setup.hpp"
 #include "sbdem/contact/pair_forces.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
+#include "sbdem/protocol/setup.hpp"
 #include "support/sheared_cell.hpp"
 
 namespace {
@@ -43,7 +43,7 @@ Result run(SimdLevel level, bool store_pair_forces = true) {
     ps.pack_state(k, r.state.data() + static_cast<std::size_t>(ps.id[k]) * sb);
     r.forces[static_cast<std::size_t>(ps.id[k])] = ps.force[k];
   }
-  r.springs = sim->pair_springs();
+  r.springs = sim->contact_history().pairs;
   set_simd_level(best_simd_level());
   return r;
 }
@@ -77,9 +77,8 @@ TEST(SimdPaths, SkippingThePairForceStoreChangesNoBits) {
   const Result kept = run(best_simd_level(), true), skipped = run(best_simd_level(), false);
   ASSERT_EQ(kept.state.size(), skipped.state.size());
   EXPECT_EQ(std::memcmp(kept.state.data(), skipped.state.data(), kept.state.size()), 0);
-  EXPECT_EQ(std::memcmp(kept.forces.data(), skipped.forces.data(),
-                        kept.forces.size() * sizeof(Vec3)),
-            0);
+  EXPECT_EQ(
+      std::memcmp(kept.forces.data(), skipped.forces.data(), kept.forces.size() * sizeof(Vec3)), 0);
   EXPECT_TRUE(kept.springs.keys == skipped.springs.keys);
 }
 

@@ -6,8 +6,10 @@
 #include <chrono>
 #include <cmath>
 
-#include "sbdem/app/simulation.hpp"
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/engine/simulation.hpp"
+#include "sbdem/particles/sphere.hpp"
+#include "sbdem/protocol/setup.hpp"
 
 namespace sbdem {
 

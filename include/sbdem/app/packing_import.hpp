@@ -10,9 +10,9 @@
 #pragma once
 #include <string>
 
-#include "sbdem/app/setup.hpp"
 #include "sbdem/io/lammps_data.hpp"
-#include "sbdem/io/scene.hpp"
+#include "sbdem/model/derived.hpp"
+#include "sbdem/scene/scene.hpp"
 
 namespace sbdem {
 

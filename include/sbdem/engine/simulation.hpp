@@ -15,8 +15,10 @@
 #include <vector>
 
 #include "sbdem/contact/contact_params.hpp"
+#include "sbdem/contact/history.hpp"
 #include "sbdem/contact/pair_forces.hpp"
 #include "sbdem/domain/domain.hpp"
+#include "sbdem/engine/energy.hpp"
 #include "sbdem/geometry/walls.hpp"
 #include "sbdem/geometry/wedge.hpp"
 #include "sbdem/integrate/verlet.hpp"
@@ -35,44 +37,6 @@ struct EngineConfig {
                                   // it); off: the pass skips that store
   double sector_degrees = 360.0;  // periodic wedge angle (360: no seam)
   DecompositionKind decomposition = DecompositionKind::sectors;
-};
-
-struct Energies {  // global (summed over ranks), J
-  double kinetic_translational = 0.0;
-  double kinetic_rotational = 0.0;
-  double potential_gravity = 0.0;  // -m g . x
-  double elastic = 0.0;            // springs of the contacts: k_n d^2/2 + k_t xi^2/2
-  double total() const {
-    return kinetic_translational + kinetic_rotational + potential_gravity + elastic;
-  }
-};
-
-// Energy bookkeeping of this rank since the last reset: the dissipation and wall powers of
-// every force pass integrated over the steps with the trapezoidal rule (which books a force
-// at t for dt/2 on each side, as velocity Verlet applies it), the sliding losses summed. The
-// walls are the smooth walls and the prescribed (glued) particles: their work on the free
-// particles is -(F . v + T . w) of the forces and torques the free particles put on them.
-struct EnergyLedger {
-  double dissipated_damping_J = 0.0;
-  double dissipated_sliding_J = 0.0;
-  double work_walls_J = 0.0;
-  double damping_W = 0.0, sliding_W = 0.0, walls_W = 0.0;  // rates at the last force pass
-};
-
-// The energy balance since the last reset (global): E_now - E_start = W_walls - D_damping -
-// D_sliding up to the integration error, residual = (E_now - E_start) - W + D. The relative
-// error divides by the energy that went through the system: |E_now - E_start| + |W| + D
-// plus the kinetic and elastic energy now (so that a resting packing is not 0/0).
-struct EnergyBalance {
-  Energies start, now;
-  double dissipated_damping_J = 0.0;
-  double dissipated_sliding_J = 0.0;
-  double work_walls_J = 0.0;
-  double residual_J() const {
-    return (now.total() - start.total()) - work_walls_J + dissipated_damping_J +
-           dissipated_sliding_J;
-  }
-  double relative_error() const;
 };
 
 struct ContactStats {  // global
@@ -117,8 +81,7 @@ struct StepChecks {
 
 // What a checkpoint carries besides the particle state: springs by key, clock, drive.
 struct RestartState {
-  SpringArchive pair_springs;                   // union over ranks is fine (same bits per key)
-  std::vector<WallSpringArchive> wall_springs;  // one per wall
+  ContactHistory springs;  // union over ranks is fine (same bits per key); one archive per wall
   double time_s = 0.0;
   std::int64_t step = 0;
   Drive drive;
@@ -137,9 +100,8 @@ class Simulation {
   Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
              std::vector<Wall> walls, const RestartState& restart);
 
-  // This rank's springs by key (owned particles' contacts), for checkpoints.
-  SpringArchive pair_springs() const;
-  std::vector<WallSpringArchive> wall_springs() const;
+  // This rank's springs by key (owned particles' contacts), for checkpoints (sorted).
+  ContactHistory contact_history(ArchiveOrder order = ArchiveOrder::sorted) const;
 
   void step();
   void run_steps(std::int64_t n);
@@ -203,8 +165,7 @@ class Simulation {
   void book_energy(const ContactPower& power, double dt_s);
   double prescribed_power_W() const;
   void rebuild();
-  void relist(const SpringArchive& pair_springs,
-              const std::vector<WallSpringArchive>& wall_springs);
+  void relist(const ContactHistory& history);
   void select_kernel();
   // Moving walls at the drive's current rate (during a spin-up; their full rates otherwise).
   void apply_drive_to_walls();
@@ -221,7 +182,7 @@ class Simulation {
   Domain domain_;
   ParticleStore ps_;
   PairList pairs_;
-  mutable IncidenceRows rows_;       // of pairs_, when rows_current_
+  mutable IncidenceRows rows_;  // of pairs_, when rows_current_
   mutable bool rows_current_ = false;
   PairScratch pair_scratch_;
   std::vector<Wall> walls_;
