@@ -11,6 +11,10 @@
 //   Averaging    one toroidal-averaging sample (volume binning, free surface, surface layer)
 //                against one shear step: us_per_sample, us_per_step and the sampling
 //                interval in steps at which the averaging costs 1 % and 5 % of a run
+//   Digest       not a timing: a fingerprint of the state (every state field, force and torque
+//                of every particle, order-free sum over ranks of per-particle hashes) after
+//                SBDEM_BENCH_STEPS shear steps, counter `digest_lo/hi` (to check that a change
+//                of layout or schedule keeps the bits: compare with the build before it)
 //   Scene        the shear step of a scene file's prepared packing ($SBDEM_BENCH_SCENE, whose
 //                [preparation] packing names a prepared.h5 of the same k_n and gravity): the
 //                engine alone, without the run driver's output, guards and averaging
@@ -20,7 +24,14 @@
 // time (less sensitive to other jobs on a shared machine, blind to waits in MPI).
 // Environment: SBDEM_BENCH_STEPS (steps per iteration, default 1000), SBDEM_BENCH_WARMUP
 // (untimed steps, 200), SBDEM_SIMD (sse2|avx2|avx512: pack width of the contact passes),
-// SBDEM_BENCH_SKIN_MM (neighbour skin, default 0.44 as the peers), SBDEM_BENCH_SCALE_STEPS.
+// SBDEM_BENCH_SKIN_MM (neighbour skin, default 0.44 as the peers), SBDEM_BENCH_SCALE_STEPS,
+// SBDEM_BENCH_R_SCALE (the cell's radii 7.35 / 42.5 / 55 mm times this, for $SBDEM_PACKING
+// made by bench/make_packing.py at another size: sqrt(N / 37000); default 1; a particle
+// outside the scaled cell is an error).
+// Shear, Frictionless and StaticWalls also report `resident_bytes_per_particle`: the growth of
+// the resident memory of the ranks (summed) from before the packing is read to the end of the
+// timed steps, per particle (the engine with its lists, ghosts and the rebuild's work arrays
+// kept in the heap; one benchmark per process for a clean figure).
 #include <benchmark/benchmark.h>
 #include <mpi.h>
 #include <unistd.h>
@@ -34,6 +45,7 @@
 #include <memory>
 #include <numbers>
 #include <numeric>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -105,7 +117,16 @@ std::unique_ptr<Simulation> make_simulation(bool friction, bool rotating, std::i
   cfg.friction = friction;
   cfg.store_pair_forces = store_pair_forces;  // off but for the Averaging case (as the peers)
   cfg.sector_degrees = 360.0;
-  GeometrySpec g{0.00735, 0.0425, 0.055, 360.0, 0.01, 0.04};
+  const double scale = env_value("SBDEM_BENCH_R_SCALE", 1.0);
+  GeometrySpec g{0.00735 * scale, 0.0425 * scale, 0.055 * scale, 360.0, 0.01, 0.04};
+  for (std::size_t k = 0; k < pk.particles.size(); ++k) {
+    const Vec3 x = pk.particles.position[k];
+    const double r = std::hypot(x.x, x.y);
+    if (n == 0 && (r < g.r_inner_m || r > g.r_outer_m))  // a wrong scale, not an overlap
+      throw std::runtime_error(packing_path() + ": particle " + std::to_string(k) +
+                               " lies outside the cell of radii x" + std::to_string(scale) +
+                               " (set SBDEM_BENCH_R_SCALE to the packing's scale)");
+  }
   const double omega = rotating ? 2.0 * std::numbers::pi * g.rotation_hz : 0.0;
   ParticleStore particles =
       n > 0 ? packing_of_size(std::move(pk.particles), n) : std::move(pk.particles);
@@ -193,8 +214,17 @@ double timed_steps(benchmark::State& state, Simulation& sim, std::int64_t steps)
 void run(benchmark::State& state, bool friction, bool rotating) {
   static std::unique_ptr<Simulation> sim;
   select_simd();
-  sim = make_simulation(friction, rotating);
+  const double rss0 = resident_bytes();
+  try {
+    sim = make_simulation(friction, rotating);
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
   timed_steps(state, *sim, env_steps("SBDEM_BENCH_STEPS", state.range(0)));
+  double rss = resident_bytes() - rss0;
+  MPI_Allreduce(MPI_IN_PLACE, &rss, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  state.counters["resident_bytes_per_particle"] = rss / static_cast<double>(sim->total_particles());
   sim.reset();
 }
 
@@ -302,6 +332,38 @@ void SceneShear(benchmark::State& state) {
   timed_steps(state, *sim, env_steps("SBDEM_BENCH_STEPS", state.range(0)));
 }
 
+// FNV-1a over bytes, continuing from h.
+std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ull) {
+  const auto* b = static_cast<const unsigned char*>(data);
+  for (std::size_t k = 0; k < n; ++k) h = (h ^ b[k]) * 1099511628211ull;
+  return h;
+}
+
+void Digest(benchmark::State& state) {
+  select_simd();
+  std::unique_ptr<Simulation> sim = make_simulation(true, true);
+  const std::int64_t steps = env_steps("SBDEM_BENCH_STEPS", state.range(0));
+  std::uint64_t digest = 0;
+  for (auto _ : state) {
+    sim->run_steps(steps);
+    const ParticleStore& ps = sim->particles();
+    std::vector<unsigned char> row(ParticleStore::state_bytes());
+    std::uint64_t sum = 0;
+    for (std::size_t k = 0; k < ps.n_owned; ++k) {
+      ps.pack_state(k, row.data());
+      std::uint64_t h = fnv1a(row.data(), row.size());
+      h = fnv1a(&ps.force[k], sizeof(Vec3), h);
+      sum += fnv1a(&ps.torque[k], sizeof(Vec3), h);
+    }
+    MPI_Allreduce(&sum, &digest, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+    state.SetIterationTime(1.0);
+  }
+  state.counters["digest_hi"] = static_cast<double>(digest >> 32);
+  state.counters["digest_lo"] = static_cast<double>(digest & 0xffffffffu);
+  state.counters["steps"] = static_cast<double>(sim->step_count());
+  state.counters["rebuilds"] = static_cast<double>(sim->rebuild_count());
+}
+
 void Shear(benchmark::State& s) {
   run(s, true, true);
 }
@@ -316,6 +378,7 @@ BENCHMARK(ForcePass)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark:
 BENCHMARK(Shear)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(Frictionless)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(StaticWalls)->Arg(1000)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(Digest)->Arg(1000)->Iterations(1)->UseManualTime();
 BENCHMARK(Averaging)->Arg(0)->Arg(1)->Arg(2)->Iterations(2)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(CostVsN)
     ->Arg(10000)
