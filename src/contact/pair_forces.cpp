@@ -3,6 +3,8 @@
 #include "sbdem/contact/pair_forces.hpp"
 
 #include <algorithm>
+#include <cstdlib>
+#include <string>
 #include <utility>
 
 #include "sbdem/contact/hooke.hpp"
@@ -22,9 +24,13 @@ enum : int { kX = 0, kRadius = 3, kVPred = 4, kWPred = 7, kVHalf = 10, kWHalf = 
 
 // Contacts of one chunk in list order (padded to a whole number of packs) and the kernel's
 // results for them, one entry per contact (structure of arrays, so packs load and store).
+// Stage 1 compacts the contacts' list entries (pair, first, second, image) here, so the
+// kernel and the sums read them from L1 instead of through the list index.
 struct ChunkBuffers {
   static constexpr std::size_t kSize = kChunk + kMaxLanes;
-  alignas(64) std::uint32_t pair[kSize];
+  alignas(64) std::uint32_t pair[kSize];                  // list index
+  alignas(64) std::uint32_t first[kSize], second[kSize];  // local particle indices
+  alignas(64) std::int32_t image[kSize];                  // wedge image of second
   alignas(64) double fx[kSize], fy[kSize], fz[kSize];     // force on first
   alignas(64) double tix[kSize], tiy[kSize], tiz[kSize];  // torque on first
   alignas(64) double tjx[kSize], tjy[kSize], tjz[kSize];  // torque on second (first's frame)
@@ -54,75 +60,188 @@ struct LeavingContacts {
   std::size_t n_owned;
 };
 
-// A pair that left contact: its spring and force are cleared.
-template <bool kFriction>
+// A pair that left contact: its spring and (kept) force are cleared.
+template <bool kFriction, bool kStoreForces>
 void clear_pair(PairList& list, std::size_t q, const LeavingContacts& leave) {
   if constexpr (kFriction) {
     if (list.first[q] < leave.n_owned)
       leave.power.slide_J += leave.half_k_t * norm2(list.spring[q]);
     list.spring[q] = Vec3{};
   }
-  list.force[q] = Vec3{};
+  if constexpr (kStoreForces) list.force[q] = Vec3{};
   list.touching[q] = 0;
 }
 
-// Stage 1, one pair: appends q to b.pair if in contact (n counts them).
-template <bool kFriction>
-void find_contact(const std::vector<PairKinematics>& kin, PairList& list, std::size_t q,
-                  ChunkBuffers& b, std::size_t& n, const LeavingContacts& leave) {
-  const double* ri = kin[list.first[q]].v;
-  const double* rj = kin[list.second[q]].v;
+// Stage 1, one pair: appends it to b if in contact (n counts them).
+template <bool kFriction, bool kStoreForces>
+void find_contact(const PairKinematics* kin, PairList& list, std::size_t q, ChunkBuffers& b,
+                  std::size_t& n, const LeavingContacts& leave) {
+  const std::uint32_t i = list.first[q], j = list.second[q];
+  const double* ri = kin[i].v;
+  const double* rj = kin[j].v;
   const Vec3 xj = rotated(list, list.image[q], Vec3{rj[0], rj[1], rj[2]});
   const Vec3 d = Vec3{ri[0], ri[1], ri[2]} - xj;
   const double reach = ri[kRadius] + rj[kRadius];
   const unsigned contact = norm2(d) < reach * reach;
-  b.pair[n] = static_cast<std::uint32_t>(q);
+  b.pair[n] = static_cast<std::uint32_t>(q), b.first[n] = i, b.second[n] = j;
+  b.image[n] = list.image[q];
   n += contact;
-  if ((contact ^ 1u) & list.touching[q]) clear_pair<kFriction>(list, q, leave);  // rare branch
+  if ((contact ^ 1u) & list.touching[q]) clear_pair<kFriction, kStoreForces>(list, q, leave);
+  list.touching[q] = static_cast<std::uint8_t>(contact);
 }
 
 template <int W>
 V3<Pack<W>> rotate(const PairList& list, Pack<W> image, V3<Pack<W>> v);
 
-// Stage 1: the pairs of [begin, end) in contact, into b.pair (returns their count, and pads
-// b.pair to a whole number of packs); pairs that left contact are cleared. W pairs at a time:
-// the same operations per lane as find_contact, so the same decisions.
-template <bool kFriction, int W>
-std::size_t find_contacts(const std::vector<PairKinematics>& kin, PairList& list, std::size_t begin,
-                          std::size_t end, ChunkBuffers& b, const LeavingContacts& leave) {
+// Lane l of a comparison mask as bit l.
+inline unsigned lane_bits(PackOf<2>::bits m) {
+  return static_cast<unsigned>(_mm_movemask_pd(reinterpret_cast<__m128d>(m)));
+}
+__attribute__((target("avx"))) inline unsigned lane_bits(PackOf<4>::bits m) {
+  return static_cast<unsigned>(_mm256_movemask_pd(reinterpret_cast<__m256d>(m)));
+}
+__attribute__((target("avx512f,avx512dq"))) inline unsigned lane_bits(PackOf<8>::bits m) {
+  return static_cast<unsigned>(_mm512_movepi64_mask(reinterpret_cast<__m512i>(m)));
+}
+
+// W flag bytes (0 or 1) as W bits, and back (multiplications that move byte k's bit to bit
+// 24 + k, and bit k to byte k, without carries).
+template <int W>
+unsigned byte_bits(const std::uint8_t* f) {
+  if constexpr (W == 8) return byte_bits<4>(f) | byte_bits<4>(f + 4) << 4;
+  std::uint32_t v = 0;
+  __builtin_memcpy(&v, f, W);
+  if constexpr (W == 2) return (v | v >> 7) & 3u;
+  return (v * 0x01020408u) >> 24 & 0xFu;
+}
+template <int W>
+void store_byte_bits(std::uint8_t* f, unsigned bits) {
+  if constexpr (W == 8) {
+    store_byte_bits<4>(f, bits & 0xFu), store_byte_bits<4>(f + 4, bits >> 4);
+  } else {
+    const std::uint32_t v = W == 2 ? (bits & 1u) | (bits & 2u) << 7 : (bits * 0x00204081u) & 0x01010101u;
+    __builtin_memcpy(f, &v, W);
+  }
+}
+
+// Lanes of the set bits of a 4-bit mask, in order (the rest: 0).
+alignas(64) constexpr std::int32_t kCompact4[16][4] = {
+    {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
+    {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
+    {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
+
+// The 32-bit lanes of v in the order `lanes` gives (AVX vpermilps).
+__attribute__((target("avx2"))) inline __m128i permute4(__m128i v, __m128i lanes) {
+  return _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), lanes));
+}
+
+// Appends the list entries q0 + l of the set bits of `bits` (4 lanes) to b at n: pair, first,
+// second and image moved by one permutation each (AVX: four 32-bit lanes).
+__attribute__((target("avx2"))) inline void compact4(ChunkBuffers& b, std::size_t n,
+                                                     std::uint32_t q0, const std::uint32_t* first,
+                                                     const std::uint32_t* second,
+                                                     const std::int8_t* image, unsigned bits) {
+  const __m128i lanes = _mm_load_si128(reinterpret_cast<const __m128i*>(kCompact4[bits]));
+  std::int32_t img4 = 0;
+  __builtin_memcpy(&img4, image, 4);
+  const __m128i q = _mm_add_epi32(_mm_set1_epi32(static_cast<int>(q0)), lanes);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(b.pair + n), q);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(b.first + n),
+                   permute4(_mm_loadu_si128(reinterpret_cast<const __m128i*>(first)), lanes));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(b.second + n),
+                   permute4(_mm_loadu_si128(reinterpret_cast<const __m128i*>(second)), lanes));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(b.image + n),
+                   permute4(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(img4)), lanes));
+}
+
+// Appends the W entries q0 + l whose bit is set to b (returns the new count).
+template <int W>
+std::size_t compact(ChunkBuffers& b, std::size_t n, std::size_t q0, const PairList& list,
+                    unsigned bits) {
+  const std::uint32_t* first = list.first.data() + q0;
+  const std::uint32_t* second = list.second.data() + q0;
+  const std::int8_t* image = list.image.data() + q0;
+  if constexpr (W == 2) {
+    for (int l = 0; l < 2; ++l) {
+      b.pair[n] = static_cast<std::uint32_t>(q0 + l), b.first[n] = first[l];
+      b.second[n] = second[l], b.image[n] = image[l];
+      n += bits >> l & 1u;
+    }
+    return n;
+  } else {
+    for (int h = 0; h < W; h += 4) {
+      const unsigned quad = bits >> h & 0xFu;
+      compact4(b, n, static_cast<std::uint32_t>(q0 + h), first + h, second + h, image + h, quad);
+      n += static_cast<std::size_t>(__builtin_popcount(quad));
+    }
+    return n;
+  }
+}
+
+// Where stage 1 looks ahead for the prefetches: the partner's record (both cache lines) and
+// its force and torque, one chunk ahead of the pair being tested.
+constexpr std::size_t kPrefetchAhead = kChunk;
+
+// Stage 1: the pairs of [begin, end) in contact, into b (returns their count, and pads the
+// buffers to a whole number of packs); every pair's touching flag is set to whether it is in
+// contact, and pairs that left contact are cleared. W pairs at a time: the same operations
+// per lane as find_contact, so the same decisions. kPrefetch: prefetch the partners of the
+// pairs one chunk ahead (their records and force and torque: the accesses that follow no
+// stream the hardware could predict).
+template <bool kFriction, bool kStoreForces, bool kPrefetch, int W>
+std::size_t find_contacts(const PairKinematics* kin, PairList& list, const ParticleStore& ps,
+                          std::size_t begin, std::size_t end, ChunkBuffers& b,
+                          const LeavingContacts& leave) {
   using P = Pack<W>;
   constexpr int kRow = W < 4 ? 4 : W;  // fields loaded per record: x, y, z, radius (and more)
+  const std::uint32_t* first = list.first.data();
+  const std::uint32_t* second = list.second.data();
+  const std::size_t size = list.size();
   std::size_t n = 0, q0 = begin;
   for (; q0 + W <= end; q0 += W) {
+    if constexpr (kPrefetch) {
+      for (int l = 0; l < W; ++l) {
+        const std::size_t q = q0 + l + kPrefetchAhead;
+        if (q >= size) break;
+        const std::uint32_t j = second[q];
+        __builtin_prefetch(kin[j].v);
+        __builtin_prefetch(kin[j].v + 8);
+        __builtin_prefetch(&ps.force[j], 1);
+        __builtin_prefetch(&ps.torque[j], 1);
+      }
+    }
     P xi[kRow], xj[kRow];
-    P image;
-    bool seam = false;
     for (int block = 0; block < 4; block += W) {
       for (int l = 0; l < W; ++l) {
-        xi[block + l] = load_pack<W>(kin[list.first[q0 + l]].v + block);
-        xj[block + l] = load_pack<W>(kin[list.second[q0 + l]].v + block);
+        xi[block + l] = load_pack<W>(kin[first[q0 + l]].v + block);
+        xj[block + l] = load_pack<W>(kin[second[q0 + l]].v + block);
       }
       transpose<W>(xi + block);
       transpose<W>(xj + block);
     }
-    for (int l = 0; l < W; ++l) image[l] = list.image[q0 + l], seam |= list.image[q0 + l] != 0;
+    std::uint64_t image_bytes = 0;
+    __builtin_memcpy(&image_bytes, list.image.data() + q0, W);
     V3<P> x_j{xj[0], xj[1], xj[2]};
-    if (seam) x_j = rotate<W>(list, image, x_j);
+    if (image_bytes != 0) {
+      P image;
+      for (int l = 0; l < W; ++l) image[l] = list.image[q0 + l];
+      x_j = rotate<W>(list, image, x_j);
+    }
     const V3<P> d = V3<P>{xi[0], xi[1], xi[2]} - x_j;
     const P reach = xi[kRadius] + xj[kRadius];
-    const auto contact = norm2(d) < reach * reach;
-    unsigned left = 0;
-    for (int l = 0; l < W; ++l) {
-      const unsigned c = contact[l] != 0;
-      b.pair[n] = static_cast<std::uint32_t>(q0 + l);
-      n += c;
-      left |= ((c ^ 1u) & list.touching[q0 + l]) << l;
-    }
+    const unsigned contact = lane_bits(norm2(d) < reach * reach);
+    std::uint8_t* touching = list.touching.data() + q0;
+    unsigned left = byte_bits<W>(touching) & ~contact;
+    store_byte_bits<W>(touching, contact);
+    n = compact<W>(b, n, q0, list, contact);
     for (int l = 0; left != 0; ++l, left >>= 1)
-      if (left & 1u) clear_pair<kFriction>(list, q0 + l, leave);
+      if (left & 1u) clear_pair<kFriction, kStoreForces>(list, q0 + l, leave);
   }
-  for (; q0 < end; ++q0) find_contact<kFriction>(kin, list, q0, b, n, leave);
-  for (std::size_t c = n; c % kMaxLanes != 0; ++c) b.pair[c] = b.pair[n - 1];  // pad
+  for (; q0 < end; ++q0) find_contact<kFriction, kStoreForces>(kin, list, q0, b, n, leave);
+  for (std::size_t c = n; c % kMaxLanes != 0; ++c) {  // pad with copies of the last contact
+    b.pair[c] = b.pair[n - 1], b.first[c] = b.first[n - 1], b.second[c] = b.second[n - 1];
+    b.image[c] = b.image[n - 1];
+  }
   return n;
 }
 
@@ -135,8 +254,7 @@ void store3(V3<Pack<W>> v, double* x, double* y, double* z) {
 
 // The 16 fields of W particles' kinematics as 16 packs (lane l: particle index[l]).
 template <int W>
-void load_kinematics(const std::vector<PairKinematics>& kin, const std::uint32_t* index,
-                     Pack<W> (&f)[16]) {
+void load_kinematics(const PairKinematics* kin, const std::uint32_t* index, Pack<W> (&f)[16]) {
   for (int block = 0; block < 16; block += W) {
     for (int l = 0; l < W; ++l) f[block + l] = load_pack<W>(kin[index[l]].v + block);
     transpose<W>(f + block);
@@ -188,25 +306,21 @@ V3<Pack<W>> gather(const std::vector<Vec3>& field, const std::uint32_t* index) {
 // Stage 2: the kernel over the chunk's n contacts, W at a time, results into b. Returns the
 // largest overlap of the chunk (a lane-wise select per pack: the guard's figure).
 template <bool kFriction, int W>
-double contact_packs(const ContactParams& p, double dt_s, const std::vector<PairKinematics>& kin,
+double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* kin,
                      const PairList& list, std::size_t n, ChunkBuffers& b) {
   using P = Pack<W>;
   P max_overlap{};
   for (std::size_t c0 = 0; c0 < n; c0 += W) {
-    std::uint32_t ii[W], jj[W];
-    P image;
-    bool seam = false;
-    for (int l = 0; l < W; ++l) {
-      const std::uint32_t q = b.pair[c0 + l];
-      ii[l] = list.first[q], jj[l] = list.second[q], image[l] = list.image[q];
-      seam |= list.image[q] != 0;
-    }
     P fi[16], fj[16];
-    load_kinematics<W>(kin, ii, fi);
-    load_kinematics<W>(kin, jj, fj);
+    load_kinematics<W>(kin, b.first + c0, fi);
+    load_kinematics<W>(kin, b.second + c0, fj);
     V3<P> xj = field3(fj, kX), vj_pred = field3(fj, kVPred), wj_pred = field3(fj, kWPred);
     V3<P> vj_half = field3(fj, kVHalf), wj_half = field3(fj, kWHalf);
+    bool seam = false;
+    for (int l = 0; l < W; ++l) seam |= b.image[c0 + l] != 0;
     if (seam) {  // second's vectors into first's frame
+      P image;
+      for (int l = 0; l < W; ++l) image[l] = b.image[c0 + l];
       xj = rotate<W>(list, image, xj);
       vj_pred = rotate<W>(list, image, vj_pred);
       wj_pred = rotate<W>(list, image, wj_pred);
@@ -252,25 +366,21 @@ double contact_packs(const ContactParams& p, double dt_s, const std::vector<Pair
 // Stage 3: store the chunk's springs and forces, add the contacts to first and second in
 // list order; the energy figures of the pairs whose first is owned (a pair with a ghost first
 // is counted by the rank that owns it) go to power. (Arrays through local pointers and sums in
-// locals: the touching flag is a byte store, which may alias anything, so members read through
-// the list and the store would be reloaded after every store.)
+// locals: a byte store may alias anything, so members read through the list and the store
+// would be reloaded after every store.)
 template <bool kFriction, bool kStoreForces>
 void add_contacts(PairList& list, std::size_t n, const ChunkBuffers& b, ParticleStore& ps,
                   ContactPower& power) {
-  const std::uint32_t* first = list.first.data();
-  const std::uint32_t* second = list.second.data();
-  const std::int8_t* image = list.image.data();
   Vec3* pair_force = list.force.data();
   Vec3* spring = list.spring.data();
-  std::uint8_t* touching = list.touching.data();
   Vec3* force = ps.force.data();
   Vec3* torque = ps.torque.data();
   const std::size_t n_owned = ps.n_owned;
   const double rot_cos = list.rot_cos, rot_sin = list.rot_sin;
   double dashpot_W = power.dashpot_W, sliding_W = power.sliding_W, slide_J = power.slide_J;
   for (std::size_t c = 0; c < n; ++c) {
-    const std::uint32_t q = b.pair[c], i = first[q], j = second[q];
-    const int img = image[q];
+    const std::uint32_t i = b.first[c], j = b.second[c];
+    const int img = b.image[c];
     const double counted = i < n_owned ? 1.0 : 0.0;
     dashpot_W += counted * b.power[c];
     if constexpr (kFriction) {
@@ -278,12 +388,11 @@ void add_contacts(PairList& list, std::size_t n, const ChunkBuffers& b, Particle
       slide_J += counted * b.loss[c];
     }
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
-    if constexpr (kStoreForces) pair_force[q] = f;
-    touching[q] = 1;
+    if constexpr (kStoreForces) pair_force[b.pair[c]] = f;
     force[i] += f;
     force[j] += rotated(rot_cos, rot_sin, -img, -f);
     if constexpr (kFriction) {
-      spring[q] = {b.sx[c], b.sy[c], b.sz[c]};
+      spring[b.pair[c]] = {b.sx[c], b.sy[c], b.sz[c]};
       torque[i] += Vec3{b.tix[c], b.tiy[c], b.tiz[c]};
       torque[j] += rotated(rot_cos, rot_sin, -img, Vec3{b.tjx[c], b.tjy[c], b.tjz[c]});
     }
@@ -291,22 +400,41 @@ void add_contacts(PairList& list, std::size_t n, const ChunkBuffers& b, Particle
   power.dashpot_W = dashpot_W, power.sliding_W = sliding_W, power.slide_J = slide_J;
 }
 
-template <bool kFriction, bool kStoreForces, int W>
-void pair_pass(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
-               PairScratch& scratch, ContactPower& power) {
-  scratch.kinematics.resize(ps.size());
-  for (std::size_t k = ps.n_owned; k < ps.size(); ++k) stage_for_pairs(ps, k, scratch);
+// Whether stage 1 prefetches (SBDEM_PREFETCH=0|1; default on): read once.
+bool prefetch_enabled() {
+  static const bool on = [] {
+    const char* v = std::getenv("SBDEM_PREFETCH");
+    return v == nullptr || std::string(v) != "0";
+  }();
+  return on;
+}
+
+template <bool kFriction, bool kStoreForces, bool kPrefetch, int W>
+void pair_chunks(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
+                 const PairKinematics* kin, ContactPower& power) {
   ChunkBuffers b;
   const LeavingContacts leave{power, 0.5 * p.k_t, ps.n_owned};
   for (std::size_t begin = 0; begin < list.size(); begin += kChunk) {
     const std::size_t end = std::min(list.size(), begin + kChunk);
     const std::size_t n =
-        find_contacts<kFriction, W>(scratch.kinematics, list, begin, end, b, leave);
+        find_contacts<kFriction, kStoreForces, kPrefetch, W>(kin, list, ps, begin, end, b, leave);
     if (n == 0) continue;
-    const double m = contact_packs<kFriction, W>(p, dt_s, scratch.kinematics, list, n, b);
+    const double m = contact_packs<kFriction, W>(p, dt_s, kin, list, n, b);
     power.max_overlap_m = m > power.max_overlap_m ? m : power.max_overlap_m;
     add_contacts<kFriction, kStoreForces>(list, n, b, ps, power);
   }
+}
+
+template <bool kFriction, bool kStoreForces, int W>
+void pair_pass(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
+               PairScratch& scratch, ContactPower& power) {
+  scratch.kinematics.resize(ps.size());
+  for (std::size_t k = ps.n_owned; k < ps.size(); ++k) stage_for_pairs(ps, k, scratch);
+  const PairKinematics* kin = scratch.kinematics.data();
+  if (prefetch_enabled())
+    pair_chunks<kFriction, kStoreForces, true, W>(p, dt_s, ps, list, kin, power);
+  else
+    pair_chunks<kFriction, kStoreForces, false, W>(p, dt_s, ps, list, kin, power);
 }
 
 // One entry per instruction set: the pass compiled for it (flatten inlines the pack code).
@@ -340,6 +468,13 @@ void stage_owned_for_pairs(ParticleStore& ps, PairScratch& scratch) {
 template <bool kFriction, bool kStoreForces>
 void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                          PairScratch& scratch, ContactPower& power) {
+  if (list.keeps_forces != kStoreForces) {  // keep the pair forces from now on, or stop
+    list.keeps_forces = kStoreForces;
+    if (kStoreForces)
+      list.force.assign(list.size(), Vec3{});
+    else
+      std::vector<Vec3>().swap(list.force);
+  }
   switch (simd_level()) {
     case SimdLevel::avx512:
       return pair_pass_avx512<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);

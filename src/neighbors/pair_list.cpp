@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 #include <tuple>
 #include <utility>
 
@@ -316,6 +317,11 @@ void restore_springs(const ParticleStore& ps, const SpringArchive& archive, Pair
 
 }  // namespace
 
+void SideForces::throw_not_kept() {
+  throw std::logic_error(
+      "the pair forces were not kept (EngineConfig::store_pair_forces is off: no averaging)");
+}
+
 Vec3 SpringArchive::find(const PairKey& key) const {
   auto it = std::lower_bound(keys.begin(), keys.end(), key);
   if (it == keys.end() || *it != key) return {};
@@ -339,7 +345,10 @@ void build_pair_list(const ParticleStore& ps, const std::vector<Vec3>& bin_posit
     list.image[p] = cands[p].image;
   }
   restore_springs(ps, archive, list);
-  list.force.assign(np, Vec3{});
+  if (list.keeps_forces)
+    list.force.assign(np, Vec3{});
+  else
+    std::vector<Vec3>().swap(list.force);
   list.touching.assign(np, 1);  // the first pass clears what is not in contact
   list.wedge = wedge;
   const Vec3 e_x = wedge.apply(1, Vec3{1.0, 0.0, 0.0});  // exactly (cos, sin, 0)

@@ -47,7 +47,11 @@ struct PairListData {
   std::vector<std::int8_t> image;            // wedge image of second in first's frame
   std::vector<Vec3> spring;                  // m, tangential spring in first's frame
   std::vector<Vec3> force;                   // N, force on first (its frame) of the last pass
+                                             // (empty unless keeps_forces)
   std::vector<std::uint8_t> touching;        // 1: spring or force may be non-zero
+  bool keeps_forces = true;  // the force passes keep each pair's force (the averaging reads
+                             // them); a pass that does not empties `force` and clears this, so
+                             // later rebuilds do not allocate it (24 bytes a pair)
   WedgeTransform wedge;                      // the transform `image` refers to
   double rot_cos = 1.0, rot_sin = 0.0;       // 1, cos and sin of one image's rotation
   std::size_t size() const { return first.size(); }
@@ -60,12 +64,14 @@ class SideForces {
   explicit SideForces(const PairListData& list) : list_(&list) {}
   std::size_t size() const { return 2 * list_->size(); }
   Vec3 operator[](std::size_t side) const {
+    if (list_->force.empty()) throw_not_kept();
     const std::size_t p = side / 2;
     const Vec3 f = list_->force[p];
     return side % 2 == 0 ? f : list_->wedge.apply(-list_->image[p], -f);
   }
 
  private:
+  [[noreturn]] static void throw_not_kept();
   const PairListData* list_;
 };
 
