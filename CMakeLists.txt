@@ -20,6 +20,14 @@ set(SBDEM_CXX_FLAGS -Wall -Wextra -Wpedantic -Wshadow -ffp-contract=off)
 if(SBDEM_NATIVE)
   list(APPEND SBDEM_CXX_FLAGS -march=native)
 endif()
+# GCC 12 fuses the mixed -/+ of a rotation formula (c x - s y, s x + c y) into vfmaddsub in
+# spite of -ffp-contract=off wherever FMA is in the instruction set: -march=x86-64-v3 (what a
+# cluster compiles for its AVX2 nodes) gave 25 of them in sbdem (wedge wraps, ghosts, the
+# drive, the averager), a build that fails script.no_fma. FMA is taken out of the set (x86 only;
+# the AVX-512 contact passes, compiled by target attribute, avoid that formula).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  list(APPEND SBDEM_CXX_FLAGS -mno-fma)
+endif()
 
 find_package(MPI REQUIRED COMPONENTS C CXX)
 set(HDF5_PREFER_PARALLEL TRUE)
