@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 #include <tuple>
 #include <utility>
 
@@ -280,6 +281,11 @@ void build_incidence_rows(const ParticleStore& ps, const PairList& list, Inciden
   }
 }
 
+void SideForces::throw_not_kept() {
+  throw std::logic_error(
+      "the pair forces were not kept (EngineConfig::store_pair_forces is off: no averaging)");
+}
+
 void build_pair_list(const ParticleStore& ps, const std::vector<Vec3>& bin_position,
                      const std::vector<std::int8_t>& image_shift, const NeighborSettings& cfg,
                      const WedgeTransform& wedge, PairList& list) {
@@ -297,7 +303,10 @@ void build_pair_list(const ParticleStore& ps, const std::vector<Vec3>& bin_posit
     list.image[p] = cands[p].image;
   }
   list.spring.assign(np, Vec3{});  // contact/history.hpp restores them by key
-  list.force.assign(np, Vec3{});
+  if (list.keeps_forces)
+    list.force.assign(np, Vec3{});
+  else
+    std::vector<Vec3>().swap(list.force);
   list.touching.assign(np, 1);  // the first pass clears what is not in contact
   list.wedge = wedge;
   const Vec3 e_x = wedge.apply(1, Vec3{1.0, 0.0, 0.0});  // exactly (cos, sin, 0)
