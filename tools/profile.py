@@ -20,7 +20,6 @@ import math
 import os
 import sys
 
-import h5py
 import matplotlib
 import numpy as np
 
@@ -29,18 +28,20 @@ import matplotlib.pyplot as plt  # noqa: E402
 from scipy.optimize import curve_fit  # noqa: E402
 from scipy.special import erf  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from sbdem_tools.fields import Run  # noqa: E402
+
 
 def load(run_dir):
     with open(os.path.join(run_dir, "run.json")) as f:
         run = json.load(f)
     omega = run["parameters"]["omega_rad_s"]
-    with h5py.File(os.path.join(run_dir, "fields.h5"), "r") as f:
-        if "surface" not in f:
-            raise KeyError("fields.h5 has no /surface profile (written by an older sbdem)")
-        s = f["surface"]
-        prof = {k: np.array(s[k], dtype=float) for k in s}
-        samples = int(f.attrs["n_samples"])
-    return run, omega, prof, samples
+    fields = Run(run_dir)
+    if not fields.ok:
+        raise KeyError(fields.error)
+    if not fields.surface:
+        raise KeyError("fields.h5 has no /surface profile (written by an older sbdem)")
+    return run, omega, fields.surface, int(fields.attrs["n_samples"])
 
 
 def model(r, rc, width):

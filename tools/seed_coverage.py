@@ -26,18 +26,21 @@ import math
 import sys
 from pathlib import Path
 
-import h5py
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sbdem_tools.fields import Run  # noqa: E402
 
 
 def load(run: Path):
-    with h5py.File(run / "fields.h5", "r") as f:
-        fields = {k: np.nan_to_num(np.array(v, dtype=float)) for k, v in f["fields"].items()
-                  if k != "valid" and f["fields"][k].ndim >= 2}
-        valid = np.array(f["fields/valid"]) != 0
-        window = float(f.attrs["window_end_s"]) - float(f.attrs["window_start_s"])
-        samples = int(f.attrs["n_samples"])
-        dz = float(np.diff(np.array(f["grid/z_edges"]))[0])
+    fr = Run(run)
+    if not fr.ok:
+        sys.exit(f"tools/seed_coverage.py: {run}: {fr.error}")
+    fields = {k: np.nan_to_num(np.asarray(v, dtype=float)) for k, v in fr.fields.items() if v.ndim >= 2}
+    valid = fr.valid
+    window = float(fr.attrs["window_end_s"]) - float(fr.attrs["window_start_s"])
+    samples = int(fr.attrs["n_samples"])
+    dz = float(np.diff(fr.z_edges)[0])
     if "below_surface_fraction" in fields:  # mean surface height over the inner columns
         fields["_bed_height"] = float((fields["below_surface_fraction"][1:-1] * dz).sum(axis=1).mean())
     try:

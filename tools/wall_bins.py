@@ -19,6 +19,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sbdem_tools.fields import Run  # noqa: E402
+
 
 def column_weight(run: Path, r_edges, z, wedge, g, density):
     with h5py.File(run / "particles.h5", "r") as f:
@@ -48,16 +51,16 @@ def main(argv=None):
     ap.add_argument("--all", action="store_true")
     ap.add_argument("--g", type=float, default=9.81, help="gravity of the run, m/s^2 (default 9.81)")
     a = ap.parse_args(argv)
-    with h5py.File(a.run_dir / "fields.h5", "r") as f:
-        F = {k: np.nan_to_num(np.array(v, dtype=float)) for k, v in f["fields"].items()
-             if f["fields"][k].ndim >= 2 and k not in ("r", "z")}
-        r, z = np.array(f["grid/r"]), np.array(f["grid/z"])
-        r_edges = np.array(f["grid/r_edges"])
-        wedge = np.radians(float(f.attrs["sector_degrees"]))
-        density = float(f.attrs["density_kg_m3"])
-        samples = int(f.attrs["n_samples"])
+    run = Run(a.run_dir)
+    if not run.ok:
+        sys.exit(f"tools/wall_bins.py: {a.run_dir}: {run.error}")
+    F = {k: np.nan_to_num(np.asarray(v, dtype=float)) for k, v in run.fields.items() if v.ndim >= 2}
+    r, z, r_edges = run.r, run.z, run.r_edges
+    wedge = np.radians(float(run.attrs["sector_degrees"]))
+    density = float(run.attrs["density_kg_m3"])
+    samples = int(run.attrs["n_samples"])
     W = column_weight(a.run_dir, r_edges, z, wedge, a.g, density)
-    valid = F["valid"] != 0
+    valid = run.valid
     nr, nz = len(r), len(z)
     filled = [k for k in range(nz) if F["n_particles"][:, k].max() > 0 or valid[:, k].any()]
     top = max(filled) if filled else nz - 1

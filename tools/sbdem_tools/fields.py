@@ -30,6 +30,7 @@ class Run:
         self.attrs = {}
         self.r = self.z = self.r_edges = self.z_edges = None
         self.valid = None
+        self.surface = {}  # /surface: the time-averaged free-surface profile per radial column
         self.error = None
         path = self.dir / fields_file
         self.path = path
@@ -50,6 +51,8 @@ class Run:
                     if a.ndim == 3 and a.shape[2] == 9:
                         a = a.reshape(a.shape[0], a.shape[1], 3, 3)
                     self.fields[name] = a
+                if "surface" in f:
+                    self.surface = {k: np.asarray(v, dtype=float) for k, v in f["surface"].items()}
                 for k, v in f.attrs.items():
                     if isinstance(v, bytes):
                         v = v.decode(errors="replace")
