@@ -29,13 +29,13 @@ enum : int { kX = 0, kRadius = 3, kVPred = 4, kWPred = 7, kVHalf = 10, kWHalf = 
 // kernel and the sums read them from L1 instead of through the list index.
 struct ChunkBuffers {
   static constexpr std::size_t kSize = kChunk + kMaxLanes;
-  alignas(64) std::uint32_t pair[kSize];                  // list index
-  alignas(64) std::uint32_t first[kSize], second[kSize];  // local particle indices
-  alignas(64) std::int32_t image[kSize];                  // wedge image of second
-  alignas(64) double fx[kSize], fy[kSize], fz[kSize];     // force on first
-  alignas(64) double tix[kSize], tiy[kSize], tiz[kSize];  // torque on first
-  alignas(64) double tjx[kSize], tjy[kSize], tjz[kSize];  // torque on second (first's frame)
-  alignas(64) double sx[kSize], sy[kSize], sz[kSize];     // new spring
+  alignas(64) std::uint32_t pair[kSize];                         // list index
+  alignas(64) std::uint32_t first[kSize], second[kSize];         // local particle indices
+  alignas(64) std::int32_t image[kSize];                         // wedge image of second
+  alignas(64) double fx[kSize], fy[kSize], fz[kSize];            // force on first
+  alignas(64) double tix[kSize], tiy[kSize], tiz[kSize];         // torque on first
+  alignas(64) double tjx[kSize], tjy[kSize], tjz[kSize];         // torque on second (first's frame)
+  alignas(64) double sx[kSize], sy[kSize], sz[kSize];            // new spring
   alignas(64) double power[kSize], sliding[kSize], loss[kSize];  // see ContactPower
 };
 
@@ -46,7 +46,8 @@ struct ChunkBuffers {
 inline Vec3 rotated(double rot_cos, double rot_sin, int k, Vec3 v) {
   if (k == 0) return v;
   const double s = k > 0 ? rot_sin : -rot_sin;
-  const Pack<2> r = Pack<2>{rot_cos, rot_cos} * Pack<2>{v.x, v.y} - Pack<2>{s, -s} * Pack<2>{v.y, v.x};
+  const Pack<2> r =
+      Pack<2>{rot_cos, rot_cos} * Pack<2>{v.x, v.y} - Pack<2>{s, -s} * Pack<2>{v.y, v.x};
   return {r[0], r[1], v.z};
 }
 inline Vec3 rotated(const PairList& list, int k, Vec3 v) {
@@ -120,7 +121,8 @@ void store_byte_bits(std::uint8_t* f, unsigned bits) {
   if constexpr (W == 8) {
     store_byte_bits<4>(f, bits & 0xFu), store_byte_bits<4>(f + 4, bits >> 4);
   } else {
-    const std::uint32_t v = W == 2 ? (bits & 1u) | (bits & 2u) << 7 : (bits * 0x00204081u) & 0x01010101u;
+    const std::uint32_t v =
+        W == 2 ? (bits & 1u) | (bits & 2u) << 7 : (bits * 0x00204081u) & 0x01010101u;
     __builtin_memcpy(f, &v, W);
   }
 }

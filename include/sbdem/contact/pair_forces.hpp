@@ -36,10 +36,10 @@ struct alignas(64) PairKinematics {
 // the particles (F . v_wall at the contact point). The caller integrates the rates over the
 // steps (see Simulation's energy ledger).
 struct ContactPower {
-  double dashpot_W = 0.0;  // W, normal dashpots and tangential ones of sticking contacts
-  double sliding_W = 0.0;  // W, tangential dashpots of sliding contacts
-  double slide_J = 0.0;    // J, dissipated by the Coulomb cut and by leaving contacts
-  double wall_W = 0.0;     // W, work rate of the smooth walls on the particles
+  double dashpot_W = 0.0;      // W, normal dashpots and tangential ones of sticking contacts
+  double sliding_W = 0.0;      // W, tangential dashpots of sliding contacts
+  double slide_J = 0.0;        // J, dissipated by the Coulomb cut and by leaving contacts
+  double wall_W = 0.0;         // W, work rate of the smooth walls on the particles
   double max_overlap_m = 0.0;  // m, largest overlap of the pass's contacts (the overlap
                                // guard's figure: one compare per contact, no extra loop)
 };

@@ -38,8 +38,8 @@ struct PairListData {
   bool keeps_forces = true;  // the force passes keep each pair's force (the averaging reads
                              // them); a pass that does not empties `force` and clears this, so
                              // later rebuilds do not allocate it (24 bytes a pair)
-  WedgeTransform wedge;                      // the transform `image` refers to
-  double rot_cos = 1.0, rot_sin = 0.0;       // 1, cos and sin of one image's rotation
+  WedgeTransform wedge;      // the transform `image` refers to
+  double rot_cos = 1.0, rot_sin = 0.0;  // 1, cos and sin of one image's rotation
   std::size_t size() const { return first.size(); }
 };
 
