@@ -7,12 +7,19 @@ Reads the surface profile that the run averaged over every sample of its window
 (fields.h5 /surface: the mass-weighted mean v_theta / r of the free particles whose centre
 lies within 1.5 mean diameters of the free surface above them, glued particles left out,
 in radial bins a quarter of the field grid's dr wide, with its blocking standard error),
-writes RUN_DIR/profile.csv (r, omega/Omega, its standard error, layer mass) and
-RUN_DIR/profile.png, and fits omega/Omega = (1 + erf((r - R_c)/W))/2 weighted by the errors:
+writes RUN_DIR/profile.csv (r, omega/Omega, its standard error, layer mass),
+RUN_DIR/profile.png and RUN_DIR/profile.json (the fit, the bed height, the split radius and
+the prediction below), and fits omega/Omega = (1 + erf((r - R_c)/W))/2 weighted by the errors:
 the band centre R_c and width W of the split-bottom shear band at the surface, with their
 1-sigma errors (scaled up by sqrt(chi2_red) when the scatter exceeds the stated errors).
 Time averages over the whole window, not a few snapshots: the coherent rocking of the
 static region (about 11 Hz in the demo) averages out instead of aliasing into the picture.
+
+Against the split radius R_s: the bed height H is the mean over the radial columns of the
+height below the time-averaged free surface (the sum over a column of below_surface_fraction
+times dz), and Fenistein, van de Meent and van Hecke's scaling (PRL 92, 094301, 2004),
+(R_s - R_c)/R_s = 1 - (1 - (H/R_s)^(5/2))^(2/5), gives the band centre that experiments
+predict for that H; its W/d is to compare with their W growing as H^(2/3).
 """
 import argparse
 import json
@@ -41,7 +48,24 @@ def load(run_dir):
         raise KeyError(fields.error)
     if not fields.surface:
         raise KeyError("fields.h5 has no /surface profile (written by an older sbdem)")
-    return run, omega, fields.surface, int(fields.attrs["n_samples"])
+    return run, omega, fields, int(fields.attrs["n_samples"])
+
+
+def bed_height(fields):
+    """Mean height below the time-averaged free surface over the radial columns [m]."""
+    below = fields.fields.get("below_surface_fraction")
+    if below is None:
+        return math.nan
+    dz = np.diff(fields.z_edges)
+    per_column = np.nansum(np.nan_to_num(below) * dz[None, :], axis=1)
+    return float(np.mean(per_column))
+
+
+def fenistein_rc(h, r_split):
+    """Band centre at the surface from the scaling of Fenistein, van de Meent and van Hecke."""
+    if not (h > 0 and r_split > 0 and h < r_split):
+        return math.nan
+    return r_split * (1.0 - (h / r_split) ** 2.5) ** 0.4
 
 
 def model(r, rc, width):
@@ -64,7 +88,8 @@ def main():
     ap.add_argument("run_dir")
     a = ap.parse_args()
     try:
-        run, omega, prof, samples = load(a.run_dir)
+        run, omega, fields, samples = load(a.run_dir)
+        prof = fields.surface
     except (OSError, KeyError, ValueError) as e:
         sys.exit(f"profile.py: cannot read the surface profile of {a.run_dir}: {e}")
     if omega <= 0:
@@ -89,8 +114,24 @@ def main():
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(a.run_dir, "profile.png"), dpi=120)
+    r_split = fields.scene_number("geometry", "r_split")
+    h = bed_height(fields)
+    rc_fvh = fenistein_rc(h, r_split)
+    summary = {"R_c_m": rc, "R_c_stderr_m": drc, "W_m": width, "W_stderr_m": dwidth,
+               "W_over_mean_diameter": width / d, "chi2_red": chi2, "samples": samples,
+               "surface_bins": int(r.size), "bed_height_m": h, "r_split_m": r_split,
+               "R_c_over_r_split": rc / r_split,
+               "R_c_fenistein_m": rc_fvh,
+               "fenistein_law": "(R_s - R_c)/R_s = 1 - (1 - (H/R_s)^(5/2))^(2/5), "
+                                "Fenistein, van de Meent, van Hecke, PRL 92, 094301 (2004)"}
+    with open(os.path.join(a.run_dir, "profile.json"), "w") as f:
+        json.dump(summary, f, indent=2)
+        f.write("\n")
     print(f"band centre R_c = {rc*1e3:.2f} +- {drc*1e3:.2f} mm, width W = {width*1e3:.2f} +- {dwidth*1e3:.2f} mm "
           f"({width/d:.1f} mean diameters); chi2_red {chi2:.2f}; {samples} samples")
+    print(f"split radius R_s = {r_split*1e3:.2f} mm, bed height H = {h*1e3:.2f} mm: "
+          f"R_c/R_s = {rc/r_split:.4f}; Fenistein-van Hecke scaling R_c = {rc_fvh*1e3:.2f} mm "
+          f"(measured - predicted = {(rc - rc_fvh)*1e3:+.2f} mm)")
 
 
 if __name__ == "__main__":

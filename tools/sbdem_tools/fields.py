@@ -88,7 +88,9 @@ class Run:
         v = self._from_scene(key)
         return default if v is None else v
 
-    def _from_scene(self, key):
+    @property
+    def scene(self):
+        """The scene as run (run.json "scene" or the fields.h5 attribute), parsed; {} if absent."""
         if not hasattr(self, "_scene"):
             self._scene = {}
             text = self.run_json.get("scene") or self.attrs.get("scene")
@@ -97,7 +99,17 @@ class Run:
                     self._scene = tomllib.loads(text)
                 except ValueError:
                     pass
-        sc = self._scene
+        return self._scene
+
+    def scene_number(self, section, key, default=math.nan):
+        """[section] key of the scene as run, as a float (default if absent)."""
+        try:
+            return float(self.scene.get(section, {}).get(key, default))
+        except (TypeError, ValueError):
+            return default
+
+    def _from_scene(self, key):
+        sc = self.scene
         try:
             if key == "rotation_hz":
                 return float(sc.get("geometry", {}).get("rotation_hz", 0.01))
