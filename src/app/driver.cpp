@@ -240,7 +240,9 @@ void Driver::step_until(std::int64_t end_step, bool until_settled, double ke_thr
            sim_->energies().kinetic_translational / n_total < ke_threshold_J;
   };
   while (sim_->step_count() < end_step) {
+    sim_->store_pair_forces(sample_due(sim_->step_count() + 1));
     sim_->step();
+    particle_steps_ += n_total;  // per step: a stop writes run.json from inside this loop
     const std::int64_t step = sim_->step_count();
     auto lap = Clock::now();
     after_step();
@@ -262,7 +264,13 @@ void Driver::step_until(std::int64_t end_step, bool until_settled, double ke_thr
     if (schedule_.progress_check_due(step - start))
       print_progress(step - start, end_step - start, t0);
   }
-  particle_steps_ += static_cast<double>(sim_->step_count() - start) * n_total;
+}
+
+// Field samples are taken after every sample_every_-th step of the averaged phase (and from
+// the start angle on, which after_step checks); only those steps' force passes keep the pair
+// forces that the sample reads.
+bool Driver::sample_due(std::int64_t step) const {
+  return avg_ && (step - rec_.phase_start_step) % sample_every_ == 0;
 }
 
 // Every step: a sample for the fields when due; the state guards' figures of the step (agreed
@@ -272,7 +280,7 @@ void Driver::after_step() {
   const std::int64_t step = sim_->step_count();
   inject_fault(rank_, step);
   if (rec_.phase == Phase::resettle) apply_stiffness_ramp();
-  if (avg_ && (step - rec_.phase_start_step) % sample_every_ == 0) {
+  if (sample_due(step)) {
     if (sim_->drive().omega_rad_s == 0.0 ||
         drive_angle_deg(*sim_) >= ctx_.scene.averaging.start_degrees)
       avg_->sample(*sim_, ctx_.comm);

@@ -101,6 +101,12 @@ void Simulation::select_kernel() {
   force_pass_ = kPasses[cfg_.friction][cfg_.store_pair_forces];
 }
 
+void Simulation::store_pair_forces(bool on) {
+  if (cfg_.store_pair_forces == on) return;
+  cfg_.store_pair_forces = on;
+  select_kernel();
+}
+
 void Simulation::set_friction(bool on) {
   cfg_.friction = on;
   if (!on) {

@@ -211,40 +211,66 @@ __attribute__((flatten)) void search_sse2(const Items& it, const CellGrid& g, do
   search<2>(it, g, skin, shift, out);
 }
 
-// All pairs within range, each found once, then put in list order: grouped by first in row
-// order, by (id, image) within a group.
-std::vector<Candidate> find_candidates(const ParticleStore& ps, const std::vector<Vec3>& pos,
-                                       const std::vector<std::int8_t>& shift,
-                                       const NeighborSettings& cfg, const CellGrid& g) {
-  const Items items = make_items(ps, pos, g);
-  std::vector<Candidate> found;
-  found.reserve(6 * ps.size() + 64);
-  switch (simd_level()) {
-    case SimdLevel::avx512:
-      search_avx512(items, g, cfg.skin_m, shift, found);
-      break;
-    case SimdLevel::avx2:
-      search_avx2(items, g, cfg.skin_m, shift, found);
-      break;
-    case SimdLevel::sse2:
-      search_sse2(items, g, cfg.skin_m, shift, found);
-      break;
+// Each row by (second's id, image), in place: rows are short (the partners of one particle),
+// and every row's keys are distinct, so the order is the one a full sort gives.
+void sort_row(const ParticleStore& ps, PairListData& list, std::uint32_t b, std::uint32_t e) {
+  for (std::uint32_t i = b + 1; i < e; ++i) {
+    const std::uint32_t second = list.second[i];
+    const std::int8_t image = list.image[i];
+    const auto key = std::pair(ps.id[second], image);
+    std::uint32_t j = i;
+    for (; j > b && key < std::pair(ps.id[list.second[j - 1]], list.image[j - 1]); --j) {
+      list.second[j] = list.second[j - 1];
+      list.image[j] = list.image[j - 1];
+    }
+    list.second[j] = second;
+    list.image[j] = image;
   }
-  // Counting sort by first's row position, then each row by (second's id, image).
+}
+
+// All pairs within range, each found once, then put in list order straight into the list's
+// first/second/image: grouped by first in row order (a counting sort), by (id, image) of
+// second within a group. Work arrays are sized from the last list (no doubling growth), and
+// the search's items are freed before the sort's arrays exist: the rebuild's peak is what
+// stays resident in the heap.
+void list_pairs(const ParticleStore& ps, const std::vector<Vec3>& pos,
+                const std::vector<std::int8_t>& shift, const NeighborSettings& cfg,
+                const CellGrid& g, PairListData& list) {
+  std::vector<Candidate> found;
+  found.reserve(std::max(6 * ps.size(), list.size() + list.size() / 8) + 64);
+  {
+    const Items items = make_items(ps, pos, g);
+    switch (simd_level()) {
+      case SimdLevel::avx512:
+        search_avx512(items, g, cfg.skin_m, shift, found);
+        break;
+      case SimdLevel::avx2:
+        search_avx2(items, g, cfg.skin_m, shift, found);
+        break;
+      case SimdLevel::sse2:
+        search_sse2(items, g, cfg.skin_m, shift, found);
+        break;
+    }
+  }
   const std::vector<std::uint32_t> order = row_order(ps, cfg.cell());
   std::vector<std::uint32_t> row_of(ps.size()), begin(ps.size() + 1, 0);
   for (std::size_t r = 0; r < order.size(); ++r) row_of[order[r]] = static_cast<std::uint32_t>(r);
   for (const Candidate& f : found) ++begin[row_of[f.first] + 1];
   std::partial_sum(begin.begin(), begin.end(), begin.begin());
-  std::vector<Candidate> out(found.size());
-  std::vector<std::uint32_t> fill(begin.begin(), begin.end() - 1);
-  for (const Candidate& f : found) out[fill[row_of[f.first]]++] = f;
-  for (std::size_t r = 0; r < order.size(); ++r)
-    std::sort(out.begin() + begin[r], out.begin() + begin[r + 1],
-              [&](const Candidate& a, const Candidate& b) {
-                return std::pair(ps.id[a.second], a.image) < std::pair(ps.id[b.second], b.image);
-              });
-  return out;
+  const std::size_t np = found.size();
+  list.first.resize(np);
+  list.second.resize(np);
+  list.image.resize(np);
+  std::vector<std::uint32_t>& fill = row_of;  // row_of is not needed once each pair has its slot
+  for (Candidate& f : found) f.first = row_of[f.first];  // the row, then the slot, in place
+  for (std::size_t r = 0; r < order.size(); ++r) fill[r] = begin[r];
+  for (const Candidate& f : found) {
+    const std::uint32_t at = fill[f.first]++;
+    list.first[at] = order[f.first];
+    list.second[at] = f.second;
+    list.image[at] = f.image;
+  }
+  for (std::size_t r = 0; r < order.size(); ++r) sort_row(ps, list, begin[r], begin[r + 1]);
 }
 
 }  // namespace
@@ -292,16 +318,8 @@ void build_pair_list(const ParticleStore& ps, const std::vector<Vec3>& bin_posit
   const std::size_t n = ps.size();
   CellGrid grid = make_grid(bin_position, n, cfg.cell());
   fill_grid(grid, bin_position, n);
-  const std::vector<Candidate> cands = find_candidates(ps, bin_position, image_shift, cfg, grid);
-  const std::size_t np = cands.size();
-  list.first.resize(np);
-  list.second.resize(np);
-  list.image.resize(np);
-  for (std::size_t p = 0; p < np; ++p) {
-    list.first[p] = cands[p].first;
-    list.second[p] = cands[p].second;
-    list.image[p] = cands[p].image;
-  }
+  list_pairs(ps, bin_position, image_shift, cfg, grid, list);
+  const std::size_t np = list.size();
   list.spring.assign(np, Vec3{});  // contact/history.hpp restores them by key
   if (list.keeps_forces)
     list.force.assign(np, Vec3{});

@@ -40,6 +40,13 @@ wait "$runner"; code=$?
 [[ $code == 3 ]] || fail "SIGTERM: exit $code (expected 3, stopped and resumable): $(tail -3 "$work/cut.log")"
 grep -q "stopped by SIGTERM" "$work/cut.log" || fail "no stop line: $(tail -3 "$work/cut.log")"
 grep -q -- "--restart" "$work/cut.log" || fail "the stop line does not say how to restart"
+/usr/bin/python3 - "$work/cut/run.json" <<'PY' || fail "run.json of the stopped run does not count its steps"
+import json, sys
+j = json.load(open(sys.argv[1]))
+done = j["steps"] - (j.get("restarted_from") or {}).get("step", 0)
+print(f"1. stopped run: {done} steps, {j['particle_steps_per_second']:.3g} particle-steps/s in run.json")
+sys.exit(0 if done > 0 and j["particle_steps_per_second"] > 0 and j["wall_seconds"] > 0 else 1)
+PY
 echo "1. $(grep 'stopped by' "$work/cut.log")"
 "$SBDEM_MPIRUN" -np 2 "$SBDEM_BIN" run "$scene" --restart "$work/cut/checkpoint.h5" "${short[@]}" "${steps[@]}" \
   > "$work/resume.log" 2>&1 || fail "restart after SIGTERM: $(tail -3 "$work/resume.log")"

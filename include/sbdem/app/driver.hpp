@@ -53,6 +53,7 @@ class Driver {
   void finish(Then then);
   void step_until(std::int64_t end_step, bool until_settled, double ke_threshold_J);
   void after_step();
+  bool sample_due(std::int64_t step) const;  // a field sample after that step?
   void poll_stop_request();
   void print_progress(std::int64_t done, std::int64_t n, Clock::time_point t0);
   void start_averaging();

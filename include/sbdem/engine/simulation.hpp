@@ -107,6 +107,10 @@ class Simulation {
   void run_steps(std::int64_t n);
   // Switch friction on or off (off drops all springs: a frictionless phase keeps none).
   void set_friction(bool on);
+  // Keep each pair's force in the list on the force passes from the next step on (the
+  // averaging reads them after a step that samples), or stop: chosen per step by the driver,
+  // outside the pass (a store of 24 bytes a pair that other steps skip).
+  void store_pair_forces(bool on);
   // Start the prescribed rotation now: rotating particles' anchors are their positions. With
   // spinup_s > 0 the rate rises linearly to omega over that time, the moving walls' with it.
   void start_drive(double omega_rad_s, double spinup_s = 0.0);
