@@ -27,20 +27,7 @@ class PhaseClock {
 
 Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
                        std::vector<Wall> walls)
-    : cfg_(cfg),
-      wedge_(cfg.sector_degrees),
-      domain_(comm, wedge_, cfg.decomposition,
-              2.0 * global_max_radius(comm, particles) + cfg.skin_m),
-      ps_(std::move(particles)),
-      walls_(std::move(walls)),
-      wall_contacts_(walls_.size()) {
-  retain_freed_memory();
-  max_radius_m_ = global_max_radius(comm, ps_);
-  select_kernel();
-  record_wall_rates();
-  domain_.partition(ps_);
-  domain_.discard_foreign(ps_);
-  n_total_ = domain_.sum(static_cast<std::int64_t>(ps_.n_owned));
+    : Simulation(comm, cfg, std::move(particles), std::move(walls), nullptr) {
   rebuild();
   recompute_forces();
   release_free_memory();
@@ -48,29 +35,32 @@ Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore par
 
 Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
                        std::vector<Wall> walls, const RestartState& restart)
+    : Simulation(comm, cfg, std::move(particles), std::move(walls), &restart) {
+  domain_.check_count(ps_, n_total_);
+  ContactHistory history = restart.springs;
+  history.walls.resize(walls_.size());
+  relist(history);
+  release_free_memory();
+}
+
+Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
+                       std::vector<Wall> walls, const RestartState* restart)
     : cfg_(cfg),
       wedge_(cfg.sector_degrees),
       domain_(comm, wedge_, cfg.decomposition,
               2.0 * global_max_radius(comm, particles) + cfg.skin_m),
       ps_(std::move(particles)),
       walls_(std::move(walls)),
-      wall_contacts_(walls_.size()),
-      drive_(restart.drive),
-      time_s_(restart.time_s),
-      step_(restart.step) {
+      wall_contacts_(walls_.size()) {
+  if (restart != nullptr) drive_ = restart->drive, time_s_ = restart->time_s, step_ = restart->step;
   retain_freed_memory();
   max_radius_m_ = global_max_radius(comm, ps_);
   select_kernel();
   record_wall_rates();
-  apply_drive_to_walls();  // a restart inside a spin-up
+  if (restart != nullptr) apply_drive_to_walls();  // a restart inside a spin-up
   domain_.partition(ps_);
   domain_.discard_foreign(ps_);
   n_total_ = domain_.sum(static_cast<std::int64_t>(ps_.n_owned));
-  domain_.check_count(ps_, n_total_);
-  ContactHistory history = restart.springs;
-  history.walls.resize(walls_.size());
-  relist(history);
-  release_free_memory();
 }
 
 ContactHistory Simulation::contact_history(ArchiveOrder order) const {

@@ -159,6 +159,12 @@ class Simulation {
   std::int64_t total_particles() const { return n_total_; }
 
  private:
+  // The set-up both starts share (restart: nullptr for a fresh start): the members, the
+  // kernel, the walls' rates (on a restart the drive's, applied before the partition: the
+  // order the bits depend on), the partition of the particles and N. The public constructors
+  // then build the lists (fresh) or restore them with the springs (restart).
+  Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
+             std::vector<Wall> walls, const RestartState* restart);
   template <bool kFriction, bool kStoreForces>
   ContactPower compute_forces(double spring_dt_s);
   // Adds a force pass's energy figures to the ledger (dt_s = 0: only records the rates).
