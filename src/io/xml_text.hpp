@@ -1,0 +1,41 @@
+// Text helpers of the XDMF sidecars (particles.xdmf, fields.xdmf): XML escaping of names and
+// the file name a sidecar refers to (the .h5 file beside it).
+#pragma once
+#include <string>
+
+namespace sbdem {
+
+// s with & < > " ' written as XML entities.
+inline std::string xml_escape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+// The last component of a path ("DIR/particles.h5" -> "particles.h5").
+inline std::string base_name(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+}  // namespace sbdem
