@@ -28,10 +28,10 @@ std::string string_attr(const h5::File& f, hid_t loc, const std::string& object,
 void read_root_attrs(const h5::File& file, FieldsFile& f) {
   for (const std::string& name : h5::attr_names(file, file.id())) {
     h5::H5Id attr = h5::open_attr(file, file.id(), "/", name);
-    const H5T_class_t cls = h5::attr_class(file, attr.get(), name);
-    if (cls == H5T_STRING)
+    const h5::Class cls = h5::attr_class(file, attr.get(), name);
+    if (cls == h5::Class::string)
       f.string_attrs.push_back({name, h5::read_strings_attr(file, attr.get(), name).at(0)});
-    else if (cls == H5T_INTEGER)
+    else if (cls == h5::Class::integer)
       f.integer_attrs.push_back({name, h5::read_attr<std::int64_t>(file, attr.get(), name).at(0)});
     else
       f.number_attrs.push_back({name, h5::read_attr<double>(file, attr.get(), name).at(0)});

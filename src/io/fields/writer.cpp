@@ -28,10 +28,7 @@ const FieldDataset* FieldsFile::find(const std::string& name) const {
 }
 
 std::string fields_xdmf_path(const std::string& h5_path) {
-  const std::string ext = ".h5";
-  if (h5_path.size() > ext.size() && h5_path.ends_with(ext))
-    return h5_path.substr(0, h5_path.size() - ext.size()) + ".xdmf";
-  return h5_path + ".xdmf";
+  return sidecar_path(h5_path);
 }
 
 std::string cf_units(const std::string& unit) {
@@ -164,8 +161,8 @@ void write_field(const h5::File& file, hid_t group, const FieldDataset& f, const
   const std::vector<double> values = stored_values(f, ff);
   h5::Layout layout{.dims = std::vector<hsize_t>(f.shape.begin(), f.shape.end())};
   if (grid) layout.fill = kFill;
-  h5::H5Id dset = h5::create_dataset(file, group, f.name, H5T_IEEE_F64LE, layout);
-  h5::write_whole(file, dset.get(), H5T_NATIVE_DOUBLE, values.data(), f.name);
+  h5::H5Id dset = h5::create_dataset(file, group, f.name, h5::Type<double>::file(), layout);
+  h5::write_whole(file, dset.get(), values.data(), f.name);
   write_text(file, dset.get(), "unit", f.unit);
   write_text(file, dset.get(), "description", f.description);
   if (!grid) return;

@@ -464,9 +464,10 @@ std::vector<std::string> attr_names(const File& f, hid_t obj) {
   return names;
 }
 
-H5T_class_t attr_class(const File& f, hid_t attr, const std::string& name) {
+Class attr_class(const File& f, hid_t attr, const std::string& name) {
   H5Id type = checked(H5Aget_type(attr), H5Tclose, f.path(), "query attribute " + name);
-  return H5Tget_class(type.get());
+  const H5T_class_t c = H5Tget_class(type.get());
+  return c == H5T_STRING ? Class::string : c == H5T_INTEGER ? Class::integer : Class::other;
 }
 
 std::size_t attr_size(const File& f, hid_t attr, const std::string& name) {

@@ -195,6 +195,8 @@ void remove_link(const File& f, const std::string& name);
 
 // ---------------------------------------------------------------- datasets
 
+inline constexpr hsize_t kUnlimited = H5S_UNLIMITED;  // a dimension's limit: none
+
 // How a dataset is created: its shape, limits (empty: its shape), chunk shape (empty:
 // contiguous), early allocation with no fill (what parallel HDF5 writes need), fill value.
 struct Layout {
@@ -213,6 +215,10 @@ void set_extent(const File& f, hid_t dset, const std::vector<hsize_t>& dims,
 // The whole dataset from data (serial).
 void write_whole(const File& f, hid_t dset, hid_t mem_type, const void* data,
                  const std::string& name);
+template <class T>
+void write_whole(const File& f, hid_t dset, const T* data, const std::string& name) {
+  write_whole(f, dset, Type<T>::memory(), data, name);
+}
 // Whole dataset of dims from data (serial), created with the default layout; returned open.
 H5Id write_dataset(const File& f, hid_t loc, const std::string& name,
                    const std::vector<hsize_t>& dims, hid_t file_type, hid_t mem_type,
@@ -296,7 +302,8 @@ bool has_attr(hid_t loc, const std::string& object, const std::string& name);
 // The attribute name of the object at object (a path from loc).
 H5Id open_attr(const File& f, hid_t loc, const std::string& object, const std::string& name);
 std::vector<std::string> attr_names(const File& f, hid_t obj);
-H5T_class_t attr_class(const File& f, hid_t attr, const std::string& name);
+enum class Class { string, integer, other };
+Class attr_class(const File& f, hid_t attr, const std::string& name);
 std::size_t attr_size(const File& f, hid_t attr, const std::string& name);  // its elements
 void read_attr(const File& f, hid_t attr, hid_t mem_type, void* buf, const std::string& name);
 // All values of an attribute, as T.

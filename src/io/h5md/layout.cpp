@@ -26,12 +26,16 @@ const ElementSpec& clock_of(const ElementSpec& e) {
 }  // namespace
 
 hid_t file_type(Number t) {
-  return t == Number::f64 ? H5T_IEEE_F64LE : t == Number::i64 ? H5T_STD_I64LE : H5T_STD_I8LE;
+  using h5::Type;
+  return t == Number::f64   ? Type<double>::file()
+         : t == Number::i64 ? Type<std::int64_t>::file()
+                            : Type<std::int8_t>::file();
 }
 hid_t memory_type(Number t) {
-  return t == Number::f64   ? H5T_NATIVE_DOUBLE
-         : t == Number::i64 ? H5T_NATIVE_INT64
-                            : H5T_NATIVE_INT8;
+  using h5::Type;
+  return t == Number::f64   ? Type<double>::memory()
+         : t == Number::i64 ? Type<std::int64_t>::memory()
+                            : Type<std::int8_t>::memory();
 }
 
 std::string element_path(const ElementSpec& e, const char* leaf) {
@@ -68,7 +72,7 @@ namespace {
 // A dataset (0, row...) extendible along its first axis, chunked (time_chunk, rows...).
 h5::H5Id create_series(const h5::File& f, const std::string& name, hid_t type,
                        const std::vector<hsize_t>& row, hsize_t time_chunk) {
-  h5::Layout l{.dims = {0}, .maxdims = {H5S_UNLIMITED}, .chunk = {time_chunk}};
+  h5::Layout l{.dims = {0}, .maxdims = {h5::kUnlimited}, .chunk = {time_chunk}};
   for (const hsize_t d : row) {
     l.dims.push_back(d);
     l.maxdims.push_back(std::max<hsize_t>(d, 1));  // a chunk needs a non-zero extent
@@ -127,8 +131,9 @@ void create_elements(const h5::File& f, std::int64_t n_total) {
   }
   for (const std::size_t owner : {kPosition, kRadius}) {
     const ElementSpec& c = kElements[owner];
-    create_series(f, element_path(c, "step"), H5T_STD_I64LE, {}, kTimeChunk);
-    h5::H5Id time = create_series(f, element_path(c, "time"), H5T_IEEE_F64LE, {}, kTimeChunk);
+    create_series(f, element_path(c, "step"), file_type(Number::i64), {}, kTimeChunk);
+    h5::H5Id time =
+        create_series(f, element_path(c, "time"), file_type(Number::f64), {}, kTimeChunk);
     h5::write_vl_string_attr(f, time.get(), "unit", "s");
   }
   for (const ElementSpec& e : kElements) {

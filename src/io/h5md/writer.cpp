@@ -340,10 +340,7 @@ const std::string& ParticleSnapshotWriter::xdmf_path() const {
 }
 
 std::string xdmf_path_for(const std::string& h5_path) {
-  const std::string ext = ".h5";
-  if (h5_path.size() > ext.size() && h5_path.ends_with(ext))
-    return h5_path.substr(0, h5_path.size() - ext.size()) + ".xdmf";
-  return h5_path + ".xdmf";
+  return sidecar_path(h5_path);
 }
 
 }  // namespace sbdem
