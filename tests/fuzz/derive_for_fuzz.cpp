@@ -1,5 +1,6 @@
-// The parts of app/setup that need no MPI, for the fuzz target: derived parameters.
-#include "sbdem/protocol/setup.hpp"
+// What the fuzz target derives from a parsed scene without MPI: model/'s derived parameters
+// (contact parameters, time step, step count, the fill plan's checks).
+#include "sbdem/model/derived.hpp"
 
 namespace sbdem {
 double derive_for_fuzz(const Scene& s) {
