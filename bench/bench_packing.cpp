@@ -31,8 +31,11 @@
 // Shear, Frictionless and StaticWalls also report `resident_bytes_per_particle`: the growth of
 // the resident memory of the ranks (summed) from before the packing is read to the end of the
 // timed steps, per particle (the engine with its lists, ghosts and the rebuild's work arrays
-// kept in the heap; one benchmark per process for a clean figure).
+// kept in the heap; one benchmark per process for a clean figure), and
+// `heap_bytes_per_particle`: the growth of the bytes allocated and not freed (glibc's
+// mallinfo2, summed over the ranks): the live data without the freed heap kept for reuse.
 #include <benchmark/benchmark.h>
+#include <malloc.h>
 #include <mpi.h>
 #include <unistd.h>
 
@@ -146,6 +149,11 @@ double resident_bytes() {
   return resident * static_cast<double>(sysconf(_SC_PAGESIZE));
 }
 
+// Bytes allocated and not freed in this process (glibc's count).
+double heap_bytes() {
+  return static_cast<double>(mallinfo2().uordblks);
+}
+
 // CPU time of this process, seconds.
 double cpu_seconds() {
   timespec t{};
@@ -216,7 +224,7 @@ double timed_steps(benchmark::State& state, Simulation& sim, std::int64_t steps)
 void run(benchmark::State& state, bool friction, bool rotating) {
   static std::unique_ptr<Simulation> sim;
   select_simd();
-  const double rss0 = resident_bytes();
+  const double rss0 = resident_bytes(), heap0 = heap_bytes();
   try {
     sim = make_simulation(friction, rotating);
   } catch (const std::exception& e) {
@@ -224,9 +232,11 @@ void run(benchmark::State& state, bool friction, bool rotating) {
     return;
   }
   timed_steps(state, *sim, env_steps("SBDEM_BENCH_STEPS", state.range(0)));
-  double rss = resident_bytes() - rss0;
-  MPI_Allreduce(MPI_IN_PLACE, &rss, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
-  state.counters["resident_bytes_per_particle"] = rss / static_cast<double>(sim->total_particles());
+  double grown[2] = {resident_bytes() - rss0, heap_bytes() - heap0};
+  MPI_Allreduce(MPI_IN_PLACE, grown, 2, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  const double n = static_cast<double>(sim->total_particles());
+  state.counters["resident_bytes_per_particle"] = grown[0] / n;
+  state.counters["heap_bytes_per_particle"] = grown[1] / n;
   sim.reset();
 }
 

@@ -23,7 +23,20 @@ std::size_t ParticleStore::push_back(std::int64_t gid, Vec3 x, Vec3 v, Vec3 w, d
   return k;
 }
 
+void ParticleStore::reserve_for(std::size_t n) {
+  if (n <= id.capacity()) return;
+  const std::size_t capacity = n + n / 8;
+#define SBDEM_RESERVE_FIELD(type, name, doc) name.reserve(capacity);
+  SBDEM_PARTICLE_STATE_FIELDS(SBDEM_RESERVE_FIELD)
+#undef SBDEM_RESERVE_FIELD
+  force.reserve(capacity);
+  torque.reserve(capacity);
+  velocity_pred.reserve(capacity);
+  angular_velocity_pred.reserve(capacity);
+}
+
 void ParticleStore::resize(std::size_t n) {
+  reserve_for(n);
 #define SBDEM_RESIZE_FIELD(type, name, doc) name.resize(n);
   SBDEM_PARTICLE_STATE_FIELDS(SBDEM_RESIZE_FIELD)
 #undef SBDEM_RESIZE_FIELD
@@ -42,6 +55,8 @@ void ParticleStore::shrink_to_fit() {
   torque.shrink_to_fit();
   velocity_pred.shrink_to_fit();
   angular_velocity_pred.shrink_to_fit();
+  inv_mass.shrink_to_fit();
+  inv_inertia.shrink_to_fit();
 }
 
 void ParticleStore::refresh_inverses() {

@@ -62,8 +62,12 @@ struct ParticleStore {
   // Append one particle (as owned if no ghosts exist yet); returns its local index.
   std::size_t push_back(std::int64_t gid, Vec3 x, Vec3 v, Vec3 w, double radius_m, double mass_kg,
                         Motion motion_kind);
-  // Resize every field (state and work, not the derived inverses) to n entries.
+  // Resize every field (state and work, not the derived inverses) to n entries; when the
+  // capacity must grow, it grows to n + n/8 (reserve_for): ghost and migration counts change
+  // the size by a few per cent, and std::vector's doubling would leave each rank of a
+  // decomposition holding arrays for twice its share.
   void resize(std::size_t n);
+  void reserve_for(std::size_t n);
   // Drop all ghosts: size() becomes n_owned.
   void drop_ghosts() {
     resize(n_owned);
