@@ -21,7 +21,9 @@
 // Counter `particle_steps_per_s` is the figure compared with the peers (slowest rank); the
 // us_* counters are microseconds per step in each phase (slowest rank per phase);
 // `cpu_particle_steps_per_s` divides by the CPU time of the slowest rank instead of the wall
-// time (less sensitive to other jobs on a shared machine, blind to waits in MPI).
+// time (less sensitive to other jobs on a shared machine, blind to waits in MPI); balance_*
+// are the largest rank's share over the mean (owned particles, touching pairs, pair-pass
+// time, busy time: 1 is an even split).
 // Environment: SBDEM_BENCH_STEPS (steps per iteration, default 1000), SBDEM_BENCH_WARMUP
 // (untimed steps, 200), SBDEM_SIMD (sse2|avx2|avx512: pack width of the contact passes),
 // SBDEM_BENCH_SKIN_MM (neighbour skin, default 0.44 as the peers), SBDEM_BENCH_SCALE_STEPS,
@@ -169,6 +171,29 @@ void select_simd() {
     if (std::string(v) == simd_name(l)) set_simd_level(l);
 }
 
+// Largest over ranks against the mean: 1 is a perfect balance.
+double max_over_mean(double x) {
+  double max = x, sum = x;
+  MPI_Allreduce(MPI_IN_PLACE, &max, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  int ranks = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  return sum > 0.0 ? max * ranks / sum : 1.0;
+}
+
+// How evenly the ranks share the work (largest rank / mean): owned particles, touching listed
+// pairs (the pair pass's work; seam pairs count on both ranks) and the busy time per step (all
+// phases but the rebuild vote, where a rank waits for the slowest).
+void report_balance(benchmark::State& state, const Simulation& sim) {
+  const PhaseTimes& t = sim.phase_times();
+  const auto& touching = sim.pairs().touching;
+  const double contacts = static_cast<double>(std::count(touching.begin(), touching.end(), 1));
+  state.counters["balance_owned"] = max_over_mean(static_cast<double>(sim.particles().n_owned));
+  state.counters["balance_contacts"] = max_over_mean(contacts);
+  state.counters["balance_pairs_time"] = max_over_mean(t.pair_contacts);
+  state.counters["balance_busy_time"] = max_over_mean(t.total() - t.rebuild_check);
+}
+
 // Counters of a stepping benchmark: rate, contacts, rebuilds and the time per phase.
 void report(benchmark::State& state, const Simulation& sim, std::int64_t steps, double total_s) {
   const double n = static_cast<double>(sim.total_particles());
@@ -195,6 +220,7 @@ void report(benchmark::State& state, const Simulation& sim, std::int64_t steps, 
     MPI_Allreduce(MPI_IN_PLACE, &s, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
     state.counters[name] = 1e6 * s / static_cast<double>(std::max<std::int64_t>(t.steps, 1));
   }
+  report_balance(state, sim);
 }
 
 // The timed iterations of `steps` steps each: wall seconds in total (slowest rank per
