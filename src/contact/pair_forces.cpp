@@ -515,14 +515,17 @@ V3<Pack<W>> load3(const double* x, const double* y, const double* z) {
 // wall, velocity zero; the relative velocities are the particle's, the same bits as
 // subtracting a zero velocity).
 template <bool kFriction, bool kMoving, class WallT>
-std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const ParticleStore& ps,
+std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const PairKinematics* kin,
                           std::size_t begin, std::size_t end, WallChunk& b,
                           const LeavingContacts& leave) {
   std::size_t n = 0;
   for (std::size_t q = begin; q < end; ++q) {
     const std::uint32_t i = wc.particle[q];
-    const WallHit hit = wall.hit(ps.position[i]);
-    const double overlap = ps.radius[i] - hit.gap_m;
+    const double* r = kin[i].v;
+    const Vec3 x{r[kX], r[kX + 1], r[kX + 2]};
+    const double radius = r[kRadius];
+    const WallHit hit = wall.hit(x);
+    const double overlap = radius - hit.gap_m;
     leave.power.max_overlap_m =
         overlap > leave.power.max_overlap_m ? overlap : leave.power.max_overlap_m;
     if (overlap <= 0.0) {
@@ -533,11 +536,12 @@ std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const ParticleSto
       wc.force[q] = Vec3{};
       continue;
     }
-    const double branch = ps.radius[i] - 0.5 * overlap;
-    Vec3 vp = ps.velocity_pred[i], vh = ps.velocity[i];
-    const Vec3 wp = ps.angular_velocity_pred[i], wh = ps.angular_velocity[i];
+    const double branch = radius - 0.5 * overlap;
+    Vec3 vp{r[kVPred], r[kVPred + 1], r[kVPred + 2]}, vh{r[kVHalf], r[kVHalf + 1], r[kVHalf + 2]};
+    const Vec3 wp{r[kWPred], r[kWPred + 1], r[kWPred + 2]};
+    const Vec3 wh{r[kWHalf], r[kWHalf + 1], r[kWHalf + 2]};
     if constexpr (kMoving) {
-      const Vec3 v_wall = wall.velocity_at(ps.position[i] - branch * hit.normal);
+      const Vec3 v_wall = wall.velocity_at(x - branch * hit.normal);
       vp = vp - v_wall, vh = vh - v_wall;
       b.vwx[n] = v_wall.x, b.vwy[n] = v_wall.y, b.vwz[n] = v_wall.z;
     }
@@ -555,13 +559,13 @@ std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const ParticleSto
 
 template <bool kFriction, bool kMoving, int W, class WallT>
 void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallContacts& wc,
-               ParticleStore& ps, ContactPower& power) {
+               ParticleStore& ps, const PairKinematics* kin, ContactPower& power) {
   using P = Pack<W>;
   WallChunk b;
   const LeavingContacts leave{power, 0.5 * p.k_t, ps.n_owned};
   for (std::size_t begin = 0; begin < wc.particle.size(); begin += kChunk) {
     const std::size_t end = std::min(wc.particle.size(), begin + kChunk);
-    const std::size_t n = wall_contacts<kFriction, kMoving>(wall, wc, ps, begin, end, b, leave);
+    const std::size_t n = wall_contacts<kFriction, kMoving>(wall, wc, kin, begin, end, b, leave);
     if (n == 0) continue;
     for (std::size_t c = n; c % W != 0; ++c) {  // pad with copies of the last contact
       b.entry[c] = b.entry[n - 1];
@@ -610,56 +614,58 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
 // (flatten cannot inline through std::visit's table).
 template <bool kFriction, int W, class WallT>
 void wall_pass_typed(const ContactParams& p, double dt_s, const WallT& wall, WallContacts& wc,
-                     ParticleStore& ps, ContactPower& power) {
+                     ParticleStore& ps, const PairKinematics* kin, ContactPower& power) {
   if (moves(wall))
-    wall_pass<kFriction, true, W>(p, dt_s, wall, wc, ps, power);
+    wall_pass<kFriction, true, W>(p, dt_s, wall, wc, ps, kin, power);
   else
-    wall_pass<kFriction, false, W>(p, dt_s, wall, wc, ps, power);
+    wall_pass<kFriction, false, W>(p, dt_s, wall, wc, ps, kin, power);
 }
 template <bool kFriction, int W>
 void wall_pass_any(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& wc,
-                   ParticleStore& ps, ContactPower& power) {
+                   ParticleStore& ps, const PairKinematics* kin, ContactPower& power) {
   static_assert(std::variant_size_v<Wall> == 3, "add the new wall type here");
   if (const auto* w = std::get_if<PlaneWall>(&wall))
-    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, power);
+    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, kin, power);
   if (const auto* w = std::get_if<CylinderWall>(&wall))
-    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, power);
+    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, kin, power);
   if (const auto* w = std::get_if<SplitBottomWall>(&wall))
-    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, power);
+    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, kin, power);
 }
 
 template <bool kFriction>
 __attribute__((target("avx512f,avx512dq,avx512vl"), flatten)) void wall_pass_avx512(
     const ContactParams& p, double dt_s, const Wall& wall, WallContacts& wc, ParticleStore& ps,
-    ContactPower& power) {
-  wall_pass_any<kFriction, 8>(p, dt_s, wall, wc, ps, power);
+    const PairKinematics* kin, ContactPower& power) {
+  wall_pass_any<kFriction, 8>(p, dt_s, wall, wc, ps, kin, power);
 }
 template <bool kFriction>
 __attribute__((target("avx2"), flatten)) void wall_pass_avx2(const ContactParams& p, double dt_s,
                                                              const Wall& wall, WallContacts& wc,
                                                              ParticleStore& ps,
+                                                             const PairKinematics* kin,
                                                              ContactPower& power) {
-  wall_pass_any<kFriction, 4>(p, dt_s, wall, wc, ps, power);
+  wall_pass_any<kFriction, 4>(p, dt_s, wall, wc, ps, kin, power);
 }
 template <bool kFriction>
 __attribute__((flatten)) void wall_pass_sse2(const ContactParams& p, double dt_s, const Wall& wall,
                                              WallContacts& wc, ParticleStore& ps,
-                                             ContactPower& power) {
-  wall_pass_any<kFriction, 2>(p, dt_s, wall, wc, ps, power);
+                                             const PairKinematics* kin, ContactPower& power) {
+  wall_pass_any<kFriction, 2>(p, dt_s, wall, wc, ps, kin, power);
 }
 
 }  // namespace
 
 template <bool kFriction>
 void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& contacts,
-                     ParticleStore& ps, ContactPower& power) {
+                     ParticleStore& ps, const PairScratch& staged, ContactPower& power) {
+  const PairKinematics* kin = staged.kinematics.data();
   switch (simd_level()) {
     case SimdLevel::avx512:
-      return wall_pass_avx512<kFriction>(p, dt_s, wall, contacts, ps, power);
+      return wall_pass_avx512<kFriction>(p, dt_s, wall, contacts, ps, kin, power);
     case SimdLevel::avx2:
-      return wall_pass_avx2<kFriction>(p, dt_s, wall, contacts, ps, power);
+      return wall_pass_avx2<kFriction>(p, dt_s, wall, contacts, ps, kin, power);
     case SimdLevel::sse2:
-      return wall_pass_sse2<kFriction>(p, dt_s, wall, contacts, ps, power);
+      return wall_pass_sse2<kFriction>(p, dt_s, wall, contacts, ps, kin, power);
   }
 }
 
@@ -672,8 +678,8 @@ template void compute_pair_forces<true, false>(const ContactParams&, double, Par
 template void compute_pair_forces<false, false>(const ContactParams&, double, ParticleStore&,
                                                 PairList&, PairScratch&, ContactPower&);
 template void add_wall_forces<true>(const ContactParams&, double, const Wall&, WallContacts&,
-                                    ParticleStore&, ContactPower&);
+                                    ParticleStore&, const PairScratch&, ContactPower&);
 template void add_wall_forces<false>(const ContactParams&, double, const Wall&, WallContacts&,
-                                     ParticleStore&, ContactPower&);
+                                     ParticleStore&, const PairScratch&, ContactPower&);
 
 }  // namespace sbdem

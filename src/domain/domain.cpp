@@ -342,7 +342,7 @@ void Domain::make_ghosts(ParticleStore& ps) {
     bin_position_[k] = wedge_.apply(image_shift_[k], ps.position[k]);
 }
 
-void Domain::update_ghosts(ParticleStore& ps) const {
+void Domain::update_ghosts(ParticleStore& ps, const PairScratch& staged) const {
   constexpr std::size_t kVecs = 5, kBytes = kVecs * sizeof(Vec3);
   std::vector<Bytes> out(size_), in(size_);
   std::vector<MPI_Request> req;
@@ -357,9 +357,9 @@ void Domain::update_ghosts(ParticleStore& ps) const {
     Bytes& b = out[q];
     b.resize(send_index_[q].size() * kBytes);
     Vec3* v = reinterpret_cast<Vec3*>(b.data());
-    for (std::uint32_t k : send_index_[q]) {
-      *v++ = ps.position[k], *v++ = ps.velocity[k], *v++ = ps.angular_velocity[k];
-      *v++ = ps.velocity_pred[k], *v++ = ps.angular_velocity_pred[k];
+    for (std::uint32_t k : send_index_[q]) {  // from the record: x, v, w, v_pred, w_pred
+      const double* r = staged.kinematics[k].v;
+      for (const int at : {0, 10, 13, 4, 7}) *v++ = Vec3{r[at], r[at + 1], r[at + 2]};
     }
     if (q == rank_)
       in[q] = b;

@@ -172,8 +172,8 @@ void Simulation::recompute_forces() {
     ps_.velocity_pred[k] = ps_.velocity[k];
     ps_.angular_velocity_pred[k] = ps_.angular_velocity[k];
   }
-  domain_.update_ghosts(ps_);
   stage_owned_for_pairs(ps_, pair_scratch_);
+  domain_.update_ghosts(ps_, pair_scratch_);
   const ContactPower power = (this->*force_pass_)(0.0);
   pass_max_overlap_m_ = power.max_overlap_m;
   book_energy(power, 0.0);
@@ -192,10 +192,11 @@ void Simulation::step() {
   pair_scratch_.kinematics.resize(ps_.size());
   const double limit2 = 0.25 * cfg_.skin_m * cfg_.skin_m;  // half the skin, squared
   bool outside = false;
-  const bool moved = advance(ps_, cfg_.dt_s, time_s_, drive_, limit2, [&](std::size_t k) {
-    stage_for_pairs(ps_, k, pair_scratch_);
-    outside |= !bounds_.contains(ps_.position[k]);
-  });
+  const bool moved = advance(
+      ps_, cfg_.dt_s, time_s_, drive_, limit2, [&](std::size_t k, const verlet::Predicted& pred) {
+        stage_for_pairs(ps_, k, pred.velocity, pred.angular_velocity, pair_scratch_);
+        outside |= !bounds_.contains(ps_.position[k]);
+      });
   clock.lap(times_.integrate);
   // One all-reduce: the rebuild decision, and the state guards' figures with it.
   double agreed[3] = {moved || planes ? 1.0 : 0.0, outside ? 1.0 : 0.0, pass_max_overlap_m_};
@@ -209,7 +210,7 @@ void Simulation::step() {
     stage_owned_for_pairs(ps_, pair_scratch_);
     clock.lap(times_.rebuild);
   }
-  domain_.update_ghosts(ps_);
+  domain_.update_ghosts(ps_, pair_scratch_);
   clock.lap(times_.ghosts);
   const ContactPower power = (this->*force_pass_)(cfg_.dt_s);  // laps its own phases
   pass_max_overlap_m_ = power.max_overlap_m;
@@ -232,7 +233,8 @@ ContactPower Simulation::compute_forces(double spring_dt_s) {
                                                pair_scratch_, power);
   clock.lap(times_.pair_contacts);
   for (std::size_t w = 0; w < walls_.size(); ++w)
-    add_wall_forces<kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_, power);
+    add_wall_forces<kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_,
+                               pair_scratch_, power);
   clock.lap(times_.wall_contacts);
   return power;
 }

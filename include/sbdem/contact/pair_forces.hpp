@@ -49,21 +49,30 @@ struct PairScratch {
   std::vector<PairKinematics> kinematics;  // one per local particle (owned and ghosts)
 };
 
-// Copy particle k's kinematics into its record and clear its force and torque: what the pass
-// needs of an owned particle, done by the caller while the particle is in cache.
+// Copy particle k's kinematics into its record, with the predicted velocities v_pred, w_pred,
+// and clear its force and torque: what the pass needs of an owned particle, done by the
+// caller while the particle is in cache. The records are where the force passes and the ghost
+// exchange read an owned particle's predicted velocities: the integration step hands them
+// here and does not store them in the store's velocity_pred arrays (bytes not moved).
 // (Copied as whole Vec3s from the arrays: the fields were just stored there, and reading them
 // back element by element through temporaries made GCC reload them with wider loads that
 // could not be forwarded from the stores, a stall per field.)
-inline void stage_for_pairs(ParticleStore& ps, std::size_t k, PairScratch& scratch) {
+inline void stage_for_pairs(ParticleStore& ps, std::size_t k, Vec3 v_pred, Vec3 w_pred,
+                            PairScratch& scratch) {
   double* r = scratch.kinematics[k].v;
   __builtin_memcpy(r + 0, &ps.position[k], sizeof(Vec3));
   r[3] = ps.radius[k];
-  __builtin_memcpy(r + 4, &ps.velocity_pred[k], sizeof(Vec3));
-  __builtin_memcpy(r + 7, &ps.angular_velocity_pred[k], sizeof(Vec3));
+  __builtin_memcpy(r + 4, &v_pred, sizeof(Vec3));
+  __builtin_memcpy(r + 7, &w_pred, sizeof(Vec3));
   __builtin_memcpy(r + 10, &ps.velocity[k], sizeof(Vec3));
   __builtin_memcpy(r + 13, &ps.angular_velocity[k], sizeof(Vec3));
   ps.force[k] = Vec3{};
   ps.torque[k] = Vec3{};
+}
+// The same with the predicted velocities of the store (ghosts; owned particles right after
+// predict_velocities).
+inline void stage_for_pairs(ParticleStore& ps, std::size_t k, PairScratch& scratch) {
+  stage_for_pairs(ps, k, ps.velocity_pred[k], ps.angular_velocity_pred[k], scratch);
 }
 // stage_for_pairs for every owned particle.
 void stage_owned_for_pairs(ParticleStore& ps, PairScratch& scratch);
@@ -78,8 +87,11 @@ template <bool kFriction, bool kStoreForces = true>
 void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                          PairScratch& scratch, ContactPower& power);
 
+// force and torque of the particles in the wall's list += their wall contacts; the list's
+// springs and forces are updated. Reads the particles' staged records (position, radius and
+// velocities as the pair pass saw them).
 template <bool kFriction>
 void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& contacts,
-                     ParticleStore& ps, ContactPower& power);
+                     ParticleStore& ps, const PairScratch& staged, ContactPower& power);
 
 }  // namespace sbdem

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "sbdem/contact/history.hpp"
+#include "sbdem/contact/pair_forces.hpp"
 #include "sbdem/core/bytes.hpp"
 #include "sbdem/domain/ownership.hpp"
 #include "sbdem/geometry/wedge.hpp"
@@ -54,8 +55,9 @@ class Domain {
   // ranks are not exactly 0..n_total-1.
   void check_count(const ParticleStore& ps, std::int64_t n_total) const;
   void make_ghosts(ParticleStore& ps);
-  // Collective, every step: refresh the ghosts' positions and velocities from their owners.
-  void update_ghosts(ParticleStore& ps) const;
+  // Collective, every step: refresh the ghosts' positions and velocities from their owners
+  // (the owners' staged records: the step's predicted velocities are kept there only).
+  void update_ghosts(ParticleStore& ps, const PairScratch& staged) const;
 
   const std::vector<Vec3>& bin_position() const { return bin_position_; }
   const std::vector<std::int8_t>& image_shift() const { return image_shift_; }

@@ -56,14 +56,20 @@ inline void prescribe(ParticleStore& ps, std::size_t k, double c, double s, doub
     ps.angular_velocity[k] = Vec3{};
   }
 }
+struct Predicted {
+  Vec3 velocity;          // m/s
+  Vec3 angular_velocity;  // rad/s
+};
+inline Predicted predicted(const ParticleStore& ps, std::size_t k, double half_dt_s) {
+  if (ps.motion[k] == static_cast<std::uint8_t>(Motion::free))
+    return {ps.velocity[k] + half_dt_s * ps.accel_prev[k],
+            ps.angular_velocity[k] + half_dt_s * ps.ang_accel_prev[k]};
+  return {ps.velocity[k], ps.angular_velocity[k]};
+}
 inline void predict(ParticleStore& ps, std::size_t k, double half_dt_s) {
-  if (ps.motion[k] == static_cast<std::uint8_t>(Motion::free)) {
-    ps.velocity_pred[k] = ps.velocity[k] + half_dt_s * ps.accel_prev[k];
-    ps.angular_velocity_pred[k] = ps.angular_velocity[k] + half_dt_s * ps.ang_accel_prev[k];
-  } else {
-    ps.velocity_pred[k] = ps.velocity[k];
-    ps.angular_velocity_pred[k] = ps.angular_velocity[k];
-  }
+  const Predicted p = predicted(ps, k, half_dt_s);
+  ps.velocity_pred[k] = p.velocity;
+  ps.angular_velocity_pred[k] = p.angular_velocity;
 }
 }  // namespace verlet
 
@@ -71,8 +77,10 @@ void kick_drift(ParticleStore& ps, double dt_s);
 void prescribe_motion(ParticleStore& ps, double time_s, const Drive& drive);
 
 // Steps 1-3 for every owned particle, to time time_s (the time after the step); returns
-// whether any moved more than sqrt(limit2_m2) since the last rebuild. visit(k) runs after
-// particle k is updated (to copy what the force pass needs while it is in cache).
+// whether any moved more than sqrt(limit2_m2) since the last rebuild. visit(k, predicted)
+// runs after particle k is updated (to copy what the force pass needs while it is in cache):
+// step 3's predicted velocities go to visit only, not into ps.velocity_pred (the force
+// passes read them from the records visit writes; predict_velocities fills the arrays).
 template <class Visit>
 bool advance(ParticleStore& ps, double dt_s, double time_s, const Drive& drive, double limit2_m2,
              Visit&& visit) {
@@ -86,9 +94,9 @@ bool advance(ParticleStore& ps, double dt_s, double time_s, const Drive& drive, 
     } else {
       verlet::prescribe(ps, k, c, s, om);
     }
-    verlet::predict(ps, k, half);
+    const verlet::Predicted pred = verlet::predicted(ps, k, half);
     moved |= norm2(ps.position[k] - ps.position_at_rebuild[k]) > limit2_m2;
-    visit(k);
+    visit(k, pred);
   }
   return moved;
 }
