@@ -21,7 +21,9 @@ constexpr std::size_t kChunk = 128;  // pairs per chunk: the chunk's buffers sta
 constexpr std::size_t kMaxLanes = 8;
 
 // Field offsets in PairKinematics.
-enum : int { kX = 0, kRadius = 3, kVPred = 4, kWPred = 7, kVHalf = 10, kWHalf = 13 };
+constexpr int kX = PairKinematics::kX, kRadius = PairKinematics::kRadius;
+constexpr int kVPred = PairKinematics::kVPred, kWPred = PairKinematics::kWPred;
+constexpr int kVHalf = PairKinematics::kVHalf, kWHalf = PairKinematics::kWHalf;
 
 // Contacts of one chunk in list order (padded to a whole number of packs) and the kernel's
 // results for them, one entry per contact (structure of arrays, so packs load and store).
@@ -521,9 +523,9 @@ std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const PairKinemat
   std::size_t n = 0;
   for (std::size_t q = begin; q < end; ++q) {
     const std::uint32_t i = wc.particle[q];
-    const double* r = kin[i].v;
-    const Vec3 x{r[kX], r[kX + 1], r[kX + 2]};
-    const double radius = r[kRadius];
+    const PairKinematics& r = kin[i];
+    const Vec3 x = r.vec(kX);
+    const double radius = r.v[kRadius];
     const WallHit hit = wall.hit(x);
     const double overlap = radius - hit.gap_m;
     leave.power.max_overlap_m =
@@ -537,9 +539,8 @@ std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const PairKinemat
       continue;
     }
     const double branch = radius - 0.5 * overlap;
-    Vec3 vp{r[kVPred], r[kVPred + 1], r[kVPred + 2]}, vh{r[kVHalf], r[kVHalf + 1], r[kVHalf + 2]};
-    const Vec3 wp{r[kWPred], r[kWPred + 1], r[kWPred + 2]};
-    const Vec3 wh{r[kWHalf], r[kWHalf + 1], r[kWHalf + 2]};
+    Vec3 vp = r.vec(kVPred), vh = r.vec(kVHalf);
+    const Vec3 wp = r.vec(kWPred), wh = r.vec(kWHalf);
     if constexpr (kMoving) {
       const Vec3 v_wall = wall.velocity_at(x - branch * hit.normal);
       vp = vp - v_wall, vh = vh - v_wall;

@@ -357,9 +357,11 @@ void Domain::update_ghosts(ParticleStore& ps, const PairScratch& staged) const {
     Bytes& b = out[q];
     b.resize(send_index_[q].size() * kBytes);
     Vec3* v = reinterpret_cast<Vec3*>(b.data());
-    for (std::uint32_t k : send_index_[q]) {  // from the record: x, v, w, v_pred, w_pred
-      const double* r = staged.kinematics[k].v;
-      for (const int at : {0, 10, 13, 4, 7}) *v++ = Vec3{r[at], r[at + 1], r[at + 2]};
+    using K = PairKinematics;
+    for (std::uint32_t k : send_index_[q]) {  // from the owner's record
+      const PairKinematics& r = staged.kinematics[k];
+      *v++ = r.vec(K::kX), *v++ = r.vec(K::kVHalf), *v++ = r.vec(K::kWHalf);
+      *v++ = r.vec(K::kVPred), *v++ = r.vec(K::kWPred);
     }
     if (q == rank_)
       in[q] = b;

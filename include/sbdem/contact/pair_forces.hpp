@@ -27,7 +27,10 @@ namespace sbdem {
 // store at the start of every pass, so a contact's partner comes in two cache lines, and W
 // partners become packs by transposing W records.
 struct alignas(64) PairKinematics {
+  // Offsets of the fields in v (each vector: three doubles from there).
+  static constexpr int kX = 0, kRadius = 3, kVPred = 4, kWPred = 7, kVHalf = 10, kWHalf = 13;
   double v[16];
+  Vec3 vec(int at) const { return {v[at], v[at + 1], v[at + 2]}; }
 };
 
 // Energy figures of one force pass, added to by the passes (this rank's share): dissipation
@@ -59,13 +62,14 @@ struct PairScratch {
 // could not be forwarded from the stores, a stall per field.)
 inline void stage_for_pairs(ParticleStore& ps, std::size_t k, Vec3 v_pred, Vec3 w_pred,
                             PairScratch& scratch) {
+  using K = PairKinematics;
   double* r = scratch.kinematics[k].v;
-  __builtin_memcpy(r + 0, &ps.position[k], sizeof(Vec3));
-  r[3] = ps.radius[k];
-  __builtin_memcpy(r + 4, &v_pred, sizeof(Vec3));
-  __builtin_memcpy(r + 7, &w_pred, sizeof(Vec3));
-  __builtin_memcpy(r + 10, &ps.velocity[k], sizeof(Vec3));
-  __builtin_memcpy(r + 13, &ps.angular_velocity[k], sizeof(Vec3));
+  __builtin_memcpy(r + K::kX, &ps.position[k], sizeof(Vec3));
+  r[K::kRadius] = ps.radius[k];
+  __builtin_memcpy(r + K::kVPred, &v_pred, sizeof(Vec3));
+  __builtin_memcpy(r + K::kWPred, &w_pred, sizeof(Vec3));
+  __builtin_memcpy(r + K::kVHalf, &ps.velocity[k], sizeof(Vec3));
+  __builtin_memcpy(r + K::kWHalf, &ps.angular_velocity[k], sizeof(Vec3));
   ps.force[k] = Vec3{};
   ps.torque[k] = Vec3{};
 }

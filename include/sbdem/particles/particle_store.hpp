@@ -41,10 +41,13 @@ struct ParticleStore {
 #undef SBDEM_DECLARE_FIELD
 
   // Work arrays, sized like the state, not communicated as state.
-  std::vector<Vec3> force;                  // N, total force of the current step
-  std::vector<Vec3> torque;                 // N m, total torque of the current step
-  std::vector<Vec3> velocity_pred;          // m/s, velocity predicted at t+dt (dashpots)
-  std::vector<Vec3> angular_velocity_pred;  // rad/s, predicted at t+dt
+  std::vector<Vec3> force;   // N, total force of the current step
+  std::vector<Vec3> torque;  // N m, total torque of the current step
+  // Predicted at t+dt (dashpots): the ghosts' (received every step), and the owned particles'
+  // only as predict_velocities or a force recompute left them: each step's predictions of the
+  // owned particles go straight into the pair pass's records (advance, stage_for_pairs).
+  std::vector<Vec3> velocity_pred;          // m/s
+  std::vector<Vec3> angular_velocity_pred;  // rad/s
   // 1/kg and 1/(kg m^2): 1/mass and 1/(2/5 m a^2) of the owned particles, derived from mass
   // and radius by refresh_inverses() (the engine calls it after every reordering, i.e. every
   // rebuild, and in every force recompute); not resized, permuted or copied with the rest.
