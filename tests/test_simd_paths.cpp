@@ -2,8 +2,9 @@
 // AVX2, AVX-512, chosen at run time). Every lane does the scalar kernel's IEEE operations,
 // so every width must give the same bits: a small split-bottom cell (90-degree wedge, so
 // seam pairs too) settles without friction, then shears with friction and rotating walls,
-// once per width this CPU has; every state field of every particle and every spring must be
-// bitwise equal to the SSE2 run. (Exact comparison: a regression check, no tolerance.)
+// once per width this CPU has; every state field of every particle, every spring and the
+// energy ledger (the passes' dissipation and wall work) must be bitwise equal to the SSE2 run.
+// (Exact comparison: a regression check, no tolerance.)
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -22,9 +23,10 @@ struct Result {
   std::vector<unsigned char> state;  // rows by id
   SpringArchive springs;
   std::vector<Vec3> forces;  // by id
+  EnergyLedger ledger;       // the energy figures of the contact passes, summed in list order
 };
 
-Result run(SimdLevel level, bool store_pair_forces = true) {
+Result run(SimdLevel level, bool store_pair_forces = true, bool look_every_step = false) {
   set_simd_level(level);
   Scene s;
   s.kind = SceneKind::split_bottom;
@@ -33,7 +35,7 @@ Result run(SimdLevel level, bool store_pair_forces = true) {
   s.particles.count = 900;
   EngineConfig cfg = engine_config(s, derive_parameters(s));
   cfg.store_pair_forces = store_pair_forces;
-  const auto sim = sbdem::testing::sheared_cell(MPI_COMM_SELF, s, cfg, 1500, 1000);
+  const auto sim = sbdem::testing::sheared_cell(MPI_COMM_SELF, s, cfg, 1500, 1000, look_every_step);
   const ParticleStore& ps = sim->particles();
   const std::size_t sb = ParticleStore::state_bytes();
   Result r;
@@ -44,6 +46,7 @@ Result run(SimdLevel level, bool store_pair_forces = true) {
     r.forces[static_cast<std::size_t>(ps.id[k])] = ps.force[k];
   }
   r.springs = sim->contact_history().pairs;
+  r.ledger = sim->energy_ledger();
   set_simd_level(best_simd_level());
   return r;
 }
@@ -66,6 +69,8 @@ TEST(SimdPaths, EveryPackWidthGivesTheSameBits) {
                           r.springs.springs.size() * sizeof(Vec3)),
               0)
         << simd_name(level);
+    EXPECT_EQ(std::memcmp(&r.ledger, &ref.ledger, sizeof(EnergyLedger)), 0) << simd_name(level);
+    EXPECT_GT(r.ledger.dissipated_sliding_J, 0.0) << "no sliding: the ledger test is empty";
     std::printf("%s: %zu particles, %zu springs, same bits as sse2\n", simd_name(level),
                 r.forces.size(), r.springs.keys.size());
   }
@@ -80,6 +85,19 @@ TEST(SimdPaths, SkippingThePairForceStoreChangesNoBits) {
   EXPECT_EQ(
       std::memcmp(kept.forces.data(), skipped.forces.data(), kept.forces.size() * sizeof(Vec3)), 0);
   EXPECT_TRUE(kept.springs.keys == skipped.springs.keys);
+}
+
+// A step leaves its final kick for the next step's advance pass unless something reads the
+// particles in between (then it is done at once): both give the same bits, ledger included.
+TEST(PendingKick, ReadingTheParticlesAfterEveryStepChangesNoBits) {
+  const Result fused = run(best_simd_level()), looked = run(best_simd_level(), true, true);
+  ASSERT_EQ(fused.state.size(), looked.state.size());
+  EXPECT_EQ(std::memcmp(fused.state.data(), looked.state.data(), fused.state.size()), 0);
+  EXPECT_EQ(
+      std::memcmp(fused.forces.data(), looked.forces.data(), fused.forces.size() * sizeof(Vec3)),
+      0);
+  EXPECT_TRUE(fused.springs.keys == looked.springs.keys);
+  EXPECT_EQ(std::memcmp(&fused.ledger, &looked.ledger, sizeof(EnergyLedger)), 0);
 }
 
 }  // namespace

@@ -77,6 +77,7 @@ double Simulation::global_max_radius(MPI_Comm comm, const ParticleStore& ps) {
 }
 
 void Simulation::repartition() {
+  complete_kick();
   ps_.drop_ghosts();
   domain_.partition(ps_);
   rebuild();
@@ -98,6 +99,7 @@ void Simulation::store_pair_forces(bool on) {
 }
 
 void Simulation::set_friction(bool on) {
+  complete_kick();
   cfg_.friction = on;
   if (!on) {
     std::fill(pairs_.spring.begin(), pairs_.spring.end(), Vec3{});
@@ -107,6 +109,7 @@ void Simulation::set_friction(bool on) {
 }
 
 void Simulation::set_walls(std::vector<Wall> walls) {
+  complete_kick();
   walls_ = std::move(walls);
   wall_contacts_.assign(walls_.size(), WallContacts{});
   record_wall_rates();  // moving planes put where they are now
@@ -159,6 +162,7 @@ void Simulation::apply_drive_to_walls() {
 }
 
 void Simulation::start_drive(double omega_rad_s, double spinup_s) {
+  complete_kick();
   drive_ = Drive{omega_rad_s, time_s_, spinup_s};
   apply_drive_to_walls();
   for (std::size_t k = 0; k < ps_.n_owned; ++k) ps_.anchor[k] = ps_.position[k];
@@ -167,6 +171,7 @@ void Simulation::start_drive(double omega_rad_s, double spinup_s) {
 }
 
 void Simulation::recompute_forces() {
+  complete_kick();
   ps_.refresh_inverses();
   for (std::size_t k = 0; k < ps_.n_owned; ++k) {
     ps_.velocity_pred[k] = ps_.velocity[k];
@@ -192,11 +197,14 @@ void Simulation::step() {
   pair_scratch_.kinematics.resize(ps_.size());
   const double limit2 = 0.25 * cfg_.skin_m * cfg_.skin_m;  // half the skin, squared
   bool outside = false;
-  const bool moved = advance(
-      ps_, cfg_.dt_s, time_s_, drive_, limit2, [&](std::size_t k, const verlet::Predicted& pred) {
-        stage_for_pairs(ps_, k, pred.velocity, pred.angular_velocity, pair_scratch_);
-        outside |= !bounds_.contains(ps_.position[k]);
-      });
+  const PendingKick kick{0.5 * cfg_.dt_s, cfg_.gravity_m_s2};  // dt is the run's: the last step's
+  const bool moved =
+      advance(ps_, cfg_.dt_s, time_s_, drive_, limit2, kick_pending_ ? &kick : nullptr,
+              [&](std::size_t k, const verlet::Predicted& pred) {
+                stage_for_pairs(ps_, k, pred.velocity, pred.angular_velocity, pair_scratch_);
+                outside |= !bounds_.contains(ps_.position[k]);
+              });
+  kick_pending_ = false;
   clock.lap(times_.integrate);
   // One all-reduce: the rebuild decision, and the state guards' figures with it.
   double agreed[3] = {moved || planes ? 1.0 : 0.0, outside ? 1.0 : 0.0, pass_max_overlap_m_};
@@ -216,9 +224,17 @@ void Simulation::step() {
   pass_max_overlap_m_ = power.max_overlap_m;
   clock = PhaseClock{};
   book_energy(power, cfg_.dt_s);
-  final_kick(ps_, cfg_.dt_s, cfg_.gravity_m_s2);
+  kick_pending_ = true;  // the final kick: in the next advance pass, or complete_kick()
   clock.lap(times_.integrate);
   ++times_.steps;
+}
+
+// const: the particles' state after a step is the kicked one; the store is changed here only
+// to finish computing it (a Simulation is never itself a const object).
+void Simulation::complete_kick() const {
+  if (!kick_pending_) return;
+  final_kick(const_cast<ParticleStore&>(ps_), cfg_.dt_s, cfg_.gravity_m_s2);
+  kick_pending_ = false;
 }
 
 void Simulation::run_steps(std::int64_t n) {
@@ -305,6 +321,7 @@ const IncidenceRows& Simulation::incidence_rows() const {
 }
 
 Energies Simulation::energies() const {
+  complete_kick();
   Energies e;
   for (std::size_t k = 0; k < ps_.n_owned; ++k) {
     if (ps_.motion[k] != static_cast<std::uint8_t>(Motion::free)) continue;

@@ -14,12 +14,6 @@ Vec3 angular_acceleration(const ParticleStore& ps, std::size_t k) {
 }
 }  // namespace
 
-void kick_drift(ParticleStore& ps, double dt_s) {
-  const double half = 0.5 * dt_s;
-  for (std::size_t k = 0; k < ps.n_owned; ++k)
-    if (ps.motion[k] == kFree) verlet::kick_drift(ps, k, half, dt_s);
-}
-
 void prescribe_motion(ParticleStore& ps, double time_s, const Drive& drive) {
   const double phi = drive.angle_rad(time_s);
   const double c = std::cos(phi), s = std::sin(phi);
@@ -34,16 +28,12 @@ void predict_velocities(ParticleStore& ps, double dt_s) {
 
 void final_kick(ParticleStore& ps, double dt_s, Vec3 gravity_m_s2) {
   const double half = 0.5 * dt_s;
-  for (std::size_t k = 0; k < ps.n_owned; ++k) {
-    if (ps.motion[k] != kFree) continue;
-    // inv_mass and inv_inertia hold the reciprocals angular_acceleration() computes
-    const Vec3 a = ps.inv_mass[k] * ps.force[k] + gravity_m_s2;
-    const Vec3 alpha = ps.inv_inertia[k] * ps.torque[k];
-    ps.velocity[k] += half * a;
-    ps.angular_velocity[k] += half * alpha;
-    ps.accel_prev[k] = a;
-    ps.ang_accel_prev[k] = alpha;
-  }
+  for (std::size_t k = 0; k < ps.n_owned; ++k)
+    if (ps.motion[k] == kFree) {
+      verlet::FreeMotion m = verlet::free_motion(ps, k);
+      verlet::kick(m, ps, k, half, gravity_m_s2);
+      verlet::store(ps, k, m);
+    }
 }
 
 void initial_accelerations(ParticleStore& ps, Vec3 gravity_m_s2) {

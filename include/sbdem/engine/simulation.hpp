@@ -2,9 +2,10 @@
 //
 // step() = kick+drift, prescribed motion and predict in one pass (advance), rebuild when any
 // particle (or a moving plane) moved more than half the skin (agreed over all ranks), ghost
-// refresh, contact forces, final kick. The state guards' figures ride along at no extra cost:
-// the advance pass compares each particle with ParticleBounds, the force passes keep their
-// largest overlap, and the rebuild check's one all-reduce carries both (StepChecks).
+// refresh, contact forces, final kick (left pending for the next step's advance pass unless
+// something looks at the particles in between: complete_kick). The state guards' figures ride along
+// at no extra cost: the advance pass compares each particle with ParticleBounds, the force passes
+// keep their largest overlap, and the rebuild check's one all-reduce carries both (StepChecks).
 // Plane walls with a normal velocity move: at time t a plane passes through its point at t = 0
 // plus (v . n) n t.
 // The physics variant (frictional or not) is chosen once per phase through a member
@@ -137,8 +138,15 @@ class Simulation {
     ledger_ = ledger, energy_start_ = start;
   }
 
-  const ParticleStore& particles() const { return ps_; }
-  ParticleStore& particles() { return ps_; }
+  // The particles after the last step (its final kick completed first, see complete_kick).
+  const ParticleStore& particles() const {
+    complete_kick();
+    return ps_;
+  }
+  ParticleStore& particles() {
+    complete_kick();
+    return ps_;
+  }
   const PairList& pairs() const { return pairs_; }
   // The owned particles' incidence rows of the current list (built on the first call after a
   // rebuild: only the averaging and diagnostics need them).
@@ -174,6 +182,11 @@ class Simulation {
   // Adds a force pass's energy figures to the ledger (dt_s = 0: only records the rates).
   void book_energy(const ContactPower& power, double dt_s);
   double prescribed_power_W() const;
+  // step() leaves its final kick (velocity Verlet's step 5) pending: the next step's advance
+  // pass does it first (one pass over the particles instead of two, the same operations).
+  // Whatever shows or changes the particles between steps completes it first: particles(),
+  // energies() and the members that rebuild, recompute forces or change the drive.
+  void complete_kick() const;
   void rebuild();
   void relist(const ContactHistory& history);
   void select_kernel();
@@ -214,6 +227,7 @@ class Simulation {
     double normal_speed_m_s;  // velocity . normal
   };
   std::vector<PlaneMotion> moving_planes_;
+  mutable bool kick_pending_ = false;  // see complete_kick
   ParticleBounds bounds_;
   StepChecks checks_;
   double pass_max_overlap_m_ = 0.0;  // m, this rank's, of the last force pass
