@@ -1,6 +1,6 @@
 // The contact passes: build kinematics per contact (or per pack of contacts), call the one
-// Over 400 lines: the SIMD pair passes (issue 15 rewrites them; not split here).
 // Hookean kernel, add the results in list order (see the header).
+// Over 400 lines: the SIMD pair and wall passes share their stages and pack helpers here.
 #include "sbdem/contact/pair_forces.hpp"
 
 #include <algorithm>
@@ -94,8 +94,8 @@ void find_contact(const PairKinematics* kin, PairList& list, std::size_t q, Chun
   list.touching[q] = static_cast<std::uint8_t>(contact);
 }
 
-template <int W>
-V3<Pack<W>> rotate(const PairList& list, Pack<W> image, V3<Pack<W>> v);
+template <int W, class R>
+V3<R> rotate(const PairList& list, R image, V3<R> v);
 
 // Lane l of a comparison mask as bit l.
 inline unsigned lane_bits(PackOf<2>::bits m) {
@@ -250,14 +250,66 @@ std::size_t find_contacts(const PairKinematics* kin, PairList& list, const Parti
   return n;
 }
 
+// The kernel's number type in a pass: packs of W lanes, or (kTwin) twins of them, 2W lanes
+// (see Twin). The helpers below take W explicitly and the pack or twin by type.
+template <int W, bool kTwin>
+using Lanes = std::conditional_t<kTwin, Twin<Pack<W>>, Pack<W>>;
+
 template <int W>
-void store3(V3<Pack<W>> v, double* x, double* y, double* z) {
-  __builtin_memcpy(x, &v.x, sizeof(Pack<W>));
-  __builtin_memcpy(y, &v.y, sizeof(Pack<W>));
-  __builtin_memcpy(z, &v.z, sizeof(Pack<W>));
+double lane(const Pack<W>& r, int l) {
+  return r[l];
+}
+template <int W>
+double lane(const Twin<Pack<W>>& r, int l) {
+  return l < W ? r.lo[l] : r.hi[l - W];
+}
+template <int W>
+void set_lane(Pack<W>& r, int l, double x) {
+  r[l] = x;
+}
+template <int W>
+void set_lane(Twin<Pack<W>>& r, int l, double x) {
+  if (l < W)
+    r.lo[l] = x;
+  else
+    r.hi[l - W] = x;
+}
+template <int W>
+constexpr int lane_count(const Pack<W>&) {
+  return W;
+}
+template <int W>
+constexpr int lane_count(const Twin<Pack<W>>&) {
+  return 2 * W;
 }
 
-// The 16 fields of W particles' kinematics as 16 packs (lane l: particle index[l]).
+// Every lane x, in the shape of `like`.
+template <int W>
+Pack<W> splat_as(const Pack<W>&, double x) {
+  Pack<W> v;
+  for (int l = 0; l < W; ++l) v[l] = x;
+  return v;
+}
+template <int W>
+Twin<Pack<W>> splat_as(const Twin<Pack<W>>& like, double x) {
+  return {splat_as<W>(like.lo, x), splat_as<W>(like.lo, x)};
+}
+
+// The lanes to consecutive doubles from `at` (no alignment needed).
+template <int W>
+void store_lanes(const Pack<W>& v, double* at) {
+  __builtin_memcpy(at, &v, sizeof(Pack<W>));
+}
+template <int W>
+void store_lanes(const Twin<Pack<W>>& v, double* at) {
+  store_lanes<W>(v.lo, at), store_lanes<W>(v.hi, at + W);
+}
+template <int W, class R>
+void store3(V3<R> v, double* x, double* y, double* z) {
+  store_lanes<W>(v.x, x), store_lanes<W>(v.y, y), store_lanes<W>(v.z, z);
+}
+
+// The 16 fields of the particles index[l] (one per lane) as 16 packs or twins.
 template <int W>
 void load_kinematics(const PairKinematics* kin, const std::uint32_t* index, Pack<W> (&f)[16]) {
   for (int block = 0; block < 16; block += W) {
@@ -265,26 +317,27 @@ void load_kinematics(const PairKinematics* kin, const std::uint32_t* index, Pack
     transpose<W>(f + block);
   }
 }
+template <int W>
+void load_kinematics(const PairKinematics* kin, const std::uint32_t* index,
+                     Twin<Pack<W>> (&f)[16]) {
+  Pack<W> lo[16], hi[16];
+  load_kinematics<W>(kin, index, lo);
+  load_kinematics<W>(kin, index + W, hi);
+  for (int k = 0; k < 16; ++k) f[k] = {lo[k], hi[k]};
+}
 
-template <class P>
-V3<P> field3(const P (&f)[16], int at) {
+template <class R>
+V3<R> field3(const R (&f)[16], int at) {
   return {f[at], f[at + 1], f[at + 2]};
 }
 
-template <int W>
-Pack<W> splat(double x) {
-  Pack<W> v;
-  for (int l = 0; l < W; ++l) v[l] = x;
-  return v;
-}
-
 // Lane-wise WedgeTransform::apply(image, v): the same operations, chosen by selects.
-template <int W>
-V3<Pack<W>> rotate(const PairList& list, Pack<W> image, V3<Pack<W>> v) {
-  using P = Pack<W>;
-  const P zero{};
-  const P s = pick(image > zero, splat<W>(list.rot_sin), -splat<W>(list.rot_sin));
-  const V3<P> r{list.rot_cos * v.x - s * v.y, s * v.x + list.rot_cos * v.y, v.z};
+template <int W, class R>
+V3<R> rotate(const PairList& list, R image, V3<R> v) {
+  const R zero{};
+  const R sin = splat_as<W>(image, list.rot_sin);
+  const R s = pick(image > zero, sin, -sin);
+  const V3<R> r{list.rot_cos * v.x - s * v.y, s * v.x + list.rot_cos * v.y, v.z};
   return pick(image != zero, r, v);
 }
 
@@ -302,42 +355,52 @@ Pack<W> build(const double* e, std::size_t stride) {
   }
 }
 template <int W>
-V3<Pack<W>> gather(const std::vector<Vec3>& field, const std::uint32_t* index) {
+void gather(const std::vector<Vec3>& field, const std::uint32_t* index, V3<Pack<W>>& out) {
   Vec3 e[W];
   for (int l = 0; l < W; ++l) e[l] = field[index[l]];
-  return {build<W>(&e[0].x, 3), build<W>(&e[0].y, 3), build<W>(&e[0].z, 3)};
+  out = {build<W>(&e[0].x, 3), build<W>(&e[0].y, 3), build<W>(&e[0].z, 3)};
+}
+template <int W>
+void gather(const std::vector<Vec3>& field, const std::uint32_t* index, V3<Twin<Pack<W>>>& out) {
+  V3<Pack<W>> lo, hi;
+  gather<W>(field, index, lo);
+  gather<W>(field, index + W, hi);
+  out = {{lo.x, hi.x}, {lo.y, hi.y}, {lo.z, hi.z}};
 }
 
-// Stage 2: the kernel over the chunk's n contacts, W at a time, results into b. Returns the
-// largest overlap of the chunk (a lane-wise select per pack: the guard's figure).
-template <bool kFriction, int W>
+// Stage 2: the kernel over the chunk's n contacts, a pack (or twin) of lanes at a time,
+// results into b. Returns the largest overlap of the chunk (a lane-wise select per pack: the
+// guard's figure).
+template <bool kFriction, int W, bool kTwin>
 double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* kin,
                      const PairList& list, std::size_t n, ChunkBuffers& b) {
-  using P = Pack<W>;
-  P max_overlap{};
-  for (std::size_t c0 = 0; c0 < n; c0 += W) {
-    P fi[16], fj[16];
+  using R = Lanes<W, kTwin>;
+  constexpr int L = kTwin ? 2 * W : W;
+  static_assert(kMaxLanes % L == 0, "chunks are padded to kMaxLanes");
+  R max_overlap{};
+  for (std::size_t c0 = 0; c0 < n; c0 += L) {
+    R fi[16], fj[16];
     load_kinematics<W>(kin, b.first + c0, fi);
     load_kinematics<W>(kin, b.second + c0, fj);
-    V3<P> xj = field3(fj, kX), vj_pred = field3(fj, kVPred), wj_pred = field3(fj, kWPred);
-    V3<P> vj_half = field3(fj, kVHalf), wj_half = field3(fj, kWHalf);
+    V3<R> xj = field3(fj, kX), vj_pred = field3(fj, kVPred), wj_pred = field3(fj, kWPred);
+    V3<R> vj_half = field3(fj, kVHalf), wj_half = field3(fj, kWHalf);
     bool seam = false;
-    for (int l = 0; l < W; ++l) seam |= b.image[c0 + l] != 0;
+    for (int l = 0; l < L; ++l) seam |= b.image[c0 + l] != 0;
     if (seam) {  // second's vectors into first's frame
-      P image;
-      for (int l = 0; l < W; ++l) image[l] = b.image[c0 + l];
+      R image;
+      for (int l = 0; l < L; ++l) set_lane<W>(image, l, b.image[c0 + l]);
       xj = rotate<W>(list, image, xj);
       vj_pred = rotate<W>(list, image, vj_pred);
       wj_pred = rotate<W>(list, image, wj_pred);
       vj_half = rotate<W>(list, image, vj_half);
       wj_half = rotate<W>(list, image, wj_half);
     }
-    const V3<P> d = field3(fi, kX) - xj;
-    const P a_i = fi[kRadius], a_j = fj[kRadius];
-    const P dist = lane_sqrt(norm2(d));
-    const P overlap = (a_i + a_j) - dist;
+    const V3<R> d = field3(fi, kX) - xj;
+    const R a_i = fi[kRadius], a_j = fj[kRadius];
+    const R dist = lane_sqrt(norm2(d));
+    const R overlap = (a_i + a_j) - dist;
     max_overlap = pick(overlap > max_overlap, overlap, max_overlap);
-    ContactKinematicsOf<P> k;
+    ContactKinematicsOf<R> k;
     k.normal = (1.0 / dist) * d;
     k.overlap = overlap;
     k.branch_i = a_i - 0.5 * overlap;
@@ -345,26 +408,26 @@ double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* 
     k.v_rel_pred = field3(fi, kVPred) - vj_pred;
     k.w_i_pred = field3(fi, kWPred);
     k.w_j_pred = wj_pred;
-    V3<P> spring{};
+    V3<R> spring{};
     if constexpr (kFriction) {
       k.v_rel_half = field3(fi, kVHalf) - vj_half;
       k.w_i_half = field3(fi, kWHalf);
       k.w_j_half = wj_half;
-      spring = gather<W>(list.spring, b.pair + c0);
+      gather<W>(list.spring, b.pair + c0, spring);
     }
-    const ContactResultOf<P> r = hooke_contact<kFriction>(p, k, dt_s, spring);
+    const ContactResultOf<R> r = hooke_contact<kFriction>(p, k, dt_s, spring);
     store3<W>(r.force_i, b.fx + c0, b.fy + c0, b.fz + c0);
-    __builtin_memcpy(b.power + c0, &r.dashpot_power, sizeof(P));
+    store_lanes<W>(r.dashpot_power, b.power + c0);
     if constexpr (kFriction) {
       store3<W>(r.torque_i, b.tix + c0, b.tiy + c0, b.tiz + c0);
       store3<W>(r.torque_j, b.tjx + c0, b.tjy + c0, b.tjz + c0);
       store3<W>(spring, b.sx + c0, b.sy + c0, b.sz + c0);
-      __builtin_memcpy(b.sliding + c0, &r.sliding_power, sizeof(P));
-      __builtin_memcpy(b.loss + c0, &r.slide_loss, sizeof(P));
+      store_lanes<W>(r.sliding_power, b.sliding + c0);
+      store_lanes<W>(r.slide_loss, b.loss + c0);
     }
   }
   double m = 0.0;
-  for (int l = 0; l < W; ++l) m = max_overlap[l] > m ? max_overlap[l] : m;
+  for (int l = 0; l < L; ++l) m = lane<W>(max_overlap, l) > m ? lane<W>(max_overlap, l) : m;
   return m;
 }
 
@@ -414,7 +477,7 @@ bool prefetch_enabled() {
   return on;
 }
 
-template <bool kFriction, bool kStoreForces, bool kPrefetch, int W>
+template <bool kFriction, bool kStoreForces, bool kPrefetch, int W, bool kTwin>
 void pair_chunks(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                  const PairKinematics* kin, ContactPower& power) {
   ChunkBuffers b;
@@ -424,25 +487,28 @@ void pair_chunks(const ContactParams& p, double dt_s, ParticleStore& ps, PairLis
     const std::size_t n =
         find_contacts<kFriction, kStoreForces, kPrefetch, W>(kin, list, ps, begin, end, b, leave);
     if (n == 0) continue;
-    const double m = contact_packs<kFriction, W>(p, dt_s, kin, list, n, b);
+    const double m = contact_packs<kFriction, W, kTwin>(p, dt_s, kin, list, n, b);
     power.max_overlap_m = m > power.max_overlap_m ? m : power.max_overlap_m;
     add_contacts<kFriction, kStoreForces>(list, n, b, ps, power);
   }
 }
 
-template <bool kFriction, bool kStoreForces, int W>
+template <bool kFriction, bool kStoreForces, int W, bool kTwin = false>
 void pair_pass(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                PairScratch& scratch, ContactPower& power) {
   scratch.kinematics.resize(ps.size());
   for (std::size_t k = ps.n_owned; k < ps.size(); ++k) stage_for_pairs(ps, k, scratch);
   const PairKinematics* kin = scratch.kinematics.data();
   if (prefetch_enabled())
-    pair_chunks<kFriction, kStoreForces, true, W>(p, dt_s, ps, list, kin, power);
+    pair_chunks<kFriction, kStoreForces, true, W, kTwin>(p, dt_s, ps, list, kin, power);
   else
-    pair_chunks<kFriction, kStoreForces, false, W>(p, dt_s, ps, list, kin, power);
+    pair_chunks<kFriction, kStoreForces, false, W, kTwin>(p, dt_s, ps, list, kin, power);
 }
 
 // One entry per instruction set: the pass compiled for it (flatten inlines the pack code).
+// The AVX2 and SSE2 passes run the kernel on twins of packs (8 and 4 lanes, see Twin): the
+// pair pass 5-7 % faster than on single packs (37k ring, issue 15); twins of AVX-512 packs
+// (16 lanes) were 4 % slower, so that pass keeps single packs.
 template <bool kFriction, bool kStoreForces>
 __attribute__((target("avx512f,avx512dq,avx512vl"), flatten)) void pair_pass_avx512(
     const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list, PairScratch& scratch,
@@ -454,13 +520,13 @@ __attribute__((target("avx2"), flatten)) void pair_pass_avx2(const ContactParams
                                                              ParticleStore& ps, PairList& list,
                                                              PairScratch& scratch,
                                                              ContactPower& power) {
-  pair_pass<kFriction, kStoreForces, 4>(p, dt_s, ps, list, scratch, power);
+  pair_pass<kFriction, kStoreForces, 4, true>(p, dt_s, ps, list, scratch, power);
 }
 template <bool kFriction, bool kStoreForces>
 __attribute__((flatten)) void pair_pass_sse2(const ContactParams& p, double dt_s, ParticleStore& ps,
                                              PairList& list, PairScratch& scratch,
                                              ContactPower& power) {
-  pair_pass<kFriction, kStoreForces, 2>(p, dt_s, ps, list, scratch, power);
+  pair_pass<kFriction, kStoreForces, 2, true>(p, dt_s, ps, list, scratch, power);
 }
 
 }  // namespace
@@ -587,7 +653,7 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
       k.w_i_half = load3<W>(b.whx + c0, b.why + c0, b.whz + c0);
       k.w_j_half = V3<P>{};
       V3<P> spring{};
-      if constexpr (kFriction) spring = gather<W>(wc.spring, b.entry + c0);
+      if constexpr (kFriction) gather<W>(wc.spring, b.entry + c0, spring);
       const ContactResultOf<P> r = hooke_contact<kFriction>(p, k, dt_s, spring);
       store3<W>(r.force_i, b.fx + c0, b.fy + c0, b.fz + c0);
       store3<W>(r.torque_i, b.tx + c0, b.ty + c0, b.tz + c0);

@@ -134,6 +134,80 @@ __attribute__((target("avx512f"))) inline Pack<8> lane_sqrt(Pack<8> x) {
   return _mm512_mask_sqrt_pd(x, 0xFF, x);
 }
 
+// Two packs driven as one of twice the lanes: every operation applies to both halves, one
+// after the other in the code, so the two halves' dependency chains (the kernel's square
+// roots and divisions) overlap in the core instead of waiting in turn. The AVX2 pair pass
+// runs the kernel on Twin<Pack<4>> (8 lanes, like the AVX-512 pass); each lane still does the
+// scalar operations, so the bits do not change.
+template <class P>
+struct Twin {
+  P lo, hi;
+};
+template <class M>
+struct TwinMask {
+  M lo, hi;
+};
+template <class P>
+inline Twin<P> operator+(Twin<P> a, Twin<P> b) {
+  return {a.lo + b.lo, a.hi + b.hi};
+}
+template <class P>
+inline Twin<P> operator-(Twin<P> a, Twin<P> b) {
+  return {a.lo - b.lo, a.hi - b.hi};
+}
+template <class P>
+inline Twin<P> operator*(Twin<P> a, Twin<P> b) {
+  return {a.lo * b.lo, a.hi * b.hi};
+}
+template <class P>
+inline Twin<P> operator/(Twin<P> a, Twin<P> b) {
+  return {a.lo / b.lo, a.hi / b.hi};
+}
+template <class P>
+inline Twin<P> operator*(double s, Twin<P> a) {
+  return {s * a.lo, s * a.hi};
+}
+template <class P>
+inline Twin<P> operator/(double s, Twin<P> a) {
+  return {s / a.lo, s / a.hi};
+}
+template <class P>
+inline Twin<P> operator-(Twin<P> a) {
+  return {-a.lo, -a.hi};
+}
+template <class P>
+inline Twin<P>& operator+=(Twin<P>& a, Twin<P> b) {
+  return a = a + b;
+}
+template <class P>
+inline auto operator<(Twin<P> a, Twin<P> b) {
+  return TwinMask<decltype(a.lo < b.lo)>{a.lo < b.lo, a.hi < b.hi};
+}
+template <class P>
+inline auto operator>(Twin<P> a, Twin<P> b) {
+  return b < a;
+}
+template <class P>
+inline auto operator!=(Twin<P> a, Twin<P> b) {
+  return TwinMask<decltype(a.lo != b.lo)>{a.lo != b.lo, a.hi != b.hi};
+}
+template <class M, class P>
+inline Twin<P> pick(TwinMask<M> m, Twin<P> a, Twin<P> b) {
+  return {m.lo ? a.lo : b.lo, m.hi ? a.hi : b.hi};
+}
+template <class M, class P>
+inline V3<Twin<P>> pick(TwinMask<M> m, V3<Twin<P>> a, V3<Twin<P>> b) {
+  return {pick(m, a.x, b.x), pick(m, a.y, b.y), pick(m, a.z, b.z)};
+}
+template <class P>
+inline Twin<P> lane_abs(Twin<P> x) {
+  return {lane_abs(x.lo), lane_abs(x.hi)};
+}
+template <class P>
+inline Twin<P> lane_sqrt(Twin<P> x) {
+  return {lane_sqrt(x.lo), lane_sqrt(x.hi)};
+}
+
 // W consecutive doubles from memory as a pack (no alignment needed).
 template <int W>
 inline Pack<W> load_pack(const double* x) {
