@@ -274,15 +274,6 @@ void set_lane(Twin<Pack<W>>& r, int l, double x) {
   else
     r.hi[l - W] = x;
 }
-template <int W>
-constexpr int lane_count(const Pack<W>&) {
-  return W;
-}
-template <int W>
-constexpr int lane_count(const Twin<Pack<W>>&) {
-  return 2 * W;
-}
-
 // Every lane x, in the shape of `like`.
 template <int W>
 Pack<W> splat_as(const Pack<W>&, double x) {
@@ -292,7 +283,8 @@ Pack<W> splat_as(const Pack<W>&, double x) {
 }
 template <int W>
 Twin<Pack<W>> splat_as(const Twin<Pack<W>>& like, double x) {
-  return {splat_as<W>(like.lo, x), splat_as<W>(like.lo, x)};
+  const Pack<W> half = splat_as<W>(like.lo, x);
+  return {half, half};
 }
 
 // The lanes to consecutive doubles from `at` (no alignment needed).

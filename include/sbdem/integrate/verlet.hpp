@@ -39,9 +39,16 @@ struct Drive {
   }
 };
 
-// The per-particle operations of steps 1-3, shared by the loops below and advance() so that
-// every path does the same arithmetic. Rotation (cos, sin) and rate om are those of the drive
-// at the time the particle is put at.
+// A step's final kick (step 5) left for the next advance pass: half the step it ends, and
+// the gravity of its accelerations.
+struct PendingKick {
+  double half_dt_s;
+  Vec3 gravity_m_s2;
+};
+
+// The per-particle operations of steps 1-3 and 5, shared by the loops below and advance()'s
+// one pass (advance_particles) so that every path does the same arithmetic. Rotation (cos, sin) and
+// rate om are those of the drive at the time the particle is put at.
 namespace verlet {
 // A free particle's velocities and the accelerations of the last force evaluation, held in
 // registers: the per-particle operations of steps 1, 3 and 5 act on it, so every loop (and
@@ -101,18 +108,7 @@ inline void predict(ParticleStore& ps, std::size_t k, double half_dt_s) {
   ps.velocity_pred[k] = p.velocity;
   ps.angular_velocity_pred[k] = p.angular_velocity;
 }
-}  // namespace verlet
 
-void prescribe_motion(ParticleStore& ps, double time_s, const Drive& drive);
-
-// A step's final kick (step 5) left for the next advance pass: half the step it ends, and
-// the gravity of its accelerations.
-struct PendingKick {
-  double half_dt_s;
-  Vec3 gravity_m_s2;
-};
-
-namespace verlet {
 template <bool kKickFirst, class Visit>
 bool advance_particles(ParticleStore& ps, double dt_s, double time_s, const Drive& drive,
                        double limit2_m2, PendingKick kick_first, Visit& visit) {
@@ -138,6 +134,8 @@ bool advance_particles(ParticleStore& ps, double dt_s, double time_s, const Driv
   return moved;
 }
 }  // namespace verlet
+
+void prescribe_motion(ParticleStore& ps, double time_s, const Drive& drive);
 
 // Steps 1-3 for every owned particle, to time time_s (the time after the step), after the
 // pending final kick of the step before (kick_first; nullptr: none); returns whether any
