@@ -255,6 +255,64 @@ class SlurmAndStops(Base):
         self.assertEqual(s.state(p)[0], "failed")
 
 
+class FailedPoints(Base):
+    """A run that failed (run.json "failed", exit 1: the overlap guard) keeps a checkpoint, its
+    last good state: it is failed, not interrupted, whatever the launcher returned (issue 31)."""
+
+    FAILED = {"steps": 26, "parameters": {}, "completed": False,
+              "failed": "step 26: an overlap of 28.7 % of the mean diameter exceeds the limit of 25 %",
+              "last_good_checkpoint": {"file": "checkpoint.h5", "step": 0}, "resumable": False, "exit_status": 1}
+
+    def test_outcome_and_state_from_run_json(self):
+        import time
+        s = self.sweep('[[point]]\n"gravity.g" = 1e4\n[[point]]\n"gravity.g" = 10.0\n')
+        s.prepare_dirs(estimate=False)
+        p, q = s.points
+        t0 = time.time()
+        (p.dir / "run.json").write_text(json.dumps(self.FAILED))
+        (p.dir / "checkpoint.h5").write_bytes(b"")
+        self.assertEqual(sw.run_says(p.dir)[0], "failed")
+        self.assertFalse(sw.stopped_resumably(p.dir))
+        for rc in (1, 3, 0):
+            self.assertEqual(sw.outcome(p.dir, rc, t0), "failed", rc)
+        # an attempt.json of the old tools that called it interrupted: run.json's words win
+        (p.dir / "attempt.json").write_text(json.dumps({"exit_code": 1, "outcome": "interrupted",
+                                                       "started": sw.now_iso()}))
+        st, detail = s.state(p)
+        self.assertEqual(st, "failed")
+        self.assertIn("overlap", detail)
+        text, counts = sw.status_table(s)
+        self.assertEqual(counts["failed"], 1)
+        self.assertIn("1 failed", text)
+        self.assertIn("--retry-failed", text)
+        # a failed point is never requeued and not resubmitted unless asked
+        self.assertIn("not requeued", sw.requeue_this_task(s, p.name, p.dir))
+        (s.out / "job.sbatch").write_text("")
+        cmd = sw.resubmit(s, s.out / "job.sbatch", dry_run=True)
+        self.assertEqual(cmd[1], "--array=1")
+        cmd = sw.resubmit(s, s.out / "job.sbatch", dry_run=True, retry_failed=True)
+        self.assertEqual(cmd[1:3], ["--array=0-1", "--export=ALL,SBDEM_SWEEP_RETRY_FAILED=1"])
+        # the sweep file now asks for another scene for the failed point: it is to run again
+        s2 = self.sweep('[[point]]\nname = "%s"\n"gravity.g" = 1e4\n"material.stiffness" = 1e5\n' % p.name)
+        a = json.loads((p.dir / "attempt.json").read_text())
+        a["physics_sha256"] = s.physics_digest(p)
+        (p.dir / "attempt.json").write_text(json.dumps(a))
+        self.assertEqual(s.state(p)[0], "failed")
+        self.assertEqual(s2.state(s2.points[0])[0], "pending")
+
+    def test_resumable_run_json_still_interrupted(self):
+        import time
+        d = self.dir / "pt"
+        d.mkdir()
+        t0 = time.time()
+        (d / "checkpoint.h5").write_bytes(b"")
+        old_style = {"steps": 10, "parameters": {}, "completed": False, "stopped": "stopped by SIGTERM"}
+        (d / "run.json").write_text(json.dumps(old_style))  # an sbdem before "resumable"
+        self.assertEqual(sw.outcome(d, 3, t0), "interrupted")
+        (d / "run.json").write_text(json.dumps(dict(old_style, resumable=False, exit_status=0)))
+        self.assertEqual(sw.outcome(d, 3, t0), "failed")  # run.json says it cannot be continued
+
+
 class Toml(unittest.TestCase):
     def test_round_trip(self):
         doc = {"scene": {"kind": "particles", "seed": 3},

@@ -57,12 +57,16 @@ share a geometry: when sbdem supports [preparation] packing, one preparation run
 the cell once, and every point starts from its prepared.h5 (sbdem re-settles it when the
 point's g or k_n differ). When the preparation fails, its points fill and settle themselves.
 
-States: done (run.json complete), running (its lock is held: by this sweep, another one, or a
-Slurm task), failed (last attempt exited non-zero), interrupted (started, never finished, or
-stopped cleanly before its end: sbdem's exit status 3, or a run.json of that attempt saying
-"resumable"; the next --run, or a requeued or resubmitted Slurm task, continues it from its
-checkpoint), pending, changed (done, but the sweep file now asks for other overrides: delete
-the directory to run it again).
+States, read from run.json's own words (completed, failed, resumable) and attempt.json:
+done (run.json complete), running (its lock is held: by this sweep, another one, or a Slurm
+task), failed (run.json says "failed", e.g. the overlap guard, or the last attempt exited
+non-zero without a resumable run.json; a failed point is left alone by --run, --point and
+--resubmit, never requeued, and run again from the start only with --retry-failed, or when the
+sweep file now asks for another scene for it), interrupted (started, never finished, or stopped
+cleanly before its end: a run.json of that attempt saying "resumable", sbdem's exit status 3;
+the next --run, or a requeued or resubmitted Slurm task, continues it from its checkpoint),
+pending, changed (done, but the sweep file now asks for other overrides: delete the directory
+to run it again).
 
 Stopping runs: the sweep asks a run to stop by signalling its launcher only, never the whole
 process group: SIGUSR1 to mpirun/mpiexec and srun, which pass SIGUSR1 on to the ranks (Open
@@ -70,7 +74,7 @@ MPI's mpirun turns its own SIGTERM into a kill of the job and exits 1; srun, giv
 kills the job step at once), and to tools/mpirun (which passes SIGTERM, SIGINT and SIGUSR1 on);
 SIGTERM to other launchers. sbdem checkpoints and exits 3 on either.
 
-Exit status of --run: 0 all points done; 1 a point failed (or is still to run); 2 bad sweep
+Exit status of --run: 0 all points done; 1 a point failed (now or before) or is still to run; 2 bad sweep
 file or command line; 3 no failure, but points stopped cleanly before their end (run the same
 command again to continue them); 130 the sweep itself was interrupted.
 """
@@ -237,23 +241,46 @@ def stop_signal_for(mpirun):
     return signal.SIGUSR1 if launcher_name(mpirun) in USR1_LAUNCHERS else signal.SIGTERM
 
 
-def stopped_resumably(d, since=None):
-    """A run.json written (after `since`, a time.time()) by a run that stopped cleanly before
-    its end (a stop signal or its wall limit), with the checkpoint to continue it."""
+def run_says(d, since=None):
+    """What a run's own run.json says of it, in sbdem's words: ("done" | "failed" | "resumable"
+    | "unknown", detail), or (None, "") without a run.json (or one older than `since`, a
+    time.time()). sbdem writes "completed", "failed" (the failure's message), "resumable" and
+    "exit_status"; a run.json of an sbdem before "resumable" counts as resumable when it says
+    "stopped" and not "failed"."""
     f = Path(d) / "run.json"
     j = read_json(f)
-    if not isinstance(j, dict) or j.get("completed", True) is not False:
-        return False
+    if not isinstance(j, dict):
+        return None, ""
     try:
         if since is not None and f.stat().st_mtime < since - 1.0:
-            return False
+            return None, ""
     except OSError:
-        return False
-    return (Path(d) / "checkpoint.h5").exists()
+        return None, ""
+    if j.get("failed") or j.get("exit_status") not in (None, 0, EXIT_STOPPED):
+        return "failed", str(j.get("failed") or f"exit status {j.get('exit_status')}")
+    if j.get("completed", True) is not False and "steps" in j and "parameters" in j:
+        return "done", ""
+    if j.get("resumable") is True or ("resumable" not in j and j.get("stopped")):
+        return "resumable", str(j.get("stopped", ""))
+    return "unknown", ""
+
+
+def stopped_resumably(d, since=None):
+    """A run.json written (after `since`, a time.time()) by a run that stopped cleanly before
+    its end (a stop signal or its wall limit: "resumable": true), with the checkpoint to
+    continue it. A run that failed (run.json "failed") never is, checkpoint or not."""
+    return run_says(d, since)[0] == "resumable" and (Path(d) / "checkpoint.h5").exists()
+
+
+def run_failed(d):
+    """The run.json in d says the run failed (sbdem's run-time failure, exit 1)."""
+    return run_says(d)[0] == "failed"
 
 
 def outcome(d, rc, since):
-    """'done', 'interrupted' (stopped cleanly, resumable) or 'failed' of a finished attempt."""
+    """'done', 'interrupted' (stopped cleanly, resumable) or 'failed' of a finished attempt,
+    from its exit code and its run.json's own words (the launcher's status can hide sbdem's:
+    Open MPI's mpirun exits 1 after a clean stop)."""
     if rc == 0 and run_complete(d):
         return "done"
     if rc is not None and rc >= 0 and rc != EXIT_BAD_INPUT and stopped_resumably(d, since):
@@ -370,14 +397,14 @@ class PrepGroup:
 
     def failed(self):
         a = read_json(self.dir / "attempt.json")
-        return bool(a) and a.get("exit_code") not in (None, 0) and a.get("outcome") != "interrupted" \
-            and not self.complete()
+        return bool(a) and not self.complete() and not self.interrupted() and \
+            (a.get("exit_code") not in (None, 0) or run_failed(self.dir))
 
     def interrupted(self):
-        """Stopped cleanly before its end (resumable from its checkpoint)."""
+        """Stopped cleanly before its end (resumable from its checkpoint; never a failed run)."""
         a = read_json(self.dir / "attempt.json")
         return bool(a) and a.get("outcome") == "interrupted" and not self.complete() \
-            and (self.dir / "checkpoint.h5").exists()
+            and (self.dir / "checkpoint.h5").exists() and not run_failed(self.dir)
 
 
 class Sweep:
@@ -702,13 +729,28 @@ class Sweep:
         a = read_json(p.dir / "attempt.json")
         if not a:
             return "pending", ""
-        if a.get("outcome") == "interrupted":
+        says, why = run_says(p.dir, since=attempt_started(a))
+        if says == "failed":  # run.json's own words, whatever the launcher's status was
+            st, detail = "failed", f"{describe_exit(a.get('exit_code'))}: {why}"[:160]
+        elif a.get("outcome") == "interrupted":
             return "interrupted", f"stopped cleanly ({describe_exit(a.get('exit_code'))}), resumable"
-        if a.get("exit_code") is None:
+        elif a.get("exit_code") is None:
             return "interrupted", f"started {a.get('started', '?')}"
-        if a["exit_code"] != 0:
-            return "failed", describe_exit(a["exit_code"])
-        return "interrupted", "exited 0 without a complete run.json"
+        elif a["exit_code"] != 0:
+            st, detail = "failed", describe_exit(a["exit_code"])
+        else:
+            return "interrupted", "exited 0 without a complete run.json"
+        if a.get("physics_sha256") not in (None, self.physics_digest(p)):
+            return "pending", "failed with another scene; the sweep file changed since"
+        return st, detail
+
+
+def attempt_started(a):
+    """time.time() of an attempt's start (attempt.json "started", ISO 8601), None if unknown."""
+    try:
+        return _dt.datetime.fromisoformat(a["started"]).timestamp()
+    except (KeyError, TypeError, ValueError):
+        return None
 
 
 def describe_exit(rc):
@@ -742,6 +784,7 @@ class Task:
         self.restart = None
         self.outcome = None
         self.extra_args = []  # more sbdem arguments (a Slurm task's wall limit)
+        self.point = None     # the Point of a point task (its scene's digest goes to attempt.json)
 
     def command(self):
         cmd = launch_command(self.mpirun, self.ranks) + [str(self.sweep.sbdem), "run", "scene.toml", "--out", "."]
@@ -757,7 +800,9 @@ class Task:
             return False
         self.restart = None
         prev = read_json(self.dir / "attempt.json")
-        if allow_restart and self.sweep.restart and prev and (self.dir / "checkpoint.h5").exists():
+        # a run that failed would fail again from its last good checkpoint (same bits): afresh
+        if allow_restart and self.sweep.restart and prev and (self.dir / "checkpoint.h5").exists() \
+                and not run_failed(self.dir):
             self.restart = "checkpoint.h5"
         else:
             for f in OUTPUT_FILES:
@@ -770,9 +815,11 @@ class Task:
                        f" (in {self.dir})\n")
         self.log.flush()
         self.t0 = time.time()
-        write_json(self.dir / "attempt.json", {"command": cmd, "cwd": str(self.dir), "host": socket.gethostname(),
-                                               "pid": os.getpid(), "started": now_iso(), "exit_code": None,
-                                               "restart": self.restart})
+        attempt = {"command": cmd, "cwd": str(self.dir), "host": socket.gethostname(), "pid": os.getpid(),
+                   "started": now_iso(), "exit_code": None, "restart": self.restart}
+        if self.point is not None:
+            attempt["physics_sha256"] = self.sweep.physics_digest(self.point)
+        write_json(self.dir / "attempt.json", attempt)
         self.proc = subprocess.Popen(cmd, cwd=self.dir, stdout=self.log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True,
                                      preexec_fn=_die_with_parent)
@@ -821,8 +868,10 @@ class Interrupted(Exception):
 class Queue:
     """The local queue: J runs at once, each of R ranks."""
 
-    def __init__(self, sweep, jobs, only=None, progress_every=30.0, out=sys.stdout):
+    def __init__(self, sweep, jobs, only=None, progress_every=30.0, out=sys.stdout, retry_failed=False):
         self.sweep = sweep
+        self.retry_failed = retry_failed
+        self.failed_before = []  # points that failed in an earlier sweep, not run again
         self.jobs = jobs
         self.only = only
         self.progress_every = progress_every
@@ -842,7 +891,9 @@ class Queue:
             self.outf = open(os.devnull, "w")
 
     def _task_of(self, p):
-        return Task(self.sweep, "point", p.name, p.dir, p.lock, self.sweep.ranks, self.sweep.mpirun)
+        t = Task(self.sweep, "point", p.name, p.dir, p.lock, self.sweep.ranks, self.sweep.mpirun)
+        t.point = p
+        return t
 
     def _task_of_group(self, g):
         return Task(self.sweep, "prep", g.name, g.dir, g.lock, self.sweep.ranks, self.sweep.mpirun)
@@ -852,22 +903,9 @@ class Queue:
         points = [p for p in sw.points if self.only is None or p.name in self.only]
         if prep_only:
             points = []
-        todo, done0, changed = [], 0, []
-        for p in points:
-            st, _ = sw.state(p)
-            if st == "done":
-                done0 += 1
-            elif st == "changed":
-                changed.append(p)
-            else:
-                todo.append(p)
+        todo, done0, changed = self._sort_points(points)
         self.total = len(points)
         self.done = done0
-        for p in changed:
-            self.say(f"[sweep] {p.name}: finished, but {sw.state(p)[1]}: kept, not run again"
-                     f" (delete {p.dir} to run it with the sweep as it is now)")
-        if done0:
-            self.say(f"[sweep] {done0} of {len(points)} points already done: skipped")
         groups = {p.group for p in todo if p.group is not None}
         prep_todo = [g for g in sw.groups if (prep_only or g in groups) and not g.complete()]
         self.say(f"[sweep] {sw.name}: {len(todo)} point(s) to run, {len(prep_todo)} preparation(s); "
@@ -949,6 +987,9 @@ class Queue:
             self.say(f"[sweep] preparations: {len(sw.groups) - len(bad)} done" + (f", failed: {', '.join(bad)}" if bad else ""))
             return 1 if bad else 0
         left = [p.name for p in points if sw.state(p)[0] not in ("done", "changed")]
+        if self.failed_before:
+            self.say(f"[sweep] {len(self.failed_before)} point(s) failed before and were not run again: "
+                     + ", ".join(p.name for p in self.failed_before) + " (--retry-failed runs them afresh)")
         if left:
             self.say(f"[sweep] not done: {', '.join(left)}")
             if all(sw.state(p)[0] == "interrupted" for p in points if p.name in left):
@@ -958,6 +999,29 @@ class Queue:
         kept = f" ({len(changed)} of them 'changed': finished with an older sweep file, kept)" if changed else ""
         self.say(f"[sweep] all {len(points)} points done in {fmt_duration(time.time() - self.t0)}{kept}")
         return 0
+
+    def _sort_points(self, points):
+        """(to run, how many done, changed) of points, saying which are skipped and why. A point
+        that failed is not run again (its failure would repeat) unless retry_failed."""
+        sw = self.sweep
+        todo, done0, changed, kept = [], 0, [], []
+        for p in points:
+            st, detail = sw.state(p)
+            if st == "done":
+                done0 += 1
+            elif st == "changed":
+                changed.append(p)
+                self.say(f"[sweep] {p.name}: finished, but {detail}: kept, not run again"
+                         f" (delete {p.dir} to run it with the sweep as it is now)")
+            elif st == "failed" and not self.retry_failed:
+                kept.append(p)
+                self.say(f"[sweep] {p.name}: failed ({detail}): not run again (--retry-failed runs it afresh)")
+            else:
+                todo.append(p)
+        if done0:
+            self.say(f"[sweep] {done0} of {len(points)} points already done: skipped")
+        self.failed_before = kept
+        return todo, done0, changed
 
     def _startable(self, waiting_prep, waiting):
         return any(not g.lock.held_elsewhere() for g in waiting_prep) or any(
@@ -1047,7 +1111,7 @@ class Queue:
                 rate = f", {ps / w:.3g} particle-steps/s per run"
         self.say(f"[sweep] {self.done}/{self.total} done, {n_run} running"
                  + (f" (+{n_prep} preparation)" if n_prep else "")
-                 + f", {len(self.failed)} failed"
+                 + f", {len(self.failed) + len(self.failed_before)} failed"
                  + (f", {len(self.stopped)} stopped (resumable)" if self.stopped else "")
                  + f"; {fmt_duration(used)} used, "
                  + (f"about {fmt_duration(eta)} left" if eta is not None else "time left unknown until a point finishes")
@@ -1172,10 +1236,13 @@ def wall_limit_args(sweep, point_overrides):
     return ["--set", f"output.wall_limit={limit:g}"]
 
 
-def requeue_this_task(sweep, name):
+def requeue_this_task(sweep, name, directory=None):
     """A point stopped cleanly before its end in a Slurm task: requeue the task (its job) so it
-    continues from the checkpoint, unless [slurm] requeue = false or max_requeues is reached.
+    continues from the checkpoint, unless [slurm] requeue = false, max_requeues is reached or
+    the point's run.json says it failed (a failure is never requeued: it would fail again).
     Returns a line saying what was done."""
+    if directory is not None and run_failed(directory):
+        return f"its run.json says it failed: not requeued ({name})"
     job = os.environ.get("SLURM_JOB_ID")
     if not job:
         return "not a Slurm job: run the point again to continue it"
@@ -1191,23 +1258,30 @@ def requeue_this_task(sweep, name):
     return f"requeued job {job} (restart {count + 1} of at most {limit}): it continues from the checkpoint"
 
 
-def run_one(sweep, name):
+def run_one(sweep, name, retry_failed=False):
     """Run one point in the foreground (a Slurm array task): its preparation first if needed
     (under the preparation's lock: the first task of a geometry prepares, the others wait).
     Returns 0 (done), 3 (stopped cleanly before its end: resumable; the task requeues itself
-    under Slurm), 1 (failed or busy elsewhere) or sbdem's failure status."""
+    under Slurm), 1 (failed, now or before, or busy elsewhere) or sbdem's failure status. A point
+    that failed before is not run again unless retry_failed (or $SBDEM_SWEEP_RETRY_FAILED=1, which
+    --resubmit --retry-failed gives the tasks); a failed point never requeues its task."""
     p = next((p for p in sweep.points if p.name == name), None)
     if p is None:
         raise SweepError(f"{sweep.path}: no point named '{name}'")
-    st, _ = sweep.state(p)
+    st, detail = sweep.state(p)
     if st in ("done", "changed"):
         print(f"[sweep] {name}: {st}: nothing to do", flush=True)
         return 0
+    retry_failed = retry_failed or os.environ.get("SBDEM_SWEEP_RETRY_FAILED") == "1"
+    if st == "failed" and not retry_failed:
+        print(f"[sweep] {name}: failed before ({detail}): not run again (--retry-failed runs it afresh)", flush=True)
+        return 1
     fg = Foreground()
     fg.install()
 
     def stopped(what):
-        print(f"[sweep] {name}: {what} stopped before its end; {requeue_this_task(sweep, name)}", flush=True)
+        print(f"[sweep] {name}: {what} stopped before its end; {requeue_this_task(sweep, name, p.dir)}",
+              flush=True)
         return EXIT_STOPPED
 
     g = p.group
@@ -1238,6 +1312,7 @@ def run_one(sweep, name):
         return stopped("the task")
     sweep.write_point(p)
     t = Task(sweep, "point", p.name, p.dir, p.lock, sweep.ranks, sweep.mpirun)
+    t.point = p
     t.extra_args = wall_limit_args(sweep, p.overrides)
     rc = fg.run(t)
     if rc is None:
@@ -1367,14 +1442,19 @@ def slurm_script(sweep, path, sweep_tool=None):
     os.chmod(path, 0o755)
 
 
-def resubmit(sweep, script, dry_run=False):
-    """sbatch the script again for the points not done (and not running): interrupted, failed,
-    pending. Returns the command (and runs it unless dry_run)."""
+def resubmit(sweep, script, dry_run=False, retry_failed=False):
+    """sbatch the script again for the points not done (and not running): interrupted and
+    pending, and failed ones only with retry_failed (their tasks then get
+    SBDEM_SWEEP_RETRY_FAILED=1). Returns the command (and runs it unless dry_run)."""
     sl = slurm_options(sweep)
-    todo = [i for i, p in enumerate(sweep.points) if sweep.state(p)[0] not in ("done", "changed", "running")]
+    skip = ("done", "changed", "running") + (() if retry_failed else ("failed",))
+    todo = [i for i, p in enumerate(sweep.points) if sweep.state(p)[0] not in skip]
     if not todo:
         return None
-    cmd = ["sbatch", f"--array={array_spec(todo, sl.get('throttle'))}", str(script)]
+    cmd = ["sbatch", f"--array={array_spec(todo, sl.get('throttle'))}"]
+    if retry_failed:
+        cmd.append("--export=ALL,SBDEM_SWEEP_RETRY_FAILED=1")
+    cmd.append(str(script))
     if not dry_run:
         subprocess.run(cmd, check=True)
     return cmd
@@ -1412,6 +1492,8 @@ def status_table(sweep):
     if counts["interrupted"]:
         out.append("interrupted points continue from their checkpoints with --run, or under Slurm with "
                    f"--resubmit SCRIPT (sbatch of those array tasks)")
+    if counts["failed"]:
+        out.append("failed points are not run again by --run or --resubmit; add --retry-failed to run them afresh")
     return "\n".join(out), counts
 
 
@@ -1432,6 +1514,9 @@ def main(argv=None):
     act.add_argument("--resubmit", metavar="FILE", help="sbatch the Slurm array script FILE again for the points "
                                                         "not done (interrupted, failed, pending)")
     ap.add_argument("--dry-run", action="store_true", help="with --resubmit: print the sbatch command only")
+    ap.add_argument("--retry-failed", action="store_true",
+                    help="with --run, --point or --resubmit: run the points that failed again, afresh (without it "
+                         "a failed point is reported failed and left alone)")
     ap.add_argument("--jobs", "-j", type=int, help="runs at once (default: cores / ranks)")
     ap.add_argument("--ranks", "-r", type=int, help="MPI ranks per run (default: the sweep file's, else 1)")
     ap.add_argument("--out", help="output root (default: the sweep file's [sweep] out)")
@@ -1459,11 +1544,12 @@ def main(argv=None):
             raise SweepError(f"sbdem executable {sw.sbdem} not found (build it with tools/setup, or give --sbdem)")
         if a.point:
             sw.plan_groups()
-            return run_one(sw, a.point)
+            return run_one(sw, a.point, retry_failed=a.retry_failed)
         if a.resubmit:
             sw.plan_groups(read_only=True)
-            cmd = resubmit(sw, Path(a.resubmit).resolve(), dry_run=a.dry_run)
-            print("[sweep] nothing to resubmit: every point is done or running" if cmd is None
+            cmd = resubmit(sw, Path(a.resubmit).resolve(), dry_run=a.dry_run, retry_failed=a.retry_failed)
+            print("[sweep] nothing to resubmit: every point is done, running" + ("" if a.retry_failed else " or failed")
+                  if cmd is None
                   else ("[sweep] " + ("would run: " if a.dry_run else "ran: ") + shlex.join(cmd)))
             return 0
         notes = sw.prepare_dirs()
@@ -1475,7 +1561,7 @@ def main(argv=None):
         if a.prepare:
             return Queue(sw, sw.jobs, progress_every=a.progress_every).run(prep_only=True)
         if a.run:
-            return Queue(sw, sw.jobs, progress_every=a.progress_every).run()
+            return Queue(sw, sw.jobs, progress_every=a.progress_every, retry_failed=a.retry_failed).run()
         text, _ = status_table(sw)
         print(text)
         if any(notes.values()):
