@@ -45,7 +45,7 @@ def load(run_dir):
     omega = run["parameters"]["omega_rad_s"]
     fields = Run(run_dir)
     if not fields.ok:
-        raise KeyError(fields.error)
+        raise ValueError(fields.error)
     if not fields.surface:
         raise KeyError("fields.h5 has no /surface profile (written by an older sbdem)")
     return run, omega, fields, int(fields.attrs["n_samples"])

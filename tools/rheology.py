@@ -30,7 +30,7 @@ Which runs feed which fit:
                 run): mu(I), the log law below I*, F_dev(I) at fixed pressure (bins within a
                 factor --fdev-p-window of the median p* of that set)
 Exit status: 0 when at least one run was analysed, 1 when none had usable fields, 2 on bad
-arguments.
+arguments or inputs that cannot be analysed (a fields.h5 that fails its checksum).
 """
 from __future__ import annotations
 
@@ -510,10 +510,18 @@ def write_csv(path, rds, qs, rh):
 
 # ---------------------------------------------------------------------------- main
 
+class InputError(Exception):
+    """Inputs that cannot be analysed honestly (a corrupt fields.h5, copies of one run):
+    exit 2 with this message."""
+
+
 def analyse(root, out, mode, args):
     notes = []
     dirs = find_runs(root)
     runs = [Run(d) for d in dirs]
+    corrupt = [r.error for r in runs if r.corrupt]
+    if corrupt:
+        raise InputError("\n".join(corrupt))
     rds = [RunData(r, mode, args.nu_min) for r in runs]
     for rd in rds:
         if rd.n:
@@ -651,7 +659,11 @@ def main(argv=None):
         print(f"tools/rheology.py: error: {root}: no such directory", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else root / f"report_{args.mode}"
-    rds, across, made = analyse(root, out, args.mode, args)
+    try:
+        rds, across, made = analyse(root, out, args.mode, args)
+    except InputError as e:
+        print(f"tools/rheology.py: error: {e}", file=sys.stderr)
+        return 2
     n_ok = sum(1 for rd in rds if rd.n)
     n_fit = sum(1 for k, f in across.items() if isinstance(f, fits.FitResult) and f.ok)
     n_all = sum(1 for f in across.values() if isinstance(f, fits.FitResult))

@@ -24,8 +24,24 @@ LAW = {"mu_r": 0.34, "p*_sigma": 0.5, "beta1": 0.5, "a*": 0.4, "nu_c": 0.585, "m
        "mu_0": 0.0, "mu_2": 0.35, "I_0": 0.3, "I_ref": 1e-3}
 
 
+def write_surface(f, rng, omega, r_inner, r_outer, r_c, width, dr, noise=0.01):
+    """/surface as sbdem writes it: omega(r) = Omega/2 (1 + erf((r - r_c)/width)) in radial bins
+    dr wide, with the stated (and added) noise noise*Omega."""
+    edges = np.arange(r_inner, r_outer + 1e-12, dr)
+    r = 0.5 * (edges[1:] + edges[:-1])
+    e = noise * omega * np.ones_like(r)
+    s = f.create_group("surface")
+    s["r"], s["r_edges"] = r, edges
+    s["angular_velocity"] = 0.5 * omega * (1 + erf((r - r_c) / width)) + rng.normal(size=r.shape) * e
+    s["angular_velocity_stderr"] = e
+    s["angular_velocity_neff"] = 500.0 * np.ones_like(r)
+    s["mass"] = 4e-4 * np.ones_like(r)
+    s["valid"] = np.ones_like(r)
+
+
 def write_run(directory, g=10.0, k_n=100.0, rotation_hz=0.1, seed=1, r_inner=0.010, r_split=0.040,
-              r_outer=0.052, height=0.016, d=2.2e-3, rho=2000.0, noise=0.01, law=LAW, with_stderr=True):
+              r_outer=0.052, height=0.016, d=2.2e-3, rho=2000.0, noise=0.01, law=LAW, with_stderr=True,
+              with_surface=False, surface_width=None, surface_dr=None):
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
@@ -93,6 +109,10 @@ def write_run(directory, g=10.0, k_n=100.0, rotation_hz=0.1, seed=1, r_inner=0.0
                 fl[k + "_stderr"] = a
         fl["valid"] = valid.astype(np.uint8)
         f.attrs["n_samples"] = np.int64(200)
+        f.attrs["window_start_s"], f.attrs["window_end_s"] = 1.0, 11.0
+        if with_surface:
+            write_surface(f, rng, omega, r_inner, r_outer, r_split - 0.6 * height,
+                          surface_width or 1.2 * d + 0.15 * height, surface_dr or dr / 4, noise)
         f.attrs["diameter_mean_m"] = d
         f.attrs["density_kg_m3"] = rho
         f.attrs["stiffness_N_m"] = k_n
@@ -106,3 +126,29 @@ def write_run(directory, g=10.0, k_n=100.0, rotation_hz=0.1, seed=1, r_inner=0.0
         json.dump(run, fh, indent=1)
     return {"mu_0global_expected": float(np.sum(tau[valid & (gammadot > 10 * rotation_hz)] * p[valid & (gammadot > 10 * rotation_hz)])
                                           / np.sum(p[valid & (gammadot > 10 * rotation_hz)] ** 2))}
+
+
+def add_checksum(path, method="zlib CRC-32 over the numeric datasets (sorted paths), little-endian"):
+    """Give a fields.h5 the root attributes checksum_crc32 and checksum_method, as sbdem's
+    writer does (sbdem_tools.fields.fields_checksum is the definition)."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+    from sbdem_tools.fields import fields_checksum
+    with h5py.File(path, "r+") as f:
+        crc = fields_checksum(f)
+        f.attrs["checksum_crc32"] = np.uint64(crc)
+        f.attrs["checksum_method"] = method
+    return crc
+
+
+def flip_byte(path, dataset, index=0):
+    """Corrupt a file on disk: flip the bits of one byte of a contiguous dataset's stored data."""
+    with h5py.File(path, "r") as f:
+        offset = f[dataset].id.get_offset()
+    if offset is None:
+        raise ValueError(f"{path}: {dataset} is not stored contiguously")
+    with open(path, "r+b") as fh:
+        fh.seek(offset + index)
+        b = fh.read(1)
+        fh.seek(offset + index)
+        fh.write(bytes([b[0] ^ 0xFF]))

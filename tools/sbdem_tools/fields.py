@@ -3,12 +3,21 @@
 fields.h5 (SPEC section 7): /grid/{r, z, r_edges, z_edges}; /fields/NAME of shape (nr, nz)
 scalars, (nr, nz, 3) vectors, (nr, nz, 3, 3) tensors (a flat (nr, nz, 9) is accepted too),
 NAME_stderr beside them; /fields/valid (uint8); root attributes with the scene and numbers.
+
+Integrity: a fields.h5 that carries the root attributes checksum_crc32 (an unsigned integer
+holding a zlib CRC-32) and checksum_method is verified on reading (fields_checksum: the CRC-32
+chained over every integer or floating-point dataset in sorted order of its path without the
+leading slash, each its path as UTF-8 bytes and then its values as little-endian bytes in C
+order; string datasets skipped). A mismatch makes the run unreadable, with "fields.h5 checksum
+mismatch: the file is corrupt" naming the file; files without the attribute read as before.
 """
 from __future__ import annotations
 
 import json
 import math
+import re
 import tomllib
+import zlib
 from pathlib import Path
 
 import h5py
@@ -16,6 +25,44 @@ import numpy as np
 
 SCALARS = ("nu", "density", "p", "tau", "mu", "gammadot", "I", "I_k", "p_star", "F_v", "F_dev",
            "angular_velocity", "coordination", "n_particles", "p_kinetic")
+
+
+def fields_checksum(h5file):
+    """The CRC-32 (an int) of an open h5py.File or a path, as the writer defines it: zlib.crc32
+    chained from 0 over the integer and floating-point datasets in sorted() order of their
+    paths (no leading slash), each its path in UTF-8, then its values little-endian, C order."""
+    if not isinstance(h5file, h5py.File):
+        with h5py.File(h5file, "r") as f:
+            return fields_checksum(f)
+    names = []
+    h5file.visititems(lambda name, obj: names.append(name)
+                      if isinstance(obj, h5py.Dataset) and obj.dtype.kind in "iuf" else None)
+    crc = 0
+    for name in sorted(names):
+        ds = h5file[name]
+        crc = zlib.crc32(name.encode("utf-8"), crc)
+        if ds.shape is None:  # a null dataspace holds no values
+            continue
+        values = np.ascontiguousarray(ds[()]).astype(ds.dtype.newbyteorder("<"))
+        crc = zlib.crc32(values.tobytes(), crc)
+    return crc
+
+
+def checksum_problem(h5file, path):
+    """None when the open file h5file has no checksum or it matches; else what is wrong, naming
+    the file `path`."""
+    if "checksum_crc32" not in h5file.attrs:
+        return None
+    method = h5file.attrs.get("checksum_method", "")
+    method = method.decode(errors="replace") if isinstance(method, bytes) else str(method)
+    if method and "crc32" not in re.sub(r"[^a-z0-9]", "", method.lower()):
+        return f"{path}: fields.h5 checksum method '{method}' is not known to these tools (CRC-32 expected)"
+    stored = int(np.asarray(h5file.attrs["checksum_crc32"]).reshape(-1)[0])
+    actual = fields_checksum(h5file)
+    if stored != actual:
+        return (f"{path}: fields.h5 checksum mismatch: the file is corrupt (stored CRC-32 {stored:#010x}, "
+                f"its data give {actual:#010x})")
+    return None
 
 
 class Run:
@@ -32,6 +79,7 @@ class Run:
         self.valid = None
         self.surface = {}  # /surface: the time-averaged free-surface profile per radial column
         self.error = None
+        self.corrupt = False  # fields.h5 fails its checksum
         path = self.dir / fields_file
         self.path = path
         if not path.exists():
@@ -39,6 +87,10 @@ class Run:
             return
         try:
             with h5py.File(path, "r") as f:
+                self.error = checksum_problem(f, path)
+                if self.error:
+                    self.corrupt = True
+                    return
                 g = f["grid"]
                 self.r = np.asarray(g["r"], dtype=float)
                 self.z = np.asarray(g["z"], dtype=float)
