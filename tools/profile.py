@@ -12,6 +12,9 @@ RUN_DIR/profile.png and RUN_DIR/profile.json (the fit, the bed height, the split
 the prediction below), and fits omega/Omega = (1 + erf((r - R_c)/W))/2 weighted by the errors:
 the band centre R_c and width W of the split-bottom shear band at the surface, with their
 1-sigma errors (scaled up by sqrt(chi2_red) when the scatter exceeds the stated errors).
+A fit with fewer than 4 surface bins inside the band (|r - R_c| <= W) or fewer than 4 degrees
+of freedom is flagged: a warning on stderr, "NOT RELIABLE" on the plot and the line printed,
+"fit_reliable": false with the reason in profile.json (fewer than 4 bins in all: refused).
 Time averages over the whole window, not a few snapshots: the coherent rocking of the
 static region (about 11 Hz in the demo) averages out instead of aliasing into the picture.
 
@@ -83,6 +86,29 @@ def fit_band(r, w, e):
     return p, err, chi2
 
 
+# A fit of the band is trusted only with MIN_BAND_BINS surface bins inside the band
+# (|r - R_c| <= W, where omega/Omega goes from 0.08 to 0.92) and MIN_DOF degrees of freedom
+# (bins - 2 parameters): fewer bins across the band than that cannot tell its width from the
+# bin spacing, and a chi-square of two or three degrees of freedom cannot scale the errors.
+MIN_BAND_BINS = 4
+MIN_DOF = 4
+
+
+def fit_quality(r, rc, width):
+    """(reliable, band bins, degrees of freedom, warning or None) of an erf fit to bins r."""
+    band = int(np.sum(np.abs(r - rc) <= abs(width)))
+    dof = int(r.size) - 2
+    why = []
+    if band < MIN_BAND_BINS:
+        why.append(f"only {band} surface bin(s) inside the band |r - R_c| <= W (at least {MIN_BAND_BINS} needed)")
+    if dof < MIN_DOF:
+        why.append(f"only {dof} degree(s) of freedom ({r.size} bins, 2 parameters; at least {MIN_DOF} needed)")
+    if not why:
+        return True, band, dof, None
+    return False, band, dof, ("the band fit is not reliable: " + "; ".join(why)
+                              + ": W and its error say little (finer surface bins or a wider band needed)")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run_dir")
@@ -101,13 +127,18 @@ def main():
     if r.size < 4:
         sys.exit(f"profile.py: only {r.size} surface bins with particles ({samples} samples)")
     (rc, width), (drc, dwidth), chi2 = fit_band(r, w, e)
+    width = abs(width)  # the model is the same for -W
+    reliable, band_bins, dof, warning = fit_quality(r, rc, width)
+    if warning:
+        print(f"profile.py: WARNING: {a.run_dir}: {warning}", file=sys.stderr)
     np.savetxt(os.path.join(a.run_dir, "profile.csv"), np.c_[r, w, e, prof["mass"][ok]], delimiter=",",
                header="r_m,omega_over_Omega,omega_over_Omega_stderr,layer_mass_kg", comments="")
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.errorbar(r * 1e3, w, yerr=e, fmt="o", ms=3, label=f"surface layer, {samples} samples")
     rr = np.linspace(r.min(), r.max(), 200)
     ax.plot(rr * 1e3, model(rr, rc, width), "-",
-            label=f"erf fit: R_c = {rc*1e3:.1f} ± {drc*1e3:.1f} mm, W = {width*1e3:.1f} ± {dwidth*1e3:.1f} mm")
+            label=f"erf fit: R_c = {rc*1e3:.1f} ± {drc*1e3:.1f} mm, W = {width*1e3:.1f} ± {dwidth*1e3:.1f} mm"
+            + ("" if reliable else f"\nNOT RELIABLE: {band_bins} bins in the band, {dof} dof"))
     ax.set_xlabel("r [mm]")
     ax.set_ylabel(r"$\omega / \Omega$")
     ax.set_title("angular velocity at the free surface (time average)")
@@ -119,7 +150,11 @@ def main():
     rc_fvh = fenistein_rc(h, r_split)
     summary = {"R_c_m": rc, "R_c_stderr_m": drc, "W_m": width, "W_stderr_m": dwidth,
                "W_over_mean_diameter": width / d, "chi2_red": chi2, "samples": samples,
-               "surface_bins": int(r.size), "bed_height_m": h, "r_split_m": r_split,
+               "surface_bins": int(r.size), "band_bins": band_bins, "degrees_of_freedom": dof,
+               "fit_reliable": reliable, "fit_warning": warning,
+               "fit_rule": f"reliable with at least {MIN_BAND_BINS} surface bins within |r - R_c| <= W "
+                           f"and at least {MIN_DOF} degrees of freedom",
+               "bed_height_m": h, "r_split_m": r_split,
                "R_c_over_r_split": rc / r_split,
                "R_c_fenistein_m": rc_fvh,
                "fenistein_law": "(R_s - R_c)/R_s = 1 - (1 - (H/R_s)^(5/2))^(2/5), "
@@ -128,7 +163,8 @@ def main():
         json.dump(summary, f, indent=2)
         f.write("\n")
     print(f"band centre R_c = {rc*1e3:.2f} +- {drc*1e3:.2f} mm, width W = {width*1e3:.2f} +- {dwidth*1e3:.2f} mm "
-          f"({width/d:.1f} mean diameters); chi2_red {chi2:.2f}; {samples} samples")
+          f"({width/d:.1f} mean diameters); chi2_red {chi2:.2f}; {samples} samples; {band_bins} bins in the band"
+          + ("" if reliable else " -- NOT RELIABLE (see the warning)"))
     print(f"split radius R_s = {r_split*1e3:.2f} mm, bed height H = {h*1e3:.2f} mm: "
           f"R_c/R_s = {rc/r_split:.4f}; Fenistein-van Hecke scaling R_c = {rc_fvh*1e3:.2f} mm "
           f"(measured - predicted = {(rc - rc_fvh)*1e3:+.2f} mm)")
