@@ -8,8 +8,8 @@
 #      the interrupted point continues from its checkpoint and ends in the same state as the
 #      same point run without interruption (bit for bit)
 #   4. --status: all done
-#   5. a sweep with a point sbdem refuses (bad input): that point is reported failed with its
-#      exit code and log tail, the other point still runs, the sweep exits 1
+#   5. (a point sbdem refuses is refused before any point runs: tests/scripts/sweep_validate.sh;
+#      a point that fails at run time: tests/scripts/sweep_failed.sh)
 #   6. --slurm writes an array script of one task per point
 #   7. tools/rheology.py on the sweep writes its report (skipped, with a message, while sbdem
 #      writes no fields.h5)
@@ -154,35 +154,6 @@ fi
 st=$("$sweep" tiny.toml --status 2>&1) || fail "--status exited non-zero"
 echo "$st"
 grep -q "3 points: 3 done" <<<"$st" || fail "--status does not show all 3 points done"
-
-# 5. a failing point: reported with its exit code and log tail, the other point still runs
-cat >bad.toml <<EOF
-[sweep]
-name = "bad"
-base = "$src/tests/data/sweep_tiny_cell.toml"
-out = "out_bad"
-ranks = 1
-jobs = 1
-share_packing = false
-[set]
-"time.steps" = 200
-[[point]]
-name = "broken"
-"material.restitution" = 1.5
-[[point]]
-name = "fine"
-"gravity.g" = 9.0
-EOF
-"$sweep" bad.toml --run >bad.log 2>&1
-rc=$?
-cat bad.log
-[[ $rc -eq 1 ]] || fail "a sweep with a failed point exited $rc, expected 1"
-grep -q "FAILED broken: exit code 2 (bad input)" bad.log || fail "the failed point was not reported with its exit code"
-grep -q "restitution" bad.log || fail "the failure report does not show the log tail (sbdem's message)"
-is_done_bad() { [[ -f "out_bad/$1/run.json" ]]; }
-is_done_bad fine || fail "the good point did not run after the other one failed"
-st=$("$sweep" bad.toml --status 2>&1)
-grep -Eq "^broken +failed .*exit code 2" <<<"$st" || fail "--status does not show the failed point:"$'\n'"$st"
 
 # 6. the Slurm array script
 "$sweep" tiny.toml --slurm tiny.sbatch >slurm.log 2>&1 || { cat slurm.log; fail "--slurm exited non-zero"; }

@@ -51,6 +51,11 @@ Each point's directory OUT/NAME holds scene.toml (the base scene with the overri
 the exact scene run), point.json (the overrides, the sweep and the cost estimate), log.txt,
 attempt.json (the last attempt: command, start, end, exit code), and sbdem's outputs.
 
+Before anything is written or run (--run, --prepare, --slurm, or the plain write of the
+directories), every point's scene not yet done goes through `sbdem check`: a typo'd key or a
+bad value in [set], [grid] or a [[point]] refuses the sweep (exit 2), naming the points, the key
+and what is wrong.
+
 Points that differ only in gravity, stiffness, rotation rate, run length, averaging or output
 share a geometry: when sbdem supports [preparation] packing, one preparation run per geometry
 (OUT/_prepared/NAME, settled with the most common g and k_n of its points) fills and settles
@@ -357,6 +362,7 @@ class Point:
         self.own_keys = own_keys        # keys that vary (from grid / point)
         self.dir = sweep.out / name
         self.group = None               # PrepGroup or None
+        self.origin = ""                # where its own keys are: "[grid]" or "[[point]] #N"
 
     @property
     def lock(self):
@@ -473,7 +479,7 @@ class Sweep:
                 raise SweepError(f"{self.path}: {where}: '{k}': a value, not a table, expected")
 
     def _expand(self):
-        rows = []  # (own overrides, explicit name or None)
+        rows = []  # (own overrides, explicit name or None, where in the sweep file)
         grid = self.doc.get("grid", {})
         if grid:
             self._check_overrides(grid, "[grid]")
@@ -482,18 +488,18 @@ class Sweep:
                 if not isinstance(grid[k], list) or not grid[k]:
                     raise SweepError(f"{self.path}: [grid] '{k}': a non-empty list of values expected")
             for combo in itertools.product(*(grid[k] for k in keys)):
-                rows.append((dict(zip(keys, combo)), None))
+                rows.append((dict(zip(keys, combo)), None, "[grid]"))
         pts = self.doc.get("point", [])
         if not isinstance(pts, list):
             raise SweepError(f"{self.path}: 'point' must be an array of tables ([[point]])")
         for i, p in enumerate(pts):
             self._check_overrides(p, f"[[point]] #{i + 1}")
             own = {k: v for k, v in p.items() if k != "name"}
-            rows.append((own, p.get("name")))
+            rows.append((own, p.get("name"), f"[[point]] #{i + 1}"))
         if not rows:
             raise SweepError(f"{self.path}: no points: give a [grid] or [[point]] entries")
         points, seen = [], {}
-        for own, name in rows:
+        for own, name, origin in rows:
             name = sanitize(name) if name else self._name_of(own)
             if name in seen:
                 raise SweepError(f"{self.path}: two points are both named '{name}' (same values?)")
@@ -501,6 +507,7 @@ class Sweep:
             ov.update(own)
             ov.update(self._cadence_overrides(ov))
             p = Point(self, name, ov, list(own))
+            p.origin = origin
             seen[name] = p
             points.append(p)
         return points
@@ -532,6 +539,61 @@ class Sweep:
             if k in self.cadence and target not in ov:
                 out[target] = float(f"{self.cadence[k] * sec_per_degree:.6g}")
         return out
+
+    # ------------------------------------------------------------ validation
+
+    def validate(self):
+        """`sbdem check` on the scene of every point not yet done (the base scene with the
+        point's overrides, without the shared packing, which does not exist yet), one after the
+        other, before any point runs: a typo'd key or a bad value in [set], [grid] or a
+        [[point]] is a SweepError naming the points, sbdem's message (the key and what is
+        wrong) and where the key is. Nothing to check with when sbdem is not there."""
+        if not self.sbdem.exists():
+            return
+        made_out = not self.out.exists()
+        self.out.mkdir(parents=True, exist_ok=True)  # checked beside the points: relative paths alike
+        check_root = Path(tempfile.mkdtemp(prefix=".sweep_check_", dir=self.out))
+        problems = {}  # sbdem's message -> the points it is about
+        try:
+            for p in self.points:
+                msg = None if run_complete(p.dir) else self._check_point(p, check_root)
+                if msg:
+                    problems.setdefault(msg, []).append(p.name)
+        finally:
+            shutil.rmtree(check_root, ignore_errors=True)
+        if not problems:
+            return
+        if made_out:
+            shutil.rmtree(self.out, ignore_errors=True)
+        n = sum(len(v) for v in problems.values())
+        raise SweepError(f"{self.path}: sbdem check refuses the scene of {n} point(s); no point was run:\n"
+                         + "\n".join(f"  point{'s' if len(v) > 1 else ''} {', '.join(v)}: {msg}"
+                                      for msg, v in problems.items()))
+
+    def _check_point(self, p, root):
+        """sbdem check's complaint about point p's scene (None if it passes)."""
+        d = root / p.name
+        d.mkdir(parents=True, exist_ok=True)
+        scene = d / "scene.toml"
+        write_text(scene, self.scene_text(self.point_overrides(p, with_packing=False), f"check of {p.name}"))
+        try:
+            r = subprocess.run([str(self.sbdem), "check", str(scene)], cwd=d, capture_output=True, text=True,
+                               timeout=120)
+        except (OSError, subprocess.TimeoutExpired) as e:
+            return f"sbdem check could not run: {e}"
+        if r.returncode == 0:
+            return None
+        text = r.stdout + r.stderr
+        lines = [l for l in text.splitlines() if "error" in l] or text.splitlines()[-1:] or [f"exit {r.returncode}"]
+        msg = "; ".join(l.replace(str(scene) + ": ", "").replace("sbdem: error: ", "") for l in lines)
+        return msg + self._key_origin(p, msg)
+
+    def _key_origin(self, p, msg):
+        """ (key from [set] / [[point]] #N) for the override keys that sbdem's message names."""
+        named = [k for k in p.overrides if k in msg or msg.startswith(k.split(".")[0] + ":")]
+        where = [f"{k} from {p.origin if k in p.own_keys else '[set]'}" for k in named
+                 if k in p.own_keys or k in self.common]
+        return f" ({'; '.join(where)})" if where else ""
 
     # ------------------------------------------------------------ packing groups
 
@@ -1552,6 +1614,7 @@ def main(argv=None):
                   if cmd is None
                   else ("[sweep] " + ("would run: " if a.dry_run else "ran: ") + shlex.join(cmd)))
             return 0
+        sw.validate()  # every point's scene, before anything is written or run
         notes = sw.prepare_dirs()
         if a.slurm:
             slurm_script(sw, Path(a.slurm).resolve())
