@@ -420,10 +420,18 @@ void Driver::epilog() {
                 ctx_.out_dir.c_str());
 }
 
+// Collective: what can still be written of a failed run. Writing may fail too (the failure may
+// be a full disk): then the reason goes to stderr and the run still ends with exit 1.
 void Driver::fail(const std::string& why) {
   failed_ = why;
-  if (writer_) writer_->close();
-  if (sim_ && writer_) write_run_json();
+  try {
+    if (writer_) writer_->close();
+    if (sim_ && writer_) write_run_json();
+  } catch (const RunFailure& again) {
+    if (rank_ == 0)
+      std::fprintf(stderr, "sbdem: after the failure, run.json could not be written: %s\n",
+                   again.what());
+  }
 }
 
 }  // namespace sbdem

@@ -273,7 +273,7 @@ void Driver::write_run_json() {
   if (wrote_prepared_) files["prepared"] = "prepared.h5";
   j["files"] = std::move(files);
   if (ctx_.scene.kind == SceneKind::split_bottom) j["protocol"] = protocol_json(rec_, ctx_.scene);
-  if (rank_ == 0) write_json_file(out("run.json"), j);
+  on_rank0<RunFailure>(ctx_.comm, [&] { write_json_file(out("run.json"), j); });
 }
 
 }  // namespace sbdem

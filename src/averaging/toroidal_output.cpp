@@ -14,6 +14,7 @@
 
 #include "sbdem/averaging/blocking.hpp"
 #include "sbdem/averaging/toroidal.hpp"
+#include "sbdem/core/error.hpp"
 
 namespace sbdem {
 
@@ -419,9 +420,8 @@ void ToroidalAverager::write(
     }
   }
   MPI_Bcast(&ok, 1, MPI_INT, 0, comm);
-  if (!ok)
-    throw std::runtime_error(rank == 0 ? message
-                                       : path + ": rank 0 could not write the fields file");
+  if (!ok)  // every rank: a failure of the run (run.json says why), not of one rank
+    throw RunFailure(rank == 0 ? message : path + ": rank 0 could not write the fields file");
 }
 
 }  // namespace sbdem

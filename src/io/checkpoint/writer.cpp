@@ -3,7 +3,9 @@
 // partial checksums of the blocks are summed over ranks; (3) the file PATH.tmp is created
 // collectively and each distributed dataset written as one hyperslab per rank (the named
 // arrays and the scene text by rank 0); (4) close, then rank 0 syncs PATH.tmp and renames it
-// onto PATH, so a crash at any moment leaves the previous PATH intact.
+// onto PATH, so a crash at any moment leaves the previous PATH intact. A write that fails on
+// any rank (a full disk) is agreed by the HDF5 layer: every rank throws RunFailure at the same
+// call, PATH.tmp is removed and PATH is the last good checkpoint.
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -15,6 +17,7 @@
 #include "../h5/h5.hpp"
 #include "block.hpp"
 #include "checksum.hpp"
+#include "sbdem/core/error.hpp"
 #include "sbdem/domain/collective.hpp"
 
 #ifndef SBDEM_VERSION
@@ -148,7 +151,10 @@ void publish(const std::string& tmp, const std::string& path, MPI_Comm comm) {
       error = "cannot rename " + tmp + " onto " + path + ": " + std::strerror(errno);
   }
   broadcast(error, 0, comm);
-  if (!error.empty()) throw std::runtime_error(error);
+  if (!error.empty()) {
+    if (rank_of(comm) == 0) std::remove(tmp.c_str());
+    throw RunFailure(error);
+  }
 }
 
 }  // namespace
@@ -171,10 +177,13 @@ void write_checkpoint(const std::string& path, MPI_Comm comm, const CheckpointIn
 
   h5::silence_errors();
   const std::string tmp = path + ".tmp";
-  {
+  try {
     Writer W{h5::File::create_parallel(tmp, comm), rank_of(comm)};
     write_layout(W, info, n_total, n_walls, cols, B, protocol, extra, checksums);
     h5::check(W.file.close(), tmp, "close the file");
+  } catch (const RunFailure&) {  // agreed on every rank (a full disk): PATH stays as it was
+    if (rank_of(comm) == 0) std::remove(tmp.c_str());
+    throw;
   }
   publish(tmp, path, comm);
 }

@@ -5,9 +5,14 @@
 #include "h5.hpp"
 
 #include <hdf5_hl.h>
+#include <sys/statvfs.h>
 
 #include <algorithm>
+#include <exception>
 #include <stdexcept>
+
+#include "sbdem/core/error.hpp"
+#include "sbdem/domain/collective.hpp"
 
 namespace sbdem::h5 {
 
@@ -27,11 +32,45 @@ std::string innermost_message() {
   return detail;
 }
 
-void fail(const std::string& path, const std::string& what) {
+namespace {
+// Whether the file system holding path is (nearly) full: a note for the message, or "".
+std::string full_disk_note(const std::string& path) {
+  const std::size_t slash = path.rfind('/');
+  const std::string dir =
+      slash == std::string::npos ? "." : path.substr(0, std::max<std::size_t>(slash, 1));
+  struct statvfs fs {};
+  if (::statvfs(dir.c_str(), &fs) != 0) return "";
+  const double free_bytes = static_cast<double>(fs.f_bavail) * static_cast<double>(fs.f_frsize);
+  if (free_bytes >= 1048576.0) return "";
+  return "; no space left on the device: " + std::to_string(static_cast<long long>(free_bytes)) +
+         " bytes free in " + dir;
+}
+
+std::string failure_text(const std::string& path, const std::string& what) {
   const std::string detail = innermost_message();
   std::string msg = path + ": HDF5 could not " + what;
   if (!detail.empty()) msg += " (" + detail + ")";
-  throw std::runtime_error(msg);
+  return msg + full_disk_note(path);
+}
+}  // namespace
+
+void fail(const std::string& path, const std::string& what) {
+  throw std::runtime_error(failure_text(path, what));
+}
+
+namespace {
+[[noreturn]] void throw_agreed(const std::string& text);
+}  // namespace
+
+void agree(const File& f, herr_t status, const std::string& what) {
+  if (!f.is_parallel()) {
+    check(status, f.path(), what);
+    return;
+  }
+  const RankMessage m = first_message(f.comm(), status < 0 ? failure_text(f.path(), what) : "");
+  if (!m.empty())
+    throw_agreed(size_of(f.comm()) > 1 ? m.text + " (on rank " + std::to_string(m.rank) + ")"
+                                       : m.text);
 }
 
 void silence_errors() {
@@ -128,6 +167,7 @@ File File::parallel(const std::string& path, MPI_Comm comm, bool create) {
   check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
   File f;
   f.path_ = path;
+  f.comm_ = comm;
   f.id_ = checked(create ? H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get())
                          : H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get()),
                   H5Fclose, path, what);
@@ -144,12 +184,38 @@ File File::open_parallel(const std::string& path, MPI_Comm comm) {
 }
 
 herr_t File::close() {
-  const herr_t status = dxpl_.reset();
-  return std::min(status, id_.reset());
+  const herr_t status = std::min(dxpl_.reset(), id_.reset());
+  if (is_parallel()) {
+    const MPI_Comm comm = std::exchange(comm_, MPI_COMM_NULL);
+    const RankMessage m =
+        first_message(comm, status < 0 ? failure_text(path_, "close the file") : "");
+    if (!m.empty()) throw_agreed(m.text);
+  }
+  return status;
+}
+
+namespace {
+// The number of exceptions in flight right after agree() threw its RunFailure (-1: none).
+thread_local int agreed_unwinding = -1;
+[[noreturn]] void throw_agreed(const std::string& text) {
+  agreed_unwinding = std::uncaught_exceptions() + 1;
+  throw RunFailure(text);
+}
+}  // namespace
+
+// A parallel file is closed collectively: while an exception unwinds it is closed only when
+// that exception is an agreed failure (every rank unwinds through this close); after one
+// rank's own exception the handles are left to the job's abort.
+File::~File() {
+  if (is_parallel() && is_open() && std::uncaught_exceptions() > 0 &&
+      std::uncaught_exceptions() != agreed_unwinding) {
+    dxpl_.release();
+    id_.release();
+  }
 }
 
 void File::flush() const {
-  check(H5Fflush(id(), H5F_SCOPE_GLOBAL), path_, "flush the file");
+  agree(*this, H5Fflush(id(), H5F_SCOPE_GLOBAL), "flush the file");
 }
 
 bool is_hdf5(const std::string& path) {
@@ -301,9 +367,10 @@ void write_block(const File& f, hid_t dset, hid_t mem_type, const Block& block, 
   H5Id fspace = file_space(f, dset, block, what);
   H5Id mspace = memory_space(f, block.size());
   const double dummy = 0.0;  // a buffer for a rank that writes nothing
-  check(H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), f.transfer(),
+  agree(f,
+        H5Dwrite(dset, mem_type, mspace.get(), fspace.get(), f.transfer(),
                  block.size() > 0 ? buf : &dummy),
-        f.path(), what);
+        what);
 }
 
 void read_block(const File& f, hid_t dset, hid_t mem_type, const Block& block, void* buf,
@@ -329,8 +396,8 @@ void write_string_dataset(const File& f, hid_t loc, const std::string& name,
   if (!writes) check(H5Sselect_none(space.get()), f.path(), what);
   std::string buf = value;
   buf.resize(H5Tget_size(type.get()), '\0');
-  check(H5Dwrite(dset.get(), type.get(), space.get(), space.get(), f.transfer(), buf.data()),
-        f.path(), what);
+  agree(f, H5Dwrite(dset.get(), type.get(), space.get(), space.get(), f.transfer(), buf.data()),
+        what);
 }
 
 void write_vl_string_dataset(const File& f, hid_t loc, const std::string& name,

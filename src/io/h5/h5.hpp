@@ -9,6 +9,13 @@
 // - Types: Type<T> maps an element type once (file type little-endian, memory type native;
 //   Vec3 is a row of three float64). Strings are fixed-length (Pad::nullterm: width = length
 //   + 1; Pad::nullpad: width = length, at least 1) or variable-length.
+// - Agreement: on a parallel file the calls that move data or metadata to the disk
+//   (write_block, write_string_dataset, flush, close) agree on their outcome over the file's
+//   ranks. A write that fails on any rank (a full disk, a quota) throws RunFailure with the
+//   same message, naming the file and the cause, on every rank at the same call, so the ranks
+//   unwind through the same collective closes instead of waiting in different collectives.
+//   A parallel file left by any other exception (one rank's own) is not closed: the job is
+//   aborted, and a collective close would wait for ranks that are elsewhere.
 // - Blocks: write_block / read_block move a hyperslab (start, count per dimension) between a
 //   dataset and a contiguous buffer. On a parallel file every rank calls write_block, one
 //   with an empty block taking part with nothing selected, so a distributed dataset is one
@@ -63,6 +70,7 @@ class H5Id {
     id_ = -1;
     return status;
   }
+  void release() { id_ = -1; }  // forgets the identifier without closing it
 
  private:
   hid_t id_ = -1;
@@ -103,15 +111,38 @@ class File {
   const std::string& path() const { return path_; }
   hid_t transfer() const { return dxpl_.get() >= 0 ? dxpl_.get() : H5P_DEFAULT; }
   bool is_open() const { return id_.get() >= 0; }
-  // Closes the transfer list and the file (collective on a parallel file); the HDF5 status.
+  bool is_parallel() const { return comm_ != MPI_COMM_NULL; }
+  MPI_Comm comm() const { return comm_; }
+  // Closes the transfer list and the file; the HDF5 status. On a parallel file the close is
+  // collective and agreed (a failure on any rank throws RunFailure on every rank).
   herr_t close();
-  void flush() const;  // collective on a parallel file
+  void flush() const;  // collective and agreed on a parallel file
+
+  File(File&& o) noexcept
+      : path_(std::move(o.path_)),
+        id_(std::move(o.id_)),
+        dxpl_(std::move(o.dxpl_)),
+        comm_(std::exchange(o.comm_, MPI_COMM_NULL)) {}
+  File& operator=(File&& o) noexcept {
+    path_ = std::move(o.path_);
+    id_ = std::move(o.id_);
+    dxpl_ = std::move(o.dxpl_);
+    comm_ = std::exchange(o.comm_, MPI_COMM_NULL);
+    return *this;
+  }
+  ~File();
 
  private:
   static File parallel(const std::string& path, MPI_Comm comm, bool create);
   std::string path_;
   H5Id id_, dxpl_;  // the file; the collective transfer list of a parallel file
+  MPI_Comm comm_ = MPI_COMM_NULL;
 };
+
+// Collective on a parallel file: throws RunFailure on every rank when status < 0 on any rank
+// ("PATH: HDF5 could not WHAT (detail)", with the free space of the file system when it is
+// full); on a serial file the same as check().
+void agree(const File& f, herr_t status, const std::string& what);
 
 // Is the file at path an HDF5 file (false if missing)?
 bool is_hdf5(const std::string& path);

@@ -25,6 +25,7 @@
 
 #include "../xml_text.hpp"
 #include "layout.hpp"
+#include "sbdem/core/error.hpp"
 #include "sbdem/domain/collective.hpp"
 #include "sbdem/domain/id_blocks.hpp"
 #include "sbdem/io/h5md.hpp"
@@ -252,7 +253,7 @@ void ParticleSnapshotWriter::Impl::check_ownership(const OwnedLayout& L,
 // Flushes the HDF5 file, then rank 0 rewrites the XDMF file; a failure throws on every rank.
 void ParticleSnapshotWriter::Impl::flush_and_publish() {
   file.flush();
-  on_rank0<std::runtime_error>(comm, [&] {
+  on_rank0<RunFailure>(comm, [&] {
     write_text_file_atomic(xdmf_path, xdmf_document(base_name(path), n_total, history));
   });
 }
@@ -279,10 +280,9 @@ ParticleSnapshotWriter::ParticleSnapshotWriter(const std::string& path, MPI_Comm
   const bool append = options.append_from_step >= 0;
   if (!append) {
     const std::string who = options.author.empty() ? default_author() : options.author;
-    on_rank0<std::runtime_error>(I.comm,
-                                 [&] { create_structure(path, n_total, who, options.parameters); });
+    on_rank0<RunFailure>(I.comm, [&] { create_structure(path, n_total, who, options.parameters); });
   } else {
-    on_rank0<std::runtime_error>(
+    on_rank0<RunFailure>(
         I.comm, [&] { record_continuation(path, options.append_from_step, options.parameters); });
   }
   I.file = h5::File::open_parallel(path, I.comm);
