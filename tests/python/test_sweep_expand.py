@@ -81,6 +81,53 @@ class Expansion(Base):
         self.assertIn("no such scene file", str(e.exception))
 
 
+class Replicas(Base):
+    """replicas = N: N independent fills of a point (issue 26 item 4): NAME_r1..NAME_rN with
+    scene.seed = S + i - 1, each its own packing, in the Slurm array like any point."""
+
+    def test_point_replicas_and_seeds(self):
+        s = self.sweep('[[point]]\n"gravity.g" = 10.0\nreplicas = 3\n[[point]]\n"gravity.g" = 5.0\n')
+        self.assertEqual([p.name for p in s.points], ["g10_r1", "g10_r2", "g10_r3", "g5"])
+        self.assertEqual([p.overrides.get("scene.seed") for p in s.points], [3, 4, 5, None])  # the cell's seed 3
+        self.assertEqual(s.points[1].replica, {"replica": 2, "replicas": 3, "replica_group": "g10", "seed": 4})
+        self.assertIsNone(s.points[3].replica)
+        s.prepare_dirs(estimate=False)
+        info = json.loads((s.points[2].dir / "point.json").read_text())
+        self.assertEqual((info["replica"], info["replicas"], info["replica_group"], info["seed"]), (3, 3, "g10", 5))
+        scene = tomllib.loads((s.points[2].dir / "scene.toml").read_text())
+        self.assertEqual(scene["scene"]["seed"], 5)
+        self.assertIn("seed", sw.status_table(s)[0].splitlines()[0].split())
+
+    def test_sweep_default_grid_and_own_seed(self):
+        s = self.sweep('replicas = 2\n[grid]\n"gravity.g" = [1.0, 2.0]\n'
+                       '[[point]]\nname = "solo"\nreplicas = 1\n"gravity.g" = 3.0\n'
+                       '[[point]]\nname = "mine"\n"scene.seed" = 40\n"gravity.g" = 4.0\n')
+        self.assertEqual([p.name for p in s.points], ["g1_r1", "g1_r2", "g2_r1", "g2_r2", "solo", "mine_r1", "mine_r2"])
+        self.assertEqual([p.overrides.get("scene.seed") for p in s.points[-2:]], [40, 41])
+        # each replica its own packing; the same replica of other points shares one
+        s._packing_supported = True
+        s.plan_groups()
+        by = {p.name: p.group.name for p in s.points}
+        self.assertEqual(by["g1_r1"], by["g2_r1"])
+        self.assertNotEqual(by["g1_r1"], by["g1_r2"])
+        # the Slurm array holds every replica
+        s.prepare_dirs(estimate=False)
+        f = self.dir / "job.sbatch"
+        sw.slurm_script(s, f, ROOT / "tools" / "sweep")
+        text = f.read_text()
+        self.assertIn("#SBATCH --array=0-6\n", text)
+        self.assertIn("  g2_r2\n", text)
+
+    def test_bad_replicas(self):
+        for bad in ("0", '"two"', "1.5", "true"):
+            with self.subTest(bad=bad):
+                with self.assertRaises(sw.SweepError) as e:
+                    self.sweep(f'[[point]]\n"gravity.g" = 1.0\nreplicas = {bad}\n')
+                self.assertIn("replicas", str(e.exception))
+        with self.assertRaises(sw.SweepError):
+            self.sweep('replicas = -1\n[[point]]\n"gravity.g" = 1.0\n')
+
+
 class Groups(Base):
     def test_points_share_a_geometry_unless_it_differs(self):
         s = self.sweep('[[point]]\n"gravity.g" = 1.0\n"geometry.rotation_hz" = 0.2\n'

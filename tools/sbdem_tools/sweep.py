@@ -28,6 +28,7 @@ A sweep file (TOML) names a base scene and the points:
     "material.stiffness" = 1000.0
     "geometry.rotation_hz" = 0.01
     # name = "..."               # optional; default from the values: g10_kn1000_f0.01
+    # replicas = 4               # optional; default [sweep] replicas (default 1), see below
 
     [slurm]                      # options of --slurm (all optional)
     partition = "compute"
@@ -50,6 +51,15 @@ A sweep file (TOML) names a base scene and the points:
 Each point's directory OUT/NAME holds scene.toml (the base scene with the overrides applied:
 the exact scene run), point.json (the overrides, the sweep and the cost estimate), log.txt,
 attempt.json (the last attempt: command, start, end, exit code), and sbdem's outputs.
+
+Replicas: `replicas = N` (in a [[point]], or in [sweep] as the default of every point, grid
+points included) makes N independent fills of the point: points NAME_r1 .. NAME_rN, replica i
+with scene.seed = S + i - 1, S the point's scene.seed (else [set]'s, else the base scene's,
+else 1), so each has its own packing (its own preparation when packings are shared: the seed
+is part of the geometry). They run like any point (locally and in the Slurm array); their
+point.json says replica, replicas, replica_group (NAME) and seed, and tools/rheology.py
+combines each group into one ensemble (per-bin mean and ensemble error). N = 1 is the point
+itself, no suffix.
 
 Before anything is written or run (--run, --prepare, --slurm, or the plain write of the
 directories), every point's scene not yet done goes through `sbdem check`: a typo'd key or a
@@ -363,6 +373,7 @@ class Point:
         self.dir = sweep.out / name
         self.group = None               # PrepGroup or None
         self.origin = ""                # where its own keys are: "[grid]" or "[[point]] #N"
+        self.replica = None             # {replica, replicas, replica_group, seed} of a replica
 
     @property
     def lock(self):
@@ -430,7 +441,7 @@ class Sweep:
         s = doc.get("sweep", {})
         known_s = {"name", "base", "out", "ranks", "jobs", "share_packing", "restart",
                    "averaging_interval_degrees", "snapshot_interval_degrees",
-                   "checkpoint_interval_degrees", "description"}
+                   "checkpoint_interval_degrees", "description", "replicas"}
         unknown = set(s) - known_s
         if unknown:
             raise SweepError(f"{path}: [sweep]: unknown key(s) {sorted(unknown)}; expected {sorted(known_s)}")
@@ -458,6 +469,7 @@ class Sweep:
         self.restart = bool(s.get("restart", True))
         self.cadence = {k: float(s[k]) for k in ("averaging_interval_degrees", "snapshot_interval_degrees",
                                                    "checkpoint_interval_degrees") if k in s}
+        self.replicas = self._replica_count(s.get("replicas", 1), "[sweep]")
         self.slurm = doc.get("slurm", {})
         self.sbdem = Path(sbdem or os.environ.get("SBDEM_BIN") or default_sbdem()).resolve()
         self.mpirun = mpirun or os.environ.get("SBDEM_MPIRUN") or default_mpirun()
@@ -471,7 +483,7 @@ class Sweep:
 
     def _check_overrides(self, d, where):
         for k, v in d.items():
-            if k in ("name",):
+            if k in ("name", "replicas"):
                 continue
             if "." not in k:
                 raise SweepError(f"{self.path}: {where}: key '{k}' is not of the form section.key")
@@ -488,19 +500,24 @@ class Sweep:
                 if not isinstance(grid[k], list) or not grid[k]:
                     raise SweepError(f"{self.path}: [grid] '{k}': a non-empty list of values expected")
             for combo in itertools.product(*(grid[k] for k in keys)):
-                rows.append((dict(zip(keys, combo)), None, "[grid]"))
+                rows += self._replica_rows(dict(zip(keys, combo)), None, "[grid]", self.replicas)
         pts = self.doc.get("point", [])
         if not isinstance(pts, list):
             raise SweepError(f"{self.path}: 'point' must be an array of tables ([[point]])")
         for i, p in enumerate(pts):
             self._check_overrides(p, f"[[point]] #{i + 1}")
-            own = {k: v for k, v in p.items() if k != "name"}
-            rows.append((own, p.get("name"), f"[[point]] #{i + 1}"))
+            own = {k: v for k, v in p.items() if k not in ("name", "replicas")}
+            n = self._replica_count(p.get("replicas", self.replicas), f"[[point]] #{i + 1}")
+            rows += self._replica_rows(own, p.get("name"), f"[[point]] #{i + 1}", n)
         if not rows:
             raise SweepError(f"{self.path}: no points: give a [grid] or [[point]] entries")
         points, seen = [], {}
-        for own, name, origin in rows:
+        for own, name, origin, replica in rows:
             name = sanitize(name) if name else self._name_of(own)
+            group = name
+            if replica:
+                own = dict(own, **{"scene.seed": replica[2]})
+                name = f"{name}_r{replica[0]}"
             if name in seen:
                 raise SweepError(f"{self.path}: two points are both named '{name}' (same values?)")
             ov = dict(self.common)
@@ -508,9 +525,29 @@ class Sweep:
             ov.update(self._cadence_overrides(ov))
             p = Point(self, name, ov, list(own))
             p.origin = origin
+            if replica:
+                p.replica = {"replica": replica[0], "replicas": replica[1], "replica_group": group,
+                             "seed": replica[2]}
             seen[name] = p
             points.append(p)
         return points
+
+    def _replica_count(self, n, where):
+        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+            raise SweepError(f"{self.path}: {where} replicas: a whole number >= 1 expected, got {n!r}")
+        return n
+
+    def _replica_rows(self, own, name, origin, n):
+        """The rows of a point: itself (n = 1), or its n replicas (i, n, seed), seed = the
+        point's scene.seed (else the base scene's, else sbdem's default 1) + i - 1."""
+        if n == 1:
+            return [(own, name, origin, None)]
+        seed0 = own.get("scene.seed", self.common.get("scene.seed",
+                                                      tomlio.get_dotted(self.base_doc, "scene.seed", 1)))
+        if not isinstance(seed0, int) or isinstance(seed0, bool):
+            raise SweepError(f"{self.path}: {origin}: scene.seed: a whole number expected for replicas, got {seed0!r}")
+        base = {k: v for k, v in own.items() if k != "scene.seed"}
+        return [(base, name, origin, (i, n, seed0 + i - 1)) for i in range(1, n + 1)]
 
     @staticmethod
     def _name_of(own):
@@ -680,6 +717,8 @@ class Sweep:
             "prep_group": p.group.name if p.group else None,
             "physics_sha256": self.physics_digest(p),
         }
+        if p.replica:
+            info.update(p.replica)
         if old and old.get("overrides") == p.overrides and old.get("physics_sha256") == info["physics_sha256"] \
                 and "estimate" in old:
             info["estimate"] = old["estimate"]
