@@ -29,8 +29,17 @@ Which runs feed which fit:
   rheology      runs with the most common (g, k_n) (the rotation-rate rows; --all-runs: every
                 run): mu(I), the log law below I*, F_dev(I) at fixed pressure (bins within a
                 factor --fdev-p-window of the median p* of that set)
+Replicas (runs of one point with other seeds: tools/sweep's replicas = N, or any runs whose
+scene as run differs only in scene.seed, the packing file, output and parallel keys): combined
+per bin into one ensemble (tools/sbdem_tools/fields.py Ensemble: the replicas' mean, the ensemble
+error max(spread/sqrt(N), time error of the mean) below 10 replicas, the spread's alone from
+10 on), which the fits and plots use in place of its replicas; the plots' error bars are the
+ensemble errors (--error-bars time: the time errors), labelled. Runs of one point that sheared
+the same packing (same scene.seed and fill, or one packing file) or hold the same data are
+copies, not replicas: refused (exit 2) naming their directories.
 Exit status: 0 when at least one run was analysed, 1 when none had usable fields, 2 on bad
-arguments or inputs that cannot be analysed (a fields.h5 that fails its checksum).
+arguments or inputs that cannot be analysed (a fields.h5 that fails its checksum, copies of one
+run offered as replicas).
 """
 from __future__ import annotations
 
@@ -38,7 +47,9 @@ import argparse
 import csv
 import json
 import math
+import re
 import sys
+import tomllib
 from collections import Counter
 from pathlib import Path
 
@@ -52,12 +63,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize  # noqa: E402
 
 from sbdem_tools import fits  # noqa: E402
-from sbdem_tools.fields import Run, find_runs  # noqa: E402
+from sbdem_tools.fields import FEW_REPLICAS, Ensemble, Run, fields_checksum, find_runs  # noqa: E402
 
 CSV_COLUMNS = ["run", "r_m", "z_m", "p_Pa", "p_stderr", "tau_Pa", "tau_stderr", "mu", "mu_stderr", "nu",
                "nu_stderr", "gammadot_1_s", "I", "I_k", "p_star", "p_star_stderr", "F_dev", "F_dev_stderr",
                "angular_velocity_rad_s", "kappa", "g_m_s2", "k_n_N_m", "rotation_hz", "gammadot_c_1_s",
-               "quasistatic_set", "rheology_set"]
+               "quasistatic_set", "rheology_set", "replicas"]
 
 
 # ---------------------------------------------------------------------------- formatting
@@ -94,6 +105,8 @@ class RunData:
         self.fits = {}
         self.n = 0
         self.n_low_nu = 0   # shear-band bins left out for nu < nu_min
+        self.replicas = getattr(run, "replicas", 1)  # > 1: an Ensemble of that many replicas
+        self.replica_of = None  # the ensemble's name, for a replica combined into one
         self.note = ""
         if not run.ok:
             self.note = run.error
@@ -123,6 +136,8 @@ class RunData:
             self.bins[name] = a[sel] if a is not None else np.full(int(sel.sum()), np.nan)
             e = run.stderr(name)
             self.bins[name + "_stderr"] = e[sel] if e is not None else None
+            t = run.time_stderr(name)
+            self.bins[name + "_time_stderr"] = t[sel] if t is not None else None
         self.n = int(sel.sum())
         if self.n == 0:
             self.note = f"no bin with gammadot > {self.gc:.3g} 1/s" + \
@@ -201,14 +216,40 @@ def _colour_scatter(fig, ax, x, y, c, label, cmap, size=10):
     fig.colorbar(sc, ax=ax, label=label)
 
 
+def _error_bars(ax, units, xname, yname, bars, keep=None):
+    """y error bars under the scatter of the units' bins, labelled by their kind: an ensemble's
+    ensemble error over its N replicas (bars "ensemble", the default: the error that covers the
+    packing-to-packing spread) or the time error of its mean (bars "time"); a single run's time
+    error. keep(x, y): which bins the plot shows."""
+    seen = set()
+    for rd in units:
+        x, y = rd.col(xname), rd.col(yname)
+        if rd.replicas > 1 and bars == "ensemble":
+            e, label = rd.err(yname), f"error bars: ensemble error over {rd.replicas} replicas"
+        elif rd.replicas > 1:
+            e, label = rd.bins.get(yname + "_time_stderr"), f"error bars: time error ({rd.replicas} replicas' mean)"
+        else:
+            e, label = rd.err(yname), "error bars: time error (one run)"
+        if e is None or x is None or y is None:
+            continue
+        m = np.isfinite(x) & np.isfinite(y) & np.isfinite(e)
+        if keep is not None:
+            m &= keep(x, y)
+        if m.any():
+            ax.errorbar(x[m], y[m], yerr=e[m], fmt="none", elinewidth=0.7, alpha=0.6, zorder=1,
+                        ecolor="k" if rd.replicas > 1 else "0.6", label=None if label in seen else label)
+            seen.add(label)
+
+
 def _placeholder(path, made, why):
     fig, ax = plt.subplots(figsize=(6, 4.5))
     _no_data(ax, f"plot failed: {why}"[:120])
     _save(fig, path, made)
 
 
-def plot_all(out, rds, qs, rh, across, mode, made, notes):
-    """Every plot of SPEC 6; a plot that fails is replaced by a placeholder and noted."""
+def plot_all(out, rds, qs, rh, across, mode, made, notes, bars="ensemble"):
+    """Every plot of SPEC 6 (rds: the units of the fits, an ensemble in place of its replicas);
+    a plot that fails is replaced by a placeholder and noted."""
     used = [rd for rd in rds if rd.n]
     qs_used = [rd for rd in qs if rd.n]
     rh_used = [rd for rd in rh if rd.n]
@@ -217,6 +258,7 @@ def plot_all(out, rds, qs, rh, across, mode, made, notes):
         if not used:
             return _no_data(ax)
         p, tau, gd = pooled(used, "p"), pooled(used, "tau"), pooled(used, "gammadot")
+        _error_bars(ax, used, "p", "tau", bars)
         _colour_scatter(fig, ax, p, tau, gd, "gammadot [1/s]", "viridis", 12)
         for rd in used:
             f = rd.fits.get("origin_line")
@@ -228,19 +270,26 @@ def plot_all(out, rds, qs, rh, across, mode, made, notes):
         ax.set_xlabel("p [Pa]")
         ax.set_ylabel("tau [Pa]")
         ax.set_title("shear band bins; lines: tau = mu_0global p per run", fontsize=9)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
 
     def mu_vs_kappa(fig, ax):
         pts = [(rd.run.kappa, rd.fits["origin_line"].value("mu_0global"), rd.fits["origin_line"].error("mu_0global"),
-                rd in qs) for rd in used if rd.fits["origin_line"].ok and np.isfinite(rd.run.kappa)]
+                rd in qs, rd.replicas > 1) for rd in used if rd.fits["origin_line"].ok and np.isfinite(rd.run.kappa)]
         ax.set_xlabel("kappa = m g / (k_n d)")
         ax.set_ylabel("mu_0global")
         if not pts:
             return _no_data(ax, "no per-run fit")
         for inset, style in ((True, dict(fmt="o", color="C0", label="quasi-static runs")),
                              (False, dict(fmt="o", mfc="none", color="C3", label="other runs (not fitted)"))):
-            sub = [t for t in pts if t[3] == inset]
-            if sub:
-                ax.errorbar([t[0] for t in sub], [t[1] for t in sub], yerr=[t[2] for t in sub], capsize=3, **style)
+            for ens in (False, True):
+                sub = [t for t in pts if t[3] == inset and t[4] == ens]
+                if not sub:
+                    continue
+                st = dict(style, fmt="s") if ens else style
+                lab = st["label"] + (" (ensembles: fit error from the ensemble errors)" if ens else "")
+                ax.errorbar([t[0] for t in sub], [t[1] for t in sub], yerr=[t[2] for t in sub], capsize=3,
+                            **dict(st, label=lab))
         f = across.get("mu_kappa")
         ks = [t[0] for t in pts if t[0] > 0]
         if f is not None and f.ok and ks:
@@ -261,13 +310,15 @@ def plot_all(out, rds, qs, rh, across, mode, made, notes):
             m = np.isfinite(x) & np.isfinite(y) & ((x > 0) if logx else True)
             if not m.any():
                 return _no_data(ax)
+            _error_bars(ax, qs_used, xname, yname, bars, (lambda xx, yy: xx > 0) if logx else None)
             _colour_scatter(fig, ax, x[m], y[m], kap[m], "kappa", "plasma")
             if fit is not None and fit.ok:
                 lo, hi = x[m].min(), x[m].max()
                 xx = np.geomspace(lo, hi, 200) if logx else np.linspace(lo, hi, 200)
                 yy = transform(xx, fit) if transform else fit.model(xx)
                 ax.plot(xx, yy, "k-", lw=1.2, label=fit.formula)
-                ax.legend(fontsize=8)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=7)
             if logx:
                 ax.set_xscale("log")
         return draw
@@ -286,6 +337,7 @@ def plot_all(out, rds, qs, rh, across, mode, made, notes):
             m = np.isfinite(x) & np.isfinite(y) & (x > 0)
             if not m.any():
                 return _no_data(ax)
+            _error_bars(ax, rh_used, "I", yname, bars, lambda xx, yy: xx > 0)
             _colour_scatter(fig, ax, x[m], y[m], hz[m], "Omega/2pi [1/s]", "cividis")
             for k, style in zip(fkeys, ("k-", "r--")):
                 f = across.get(k)
@@ -407,6 +459,10 @@ def write_report(out, root, mode, rds, qs, rh, across, notes, made, args):
         I = rd.col("I")
         Imed = float(np.nanmedian(I)) if np.isfinite(I).any() else math.nan
         sets = ",".join(s for s, c in (("qs", rd in qs), ("rh", rd in rh)) if c) or "-"
+        if rd.replica_of is not None:
+            sets = f"replica of {rd.replica_of}"
+        elif rd.replicas > 1:
+            sets += f"; ensemble of {rd.replicas} replicas"
         L.append(f"| {rd.name} | {g4(run.g)} | {g4(run.k_n)} | {g4(run.rotation_hz)} | {g4(run.kappa)} | "
                  f"{g4(rd.gc)} | {rd.n} | {rd.n_low_nu} | {g4(Imed)} | "
                  f"{pm(o.value('mu_0global'), o.error('mu_0global')) if o.ok else 'n/a: ' + o.message} | "
@@ -447,19 +503,23 @@ def write_report(out, root, mode, rds, qs, rh, across, notes, made, args):
         L.append("")
     ens = across.get("ensembles") or []
     if ens:
-        L.append("## Seeds of one point")
+        L.append("## Seeds of one point (replicas)")
         L.append("")
-        L.append("Points run with several seeds (other packings): the mean of their mu_0global with the "
-                 "ensemble error (the seeds' spread / sqrt(n)) beside the time error (the runs' own errors "
-                 "combined). An ensemble error well above the time error is quenched disorder that no "
-                 "single run's time average can show.")
+        L.append("Points run with several seeds (other packings) are combined into one ensemble per point, "
+                 "which the fits above use in place of its replicas: " + ERROR_RULE + ". The plots' error bars "
+                 "are these ensemble errors (--error-bars time: the time errors). Below, the mean of the "
+                 "replicas' own mu_0global with the ensemble error (their spread / sqrt(n)) beside the time "
+                 "error (the runs' own errors combined), and the ensemble's fit: an ensemble error well above "
+                 "the time error is quenched disorder that no single run's time average can show.")
         L.append("")
-        L.append("| g [m/s²] | k_n [N/m] | Ω/2π [1/s] | seeds | μ_0global | ensemble error | time error |")
-        L.append("|---|---|---|---|---|---|---|")
+        L.append("| point | g [m/s²] | k_n [N/m] | Ω/2π [1/s] | seeds | μ_0global (mean) | ensemble error | "
+                 "time error | μ_0global (ensemble fit) |")
+        L.append("|---|---|---|---|---|---|---|---|---|")
         for e in ens:
-            L.append(f"| {g4(e['g'])} | {g4(e['k_n'])} | {g4(e['rotation_hz'])} | {len(e['runs'])} | "
+            L.append(f"| {e['name']} | {g4(e['g'])} | {g4(e['k_n'])} | {g4(e['rotation_hz'])} | {len(e['runs'])} | "
                      f"{g4(e['mu_0global_mean'])} | {g4(e['mu_0global_ensemble_error'])} | "
-                     f"{g4(e['mu_0global_time_error'])} |")
+                     f"{g4(e['mu_0global_time_error'])} | "
+                     f"{pm(e['mu_0global_ensemble_fit'], e['mu_0global_ensemble_fit_error'])} |")
         L.append("")
     if notes:
         L.append("## Notes")
@@ -495,7 +555,7 @@ def write_csv(path, rds, qs, rh):
             }
             const = {"run": rd.name, "kappa": run.kappa, "g_m_s2": run.g, "k_n_N_m": run.k_n,
                      "rotation_hz": run.rotation_hz, "gammadot_c_1_s": rd.gc, "quasistatic_set": int(rd in qs),
-                     "rheology_set": int(rd in rh)}
+                     "rheology_set": int(rd in rh), "replicas": rd.replicas}
             for i in range(rd.n):
                 row = []
                 for c in CSV_COLUMNS:
@@ -517,19 +577,90 @@ class InputError(Exception):
 
 def analyse(root, out, mode, args):
     notes = []
-    dirs = find_runs(root)
-    runs = [Run(d) for d in dirs]
+    rds, ens, pairs = load_units(root, mode, args, notes)
+    units = [rd for rd in rds if rd.replica_of is None] + ens  # an ensemble in place of its replicas
+    used = [rd for rd in units if rd.n]
+    qs, rh, across = fit_across(used, args)
+    if not used:
+        notes.append("no run had selected bins: every fit is reported as not done")
+    # outputs
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "maps").mkdir(exist_ok=True)
+    made = []
+    plot_all(out, units, qs, rh, across, mode, made, notes, bars=args.error_bars)
+    for rd in rds + ens:
+        if rd.run.ok and rd.run.get("gammadot") is not None:
+            try:
+                plot_map(out / "maps" / f"{rd.name}.png", rd, made)
+            except Exception as e:  # a broken map must not lose the report
+                notes.append(f"{rd.name}: map not drawn: {e}")
+                plt.close("all")
+    write_csv(out / "bins.csv", units, qs, rh)
+    across["ensembles"] = ensembles(pairs)
+    fj = {"root": str(root), "mode": mode, "qs_max_hz": qs_max_of(across), "nu_min": args.nu_min,
+          "error_rule": ERROR_RULE,
+          "runs": {rd.name: run_entry(rd, qs, rh) for rd in rds + ens},
+          "across": {k: (v.as_dict() if isinstance(v, fits.FitResult) else v) for k, v in across.items()}}
+    (out / "fits.json").write_text(json.dumps(_finite(fj), indent=1) + "\n")
+    write_report(out, root, mode, rds + ens, qs, rh, across, notes, made, args)
+    return rds + ens, across, made
+
+
+ERROR_RULE = (f"replicas of a point (other seeds, other packings) are combined per bin: the mean, and the "
+              f"ensemble error max(s, t) with s = std(x, ddof=1)/sqrt(N) the spread of the N replicas and "
+              f"t = sqrt(sum e_i^2)/N the time error of the mean (e_i the replicas' own errors) for "
+              f"N < {FEW_REPLICAS}, s from {FEW_REPLICAS} replicas on; the fits over such a point use the "
+              f"ensemble errors")
+
+
+def qs_max_of(across):
+    return across.get("qs_max_hz")
+
+
+def run_entry(rd, qs, rh):
+    run = rd.run
+    e = {"g": run.g, "k_n": run.k_n, "rotation_hz": run.rotation_hz, "kappa": run.kappa, "gammadot_c": rd.gc,
+         "bins": rd.n, "bins_low_nu": rd.n_low_nu, "note": rd.note, "quasistatic_set": rd in qs,
+         "rheology_set": rd in rh, "in_fits": rd.replica_of is None,
+         "fits": {k: f.as_dict() for k, f in rd.fits.items()}}
+    if rd.replicas > 1:
+        e["replicas"] = rd.replicas
+        e["members"] = [m.name for m in run.members]
+    if rd.replica_of is not None:
+        e["replica_of"] = rd.replica_of
+    return e
+
+
+def load_units(root, mode, args, notes):
+    """The runs of root as RunData, and their replica groups combined: (every run, the
+    ensembles, [(ensemble, its members)]). Copies of one run, or a corrupt fields.h5, are an
+    InputError."""
+    runs = [Run(d) for d in find_runs(root)]
     corrupt = [r.error for r in runs if r.corrupt]
     if corrupt:
         raise InputError("\n".join(corrupt))
     rds = [RunData(r, mode, args.nu_min) for r in runs]
-    for rd in rds:
+    by_run = {id(rd.run): rd for rd in rds}
+    ens, pairs, names = [], [], {r.name for r in runs}
+    for members in replica_groups(runs):
+        refuse_duplicates(members)
+        name = ensemble_name(members, names)
+        names.add(name)
+        e = RunData(Ensemble(name, members), mode, args.nu_min)
+        ens.append(e)
+        pairs.append((e, [by_run[id(m)] for m in members]))
+        for m in members:
+            by_run[id(m)].replica_of = name
+    for rd in rds + ens:
         if rd.n:
             rd.fit()
         elif rd.note:
             notes.append(f"{rd.name}: {rd.note}")
-    used = [rd for rd in rds if rd.n]
-    # the sets
+    return rds, ens, pairs
+
+
+def fit_across(used, args):
+    """The quasi-static and rheology sets of the units used, and the across-run fits."""
     qs_max = args.qs_max_hz if args.qs_max_hz is not None else most_common([rd.run.rotation_hz for rd in used])
     qs = [rd for rd in used if qs_max is not None and rd.run.rotation_hz <= qs_max * (1 + 1e-9)]
     if args.all_runs:
@@ -538,18 +669,7 @@ def analyse(root, out, mode, args):
         combo = Counter((round(rd.run.g, 9), round(rd.run.k_n, 9)) for rd in used).most_common(1)
         rh = [rd for rd in used if combo and (round(rd.run.g, 9), round(rd.run.k_n, 9)) == combo[0][0]]
     across = {"qs_max_hz": qs_max}
-    # across runs: mu_0global(kappa)
-    pts = [(rd.run.kappa, rd.fits["origin_line"].value("mu_0global"), rd.fits["origin_line"].error("mu_0global"))
-           for rd in qs if rd.fits["origin_line"].ok]
-    distinct = len({round(math.log10(t[0]), 6) for t in pts if t[0] > 0})
-    if distinct < 4:
-        f = fits.fit_mu_kappa([], [])
-        f.n = len(pts)
-        f.message = f"too few distinct kappa ({distinct} < 4) among the quasi-static runs"
-        across["mu_kappa"] = f
-    else:
-        across["mu_kappa"] = fits.fit_mu_kappa([t[0] for t in pts], [t[1] for t in pts], [t[2] for t in pts])
-    across["mu_kappa"].extra["runs"] = [rd.name for rd in qs if rd.fits["origin_line"].ok]
+    across["mu_kappa"] = fit_mu_kappa(qs)
     # pooled quasi-static laws
     across["mu_pstar"] = fits.fit_mu_pstar(pooled(qs, "p_star"), pooled(qs, "mu"), pooled_err(qs, "mu"))
     across["packing"] = fits.fit_packing(pooled(qs, "nu"), pooled(qs, "p_star"), pooled_err(qs, "p_star"),
@@ -557,7 +677,27 @@ def analyse(root, out, mode, args):
     across["fdev_pstar"] = fits.fit_fdev_pstar(pooled(qs, "p_star"), pooled(qs, "F_dev"), pooled_err(qs, "F_dev"))
     across["mu_fdev"] = fits.fit_mu_fdev(pooled(qs, "F_dev"), pooled(qs, "mu"), pooled_err(qs, "mu"),
                                          pooled_err(qs, "F_dev"))
-    # rheology
+    fit_rheology(rh, args, across)
+    return qs, rh, across
+
+
+def fit_mu_kappa(qs):
+    """mu_0global(kappa) over the quasi-static units' per-run fits (at least 4 distinct kappa)."""
+    pts = [(rd.run.kappa, rd.fits["origin_line"].value("mu_0global"), rd.fits["origin_line"].error("mu_0global"))
+           for rd in qs if rd.fits["origin_line"].ok]
+    distinct = len({round(math.log10(t[0]), 6) for t in pts if t[0] > 0})
+    if distinct < 4:
+        f = fits.fit_mu_kappa([], [])
+        f.n = len(pts)
+        f.message = f"too few distinct kappa ({distinct} < 4) among the quasi-static runs"
+    else:
+        f = fits.fit_mu_kappa([t[0] for t in pts], [t[1] for t in pts], [t[2] for t in pts])
+    f.extra["runs"] = [rd.name for rd in qs if rd.fits["origin_line"].ok]
+    return f
+
+
+def fit_rheology(rh, args, across):
+    """mu(I), the log law below I* and F_dev(I) at fixed pressure over the rheology set."""
     I, mu, smu = pooled(rh, "I"), pooled(rh, "mu"), pooled_err(rh, "mu")
     across["mu_I"] = fits.fit_mu_I(I, mu, smu)
     mu0 = across["mu_I"].value("mu_0") if across["mu_I"].ok else None
@@ -573,54 +713,117 @@ def analyse(root, out, mode, args):
         across["fdev_I_window"] = f"[{lo:.3g}, {hi:.3g}]"
     else:
         across["fdev_I"] = fits.fit_fdev_I([], [])
-    if not used:
-        notes.append("no run had selected bins: every fit is reported as not done")
-    # outputs
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "maps").mkdir(exist_ok=True)
-    made = []
-    plot_all(out, rds, qs, rh, across, mode, made, notes)
-    for rd in rds:
-        if rd.run.ok and rd.run.get("gammadot") is not None:
-            try:
-                plot_map(out / "maps" / f"{rd.name}.png", rd, made)
-            except Exception as e:  # a broken map must not lose the report
-                notes.append(f"{rd.name}: map not drawn: {e}")
-                plt.close("all")
-    write_csv(out / "bins.csv", rds, qs, rh)
-    across["ensembles"] = ensembles(rds)
-    fj = {"root": str(root), "mode": mode, "qs_max_hz": qs_max, "nu_min": args.nu_min,
-          "runs": {rd.name: {"g": rd.run.g, "k_n": rd.run.k_n, "rotation_hz": rd.run.rotation_hz,
-                             "kappa": rd.run.kappa, "gammadot_c": rd.gc, "bins": rd.n, "bins_low_nu": rd.n_low_nu,
-                             "note": rd.note,
-                             "quasistatic_set": rd in qs, "rheology_set": rd in rh,
-                             "fits": {k: f.as_dict() for k, f in rd.fits.items()}} for rd in rds},
-          "across": {k: (v.as_dict() if isinstance(v, fits.FitResult) else v) for k, v in across.items()}}
-    (out / "fits.json").write_text(json.dumps(_finite(fj), indent=1) + "\n")
-    write_report(out, root, mode, rds, qs, rh, across, notes, made, args)
-    return rds, across, made
 
 
-def ensembles(rds):
-    """Runs of one physical point (g, k_n, Omega/2pi) with several seeds: the spread of their
-    per-run mu_0global against its time error. A time average cannot see the packing-to-packing
-    (quenched) disorder; the seeds' spread can: the ensemble error beside the time error."""
+# ---------------------------------------------------------------------------- replicas
+
+def scene_as_run(run):
+    """The scene as run (run.json scene_as_run, every key with its value), parsed; {} if absent."""
+    try:
+        return tomllib.loads(run.run_json.get("scene_as_run") or "")
+    except (ValueError, TypeError):
+        return {}
+
+
+def replica_key(run):
+    """What replicas of one point share: g, k_n, Omega/2pi and the scene as run without what may
+    differ between replicas (scene.seed, the packing file, output and parallel keys)."""
+    sc = scene_as_run(run)
+    sc.get("scene", {}).pop("seed", None)
+    sc.get("preparation", {}).pop("packing", None)
+    for section in ("output", "parallel"):
+        sc.pop(section, None)
+    return (round(run.g, 9), round(run.k_n, 9), round(run.rotation_hz, 12), json.dumps(sc, sort_keys=True))
+
+
+def replica_groups(runs):
+    """The usable runs that are replicas of one point (replica_key), groups of two or more."""
     groups = {}
-    for rd in rds:
-        if not rd.n or not rd.fits["origin_line"].ok:
-            continue
-        key = (round(rd.run.g, 9), round(rd.run.k_n, 9), round(rd.run.rotation_hz, 12))
-        groups.setdefault(key, []).append(rd)
+    for r in runs:
+        if r.ok:
+            groups.setdefault(replica_key(r), []).append(r)
+    return [g for _, g in sorted(groups.items(), key=lambda kv: kv[0][:3]) if len(g) > 1]
+
+
+def packing_of(run):
+    """The packing a run sheared, as its run.json says: a file (resolved from the run directory)
+    for a prepared or imported packing, else its own fill with its scene.seed; None if unsaid."""
+    src = (run.run_json.get("protocol") or {}).get("packing_source")
+    if not isinstance(src, str):
+        return None
+    if src.startswith("filled"):
+        seed = scene_as_run(run).get("scene", {}).get("seed")
+        return None if seed is None else f"its own fill with scene.seed = {seed}"
+    path = src.split(" (")[0]
+    return f"the packing {(run.dir / path).resolve()}"
+
+
+def data_of(run):
+    """The data of a run's fields.h5 (its CRC-32: the stored one, else computed)."""
+    try:
+        crc = run.attrs.get("checksum_crc32")
+        return f"identical fields.h5 data (CRC-32 {int(crc if crc is not None else fields_checksum(run.path)):#010x})"
+    except (OSError, ValueError, TypeError):
+        return None
+
+
+def refuse_duplicates(members):
+    """Replicas must be independent: runs that sheared the same packing (same seed and fill, or
+    the same packing file), or whose fields are the same data, are copies of one run."""
+    same = {}
+    for r in members:
+        for what in (packing_of(r), data_of(r)):
+            if what:
+                same.setdefault(what, []).append(r)
+    dups = {}
+    for what, rs in same.items():
+        if len(rs) > 1:
+            dups.setdefault(tuple(str(r.dir) for r in rs), what)
+    if dups:
+        raise InputError("runs of one point that are copies of one run, not independent replicas (a spread of "
+                         "copies says nothing about the packing-to-packing spread):\n"
+                         + "\n".join(f"  {', '.join(d)}: {what}" for d, what in dups.items())
+                         + "\ngive each replica its own scene.seed (tools/sweep: replicas = N), or leave the copies out")
+
+
+def ensemble_name(members, taken):
+    """point.json's replica_group of the members (tools/sweep), else their names' common stem."""
+    groups = {(m.point or {}).get("replica_group") for m in members}
+    name = groups.pop() if len(groups) == 1 and None not in groups else ""
+    if not name:
+        stem = re.sub(r"[_-]*(seed|rep|replica|r)?[_-]*$", "", _common_prefix([m.name for m in members]))
+        r = members[0]
+        name = stem or f"g{r.g:g}_kn{r.k_n:g}_f{r.rotation_hz:g}"
+    return name if name not in taken else f"{name}_ensemble"
+
+
+def _common_prefix(names):
+    p = names[0]
+    for n in names[1:]:
+        while not n.startswith(p):
+            p = p[:-1]
+    return p
+
+
+def ensembles(pairs):
+    """Per replica group: the spread of the replicas' own mu_0global against its time error
+    (a time average cannot see the packing-to-packing, quenched, disorder; the replicas'
+    spread can), and the ensemble's fit of tau = mu_0global p over its combined bins."""
     out = []
-    for (g, kn, hz), members in sorted(groups.items()):
-        if len(members) < 2:
+    for ens, members in pairs:
+        ok = [rd for rd in members if rd.n and rd.fits["origin_line"].ok]
+        if len(ok) < 2:
             continue
-        v = np.array([rd.fits["origin_line"].value("mu_0global") for rd in members])
-        e = np.array([rd.fits["origin_line"].error("mu_0global") for rd in members])
-        out.append({"g": g, "k_n": kn, "rotation_hz": hz, "runs": [rd.name for rd in members],
+        v = np.array([rd.fits["origin_line"].value("mu_0global") for rd in ok])
+        e = np.array([rd.fits["origin_line"].error("mu_0global") for rd in ok])
+        f = ens.fits.get("origin_line")
+        out.append({"name": ens.name, "g": ens.run.g, "k_n": ens.run.k_n, "rotation_hz": ens.run.rotation_hz,
+                    "runs": [rd.name for rd in ok], "replicas": len(members),
                     "mu_0global_mean": float(v.mean()), "mu_0global_seed_std": float(v.std(ddof=1)),
                     "mu_0global_ensemble_error": float(v.std(ddof=1) / math.sqrt(len(v))),
-                    "mu_0global_time_error": float(np.sqrt((e ** 2).mean()) / math.sqrt(len(v)))})
+                    "mu_0global_time_error": float(np.sqrt((e ** 2).mean()) / math.sqrt(len(v))),
+                    "mu_0global_ensemble_fit": f.value("mu_0global") if f is not None and f.ok else None,
+                    "mu_0global_ensemble_fit_error": f.error("mu_0global") if f is not None and f.ok else None})
     return out
 
 
@@ -650,6 +853,9 @@ def main(argv=None):
     ap.add_argument("--I-star-max", type=float, help="log law: start from the bins with I below this")
     ap.add_argument("--fdev-p-window", type=float, default=2.0,
                     help="F_dev(I) at fixed pressure: bins within this factor of the median p* (default 2)")
+    ap.add_argument("--error-bars", choices=("ensemble", "time"), default="ensemble",
+                    help="the plots' error bars of a point run as replicas: the ensemble error over its replicas "
+                         "(default: it covers the packing-to-packing spread) or the time error of their mean")
     ap.add_argument("--nu-min", type=float, default=0.0,
                     help="also leave out shear-band bins with nu below this (dilute, collisional bins of fast "
                          "runs; default 0: fields.h5's valid flag already leaves out wall and surface bins)")
@@ -664,10 +870,13 @@ def main(argv=None):
     except InputError as e:
         print(f"tools/rheology.py: error: {e}", file=sys.stderr)
         return 2
-    n_ok = sum(1 for rd in rds if rd.n)
+    single = [rd for rd in rds if rd.replicas == 1]
+    n_ens = len(rds) - len(single)
+    n_ok = sum(1 for rd in single if rd.n)
     n_fit = sum(1 for k, f in across.items() if isinstance(f, fits.FitResult) and f.ok)
     n_all = sum(1 for f in across.values() if isinstance(f, fits.FitResult))
-    print(f"tools/rheology.py: {len(rds)} run(s), {n_ok} with shear-band bins; {n_fit}/{n_all} across-run fits done; "
+    print(f"tools/rheology.py: {len(single)} run(s), {n_ok} with shear-band bins"
+          + (f", {n_ens} replica ensemble(s)" if n_ens else "") + f"; {n_fit}/{n_all} across-run fits done; "
           f"report {out / 'report.md'}, {len(made)} plots")
     return 0 if n_ok else 1
 

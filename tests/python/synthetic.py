@@ -41,7 +41,12 @@ def write_surface(f, rng, omega, r_inner, r_outer, r_c, width, dr, noise=0.01):
 
 def write_run(directory, g=10.0, k_n=100.0, rotation_hz=0.1, seed=1, r_inner=0.010, r_split=0.040,
               r_outer=0.052, height=0.016, d=2.2e-3, rho=2000.0, noise=0.01, law=LAW, with_stderr=True,
-              with_surface=False, surface_width=None, surface_dr=None):
+              with_surface=False, surface_width=None, surface_dr=None, quenched=0.0, packing=None):
+    """A run directory of the synthetic cell. noise: the time noise of tau (times p), stated as
+    tau_stderr; quenched: a packing-to-packing part of tau (times p) that no stated error shows,
+    drawn from seed like the noise (replicas: other seeds). run.json carries the scene as run
+    (scene.seed = seed) and protocol.packing_source (packing: a prepared packing file, else its
+    own fill), as sbdem writes them."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
@@ -72,7 +77,7 @@ def write_run(directory, g=10.0, k_n=100.0, rotation_hz=0.1, seed=1, r_inner=0.0
     s_tau = noise * p
     s_nu = 0.1 * noise * np.ones_like(p)
     s_fdev = 0.3 * noise * np.ones_like(p)
-    tau_n = tau + rng.normal(size=p.shape) * s_tau
+    tau_n = tau + rng.normal(size=p.shape) * s_tau + rng.normal(size=p.shape) * quenched * p
     nu_n = nu + rng.normal(size=p.shape) * s_nu
     fdev_n = fdev + rng.normal(size=p.shape) * s_fdev
     mu_n = tau_n / p
@@ -122,6 +127,12 @@ def write_run(directory, g=10.0, k_n=100.0, rotation_hz=0.1, seed=1, r_inner=0.0
            "particle_steps_per_second": 3e7,
            "parameters": {"k_n_N_m": k_n, "gravity_m_s2": g, "omega_rad_s": omega, "kappa": m * g / (k_n * d),
                           "radius_mean_m": d / 2, "density_kg_m3": rho, "mass_mean_kg": m}}
+    run["scene_as_run"] = (f"# The scene as run (synthetic)\n[scene]\nkind = \"split_bottom\"\nseed = {seed}\n"
+                           f"[gravity]\ng = {float(g)!r}\n[material]\nstiffness = {float(k_n)!r}\n"
+                           f"[geometry]\nr_inner = {r_inner!r}\nr_split = {r_split!r}\nr_outer = {r_outer!r}\n"
+                           f"rotation_hz = {float(rotation_hz)!r}\n"
+                           + (f"[preparation]\npacking = \"{packing}\"\n" if packing else ""))
+    run["protocol"] = {"packing_source": packing or "filled and settled in this run", "shear_start_step": 0}
     with open(directory / "run.json", "w") as fh:
         json.dump(run, fh, indent=1)
     return {"mu_0global_expected": float(np.sum(tau[valid & (gammadot > 10 * rotation_hz)] * p[valid & (gammadot > 10 * rotation_hz)])

@@ -264,6 +264,10 @@ class Run:
         a[~self.valid] = np.nan
         return a
 
+    def time_stderr(self, name):
+        """The time standard error of a field (of one run: its NAME_stderr)."""
+        return self.stderr(name)
+
     def gammadot_c(self, mode):
         f = self.rotation_hz
         return (10.0 if mode == "quasistatic" else 1.0) * f
@@ -300,3 +304,75 @@ def find_runs(root):
                     if d.is_dir() and not d.name.startswith(("_", ".")) and d.name not in names
                     and ((d / "run.json").exists() or (d / "fields.h5").exists() or (d / "point.json").exists()))
     return [root / n for n in names + others]
+
+
+# ---------------------------------------------------------------------------- replicas
+
+FEW_REPLICAS = 10  # below this many replicas their spread is too uncertain to stand alone
+
+
+def ensemble_error(x, e):
+    """Per bin (axis 0: the N replicas) the mean, the ensemble error and the time error of the
+    mean. Spread error s = std(x, ddof=1)/sqrt(N), time error t = sqrt(sum e_i^2)/N (e_i the
+    replicas' own time errors; None: no time error). Rule: the ensemble error is max(s, t) for
+    N < FEW_REPLICAS (a spread from few replicas can come out far too small by chance; the time
+    noise is part of the spread, so t is a floor), s from FEW_REPLICAS replicas on."""
+    x = np.asarray(x, dtype=float)
+    n = x.shape[0]
+    mean = x.mean(axis=0)
+    spread = x.std(axis=0, ddof=1) / math.sqrt(n)
+    if e is None:
+        return mean, spread, None
+    t = np.sqrt((np.asarray(e, dtype=float) ** 2).sum(axis=0)) / n
+    return mean, (np.fmax(spread, t) if n < FEW_REPLICAS else spread), t
+
+
+def _nearest(ref, other):
+    """Index into other of the bin centre nearest each of ref, and whether it is within half a
+    bin of it."""
+    ref, other = np.asarray(ref, dtype=float), np.asarray(other, dtype=float)
+    idx = np.abs(other[None, :] - ref[:, None]).argmin(axis=1)
+    half = 0.5 * float(np.min(np.diff(ref))) if len(ref) > 1 else np.inf
+    return idx, np.abs(other[idx] - ref) <= half * (1 + 1e-9)
+
+
+class Ensemble(Run):
+    """Replicas of one point (independent packings: other seeds) as one run: every scalar field
+    the per-bin mean over the replicas, NAME_stderr its ensemble error (ensemble_error's rule),
+    NAME_time_stderr the time error of the mean. Bins are matched to the first replica's grid by
+    their centres (grids can differ by the bed height each packing settles to); a bin is valid
+    where it is valid and matched in every replica. Numbers (g, k_n, ...) are the first's."""
+
+    def __init__(self, name, runs):
+        ref = runs[0]
+        self.dir, self.name, self.members = ref.dir, name, list(runs)
+        self.run_json, self.point, self.attrs = ref.run_json, ref.point, ref.attrs
+        self.r, self.z, self.r_edges, self.z_edges = ref.r, ref.z, ref.r_edges, ref.z_edges
+        self.path, self.surface, self.error, self.corrupt = ref.path, {}, None, False
+        maps = [(_nearest(ref.r, m.r), _nearest(ref.z, m.z)) for m in runs]
+        self.valid = np.logical_and.reduce([m.valid[ir][:, iz] & okr[:, None] & okz[None, :]
+                                            for m, ((ir, okr), (iz, okz)) in zip(runs, maps)])
+        names = [k for k, a in ref.fields.items() if np.ndim(a) == 2 and not k.endswith(("_stderr", "_neff"))
+                 and all(k in m.fields for m in runs)]
+        self.fields = {}
+        for k in names:
+            x = [np.asarray(m.fields[k], dtype=float)[ir][:, iz] for m, ((ir, _), (iz, _)) in zip(runs, maps)]
+            have_e = all(k + "_stderr" in m.fields for m in runs)
+            e = [np.asarray(m.fields[k + "_stderr"], dtype=float)[ir][:, iz]
+                 for m, ((ir, _), (iz, _)) in zip(runs, maps)] if have_e else None
+            self.fields[k], err, t = ensemble_error(x, e)
+            self.fields[k + "_stderr"] = err
+            if t is not None:
+                self.fields[k + "_time_stderr"] = t
+
+    @property
+    def replicas(self):
+        return len(self.members)
+
+    def time_stderr(self, name):
+        a = self.fields.get(name + "_time_stderr")
+        if a is None:
+            return None
+        a = np.asarray(a, dtype=float).copy()
+        a[~self.valid] = np.nan
+        return a
