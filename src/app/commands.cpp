@@ -110,7 +110,7 @@ void read_restart(MPI_Comm comm, const CommandOptions& opt, const Scene& scene, 
   } catch (const InputError& e) {
     throw InputError(std::string("--restart: ") + e.what());
   }
-  const std::string why = restart_mismatch(scene, *f.restart);
+  const std::string why = restart_mismatch(scene, *f.restart, opt.new_window);
   if (!why.empty())
     throw InputError("--restart " + opt.restart_path + ": cannot continue " + scene.source_path +
                      ": " + why);
@@ -147,6 +147,9 @@ StartFiles read_start_files(MPI_Comm comm, const CommandOptions& opt, const Prep
     read_restart(comm, opt, p.scene, f);
     return f;  // the packing (if any) was used when the run began
   }
+  if (opt.new_window)
+    throw InputError(p.scene.source_path +
+                     ": --new-window: only with --restart (a new run starts its window anyway)");
   if (p.scene.kind == SceneKind::split_bottom && !p.scene.preparation.packing.empty())
     read_packing(comm, p.scene, p.derived, f);
   return f;
@@ -236,6 +239,7 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
                    start.restart ? &*start.restart : nullptr,
                    start.packing ? &*start.packing : nullptr};
     ctx.imported = start.imported ? &*start.imported : nullptr;
+    ctx.new_window = opt.new_window;
     ctx.provenance = &provenance;
     stop_if_requested(comm);
     run_scene(ctx);

@@ -286,9 +286,17 @@ void Driver::after_step() {
       avg_->sample(*sim_, ctx_.comm);
   }
   const StepChecks& checks = sim_->step_checks();
+  if (protocol_step(rec_.phase).averaging) track_overlap_peak(checks.max_overlap_m, step);
   const bool over = checks.outside || checks.max_overlap_m > guard_->stop_overlap_m();
   if (!over && !schedule_.full_guard_due(step)) return;
   guard_state(protocol_step(rec_.phase).averaging, checks.max_overlap_m);
+}
+
+// The main phase's largest overlap (the step checks' figure, the same on every rank).
+void Driver::track_overlap_peak(double overlap_m, std::int64_t step) {
+  if (!rec_.overlap_peak) rec_.overlap_peak = OverlapPeak{};
+  if (overlap_m > rec_.overlap_peak->max_overlap_m)
+    rec_.overlap_peak = OverlapPeak{overlap_m, step};
 }
 
 // Collective: a SIGTERM/SIGINT on any rank, or the wall limit on rank 0, stops every rank
@@ -353,8 +361,14 @@ void Driver::start_averaging() {
   avg_ = std::make_unique<ToroidalAverager>(c);
   sample_every_ = std::max<std::int64_t>(1, interval_steps(a.interval_s, ctx_.derived.dt_s));
   const bool continued = ctx_.restart != nullptr && !ctx_.restart->extra.empty() &&
-                         avg_->restore(ctx_.restart->extra, ctx_.comm);
+                         !ctx_.new_window && avg_->restore(ctx_.restart->extra, ctx_.comm);
   if (!continued) avg_->set_walls(*sim_, ctx_.comm);  // the glued shells as they are now
+  if (ctx_.new_window && ctx_.restart != nullptr)
+    avg_->set_window_note("a new window begun on the restart from " + ctx_.restart->path +
+                          " at step " + std::to_string(sim_->step_count()) +
+                          " (--new-window: its " +
+                          std::to_string(samples_averaged(ctx_.restart->extra)) +
+                          " earlier samples discarded), from averaging.start_degrees on");
 }
 
 // During a stiffness ramp: the contact law of the next step. The ramp changes the elastic

@@ -186,10 +186,14 @@ BandCentre Driver::current_band_centre() const {
 
 // Collective: run.json's "errors", the run's own accuracy figures beside its cost.
 Json Driver::errors_json(const EnergyBalance& b, const ContactStats& cs) const {
-  Json j = {
-      {"energy_balance_relative_error", b.relative_error()},
-      {"max_overlap_over_mean_diameter", cs.max_overlap_m / (2.0 * ctx_.derived.radius_mean_m)},
-      {"steps_per_contact_smallest_pair", ctx_.derived.steps_per_contact_min}};
+  const double d = 2.0 * ctx_.derived.radius_mean_m;
+  const double peak_m =
+      std::max(cs.max_overlap_m, rec_.overlap_peak ? rec_.overlap_peak->max_overlap_m : 0.0);
+  Json j = {{"energy_balance_relative_error", b.relative_error()},
+            {"max_overlap_over_mean_diameter", peak_m / d},
+            {"final_overlap_over_mean_diameter", cs.max_overlap_m / d},
+            {"steps_per_contact_smallest_pair", ctx_.derived.steps_per_contact_min}};
+  if (rec_.overlap_peak) j["max_overlap_step"] = rec_.overlap_peak->step;
   if (avg_) j["band_centre"] = band_centre_json(current_band_centre());
   return j;
 }

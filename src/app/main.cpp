@@ -39,6 +39,9 @@ int main(int argc, char** argv) {
       "file cannot be continued), checkpoint.h5 and run.json are rewritten");
   run->add_flag("--quiet", opt.quiet, "no progress lines");
   run->add_flag("--overwrite", opt.overwrite, "replace a run already in the output directory");
+  run->add_flag("--new-window", opt.new_window,
+                "with --restart: discard the averages the checkpoint holds and start a new "
+                "averaging window (the grid and window keys may then change; fields.h5 says so)");
   CLI::App* check = app.add_subcommand("check", "validate a scene file and exit");
   add_scene_options(check, opt);
   CLI::App* info = app.add_subcommand("info", "derived parameters, time scales, cost estimate");

@@ -383,9 +383,16 @@ double samples_in(const std::vector<double>& state) {
   return state.size() > at ? state[at] : -1.0;
 }
 
+std::int64_t samples_averaged(const ToroidalAverager::Arrays& extra) {
+  for (const auto& [name, v] : extra)
+    if (name == kStateName) return static_cast<std::int64_t>(std::max(0.0, samples_in(v)));
+  return 0;
+}
+
 // The checkpoint's grid top (state[5]) is adopted: it was chosen from the fill when the
 // averages began, and the same [averaging] settings must give the same bins with it; so are
-// the ray spacing, probe radius and wall margin the envelopes and sums were made with.
+// the ray spacing, probe radius and, once samples were taken, the wall margin the envelopes and
+// sums were made with (before the first sample the scene's wall margin holds).
 bool ToroidalAverager::restore(const Arrays& arrays, MPI_Comm comm) {
   const std::vector<double>& state = find_array(arrays, kStateName);
   const ToroidalGrid g = ToroidalGrid::from_spacing(cfg_.r_inner_m, cfg_.r_outer_m, 0.0,
@@ -417,7 +424,7 @@ bool ToroidalAverager::restore(const Arrays& arrays, MPI_Comm comm) {
   grid_ = g;
   cfg_.ray_spacing_m = state[8];
   cfg_.probe_radius_m = state[13];
-  cfg_.wall_margin_m = state[14];
+  if (state[10] > 0.0) cfg_.wall_margin_m = state[14];
   material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m, cfg_.wall_margin_m);
   n_surface_ = grid_.nr * kSurfaceBinsPerBin;
   material_->restore_walls(find_array(arrays, kEnvelopesName));

@@ -313,6 +313,8 @@ void ToroidalAverager::add_attributes(FieldsFile& f) const {
        "vectors and tensors in the local cylindrical basis (r, theta, z), tensors row-major "
        "(nr, nz, 3, 3)"},
       {"binning", binning},
+      {"window", window_note_.empty() ? "the samples of this run from averaging.start_degrees on"
+                                      : window_note_},
       {"normalisation",
        "densities, stresses and fabric divide by the material volume: the bin volume times its "
        "mean material_fraction (open to free particles, beyond the glued shells, and below the "

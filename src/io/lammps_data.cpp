@@ -1,5 +1,9 @@
 // LAMMPS data files: header lines until a section keyword, then "Atoms" (sphere style) and
 // optionally "Velocities". Read through zlib's gzFile, which also reads uncompressed files.
+// Atoms that share an id, or whose centres are closer than half the sum of their radii
+// (coincident or nearly: no packing holds them, and the run would blow up at its first step),
+// are refused with their ids; pairs are found on a hash grid of cells one largest diameter
+// wide (each atom against the atoms of its own and the 26 neighbouring cells).
 #include "sbdem/io/lammps_data.hpp"
 
 #include <zlib.h>
@@ -8,6 +12,7 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <unordered_map>
 #include <vector>
 
 #include "sbdem/core/error.hpp"
@@ -92,6 +97,45 @@ void read_velocities(LineReader& in, std::vector<Atom>& atoms) {
 
 }  // namespace
 
+// The first pair of atoms (sorted by id) sharing an id or closer than half their radii's sum.
+void check_distinct_atoms(const std::string& path, const std::vector<Atom>& atoms) {
+  for (std::size_t k = 1; k < atoms.size(); ++k)
+    if (atoms[k].file_id == atoms[k - 1].file_id)
+      throw InputError(path + ": atom id " + std::to_string(atoms[k].file_id) +
+                       " appears twice in the Atoms section");
+  double cell = 0.0;
+  for (const Atom& a : atoms) cell = std::max(cell, a.diameter);
+  if (!(cell > 0.0)) return;
+  auto key = [&](const Vec3& x, int dx, int dy, int dz) {
+    const auto c = [&](double v, int d) {
+      return static_cast<std::int64_t>(std::floor(v / cell)) + d;
+    };
+    return (c(x.x, dx) * 73856093) ^ (c(x.y, dy) * 19349663) ^ (c(x.z, dz) * 83492791);
+  };
+  std::unordered_multimap<std::int64_t, std::size_t> grid;
+  grid.reserve(atoms.size());
+  for (std::size_t k = 0; k < atoms.size(); ++k) {
+    const Atom& a = atoms[k];
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto [lo, hi] = grid.equal_range(key(a.x, dx, dy, dz));
+          for (auto it = lo; it != hi; ++it) {
+            const Atom& b = atoms[it->second];
+            const double dist = norm(a.x - b.x), reach = 0.25 * (a.diameter + b.diameter);
+            if (dist >= reach) continue;
+            std::ostringstream m;
+            m << path << ": atoms " << b.file_id << " and " << a.file_id << " are "
+              << (dist == 0.0 ? "coincident" : "nearly coincident") << " (centres " << dist
+              << " m apart, their radii sum to " << 2.0 * reach
+              << " m): a packing cannot hold them; remove one or move them apart";
+            throw InputError(m.str());
+          }
+        }
+    grid.emplace(key(a.x, 0, 0, 0), k);
+  }
+}
+
 ImportedPacking read_lammps_data(const std::string& path) {
   LineReader in(path);
   std::string line;
@@ -113,6 +157,7 @@ ImportedPacking read_lammps_data(const std::string& path) {
   }
   if (atoms.empty())
     throw InputError(path + ": no Atoms section (or no atoms) in the LAMMPS data file");
+  check_distinct_atoms(path, atoms);
   ImportedPacking out;
   out.atoms = static_cast<std::int64_t>(atoms.size());
   out.density_kg_m3 = atoms.front().density;

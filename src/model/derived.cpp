@@ -84,8 +84,22 @@ void check_time_step(const Scene& s, DerivedParameters& d) {
   throw InputError(m.str());
 }
 
+// The most steps a run may take: 2^50 (1.1e15, years of any machine), far below the 64-bit
+// step counter's limit, so no step count, end step or particle-step product overflows.
+constexpr std::int64_t kMaxSteps = std::int64_t{1} << 50;
+
+[[noreturn]] void too_many_steps(const Scene& s, const char* key, double steps) {
+  std::ostringstream m;
+  m << s.source_path << ": " << key << ": " << steps
+    << " steps is more than a run can take (at most " << static_cast<double>(kMaxSteps)
+    << ", about 1e15; the step counter would overflow)";
+  throw InputError(m.str());
+}
+
 void run_length(const Scene& s, DerivedParameters& d) {
   if (s.time.steps) {
+    if (*s.time.steps > kMaxSteps)
+      too_many_steps(s, "time.steps", static_cast<double>(*s.time.steps));
     d.steps = *s.time.steps;
     d.duration_s = static_cast<double>(d.steps) * d.dt_s;
     return;
@@ -98,7 +112,10 @@ void run_length(const Scene& s, DerivedParameters& d) {
     duration =
         s.time.rotation_degrees.value_or(180.0) / 360.0 / s.geometry.rotation_hz + 0.5 * d.spinup_s;
   }
-  d.steps = static_cast<std::int64_t>(std::ceil(duration / d.dt_s - 1e-9));
+  const double steps = std::ceil(duration / d.dt_s - 1e-9);
+  if (!(steps <= static_cast<double>(kMaxSteps)))
+    too_many_steps(s, s.time.duration_s ? "time.duration" : "time.rotation_degrees", steps);
+  d.steps = static_cast<std::int64_t>(steps);
   d.duration_s = static_cast<double>(d.steps) * d.dt_s;
 }
 

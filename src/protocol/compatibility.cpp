@@ -10,6 +10,7 @@
 #include <functional>
 #include <utility>
 
+#include "sbdem/averaging/toroidal.hpp"
 #include "sbdem/core/text.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/io/scene_file.hpp"
@@ -84,9 +85,54 @@ std::string grid_mismatch(const Scene& scene, const Scene& own, const Checkpoint
          "cannot change on a restart (start a new run for another grid)";
 }
 
+// The value of the key `name` ("averaging.start_degrees") as text, "not set" when unset.
+std::string key_text(const Scene& s, const std::string& name) {
+  for (const KeyText& k : keys_of(s, [](OnRestart) { return true; }))
+    if (k.name == name) return k.value;
+  return "not set";
+}
+
+// The window keys cannot change once the checkpoint's fields hold samples: they would mix
+// samples of two windows (start_degrees), two sampling rates the blocking takes as one series
+// (interval) or two bulk zones (wall_margin).
+std::string window_mismatch(const Scene& scene, const Scene& own, const Checkpoint& c) {
+  if (c.extra.empty() || !own.averaging.enabled || !scene.averaging.enabled) return "";
+  const std::int64_t samples = samples_averaged(c.extra);
+  if (samples <= 0) return "";
+  for (const char* key :
+       {"averaging.start_degrees", "averaging.interval", "averaging.wall_margin"}) {
+    const std::string here = key_text(scene, key), there = key_text(own, key);
+    if (here == there) continue;
+    return std::string(key) + " is " + here + " here but " + there +
+           " in the file's run, whose fields already hold " + std::to_string(samples) +
+           " samples: a restart cannot change the averaging window (the fields would mix two "
+           "windows); continue with " +
+           (there == "not set" ? "it unset" : there) +
+           ", or start a new window from this checkpoint in a new directory: sbdem run SCENE "
+           "--restart " +
+           c.path + " --new-window --out NEW_DIR";
+  }
+  return "";
+}
+
+// A restart whose run ends before the checkpoint's step would end at once, "completed".
+std::string run_end_mismatch(const Scene& scene, const Checkpoint& c, const DerivedParameters& d) {
+  const std::optional<Phase> phase = phase_from_name(c.info.phase);
+  const Phase main = scene.kind == SceneKind::split_bottom ? Phase::shear : Phase::run;
+  if (!phase || *phase != main) return "";
+  const std::int64_t done = c.info.step - c.info.phase_start_step;
+  if (done <= d.steps) return "";
+  const std::string key = scene.time.steps        ? "time.steps"
+                          : scene.time.duration_s ? "time.duration"
+                                                  : "time.rotation_degrees";
+  return key + " " + key_text(scene, key) + " ends the " + phase_name(main) + " phase after " +
+         std::to_string(d.steps) + " steps, but the checkpoint is " + std::to_string(done) +
+         " steps into it: nothing to continue (give a longer run)";
+}
+
 }  // namespace
 
-std::string restart_mismatch(const Scene& scene, const Checkpoint& c) {
+std::string restart_mismatch(const Scene& scene, const Checkpoint& c, bool new_window) {
   const std::optional<Phase> phase = phase_from_name(c.info.phase);
   const bool split = scene.kind == SceneKind::split_bottom;
   const bool fits = phase && (split ? *phase != Phase::run : *phase == Phase::run);
@@ -116,7 +162,10 @@ std::string restart_mismatch(const Scene& scene, const Checkpoint& c) {
   if (c.springs.walls.size() != walls)
     return "it has springs for " + std::to_string(c.springs.walls.size()) +
            " walls, the scene has " + std::to_string(walls);
-  return grid_mismatch(scene, own, c);
+  if (const std::string e = run_end_mismatch(scene, c, d); !e.empty()) return e;
+  if (new_window) return "";
+  if (const std::string g = grid_mismatch(scene, own, c); !g.empty()) return g;
+  return window_mismatch(scene, own, c);
 }
 
 std::string packing_mismatch(const Scene& scene, const Checkpoint& c) {

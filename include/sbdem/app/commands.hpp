@@ -22,6 +22,7 @@ struct CommandOptions {
   std::string restart_path;            // run: checkpoint to continue from
   bool quiet = false;                  // run: no progress lines
   bool overwrite = false;              // run: replace a run already in the output directory
+  bool new_window = false;             // run --restart: discard the checkpoint's averages
   std::vector<std::string> argv;       // the command line as given (recorded in run.json)
 };
 

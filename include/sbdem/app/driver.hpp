@@ -55,6 +55,7 @@ class Driver {
   void after_step();
   bool sample_due(std::int64_t step) const;  // a field sample after that step?
   void poll_stop_request();
+  void track_overlap_peak(double overlap_m, std::int64_t step);
   void print_progress(std::int64_t done, std::int64_t n, Clock::time_point t0);
   void start_averaging();
   void apply_stiffness_ramp();

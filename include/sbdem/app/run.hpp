@@ -35,6 +35,8 @@ struct RunContext {
   const ImportedPacking* imported = nullptr;
   // Command line, hosts and start time for run.json (null: tests; run.json then says less).
   const RunProvenance* provenance = nullptr;
+  // --new-window: the checkpoint's averages are discarded, a new window begins.
+  bool new_window = false;
 };
 
 // Runs the scene's whole protocol and writes its outputs into ctx.out_dir. Collective

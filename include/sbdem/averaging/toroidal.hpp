@@ -69,6 +69,11 @@ struct AveragerConfig {
   double probe_radius_m = 0.0;  // ball that finds the space open to free particles (0: d/2)
 };
 
+// The samples the averages of a checkpoint's arrays (ToroidalAverager::checkpoint_arrays)
+// hold: 0 when there are none or the arrays hold no averages.
+std::int64_t samples_averaged(
+    const std::vector<std::pair<std::string, std::vector<double>>>& extra);
+
 class ToroidalAverager {
  public:
   using Arrays = std::vector<std::pair<std::string, std::vector<double>>>;
@@ -109,6 +114,9 @@ class ToroidalAverager {
   // false when the checkpoint's averages had no sample yet and are of an earlier format: the
   // grid's top is taken, nothing else, and the caller sets the walls (set_walls).
   bool restore(const Arrays& arrays, MPI_Comm comm);
+  // A note for fields.h5 (attribute "window") on how the window began, e.g. that a restart
+  // discarded the checkpoint's averages and started this window (--new-window).
+  void set_window_note(const std::string& note) { window_note_ = note; }
 
   const ToroidalGrid& grid() const { return grid_; }
   std::int64_t samples() const { return n_samples_; }
@@ -147,6 +155,7 @@ class ToroidalAverager {
   std::int64_t block_length_ = 1;     // samples per complete block
   std::int64_t n_samples_ = 0;
   double t_first_s_ = 0.0, t_last_s_ = 0.0;  // simulated times of the first and last sample
+  std::string window_note_;                  // how the window began ("" : with the run)
   // Per-sample scratch: each owned free particle's bin shares (CSR) and contact sums.
   std::vector<std::uint32_t> share_begin_;
   std::vector<BinShare> shares_;

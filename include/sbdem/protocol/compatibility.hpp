@@ -13,9 +13,13 @@ namespace sbdem {
 
 // Why a checkpoint cannot continue this scene ("" if it can): every key whose schema rule is
 // same_run or same_cell (scene/schema.hpp: OnRestart) must equal the checkpoint's own scene,
-// so the continuation is the same run; a checkpoint holding fields needs the same grid keys;
-// its protocol record must read, its dt be the scene's.
-std::string restart_mismatch(const Scene& scene, const Checkpoint& c);
+// so the continuation is the same run; a checkpoint holding fields needs the same grid keys,
+// and once they hold samples the same window (averaging.start_degrees, interval and
+// wall_margin: samples of two windows, rates or bulk zones would mix); its protocol record
+// must read, its dt be the scene's; the run must not end before the checkpoint's step. With
+// new_window (--new-window) the checkpoint's averages are discarded, so the grid and window
+// keys may change.
+std::string restart_mismatch(const Scene& scene, const Checkpoint& c, bool new_window = false);
 // Why a prepared packing cannot be used by this scene ("" if it can): it must be a
 // split_bottom packing (phase "prepared") sharing the scene's same_cell keys (the cell, the
 // density and the radii).

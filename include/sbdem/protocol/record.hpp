@@ -44,6 +44,13 @@ struct ImportReport {
   std::int64_t atoms = 0;
 };
 
+// The largest overlap the step checks saw in the main phase (every step's force passes, agreed
+// over the ranks), and its step: run.json's errors.max_overlap_over_mean_diameter.
+struct OverlapPeak {
+  double max_overlap_m = 0.0;
+  std::int64_t step = 0;
+};
+
 // One field of a part: its name (JSON key; its place in the list is its index in the
 // checkpoint array) and its member.
 template <class R>
@@ -109,6 +116,13 @@ struct RecordFields<StiffnessRamp> {
   }
 };
 template <>
+struct RecordFields<OverlapPeak> {
+  static auto list() {
+    using R = OverlapPeak;
+    return std::vector<Field<R>>{{"max_overlap_m", &R::max_overlap_m}, {"step", &R::step}};
+  }
+};
+template <>
 struct RecordFields<ImportReport> {
   static auto list() { return std::vector<Field<ImportReport>>{{"atoms", &ImportReport::atoms}}; }
 };
@@ -159,6 +173,7 @@ struct ProtocolRecord {
   std::optional<Energies> energy_start;         // at the start of the current phase's balance
   std::optional<EnergyLedger> energy_ledger;    // the engine's ledger, summed over the ranks
   std::optional<ImportReport> imported;
+  std::optional<OverlapPeak> overlap_peak;  // main phase
 
   // Calls f(name, part) for every part, in the checkpoint's order: the one list of parts.
   template <class Self, class F>
@@ -171,6 +186,7 @@ struct ProtocolRecord {
     f("energy_start", r.energy_start);
     f("energy_ledger", r.energy_ledger);
     f("imported", r.imported);
+    f("overlap_peak", r.overlap_peak);
   }
 
   // The checkpoint's /protocol: dt_s, phase_min_time_s, then the parts that are present.

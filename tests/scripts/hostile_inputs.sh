@@ -1,0 +1,102 @@
+#!/usr/bin/env bash
+# The hostile trial's input and restart cases (issue 31), on the small cell of
+# tests/data/hostile_tiny.toml (about a second a run, 1 rank; the restarts on 2):
+#  1. a restart that would mix two averaging windows (start_degrees, interval, wall_margin
+#     changed after samples were taken) is refused with exit 2 saying how to start a new
+#     window; --new-window does so and fields.h5 says so; --new-window without --restart is
+#     refused; an override a restart would ignore is never recorded as applied;
+#  2. a restart whose run ends before the checkpoint's step is refused (it used to end at once,
+#     "completed");
+#  3. step counts that overflow (time.steps = 9223372036854775000, a huge rotation) are refused
+#     (they used to end "done" after 0 steps);
+#  4. a LAMMPS data file with coincident atoms, or an id twice, is refused at check naming
+#     the atoms (the run used to exit 1 blaming soft contacts);
+#  5. run.json's errors.max_overlap_over_mean_diameter is the peak of the shear phase, at least
+#     the overlap the run warned of (it used to be the final one).
+set -uo pipefail
+: "${SBDEM_BIN:?}" "${SBDEM_MPIRUN:?}" "${SBDEM_SOURCE_DIR:?}"
+work=$(mktemp -d "${TMPDIR:-/tmp}/sbdem_hostile.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+cd "$work" || exit 1
+scene="$SBDEM_SOURCE_DIR/tests/data/hostile_tiny.toml"
+fail() { echo "hostile_inputs: FAILED: $*"; exit 1; }
+expect() {  # expect CODE PATTERN LOG: the exit code and a line of the log
+  [[ $1 == "$4" ]] || fail "$3: exit $4 (expected $1): $(tail -2 "$3")"
+  grep -q -- "$2" "$3" || fail "$3: no '$2' in: $(tail -2 "$3")"
+}
+
+"$SBDEM_BIN" run "$scene" --out base > base.log 2>&1 || fail "base run: $(tail -3 base.log)"
+ck=base/checkpoint.h5
+longer=(--set time.rotation_degrees=30)
+
+# 1. The window keys.
+for kv in averaging.start_degrees=10 averaging.interval=0.004 averaging.wall_margin=0.003; do
+  "$SBDEM_MPIRUN" -np 2 "$SBDEM_BIN" run "$scene" --restart $ck "${longer[@]}" --set "$kv" --quiet > w.log 2>&1
+  expect 2 "${kv%%=*} is .* whose fields already hold .* samples: a restart cannot change the averaging window" w.log $?
+  grep -q -- "--new-window --out NEW_DIR" w.log || fail "$kv: the refusal does not say how to start a new window"
+done
+echo "1. window changes after samples refused (start_degrees, interval, wall_margin)"
+"$SBDEM_MPIRUN" -np 2 "$SBDEM_BIN" run "$scene" --restart $ck "${longer[@]}" --set averaging.start_degrees=22 \
+  --new-window --out fresh --quiet > nw.log 2>&1 || fail "--new-window: $(tail -3 nw.log)"
+"$SBDEM_BIN" run "$scene" --new-window --out nope --quiet > nope.log 2>&1
+expect 2 "--new-window: only with --restart" nope.log $?
+[[ -e nope ]] && fail "--new-window without --restart wrote nope/"
+/usr/bin/python3 - base fresh <<'PY' || fail "the new window's fields"
+import sys, h5py
+a, b = (h5py.File(d + "/fields.h5", "r") for d in sys.argv[1:3])
+na, nb = int(a.attrs["n_samples"]), int(b.attrs["n_samples"])
+note = b.attrs["window"]
+note = note.decode() if isinstance(note, bytes) else note
+assert "new window" in note and "--new-window" in note, note
+assert b.attrs["window_start_s"] > a.attrs["window_end_s"], (b.attrs["window_start_s"], a.attrs["window_end_s"])
+print(f"1. --new-window: {nb} samples from t = {b.attrs['window_start_s']:.4f} s (the old window held {na}); note: {note[:60]}...")
+PY
+# Before the first sample the window keys may change, and then they are applied.
+"$SBDEM_BIN" run "$scene" --out early --set time.steps=500 > early.log 2>&1 || fail "early run: $(tail -3 early.log)"
+"$SBDEM_BIN" run "$scene" --restart early/checkpoint.h5 --set time.steps=7000 \
+  --set averaging.wall_margin=0.003 --quiet > early2.log 2>&1 || fail "restart before the window: $(tail -3 early2.log)"
+/usr/bin/python3 - early <<'PY' || fail "wall_margin recorded but not applied"
+import json, sys, h5py
+with h5py.File(sys.argv[1] + "/fields.h5", "r") as f:
+    used = float(f.attrs["wall_margin_m"])
+j = json.load(open(sys.argv[1] + "/run.json"))
+assert "wall_margin = 0.003" in j["scene_as_run"], "not recorded"
+assert abs(used - 0.003) < 1e-12, f"recorded 0.003 but the fields used {used}"
+print(f"1. before the window: wall_margin 0.003 recorded and used ({used})")
+PY
+
+# 2. A restart that ends before the checkpoint.
+"$SBDEM_BIN" run "$scene" --restart $ck --set time.rotation_degrees=10 --quiet > short.log 2>&1
+expect 2 "time.rotation_degrees 10.0 ends the shear phase after .* nothing to continue" short.log $?
+echo "2. $(grep -o 'time.rotation_degrees 10.0 ends.*' short.log | cut -c1-110)"
+
+# 3. Overflowing step counts.
+"$SBDEM_BIN" check "$scene" --set time.steps=9223372036854775000 > ov.log 2>&1
+expect 2 "time.steps: .* steps is more than a run can take" ov.log $?
+"$SBDEM_BIN" run "$scene" --out ov --set time.rotation_degrees=1e300 > ov2.log 2>&1
+expect 2 "time.rotation_degrees: .* steps is more than a run can take" ov2.log $?
+[[ -e ov ]] && fail "an overflowing run wrote its directory"
+echo "3. overflowing step counts refused"
+
+# 4. Coincident atoms, an id twice.
+printf 'LAMMPS data\n\n3 atoms\n1 atom types\n\nAtoms # sphere\n\n1 1 0.002 2000 0.01 0 0.005\n2 1 0.002 2000 0.02 0 0.005\n7 1 0.002 2000 0.01 0 0.005\n' > coincident.data
+printf 'LAMMPS data\n\n2 atoms\n1 atom types\n\nAtoms # sphere\n\n4 1 0.002 2000 0.01 0 0.005\n4 1 0.002 2000 0.02 0 0.005\n' > twice.data
+for f in coincident twice; do
+  printf '[scene]\nkind = "particles"\n[particles]\nfile = "%s.data"\n[time]\nsteps = 10\n[[walls]]\nkind = "plane"\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\n' "$f" > $f.toml
+  "$SBDEM_BIN" check $f.toml > $f.log 2>&1; code=$?
+  [[ $f == coincident ]] && expect 2 "particles.file: coincident.data: atoms 1 and 7 are coincident" $f.log $code
+  [[ $f == twice ]] && expect 2 "atom id 4 appears twice" $f.log $code
+done
+echo "4. coincident atoms and a repeated id refused at check"
+
+# 5. The peak overlap.
+/usr/bin/python3 - base base.log <<'PY' || fail "run.json's largest overlap is not the peak"
+import json, re, sys
+e = json.load(open(sys.argv[1] + "/run.json"))["errors"]
+warned = [float(x) for x in re.findall(r"largest overlap ([0-9.]+) %", open(sys.argv[2]).read())]
+peak, final = e["max_overlap_over_mean_diameter"], e["final_overlap_over_mean_diameter"]
+assert peak >= final and peak > 0, e
+assert all(peak * 100 >= w for w in warned), (peak, warned)
+print(f"5. peak overlap {100 * peak:.2f} % at step {e['max_overlap_step']} (warned {warned}), final {100 * final:.2f} %")
+PY
+echo "hostile_inputs: passed"
