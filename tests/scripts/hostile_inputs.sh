@@ -12,7 +12,9 @@
 #  4. a LAMMPS data file with coincident atoms, or an id twice, is refused at check naming
 #     the atoms (the run used to exit 1 blaming soft contacts);
 #  5. run.json's errors.max_overlap_over_mean_diameter is the peak of the shear phase, at least
-#     the overlap the run warned of (it used to be the final one).
+#     the overlap the run warned of (it used to be the final one);
+#  6. fields.h5 carries a checksum (root attribute checksum_crc32) that the tools' reader
+#     verifies: the file as written passes, one flipped bit in a field is caught.
 set -uo pipefail
 : "${SBDEM_BIN:?}" "${SBDEM_MPIRUN:?}" "${SBDEM_SOURCE_DIR:?}"
 work=$(mktemp -d "${TMPDIR:-/tmp}/sbdem_hostile.XXXXXX")
@@ -98,5 +100,28 @@ peak, final = e["max_overlap_over_mean_diameter"], e["final_overlap_over_mean_di
 assert peak >= final and peak > 0, e
 assert all(peak * 100 >= w for w in warned), (peak, warned)
 print(f"5. peak overlap {100 * peak:.2f} % at step {e['max_overlap_step']} (warned {warned}), final {100 * final:.2f} %")
+PY
+# 6. The fields' checksum, written by sbdem, checked by the tools.
+/usr/bin/python3 - "$SBDEM_SOURCE_DIR/tools" base <<'PY' || fail "fields.h5 checksum"
+import shutil, sys, h5py, numpy as np
+sys.path.insert(0, sys.argv[1])
+from sbdem_tools.fields import Run, fields_checksum
+d = sys.argv[2]
+with h5py.File(d + "/fields.h5", "r") as f:
+    stored = int(f.attrs["checksum_crc32"])
+    assert stored == fields_checksum(f), (stored, fields_checksum(f))
+    ds = f["fields/mu"]
+    offset = ds.id.get_offset()
+    assert offset is not None, "fields/mu is not contiguous"
+assert Run(d).error is None, Run(d).error
+shutil.copytree(d, d + "_flipped")
+with open(d + "_flipped/fields.h5", "r+b") as raw:
+    raw.seek(offset + 3)
+    b = raw.read(1)
+    raw.seek(offset + 3)
+    raw.write(bytes([b[0] ^ 0x10]))
+e = Run(d + "_flipped").error
+assert e and "checksum mismatch" in e, f"a flipped bit in fields/mu was read silently ({e})"
+print(f"6. fields.h5 checksum {stored:#010x} verified; a flipped bit is refused: {e[:90]}...")
 PY
 echo "hostile_inputs: passed"

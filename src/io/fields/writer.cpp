@@ -224,6 +224,28 @@ void write_contents(const h5::File& file, const FieldsFile& f) {
 }  // namespace
 }  // namespace fields_io
 
+namespace fields_io {
+// The checksum of what the finished file holds, read back from it (so it also covers what
+// reached the disk), as two root attributes; the tools' reader checks it.
+void write_checksum(const std::string& tmp) {
+  try {
+    h5::File file = h5::File::open(tmp, h5::Access::read_write);
+    const std::uint64_t crc = h5::datasets_crc32(file);
+    const h5::H5Id root = h5::open_group(file, file.id(), "/");
+    h5::write_attr(file, root.get(), "checksum_crc32", crc);
+    h5::write_string_attr(file, root.get(), "checksum_method",
+                          "crc32 (zlib) chained from 0 over the integer and floating-point "
+                          "datasets in sorted order of their paths (no leading slash): each its "
+                          "path in UTF-8, then its values little-endian in C order",
+                          h5::Pad::nullterm);
+    h5::check(file.close(), tmp, "close the file");
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+}
+}  // namespace fields_io
+
 void write_fields_h5(const std::string& path, const FieldsFile& f) {
   h5::silence_errors();
   const std::string tmp = path + ".tmp";
@@ -238,6 +260,7 @@ void write_fields_h5(const std::string& path, const FieldsFile& f) {
     }
     h5::check(file.close(), tmp, "close the file");
   }
+  fields_io::write_checksum(tmp);
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     throw std::runtime_error(tmp + ": could not rename the finished file onto " + path);
   write_text_file_atomic(fields_xdmf_path(path), fields_io::xdmf_document(base_name(path), f));

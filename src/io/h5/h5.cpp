@@ -6,6 +6,7 @@
 
 #include <hdf5_hl.h>
 #include <sys/statvfs.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <exception>
@@ -220,6 +221,43 @@ void File::flush() const {
 
 bool is_hdf5(const std::string& path) {
   return H5Fis_hdf5(path.c_str()) > 0;
+}
+
+namespace {
+herr_t collect_link(hid_t, const char* name, const H5L_info_t* info, void* out) {
+  if (info->type == H5L_TYPE_HARD) static_cast<std::vector<std::string>*>(out)->push_back(name);
+  return 0;
+}
+
+// Adds a numeric dataset's path and stored bytes to crc (other objects leave it as it is).
+uLong add_dataset(const File& f, const std::string& name, uLong crc) {
+  const hid_t id = H5Dopen2(f.id(), name.c_str(), H5P_DEFAULT);
+  if (id < 0) {  // a group
+    H5Eclear2(H5E_DEFAULT);
+    return crc;
+  }
+  const H5Id dset(id, H5Dclose);
+  const H5Id type = checked(H5Dget_type(id), H5Tclose, f.path(), "read the type of " + name);
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls != H5T_INTEGER && cls != H5T_FLOAT) return crc;
+  crc = crc32(crc, reinterpret_cast<const Bytef*>(name.data()), static_cast<uInt>(name.size()));
+  const H5Id space = checked(H5Dget_space(id), H5Sclose, f.path(), "read the shape of " + name);
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (H5Sget_simple_extent_type(space.get()) == H5S_NULL || n <= 0) return crc;
+  std::vector<unsigned char> bytes(static_cast<std::size_t>(n) * H5Tget_size(type.get()));
+  read_whole(f, id, type.get(), bytes.data(), name);  // the file's own type: its bytes
+  return crc32(crc, bytes.data(), static_cast<uInt>(bytes.size()));
+}
+}  // namespace
+
+std::uint64_t datasets_crc32(const File& f) {
+  std::vector<std::string> names;
+  check(H5Lvisit(f.id(), H5_INDEX_NAME, H5_ITER_INC, collect_link, &names), f.path(),
+        "list the datasets");
+  std::sort(names.begin(), names.end());
+  uLong crc = crc32(0L, Z_NULL, 0);
+  for (const std::string& name : names) crc = add_dataset(f, name, crc);
+  return crc;
 }
 
 // ---------------------------------------------------------------- types

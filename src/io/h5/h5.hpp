@@ -147,6 +147,12 @@ void agree(const File& f, herr_t status, const std::string& what);
 // Is the file at path an HDF5 file (false if missing)?
 bool is_hdf5(const std::string& path);
 
+// The CRC-32 of a file's integer and floating-point datasets (fields.h5's checksum_crc32):
+// zlib's crc32 chained from 0 over the datasets in byte order of their paths (no leading
+// slash), for each its path, then its values as stored (little-endian), row-major. Other
+// datasets (strings) are left out.
+std::uint64_t datasets_crc32(const File& f);
+
 // ---------------------------------------------------------------- element types
 
 template <class T>
