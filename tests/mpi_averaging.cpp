@@ -99,10 +99,18 @@ double max_abs(const std::vector<double>& v) {
   return m;
 }
 
+// The integer attributes but the checksum (a CRC of the data, which differ in round-off).
+std::vector<std::pair<std::string, std::int64_t>> counts_of(const FieldsFile& f) {
+  std::vector<std::pair<std::string, std::int64_t>> out;
+  for (const auto& a : f.integer_attrs)
+    if (a.first != "checksum_crc32") out.push_back(a);
+  return out;
+}
+
 // Largest |a - b| of each dataset over its scale; fails beyond tol. Returns the worst ratio.
 double compare(const FieldsFile& ref, const FieldsFile& got, double tol, const char* label) {
   EXPECT_EQ(ref.valid, got.valid) << label;
-  EXPECT_EQ(ref.integer_attrs, got.integer_attrs) << label;
+  EXPECT_EQ(counts_of(ref), counts_of(got)) << label;
   EXPECT_EQ(ref.fields.size(), got.fields.size()) << label;
   double worst = 0.0;
   for (const FieldDataset& r : ref.fields) {

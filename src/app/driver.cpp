@@ -175,10 +175,25 @@ void Driver::finish(Then then) {
     const double shell = ctx_.scene.preparation.shell_radii * ctx_.derived.radius_mean_m;
     const GlueCounts glued = glue_wall_shells(sim_->particles(), ctx_.scene.geometry, shell);
     rec_.packing = packing_report(ctx_.scene, ctx_.derived, *sim_, glued);
+    warn_all_glued();
   }
   if (then == Then::nothing) return;
   write_state(out("prepared.h5"), Phase::prepared);
   wrote_prepared_ = true;
+}
+
+// A cell whose particles were all glued to the walls has nothing left to flow.
+void Driver::warn_all_glued() const {
+  const PackingReport& p = *rec_.packing;
+  const std::int64_t glued =
+      p.glued_inner + p.glued_outer + p.glued_bottom_static + p.glued_bottom_rotating;
+  if (rank_ != 0 || glued < sim_->total_particles()) return;
+  std::fprintf(stderr,
+               "sbdem: warning: all %lld particles were glued to the walls (within "
+               "preparation.shell_radii = %g mean radii of them): no free particle is left to "
+               "flow, and no field bin can be valid; give more particles (particles.count, "
+               "geometry.fill_height) or thinner shells\n",
+               static_cast<long long>(sim_->total_particles()), ctx_.scene.preparation.shell_radii);
 }
 
 void Driver::settle(const PhaseStep& step) {
@@ -357,6 +372,7 @@ void Driver::start_averaging() {
               : a.binning == "branch" ? Binning::branch
                                       : Binning::volume;
   c.min_bulk_fraction = a.min_bulk_fraction;
+  c.gravity_z_m_s2 = std::max(0.0, -ctx_.scene.gravity_m_s2.z);
   c.wall_margin_m = a.wall_margin_m.value_or(0.0);  // 0: one mean diameter
   avg_ = std::make_unique<ToroidalAverager>(c);
   sample_every_ = std::max<std::int64_t>(1, interval_steps(a.interval_s, ctx_.derived.dt_s));

@@ -129,21 +129,34 @@ void Driver::checkpoint() {
 void Driver::write_fields() {
   if (!avg_) return;
   const DerivedParameters& d = ctx_.derived;
-  avg_->write(out("fields.h5"), ctx_.comm,
-              {{"scene", ctx_.scene.source_text},
-               {"scene_file", ctx_.scene.source_path},
-               {"sbdem_version", SBDEM_VERSION}},
-              {{"T_k_s", d.T_k_s},
-               {"T_eta_s", d.T_eta_s},
-               {"t_c_s", d.contact_time_s},
-               {"T_g_s", d.T_g_s},
-               {"T_omega_s", d.T_omega_s},
-               {"kappa_g", d.kappa_g},
-               {"kappa", d.kappa},
-               {"dt_s", d.dt_s},
-               {"steps", static_cast<double>(sim_->step_count())},
-               {"omega_rad_s", d.omega_rad_s},
-               {"gravity_m_s2", d.gravity_m_s2}});
+  valid_bins_ = avg_->write(out("fields.h5"), ctx_.comm,
+                            {{"scene", ctx_.scene.source_text},
+                             {"scene_file", ctx_.scene.source_path},
+                             {"sbdem_version", SBDEM_VERSION}},
+                            {{"T_k_s", d.T_k_s},
+                             {"T_eta_s", d.T_eta_s},
+                             {"t_c_s", d.contact_time_s},
+                             {"T_g_s", d.T_g_s},
+                             {"T_omega_s", d.T_omega_s},
+                             {"kappa_g", d.kappa_g},
+                             {"kappa", d.kappa},
+                             {"dt_s", d.dt_s},
+                             {"steps", static_cast<double>(sim_->step_count())},
+                             {"omega_rad_s", d.omega_rad_s},
+                             {"gravity_m_s2", d.gravity_m_s2}});
+  warn_no_valid_bins();
+}
+
+// A fields file without one valid bin is worth a word: nothing in it is a field of the flow.
+void Driver::warn_no_valid_bins() const {
+  if (valid_bins_ != 0 || avg_->samples() == 0 || rank_ != 0) return;
+  const ToroidalGrid& g = avg_->grid();
+  std::fprintf(stderr,
+               "sbdem: warning: %s: no bin of the %d x %d grid is valid: every bin lies in the "
+               "glued shells, at the free surface or within averaging.wall_margin of them, or "
+               "carries less than a tenth of its weight (bulk_fraction and the fractions in the "
+               "file show which); a deeper bed or smaller averaging.dr, dz give bulk bins\n",
+               out("fields.h5").c_str(), g.nr, g.nz);
 }
 
 // The command that continues this run: the scene file with the same overrides (the scene
@@ -250,7 +263,10 @@ void Driver::write_run_json() {
           {"note",
            "the last state that passed the guards; this run's state after it was not written"}};
   }
-  if (avg_) j["averaging_grid"] = grid_json(ctx_.scene.averaging, avg_->grid());
+  if (avg_) {
+    j["averaging_grid"] = grid_json(ctx_.scene.averaging, avg_->grid());
+    if (valid_bins_ >= 0) j["averaging_grid"]["valid_bins"] = valid_bins_;
+  }
   j["resumable"] = !stopped_.empty();
   j["exit_status"] = !failed_.empty() ? 1 : stopped_.empty() ? 0 : kExitStopped;
   j["decomposition"] =

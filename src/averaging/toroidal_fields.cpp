@@ -63,6 +63,28 @@ void fill_bin(const ToroidalGrid& g, const FieldConstants& c, const double* s, d
                f.bulk_fraction[b] >= c.min_bulk_fraction && p > 0.0;
 }
 
+// Under gravity, bins whose pressure is far below the weight they carry are not valid: per
+// column from the top, the weight per area of the free mass above each bin's centre (half its
+// own), g sum m / (V / dz), against p = tr(sigma)/3.
+void drop_weightless_bins(const ToroidalGrid& g, const FieldConstants& c, const double* sums,
+                          double n_samples, FieldValues& f) {
+  if (!(c.gravity_z_m_s2 > 0.0)) return;
+  const int nz = g.nz;
+  for (int i = 0; i < g.nr; ++i) {
+    const double area_m2 = g.volume(i) / g.dz();
+    double mass_above_kg = 0.0;
+    for (int k = nz - 1; k >= 0; --k) {
+      const auto b = static_cast<std::size_t>(i * nz + k);
+      const double mass_kg = sums[b * kSumFields + kSumMass] / n_samples;
+      const double weight_Pa = c.gravity_z_m_s2 * (mass_above_kg + 0.5 * mass_kg) / area_m2;
+      mass_above_kg += mass_kg;
+      if (!f.valid[b]) continue;
+      const double p = (f.stress[9 * b] + f.stress[9 * b + 4] + f.stress[9 * b + 8]) / 3.0;
+      if (p < kMinWeightShare * weight_Pa) f.valid[b] = 0;
+    }
+  }
+}
+
 // Derivative at index j of a field along one grid axis of n points, from valid neighbours:
 // central when both are valid, one-sided when one is, 0 when none is.
 template <class Value, class Ok, class Coord>
@@ -150,6 +172,7 @@ FieldValues derive_fields(const ToroidalGrid& grid, const FieldConstants& c, con
       const auto b = static_cast<std::size_t>(i * grid.nz + k);
       fill_bin(grid, c, sums + b * kSumFields, open_fraction[b], n_samples, i, b, f);
     }
+  drop_weightless_bins(grid, c, sums, n_samples, f);
   fill_strain_rate(grid, f);
   for (std::size_t b = 0; b < f.valid.size(); ++b)
     if (f.valid[b]) fill_invariants(c, b, f);

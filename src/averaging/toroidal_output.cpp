@@ -159,8 +159,8 @@ std::vector<double> slice(const std::vector<double>& v, std::size_t at, std::siz
 }  // namespace
 
 FieldConstants ToroidalAverager::constants() const {
-  return {cfg_.diameter_mean_m, cfg_.density_kg_m3, cfg_.stiffness_N_m, cfg_.min_particles,
-          cfg_.min_bulk_fraction};
+  return {cfg_.diameter_mean_m, cfg_.density_kg_m3,     cfg_.stiffness_N_m,
+          cfg_.min_particles,   cfg_.min_bulk_fraction, cfg_.gravity_z_m_s2};
 }
 
 // From global blocks (laid out as blocks_, with their sample counts): the fields of the whole
@@ -295,6 +295,7 @@ void ToroidalAverager::add_attributes(FieldsFile& f) const {
                     {"stiffness_N_m", cfg_.stiffness_N_m},
                     {"min_particles", cfg_.min_particles},
                     {"min_bulk_fraction", cfg_.min_bulk_fraction},
+                    {"gravity_z_m_s2", cfg_.gravity_z_m_s2},
                     {"wall_margin_m", cfg_.wall_margin_m},
                     {"probe_radius_m", cfg_.probe_radius_m},
                     {"ray_spacing_m", cfg_.ray_spacing_m}};
@@ -323,7 +324,9 @@ void ToroidalAverager::add_attributes(FieldsFile& f) const {
        "valid = 1 where every field of the bin means what its name says: n_samples >= 1, "
        "bulk_fraction >= min_bulk_fraction (the bin is material, beyond the glued shells and "
        "below the free surface, and out of the layered zone wall_margin_m wide next to both), "
-       "n_particles >= min_particles and p > 0; elsewhere all fields but the four volume "
+       "n_particles >= min_particles, p > 0 and, under gravity, p at least a tenth of the "
+       "weight per area of the free material above the bin's centre (gravity_z_m_s2); elsewhere "
+       "all fields but the four volume "
        "fractions are 0 (NaN in the file)"},
       {"errors", std::string("NAME_stderr: ") + kErrorNote +
                      "; NAME_neff: effective number of independent samples (in samples when "
@@ -405,7 +408,7 @@ void ToroidalAverager::add_bin_errors(std::vector<double>& sums, int bin, BandCe
   bc.blocks = static_cast<std::int64_t>(complete);
 }
 
-void ToroidalAverager::write(
+std::int64_t ToroidalAverager::write(
     const std::string& path, MPI_Comm comm,
     const std::vector<std::pair<std::string, std::string>>& string_attrs,
     const std::vector<std::pair<std::string, double>>& number_attrs) const {
@@ -424,6 +427,11 @@ void ToroidalAverager::write(
   MPI_Bcast(&ok, 1, MPI_INT, 0, comm);
   if (!ok)  // every rank: a failure of the run (run.json says why), not of one rank
     throw RunFailure(rank == 0 ? message : path + ": rank 0 could not write the fields file");
+  const FieldDataset* valid = f.find("valid");
+  std::int64_t n_valid = 0;
+  if (valid != nullptr)
+    for (const double v : valid->values) n_valid += v != 0.0;
+  return n_valid;
 }
 
 }  // namespace sbdem

@@ -14,7 +14,11 @@
 #  5. run.json's errors.max_overlap_over_mean_diameter is the peak of the shear phase, at least
 #     the overlap the run warned of (it used to be the final one);
 #  6. fields.h5 carries a checksum (root attribute checksum_crc32) that the tools' reader
-#     verifies: the file as written passes, one flipped bit in a field is caught.
+#     verifies: the file as written passes, one flipped bit in a field is caught;
+#  7. validity checks physics: the demo cell at g = 1e-3 with allow_unsettled (a bed that never
+#     settled) has no valid bin (they used to pass with p ~ 1e-20 Pa, mu = sqrt(3) and errors
+#     0) and run.json has no band centre; the run warns that no bin is valid; a cell whose
+#     particles are all glued says so.
 set -uo pipefail
 : "${SBDEM_BIN:?}" "${SBDEM_MPIRUN:?}" "${SBDEM_SOURCE_DIR:?}"
 work=$(mktemp -d "${TMPDIR:-/tmp}/sbdem_hostile.XXXXXX")
@@ -124,4 +128,23 @@ e = Run(d + "_flipped").error
 assert e and "checksum mismatch" in e, f"a flipped bit in fields/mu was read silently ({e})"
 print(f"6. fields.h5 checksum {stored:#010x} verified; a flipped bit is refused: {e[:90]}...")
 PY
+# 7. Validity that checks physics; the warnings for empty results.
+"$SBDEM_BIN" run "$SBDEM_SOURCE_DIR/inputs/demo.toml" --out floating --set gravity.g=1e-3 \
+  --set preparation.allow_unsettled=true --set preparation.settle_max=0.2 \
+  --set time.rotation_degrees=12 --set averaging.start_degrees=6 --quiet > floating.log 2>&1 \
+  || fail "the unsettled demo: $(tail -3 floating.log)"
+grep -q "no bin of the .* grid is valid" floating.log || fail "no warning for a fields file without a valid bin"
+/usr/bin/python3 - floating <<'PY' || fail "an unsettled bed's bins pass as valid"
+import json, sys, h5py
+with h5py.File(sys.argv[1] + "/fields.h5", "r") as f:
+    valid = int(f["fields/valid"][()].sum())
+j = json.load(open(sys.argv[1] + "/run.json"))
+assert valid == 0, f"{valid} valid bins in a bed that never settled"
+assert not j["errors"]["band_centre"]["found"], j["errors"]["band_centre"]
+assert j["averaging_grid"]["valid_bins"] == 0
+print("7. unsettled bed at g = 1e-3: 0 valid bins, no band centre in run.json")
+PY
+"$SBDEM_BIN" run "$scene" --out glued --set particles.count=3 --quiet > glued.log 2>&1 || fail "3 particles: $(tail -3 glued.log)"
+grep -q "all 3 particles were glued to the walls" glued.log || fail "no warning for a cell without free particles"
+echo "7. $(grep -o 'all 3 particles were glued[^:]*' glued.log)"
 echo "hostile_inputs: passed"

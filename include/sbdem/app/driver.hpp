@@ -56,6 +56,8 @@ class Driver {
   bool sample_due(std::int64_t step) const;  // a field sample after that step?
   void poll_stop_request();
   void track_overlap_peak(double overlap_m, std::int64_t step);
+  void warn_no_valid_bins() const;
+  void warn_all_glued() const;
   void print_progress(std::int64_t done, std::int64_t n, Clock::time_point t0);
   void start_averaging();
   void apply_stiffness_ramp();
@@ -98,6 +100,7 @@ class Driver {
   std::int64_t last_checkpoint_step_ = -1;
   Phase last_checkpoint_phase_ = Phase::done;
   bool wrote_prepared_ = false;
+  std::int64_t valid_bins_ = -1;  // of the fields written last (-1: none written)
   double particle_steps_ = 0.0;
   double averaging_s_ = 0.0;  // s, this rank: samples and state guards after each step
   double output_s_ = 0.0;     // s, this rank: snapshots and checkpoints while stepping

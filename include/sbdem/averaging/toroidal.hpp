@@ -62,8 +62,9 @@ struct AveragerConfig {
   double stiffness_N_m = 0.0;               // k_n (p*)
   double min_particles = 1.0;               // valid bins: mean particle count at least this
   double min_bulk_fraction = 0.9;           // valid bins: bulk fraction at least this
-  double wall_margin_m = 0.0;  // the layered zone next to walls and surface (0: one mean d)
-  bool free_surface = true;    // find the free surface (off: every bin counts as below it)
+  double gravity_z_m_s2 = 0.0;  // g along -z (valid bins carry a tenth of their weight; 0: off)
+  double wall_margin_m = 0.0;   // the layered zone next to walls and surface (0: one mean d)
+  bool free_surface = true;     // find the free surface (off: every bin counts as below it)
   Binning binning = Binning::volume;
   double ray_spacing_m = 0.0;   // material-volume rays (0: a quarter of d, at most dr/4, dz/4)
   double probe_radius_m = 0.0;  // ball that finds the space open to free particles (0: d/2)
@@ -93,11 +94,12 @@ class ToroidalAverager {
   FieldsFile fields(MPI_Comm comm,
                     const std::vector<std::pair<std::string, std::string>>& string_attrs,
                     const std::vector<std::pair<std::string, double>>& number_attrs) const;
-  // Collective: fields(), then rank 0 writes path (through path.tmp and a rename). A failure
-  // on rank 0 throws std::runtime_error on every rank (its status is broadcast).
-  void write(const std::string& path, MPI_Comm comm,
-             const std::vector<std::pair<std::string, std::string>>& string_attrs,
-             const std::vector<std::pair<std::string, double>>& number_attrs) const;
+  // Collective: fields(), then rank 0 writes path (through path.tmp and a rename); returns the
+  // number of valid bins. A failure on rank 0 throws RunFailure on every rank (its status is
+  // broadcast).
+  std::int64_t write(const std::string& path, MPI_Comm comm,
+                     const std::vector<std::pair<std::string, std::string>>& string_attrs,
+                     const std::vector<std::pair<std::string, double>>& number_attrs) const;
   // Collective and cheap (a reduction of the totals, a broadcast, a reduction of one bin's
   // blocks): the band centre of the fields so far with the errors of its mu, p and nu, on
   // rank 0 (empty elsewhere). For the progress line and run.json.

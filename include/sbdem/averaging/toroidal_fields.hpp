@@ -21,7 +21,9 @@
 // fraction is at least min_bulk_fraction (then it is material, its centre, where the
 // gradients and the grid put the value, lies in it, and it is out of the layered zone next to
 // the walls and the surface), its mean particle count at least min_particles and its
-// pressure positive: then every field of the bin means what its name says. Every field but
+// pressure positive and, under gravity, at least kMinWeightShare of the weight per area of
+// the free material above the bin's centre in its column: then every field of the bin means
+// what its name says. Every field but
 // the four volume fractions is 0 in an invalid bin (never NaN), and ratios with a zero
 // denominator (1/gammadot of an unsheared bin, a shape factor of an isotropic tensor) are 0.
 #pragma once
@@ -54,12 +56,19 @@ inline constexpr int kSurfaceMass = 0, kSurfaceOmega = 1, kSurfaceFields = 2;
 
 // Material constants of the derived numbers.
 struct FieldConstants {
-  double diameter_m;         // d, mean particle diameter
-  double density_kg_m3;      // rho, particle material density (I, T_p)
-  double stiffness_N_m;      // k_n (p*)
-  double min_particles;      // valid bins: mean particle count at least this
-  double min_bulk_fraction;  // valid bins: mean bulk fraction at least this
+  double diameter_m;            // d, mean particle diameter
+  double density_kg_m3;         // rho, particle material density (I, T_p)
+  double stiffness_N_m;         // k_n (p*)
+  double min_particles;         // valid bins: mean particle count at least this
+  double min_bulk_fraction;     // valid bins: mean bulk fraction at least this
+  double gravity_z_m_s2 = 0.0;  // g along -z: valid bins carry a tenth of the weight above
 };
+
+// A valid bin's pressure is at least this share of the weight per area of the free material
+// above its centre (a settled or flowing bed carries its weight: sigma_zz equals it up to the
+// walls' share; a bed that never settled, particles floating without a contact network, does
+// not, and its mu = tau/p is noise over noise).
+inline constexpr double kMinWeightShare = 0.1;
 
 // X(name, components, unit, description): every field of fields.h5 except valid.
 #define SBDEM_TOROIDAL_FIELDS(X)                                                                   \
