@@ -209,7 +209,8 @@ void stop_if_requested(MPI_Comm comm) {
   MPI_Allreduce(MPI_IN_PLACE, &sig, 1, MPI_INT, MPI_MAX, comm);
   if (sig != 0)
     throw RunStopped(std::string("stopped by ") + signal_name(sig) +
-                     " before the run began: nothing to continue from; run the command again");
+                         " before the run began: nothing to continue from; run the command again",
+                     false);
 }
 
 int run_command(MPI_Comm comm, const CommandOptions& opt) {
@@ -246,7 +247,7 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
   } catch (const RunStopped& e) {
     if (rank_of(comm) == 0) std::printf("sbdem: %s\n", e.what());
     std::fflush(stdout);
-    return kExitStopped;
+    return e.resumable() ? kExitStopped : kExitStoppedAtStart;
   } catch (const RunFailure& e) {  // every rank: run.json says why, the checkpoint is kept
     if (rank_of(comm) == 0)
       std::fprintf(stderr,

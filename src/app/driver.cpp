@@ -127,8 +127,10 @@ void Driver::start_fresh() {
   sim_ = fresh_simulation(ctx_.comm, ctx_.scene, ctx_.derived, [] { return stop_signal() != 0; });
   if (!sim_)
     throw RunStopped(std::string("stopped by ") + signal_name(stop_signal()) +
-                     " while filling the cell, before the first step: there is nothing to "
-                     "continue from (no checkpoint was written); run the command again");
+                         " while filling the cell, before the first step: there is nothing "
+                         "to continue from (no checkpoint was written; exit 4, not "
+                         "resumable); run the command again",
+                     false);
   begin_energy_balance();
   if (ctx_.scene.kind != SceneKind::split_bottom) {
     rec_.phase = Phase::run;

@@ -48,7 +48,9 @@ int main(int argc, char** argv) {
   add_scene_options(info, opt);
   CLI::App* keys = app.add_subcommand("keys", "every scene key: type, default, unit, meaning");
   app.footer(  // after the subcommands, which would inherit it
-      "Exit status: 0 done; 1 run-time failure; 2 bad input (nothing written); 3 stopped cleanly "
+      "Exit status: 0 done; 1 run-time failure; 2 bad input (nothing written); 4 stopped before "
+      "anything could be continued (while filling the cell: run the command again); 3 stopped "
+      "cleanly "
       "before the end (SIGTERM, SIGINT, SIGUSR1 or [output] wall_limit): checkpoint.h5 is "
       "consistent, continue with --restart.");
   int code = 0;

@@ -159,10 +159,62 @@ void note_grid_rounding(const Scene& s, std::vector<std::string>& w) {
 
 }  // namespace
 
+// The work of closing the glued shells on the material-volume rays (once per run: the
+// envelopes of the bottom and both cylinders, each ray cell against the cells within a probe
+// radius, d/2): rays every min(d, dr, dz)/4, so it grows as the cube of 1/(bin size) once
+// the bins are smaller than a particle.
+double material_volume_operations(const Scene& s, const DerivedParameters& d) {
+  const GeometrySpec& g = s.geometry;
+  const double diameter = 2.0 * d.radius_mean_m;
+  const double spacing = 0.25 * std::min({diameter, s.averaging.dr_m, s.averaging.dz_m});
+  const double w = 2.0 * std::ceil(0.5 * diameter / spacing) + 1.0;  // cells across the probe
+  const double height = g.fill_height_m + 2.0 * s.averaging.dz_m;
+  const double theta = g.sector_degrees * std::numbers::pi / 180.0 * g.r_outer_m / spacing;
+  const double cells = theta * (2.0 * height + (g.r_outer_m - g.r_inner_m)) / spacing;
+  return cells * w * w;
+}
+
+// Ray-cell operations per second of the shell closing: 5.5e7 took 4.6 s on the 2-core
+// development VM (AMD EPYC, the tiny cell of tests/data/hostile_tiny.toml with bins of d/5).
+constexpr double kMaterialVolumeOpsPerSecond = 1.2e7;
+
+// Bins far below a particle cannot hold a field (a bin a tenth of a diameter wide holds a
+// hundredth of a particle), and their material volume costs as the cube of 1/(bin size):
+// refused below a tenth of the mean diameter; a warning with the cost below half of it, or
+// when the closing takes over a minute.
+void check_bin_size(const Scene& s, const DerivedParameters& d, std::vector<std::string>& w) {
+  if (!s.averaging.enabled || s.kind != SceneKind::split_bottom) return;
+  const double diameter = 2.0 * d.radius_mean_m;
+  const double seconds = material_volume_operations(s, d) / kMaterialVolumeOpsPerSecond;
+  const std::string cost =
+      "the material volume's rays (every " +
+      g6(0.25 * std::min({diameter, s.averaging.dr_m, s.averaging.dz_m})) + " m) take about " +
+      g6(seconds) + " s to close the glued shells when the averaging begins (measured rate " +
+      g6(kMaterialVolumeOpsPerSecond) + " ray cells per second)";
+  bool warned = false;
+  for (const auto& [key, size] :
+       {std::pair{"averaging.dr", s.averaging.dr_m}, std::pair{"averaging.dz", s.averaging.dz_m}}) {
+    const std::string what = s.source_path + ": " + key + ": " + g6(size) + " m is " +
+                             g6(size / diameter) + " of a mean diameter (" + g6(diameter) + " m)";
+    if (size < 0.1 * diameter * (1.0 - 1e-9))
+      throw InputError(what +
+                       ": bins below a tenth of a diameter hold a hundredth of a particle and "
+                       "cannot carry a field; " +
+                       cost + "; use at least " + g6(0.1 * diameter) +
+                       " m (fields are usually taken on bins of one to two diameters)");
+    if (size < 0.5 * diameter && !warned) {
+      w.push_back(what + ": bins below half a diameter are noisy; " + cost);
+      warned = true;
+    }
+  }
+  if (!warned && seconds > 60.0) w.push_back(s.source_path + ": averaging: " + cost);
+}
+
 void check_run_plan(const Scene& s, DerivedParameters& d) {
   check_run_length(s, d, d.warnings);
   check_output(s, d, d.warnings);
   check_speeds(s, d);
+  check_bin_size(s, d, d.warnings);
   note_grid_rounding(s, d.warnings);
   if (s.kind == SceneKind::split_bottom && d.gravity_m_s2 == 0.0 && s.preparation.packing.empty())
     d.warnings.push_back(

@@ -6,8 +6,9 @@
 #  2. A fill that cannot fit (particles.count far above what the lattice holds below the cell's
 #     top) is refused by check: exit 2 naming particles.count.
 #  3. SIGTERM while a large cell is being filled (the fill polls the stop flag; so does every
-#     later loop): the run stops within seconds with a "stopped by SIGTERM" line, exit 3 (stopped
-#     cleanly; here nothing to continue from, so the same command starts it again).
+#     later loop): the run stops within seconds with a "stopped by SIGTERM" line, exit 4 (stopped
+#     cleanly before anything could be continued: not resumable, the same command starts it
+#     again; it used to be 3, "resumable", with no checkpoint to resume from).
 set -uo pipefail
 : "${SBDEM_BIN:?}" "${SBDEM_SOURCE_DIR:?}"
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -43,7 +44,9 @@ kill -0 "$pid" 2>/dev/null && { kill -9 "$pid"; fail "still running 10 s after S
 wait "$pid"
 rc=$?
 took=$(echo "$(date +%s.%N) - $start" | bc)
-[[ $rc -eq 3 ]] || fail "SIGTERM during the start of a large run: exit $rc: $(tail -3 big.log)"
+[[ $rc -eq 4 ]] || fail "SIGTERM during the start of a large run: exit $rc (expected 4): $(tail -3 big.log)"
 grep -q "stopped by SIGTERM" big.log || fail "no stop line: $(tail -3 big.log)"
-echo "3. SIGTERM while starting 6e5 particles: exit 3 after $took s: $(grep -o 'stopped by SIGTERM[^:;]*' big.log)"
+grep -q "not resumable" big.log || fail "the stop line does not say it cannot be resumed"
+[[ -e big/checkpoint.h5 ]] && fail "a checkpoint after a stop in the fill"
+echo "3. SIGTERM while starting 6e5 particles: exit 4 after $took s: $(grep -o 'stopped by SIGTERM[^:;]*' big.log)"
 echo "stop_prompt: ok"

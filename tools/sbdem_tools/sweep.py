@@ -159,6 +159,7 @@ OUTPUT_FILES = ("run.json", "particles.h5", "particles.xdmf", "fields.h5", "fiel
 
 EXIT_BAD_INPUT = 2
 EXIT_STOPPED = 3  # sbdem: stopped cleanly before the end (signal, wall limit); resumable
+EXIT_STOPPED_AT_START = 4  # sbdem: stopped before its first checkpoint (in the fill): run again
 # Launchers that turn their own SIGTERM into a kill of the job but pass SIGUSR1 on to the ranks
 # (Open MPI's mpirun; srun, which on SIGTERM kills the step; tools/mpirun passes either on).
 USR1_LAUNCHERS = ("mpirun", "mpiexec", "orterun", "mpiexec.hydra", "mpiexec.openmpi", "mpirun.openmpi",
@@ -299,6 +300,8 @@ def outcome(d, rc, since):
     if rc == 0 and run_complete(d):
         return "done"
     if rc is not None and rc >= 0 and rc != EXIT_BAD_INPUT and stopped_resumably(d, since):
+        return "interrupted"
+    if rc == EXIT_STOPPED_AT_START:  # nothing to continue: the point starts again
         return "interrupted"
     return "failed"
 
@@ -862,7 +865,8 @@ def describe_exit(rc):
             return f"killed by {signal.Signals(-rc).name}"
         except ValueError:
             return f"killed by signal {-rc}"
-    meaning = {1: "run-time failure", 2: "bad input", 3: "stopped cleanly, resumable"}.get(rc, "")
+    meaning = {1: "run-time failure", 2: "bad input", 3: "stopped cleanly, resumable",
+               4: "stopped before its first checkpoint, runs again from the start"}.get(rc, "")
     return f"exit code {rc}" + (f" ({meaning})" if meaning else "")
 
 

@@ -13,6 +13,7 @@ namespace sbdem {
 // everything is written, checkpoint.h5 continues it. Distinct from success so that a batch
 // system or the sweep can tell "resumable" from "done" and from a failure.
 constexpr int kExitStopped = 3;
+constexpr int kExitStoppedAtStart = 4;  // stopped before anything could be continued
 
 struct CommandOptions {
   std::string scene_path;
