@@ -798,7 +798,9 @@ std::vector<std::string> example_paths() {
 
 TEST(SceneAsRun, ReadsBackToTheSameSceneWithEveryKey) {
   const std::vector<std::vector<std::string>> overrides = {
-      {}, {"material.stiffness=200", "output.snapshot_interval=0.25", "gravity.g=[0.5,0,-3]"}};
+      {},
+      {"material.stiffness=200", "output.snapshot_interval=0.25",
+       "gravity.g=[0,0,-3]"}};  // a vector (sideways g: refused in a wedge)
   for (const std::string& path : example_paths())
     for (const auto& o : overrides) {
       const Scene s = read_scene_file(path, o);

@@ -26,6 +26,7 @@
 #include "sbdem/app/run.hpp"
 #include "sbdem/app/run_plan.hpp"
 #include "sbdem/app/signals.hpp"
+#include "sbdem/core/text.hpp"
 #include "sbdem/domain/collective.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/scene_file.hpp"
@@ -39,9 +40,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
+void print_error(MPI_Comm comm, const std::string& msg) {
+  // Messages may quote the input (a junk scene file): its control bytes are shown as \xNN.
+  if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", printable(msg).c_str());
+}
+
 void print_warnings(MPI_Comm comm, const std::vector<std::string>& warnings) {
   if (rank_of(comm) != 0) return;
-  for (const auto& w : warnings) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+  for (const auto& w : warnings) std::fprintf(stderr, "sbdem: warning: %s\n", printable(w).c_str());
 }
 
 struct Prepared {
@@ -72,7 +78,7 @@ std::optional<Prepared> prepare(MPI_Comm comm, const CommandOptions& opt) {
     print_warnings(comm, p.derived.warnings);
     return p;
   } catch (const InputError& e) {
-    if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
+    print_error(comm, e.what());
     return std::nullopt;
   }
 }
@@ -153,10 +159,6 @@ StartFiles read_start_files(MPI_Comm comm, const CommandOptions& opt, const Prep
   if (p.scene.kind == SceneKind::split_bottom && !p.scene.preparation.packing.empty())
     read_packing(comm, p.scene, p.derived, f);
   return f;
-}
-
-void print_error(MPI_Comm comm, const std::string& msg) {
-  if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", msg.c_str());
 }
 
 // The output directory of run (checked; not yet made).

@@ -23,4 +23,17 @@ std::string shortest(Vec3 v) {
   return "[" + shortest(v.x) + ", " + shortest(v.y) + ", " + shortest(v.z) + "]";
 }
 
+std::string printable(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '\n' || c == '\t' || (c >= 0x20 && c != 0x7f))
+      out += ch;
+    else
+      out += fmt::format("\\x{:02x}", c);
+  }
+  return out;
+}
+
 }  // namespace sbdem

@@ -14,6 +14,7 @@
 #include <unordered_map>
 
 #include "sbdem/core/error.hpp"
+#include "sbdem/core/text.hpp"
 
 namespace sbdem {
 
@@ -74,11 +75,11 @@ CellMap::Grid cell_grid(MPI_Comm comm, const ParticleStore& ps, const WedgeTrans
 
 std::string sectors_limit_message(int n_ranks, int max_ranks) {
   std::ostringstream m;
-  m << "parallel.decomposition: \"sectors\" cannot run on " << n_ranks
-    << " ranks: a sector must be at "
+  m << "parallel.decomposition: \"sectors\" cannot run on " << count_of(n_ranks, "rank")
+    << ": a sector must be at "
     << "least one interaction range wide at the innermost particle, which allows at most "
-    << max_ranks << " ranks here; run on " << max_ranks
-    << " ranks or fewer, or set decomposition = \"metis\"";
+    << count_of(max_ranks, "rank") << " here; run on " << count_of(max_ranks, "rank")
+    << " or fewer, or set decomposition = \"metis\"";
   return m.str();
 }
 

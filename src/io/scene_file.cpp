@@ -714,6 +714,15 @@ void check_particles_kind(const SceneSource& c, const Table& root, Scene& s) {
 }
 
 void check_split_bottom(const SceneSource& c, Scene& s) {
+  const Vec3 g = s.gravity_m_s2;
+  if ((g.x != 0.0 || g.y != 0.0) && s.geometry.sector_degrees < 360.0)
+    throw_input(c, "gravity.g",
+                shortest(g) + " has a horizontal part, which a periodic wedge of " +
+                    shortest(s.geometry.sector_degrees) +
+                    " degrees cannot hold: its images are rotations about z, under which "
+                    "sideways gravity is not the same (a particle through the seam would fall "
+                    "another way); give the magnitude along -z, or geometry.sector_degrees = "
+                    "360 (the whole ring, whose toroidal averages then mix directions)");
   const double ratio = s.geometry.fill_height_m / s.geometry.r_split_m;
   if (ratio >= 0.5)
     s.warnings.push_back(

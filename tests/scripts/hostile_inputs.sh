@@ -18,7 +18,9 @@
 #  7. validity checks physics: the demo cell at g = 1e-3 with allow_unsettled (a bed that never
 #     settled) has no valid bin (they used to pass with p ~ 1e-20 Pa, mu = sqrt(3) and errors
 #     0) and run.json has no band centre; the run warns that no bin is valid; a cell whose
-#     particles are all glued says so.
+#     particles are all glued says so;
+#  8. sideways gravity in a periodic wedge is refused naming gravity.g; a junk scene's control
+#     bytes are shown as \xNN, never sent raw to the terminal.
 set -uo pipefail
 : "${SBDEM_BIN:?}" "${SBDEM_MPIRUN:?}" "${SBDEM_SOURCE_DIR:?}"
 work=$(mktemp -d "${TMPDIR:-/tmp}/sbdem_hostile.XXXXXX")
@@ -147,4 +149,12 @@ PY
 "$SBDEM_BIN" run "$scene" --out glued --set particles.count=3 --quiet > glued.log 2>&1 || fail "3 particles: $(tail -3 glued.log)"
 grep -q "all 3 particles were glued to the walls" glued.log || fail "no warning for a cell without free particles"
 echo "7. $(grep -o 'all 3 particles were glued[^:]*' glued.log)"
+# 8. Sideways gravity in a wedge; control bytes of a junk scene.
+"$SBDEM_BIN" check "$scene" --set "gravity.g=[1.0, 0.0, -9.81]" > side.log 2>&1
+expect 2 "gravity.g: \[1, 0, -9.81\] has a horizontal part, which a periodic wedge" side.log $?
+printf '[scene]\nkind = "split_bottom"\n\001\033[31mjunk\007 = 3\n' > junk.toml
+"$SBDEM_BIN" check junk.toml > junk.log 2>&1
+expect 2 'x01\\x1b\[31mjunk\\x07' junk.log $?
+LC_ALL=C grep -q $'[\001\033\007]' junk.log && fail "raw control bytes of the scene reached the terminal"
+echo "8. sideways gravity refused; control bytes shown as \\xNN"
 echo "hostile_inputs: passed"

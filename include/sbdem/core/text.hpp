@@ -4,6 +4,8 @@
 //                comparisons, XDMF times);
 //   toml_float   the same, always a TOML float (a '.' or an exponent: 2000.0);
 //   g6(v)        6 significant digits, as %g prints them (messages);
+//   count_of     "1 rank", "3 ranks": a count with its noun in the right number;
+//   printable    text from a file made fit for a terminal: control bytes as \xNN;
 // other message formatting is fmt::format (libfmt), included here.
 #pragma once
 #include <fmt/format.h>
@@ -21,5 +23,9 @@ std::string shortest(Vec3 v);
 inline std::string g6(double v) {
   return fmt::format("{:g}", v);
 }
+inline std::string count_of(long long n, const std::string& noun) {
+  return std::to_string(n) + " " + noun + (n == 1 ? "" : "s");
+}
+std::string printable(const std::string& text);
 
 }  // namespace sbdem
