@@ -349,6 +349,19 @@ void Driver::print_progress(std::int64_t done, std::int64_t n, Clock::time_point
 
 // The averager of the main phase, when the scene has an [averaging] section: the grid spans
 // the cell (or the particles' radii for kind "particles") up to the top of the free particles.
+// The averager's glued shells, closed (a long loop for fine bins): a stop requested meanwhile
+// stops the run cleanly without the averager (the checkpoint of this phase's start holds none,
+// and a restart begins the averages again).
+void Driver::set_averaging_walls() {
+  try {
+    avg_->set_walls(*sim_, ctx_.comm, [] { return stop_signal() != 0; });
+  } catch (const WallsStopped&) {
+    avg_.reset();
+    stop_cleanly(std::string("stopped by ") + signal_name(stop_signal()) +
+                 " while the averages' glued shells were closed");
+  }
+}
+
 void Driver::start_averaging() {
   const AveragingSpec& a = ctx_.scene.averaging;
   if (!a.enabled || avg_) return;
@@ -380,7 +393,7 @@ void Driver::start_averaging() {
   sample_every_ = std::max<std::int64_t>(1, interval_steps(a.interval_s, ctx_.derived.dt_s));
   const bool continued = ctx_.restart != nullptr && !ctx_.restart->extra.empty() &&
                          !ctx_.new_window && avg_->restore(ctx_.restart->extra, ctx_.comm);
-  if (!continued) avg_->set_walls(*sim_, ctx_.comm);  // the glued shells as they are now
+  if (!continued) set_averaging_walls();  // the glued shells as they are now
   if (ctx_.new_window && ctx_.restart != nullptr)
     avg_->set_window_note("a new window begun on the restart from " + ctx_.restart->path +
                           " at step " + std::to_string(sim_->step_count()) +

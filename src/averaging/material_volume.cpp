@@ -125,11 +125,13 @@ namespace {
 // the lowest point of the balls placed around it. neighbours(p, visit) calls visit(q, d2) for
 // the points q within reach of p (p itself included), d2 their squared distance.
 template <class Neighbours>
-std::vector<double> ball_closing(const std::vector<double>& h, double probe,
-                                 Neighbours neighbours) {
+std::vector<double> ball_closing(const std::vector<double>& h, double probe, Neighbours neighbours,
+                                 const std::function<void()>& poll) {
   const double p2 = probe * probe;
+  constexpr std::size_t kPollCells = 4096;  // cells between two polls of the stop request
   std::vector<double> centre(h.size()), out(h.size());
   for (std::size_t p = 0; p < h.size(); ++p) {
+    if (p % kPollCells == 0) poll();
     double c = -kNone;
     neighbours(p, [&](std::size_t q, double d2) {
       if (d2 < p2) c = std::max(c, h[q] + std::sqrt(p2 - d2));
@@ -137,6 +139,7 @@ std::vector<double> ball_closing(const std::vector<double>& h, double probe,
     centre[p] = c;
   }
   for (std::size_t p = 0; p < h.size(); ++p) {
+    if (p % kPollCells == 0) poll();
     double low = kNone;
     neighbours(p, [&](std::size_t q, double d2) {
       if (d2 < p2) low = std::min(low, centre[q] - std::sqrt(p2 - d2));
@@ -150,30 +153,33 @@ std::vector<double> ball_closing(const std::vector<double>& h, double probe,
 
 // The bottom envelope over the (r, theta) columns, closed (the smooth bottom where no glued
 // sphere is).
-void MaterialVolume::close_bottom(double probe) {
+void MaterialVolume::close_bottom(double probe, const std::function<void()>& poll) {
   const double dth = grid_.wedge_rad / n_theta_, h_r = grid_.dr() / sub_r_;
   const int wj = static_cast<int>(std::ceil(probe / h_r));
   std::vector<double> h(bottom_.size());
   for (std::size_t c = 0; c < h.size(); ++c)
     h[c] = bottom_[c] > -0.5 * kNone ? bottom_[c] : grid_.z_min_m;
-  bottom_ = ball_closing(h, probe, [&](std::size_t p, auto visit) {
-    const int j = static_cast<int>(p) / n_theta_, i = static_cast<int>(p) % n_theta_;
-    const double r = column_r(j);
-    const int wi = std::min(n_theta_ / 2, static_cast<int>(std::ceil(probe / (r * dth))) + 1);
-    for (int j2 = std::max(0, j - wj); j2 <= std::min(n_r_ - 1, j + wj); ++j2) {
-      const double r2 = column_r(j2);
-      for (int di = -wi; di <= wi; ++di) {
-        const int i2 = ((i + di) % n_theta_ + n_theta_) % n_theta_;
-        visit(column(j2, i2), r * r + r2 * r2 - 2.0 * r * r2 * std::cos(di * dth));
-      }
-    }
-  });
+  bottom_ = ball_closing(
+      h, probe,
+      [&](std::size_t p, auto visit) {
+        const int j = static_cast<int>(p) / n_theta_, i = static_cast<int>(p) % n_theta_;
+        const double r = column_r(j);
+        const int wi = std::min(n_theta_ / 2, static_cast<int>(std::ceil(probe / (r * dth))) + 1);
+        for (int j2 = std::max(0, j - wj); j2 <= std::min(n_r_ - 1, j + wj); ++j2) {
+          const double r2 = column_r(j2);
+          for (int di = -wi; di <= wi; ++di) {
+            const int i2 = ((i + di) % n_theta_ + n_theta_) % n_theta_;
+            visit(column(j2, i2), r * r + r2 * r2 - 2.0 * r * r2 * std::cos(di * dth));
+          }
+        }
+      },
+      poll);
 }
 
 // A cylinder envelope over the (theta, z) rays, closed; sign +1 inner (largest radius), -1
 // outer (smallest radius, closed as the negated field); wall_m where no glued sphere is.
 void MaterialVolume::close_cylinder(std::vector<double>& env, double sign, double wall_m,
-                                    double probe) {
+                                    double probe, const std::function<void()>& poll) {
   const double dth = grid_.wedge_rad / n_theta_, h_z = grid_.dz() / sub_z_;
   const double arc = 2.0 * wall_m * std::sin(0.5 * dth);
   const int wl = static_cast<int>(std::ceil(probe / h_z));
@@ -182,21 +188,25 @@ void MaterialVolume::close_cylinder(std::vector<double>& env, double sign, doubl
   std::vector<double> h(env.size());
   for (std::size_t c = 0; c < h.size(); ++c)
     h[c] = std::fabs(env[c]) < 0.5 * kNone ? sign * env[c] : sign * wall_m;
-  const std::vector<double> closed = ball_closing(h, probe, [&](std::size_t p, auto visit) {
-    const int i = static_cast<int>(p) / n_z_, l = static_cast<int>(p) % n_z_;
-    for (int di = -wi; di <= wi; ++di) {
-      const int i2 = ((i + di) % n_theta_ + n_theta_) % n_theta_;
-      const double s = 2.0 * wall_m * std::sin(0.5 * di * dth);
-      for (int l2 = std::max(0, l - wl); l2 <= std::min(n_z_ - 1, l + wl); ++l2) {
-        const double dz = (l2 - l) * h_z;
-        visit(static_cast<std::size_t>(i2) * n_z_ + l2, s * s + dz * dz);
-      }
-    }
-  });
+  const std::vector<double> closed = ball_closing(
+      h, probe,
+      [&](std::size_t p, auto visit) {
+        const int i = static_cast<int>(p) / n_z_, l = static_cast<int>(p) % n_z_;
+        for (int di = -wi; di <= wi; ++di) {
+          const int i2 = ((i + di) % n_theta_ + n_theta_) % n_theta_;
+          const double s = 2.0 * wall_m * std::sin(0.5 * di * dth);
+          for (int l2 = std::max(0, l - wl); l2 <= std::min(n_z_ - 1, l + wl); ++l2) {
+            const double dz = (l2 - l) * h_z;
+            visit(static_cast<std::size_t>(i2) * n_z_ + l2, s * s + dz * dz);
+          }
+        }
+      },
+      poll);
   for (std::size_t c = 0; c < env.size(); ++c) env[c] = sign * closed[c];
 }
 
-void MaterialVolume::set_walls(const ParticleStore& ps, double probe, MPI_Comm comm) {
+void MaterialVolume::set_walls(const ParticleStore& ps, double probe, MPI_Comm comm,
+                               const std::function<bool()>& stop_requested) {
   std::fill(bottom_.begin(), bottom_.end(), -kNone);
   std::fill(inner_.begin(), inner_.end(), -kNone);
   std::fill(outer_.begin(), outer_.end(), kNone);
@@ -219,9 +229,15 @@ void MaterialVolume::set_walls(const ParticleStore& ps, double probe, MPI_Comm c
   reduce(bottom_, MPI_MAX);
   reduce(inner_, MPI_MAX);
   reduce(outer_, MPI_MIN);
-  close_bottom(probe);
-  close_cylinder(inner_, 1.0, grid_.r_min_m, probe);
-  close_cylinder(outer_, -1.0, grid_.r_max_m, probe);
+  // Collective: every rank runs the same closing loops, so the polls line up.
+  const std::function<void()> poll = [&] {
+    int stop = stop_requested && stop_requested() ? 1 : 0;
+    MPI_Allreduce(MPI_IN_PLACE, &stop, 1, MPI_INT, MPI_MAX, comm);
+    if (stop != 0) throw WallsStopped("a stop was requested while the glued shells were closed");
+  };
+  close_bottom(probe, poll);
+  close_cylinder(inner_, 1.0, grid_.r_min_m, probe, poll);
+  close_cylinder(outer_, -1.0, grid_.r_max_m, probe, poll);
   build_open_prefix();
 }
 

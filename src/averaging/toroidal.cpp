@@ -119,8 +119,9 @@ double* ToroidalAverager::open_block() {
   return blocks_.data() + (blocks_.size() - block_size());
 }
 
-void ToroidalAverager::set_walls(const Simulation& sim, MPI_Comm comm) {
-  material_->set_walls(sim.particles(), cfg_.probe_radius_m, comm);
+void ToroidalAverager::set_walls(const Simulation& sim, MPI_Comm comm,
+                                 const std::function<bool()>& stop_requested) {
+  material_->set_walls(sim.particles(), cfg_.probe_radius_m, comm, stop_requested);
 }
 
 void ToroidalAverager::sample(const Simulation& sim, MPI_Comm comm) {

@@ -20,7 +20,10 @@
 #     0) and run.json has no band centre; the run warns that no bin is valid; a cell whose
 #     particles are all glued says so;
 #  8. sideways gravity in a periodic wedge is refused naming gravity.g; a junk scene's control
-#     bytes are shown as \xNN, never sent raw to the terminal.
+#     bytes are shown as \xNN, never sent raw to the terminal;
+#  9. a SIGTERM while the averages' glued shells are closed (a long loop for fine bins: the
+#     trial's run spent over 15 minutes there, deaf to SIGTERM) stops the run within a second,
+#     exit 3, run.json resumable.
 set -uo pipefail
 : "${SBDEM_BIN:?}" "${SBDEM_MPIRUN:?}" "${SBDEM_SOURCE_DIR:?}"
 work=$(mktemp -d "${TMPDIR:-/tmp}/sbdem_hostile.XXXXXX")
@@ -157,4 +160,18 @@ printf '[scene]\nkind = "split_bottom"\n\001\033[31mjunk\007 = 3\n' > junk.toml
 expect 2 'x01\\x1b\[31mjunk\\x07' junk.log $?
 LC_ALL=C grep -q $'[\001\033\007]' junk.log && fail "raw control bytes of the scene reached the terminal"
 echo "8. sideways gravity refused; control bytes shown as \\xNN"
+# 9. A stop while the shells are closed (bins of d/10: about a minute of closing).
+"$SBDEM_BIN" run "$scene" --out fine --set averaging.dr=0.00022 --set averaging.dz=0.00022 \
+  --set averaging.start_degrees=0 > fine.log 2>&1 &
+pid=$!
+for _ in $(seq 100); do grep -q "decomposition" fine.log && break; sleep 0.1; done
+sleep 3
+kill -TERM "$pid"
+for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+kill -0 "$pid" 2>/dev/null && { kill -9 "$pid"; fail "still running 10 s after SIGTERM while closing the shells"; }
+wait "$pid"
+expect 3 "stopped by SIGTERM while the averages' glued shells were closed" fine.log $?
+json_resumable=$(/usr/bin/python3 -c "import json; print(json.load(open('fine/run.json'))['resumable'])")
+[[ $json_resumable == True ]] || fail "run.json of the stop is not resumable"
+echo "9. SIGTERM while closing the shells: exit 3, resumable"
 echo "hostile_inputs: passed"

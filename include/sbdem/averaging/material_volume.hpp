@@ -31,12 +31,21 @@
 #include <mpi.h>
 
 #include <cstdint>
+#include <functional>
+#include <stdexcept>
 #include <vector>
 
 #include "sbdem/averaging/toroidal_grid.hpp"
 #include "sbdem/particles/particle_store.hpp"
 
 namespace sbdem {
+
+// Thrown on every rank by set_walls when a stop was requested on any rank while it closed the
+// shells (polled collectively every few thousand ray cells: every rank runs the same loops).
+class WallsStopped : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 class MaterialVolume {
  public:
@@ -46,7 +55,9 @@ class MaterialVolume {
   // Collective: the envelopes of the glued shells from every rank's owned glued particles
   // (wedge images across the seam included), closed by the probe ball, then the open part of
   // every column and bin.
-  void set_walls(const ParticleStore& ps, double probe_radius_m, MPI_Comm comm);
+  // stop_requested: this rank's stop flag (a signal), polled while the shells are closed.
+  void set_walls(const ParticleStore& ps, double probe_radius_m, MPI_Comm comm,
+                 const std::function<bool()>& stop_requested = {});
   // The envelopes as stored in a checkpoint (set_walls' result), and their restore.
   std::vector<double> wall_envelopes() const;
   void restore_walls(const std::vector<double>& envelopes);  // throws if of another size
@@ -74,8 +85,9 @@ class MaterialVolume {
   void for_each_image(Vec3 x, double a, Visit visit) const;
   void build_open_prefix();
   int heights_below(double top_m) const;
-  void close_bottom(double probe_m);
-  void close_cylinder(std::vector<double>& env, double sign, double wall_m, double probe_m);
+  void close_bottom(double probe_m, const std::function<void()>& poll);
+  void close_cylinder(std::vector<double>& env, double sign, double wall_m, double probe_m,
+                      const std::function<void()>& poll);
 
   ToroidalGrid grid_;
   double margin_m_ = 0.0;      // m, the layered zone at walls and surface left out of the bulk

@@ -84,7 +84,8 @@ class ToroidalAverager {
 
   // Collective: the glued shells of the current state (MaterialVolume::set_walls). Call once
   // before the first sample (a restore brings them back instead).
-  void set_walls(const Simulation& sim, MPI_Comm comm);
+  void set_walls(const Simulation& sim, MPI_Comm comm,
+                 const std::function<bool()>& stop_requested = {});
   // Collective: adds one snapshot of the simulation's current state. Every rank must call it
   // at the same steps.
   void sample(const Simulation& sim, MPI_Comm comm);
