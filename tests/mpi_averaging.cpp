@@ -123,6 +123,7 @@ double compare(const FieldsFile& ref, const FieldsFile& got, double tol, const c
     if (r.name.ends_with("_stderr"))
       scale = std::max(scale, max_abs(ref.find(r.name.substr(0, r.name.size() - 7))->values));
     for (std::size_t e = 0; e < r.values.size(); ++e) {
+      if (std::isnan(r.values[e]) && std::isnan(g->values[e])) continue;  // flagged errors
       const double d = std::fabs(r.values[e] - g->values[e]);
       if (d == 0.0) continue;
       worst = std::max(worst, d / scale);

@@ -547,8 +547,14 @@ TEST(Averaging, FieldsFileLayout) {
   int n_valid = 0;
   for (const FieldDataset& d : f.fields) {
     const std::size_t ncomp = d.values.size() / f.valid.size();
+    const bool error = d.name.ends_with("_stderr") || d.name.ends_with("_neff");
     for (std::size_t e = 0; e < d.values.size(); ++e) {
+      // An error that cannot be stated is NaN (blocking.hpp), never 0; only in valid bins.
+      if (error && f.valid[e / ncomp] && std::isnan(d.values[e])) continue;
       ASSERT_TRUE(std::isfinite(d.values[e])) << d.name << " element " << e;
+      if (error && f.valid[e / ncomp] && d.name.ends_with("_stderr")) {
+        ASSERT_GT(d.values[e], 0.0) << d.name << " element " << e << ": a stated error of 0";
+      }
       const bool kept = d.name.find("fraction") != std::string::npos;
       if (!f.valid[e / ncomp] && !kept) {
         ASSERT_EQ(d.values[e], 0.0) << d.name << " in an invalid bin";
@@ -561,9 +567,9 @@ TEST(Averaging, FieldsFileLayout) {
   }
   EXPECT_GT(n_valid, 0);
   EXPECT_LT(n_valid, static_cast<int>(nr * nz)) << "the top bins are empty";
-  bool some_stderr = false;
-  for (double x : field(f, "p_stderr").values) some_stderr = some_stderr || x > 0.0;
-  EXPECT_TRUE(some_stderr);
+  // 12 samples: too few independent samples for any error to be stated; NaN, not a small one.
+  for (std::size_t b = 0; b < f.valid.size(); ++b)
+    if (f.valid[b]) EXPECT_TRUE(std::isnan(field(f, "p_stderr").values[b])) << "bin " << b;
   auto string_attr = [&](const std::string& name) {
     for (const auto& [n, v] : f.string_attrs)
       if (n == name) return v;

@@ -81,15 +81,31 @@ Json band_centre_json(const BandCentre& b) {
               {"mu_neff", b.mu_neff},
               {"p_neff", b.p_neff},
               {"nu_neff", b.nu_neff},
+              {"mu_error", verdict_name(b.mu_error)},
+              {"p_error", verdict_name(b.p_error)},
+              {"nu_error", verdict_name(b.nu_error)},
+              {"error_rule", kBlockingRule},
               {"gammadot_1_s", b.gammadot_1_s},
               {"I", b.I}};
 }
 
+namespace {
+
+// "0.181+-0.008", or "0.181+-n/a" where the error is not stated.
+std::string with_error(double value, double error, const char* value_format,
+                       const char* error_format) {
+  std::string s = fmt::format(fmt::runtime(value_format), value) + "+-";
+  return s + (std::isfinite(error) ? fmt::format(fmt::runtime(error_format), error) : "n/a");
+}
+
+}  // namespace
+
 std::string progress_errors(const EnergyBalance& b, const BandCentre* band) {
   std::string s = fmt::format("  Ebal {:+.1e}", b.relative_error());
   if (band == nullptr || !band->found) return s;
-  return s + fmt::format("  band mu {:.3f}+-{:.3f} p {:.4g}+-{:.2g} Pa nu {:.3f}+-{:.3f}", band->mu,
-                         band->mu_stderr, band->p_Pa, band->p_stderr_Pa, band->nu, band->nu_stderr);
+  return s + "  band mu " + with_error(band->mu, band->mu_stderr, "{:.3f}", "{:.3f}") + " p " +
+         with_error(band->p_Pa, band->p_stderr_Pa, "{:.4g}", "{:.2g}") + " Pa nu " +
+         with_error(band->nu, band->nu_stderr, "{:.3f}", "{:.3f}");
 }
 
 namespace {

@@ -52,6 +52,13 @@ BandCentre band_centre(const FieldsFile& f) {
   b.gammadot_1_s = at(f, "gammadot", best, k), b.I = at(f, "I", best, k);
   b.mu_neff = at(f, "mu_neff", best, k), b.p_neff = at(f, "p_neff", best, k);
   b.nu_neff = at(f, "nu_neff", best, k);
+  // A file holds no verdicts: a finite error was stated, a NaN one was not (no plateau or
+  // too few independent samples; add_bin_errors says which for a running averager).
+  auto verdict = [](double e) {
+    return std::isfinite(e) && e > 0.0 ? BlockingVerdict::stated : BlockingVerdict::no_plateau;
+  };
+  b.mu_error = verdict(b.mu_stderr), b.p_error = verdict(b.p_stderr_Pa);
+  b.nu_error = verdict(b.nu_stderr);
   b.bin = static_cast<int>(best * nz + k);
   for (const auto& [name, value] : f.integer_attrs)
     if (name == "n_blocks") b.blocks = value;

@@ -10,6 +10,7 @@
 // level from which all are. The surface profile of angular velocity is analysed the same way.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "sbdem/averaging/blocking.hpp"
@@ -21,9 +22,20 @@ namespace sbdem {
 namespace {
 
 constexpr const char* kErrorNote =
-    "time standard error by blocking, the block length chosen from the data (Jonsson's M-test); "
-    "a time average does not see the quenched disorder of one packing (static bins): compare "
+    "time standard error by blocking, the block length chosen from the data (Jonsson's M-test, "
+    "corrected for the correlation left at that block length and for few blocks); NaN where it "
+    "cannot be trusted, never a small number: no plateau (no block length past the correlation "
+    "time with at least 16 blocks, or the errors of the next two block lengths still rise above "
+    "it), fewer than 32 effective independent samples in the window (NAME_neff < 32: the errors "
+    "that pass the test there come out too small), or a series that does not vary; a time "
+    "average does not see the quenched disorder of one packing (static bins): compare "
     "independent seeds for that";
+
+constexpr const char* kNeffNote =
+    "effective number of independent samples behind the standard error (the window's variance "
+    "of one block over the squared error; in samples when block_samples = 1 and the bin was "
+    "valid in every block, else in blocks of the shortest usable length): an estimate also "
+    "where the error is NaN; below 32 no error is stated; NaN for a series that does not vary";
 
 // Every field's values in list order, and where each field starts.
 struct Layout {
@@ -113,15 +125,19 @@ void merge_level(std::vector<double>& sums, std::vector<double>& counts, std::si
 }
 
 struct ErrorResult {
-  std::vector<double> stderr_of, n_eff;
-  std::vector<std::uint8_t> converged;
+  std::vector<double> stderr_of, n_eff;  // NaN where no error is stated (blocking.hpp)
+  std::vector<BlockingVerdict> verdict;
 };
 
-// Per element: the levels from the lowest from which its group stayed usable, and the choice.
+// Per element: the levels from the lowest from which its group stayed usable, and the choice
+// (value: the element's value over the whole window, the scale below which its variation is
+// rounding).
 ErrorResult choose_levels(const std::vector<LevelAccumulator>& levels,
-                          const std::vector<std::size_t>& group_of, std::size_t elements) {
-  ErrorResult r{std::vector<double>(elements, 0.0), std::vector<double>(elements, 0.0),
-                std::vector<std::uint8_t>(elements, 0)};
+                          const std::vector<std::size_t>& group_of,
+                          const std::vector<double>& value, std::size_t elements) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  ErrorResult r{std::vector<double>(elements, nan), std::vector<double>(elements, nan),
+                std::vector<BlockingVerdict>(elements, BlockingVerdict::too_short)};
   std::vector<BlockLevel> series;
   for (std::size_t e = 0; e < elements; ++e) {
     const std::size_t g = group_of[e];
@@ -129,12 +145,19 @@ ErrorResult choose_levels(const std::vector<LevelAccumulator>& levels,
     while (first > 0 && levels[first - 1].usable[g]) --first;
     series.clear();
     for (std::size_t k = first; k < levels.size(); ++k) series.push_back(levels[k].level(e));
-    const BlockingResult b = choose_block_level(series);
+    const BlockingResult b = choose_block_level(series, value[e]);
     r.stderr_of[e] = b.stderr_of_mean;
     r.n_eff[e] = b.n_eff;
-    r.converged[e] = b.converged ? 1 : 0;
+    r.verdict[e] = b.verdict;
   }
   return r;
+}
+
+// The errors of elements whose group (bin) is invalid are 0, as the fields there are.
+void clear_where_invalid(ErrorResult& r, const std::vector<std::size_t>& group_of,
+                         const std::vector<std::uint8_t>& valid) {
+  for (std::size_t e = 0; e < r.stderr_of.size(); ++e)
+    if (!valid[group_of[e]]) r.stderr_of[e] = r.n_eff[e] = 0.0;
 }
 
 std::vector<std::size_t> shape_of(const ToroidalGrid& g, std::size_t ncomp) {
@@ -216,8 +239,10 @@ FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<do
     surface_levels.push_back(std::move(sacc));
     merge_level(sums, counts, bs);
   }
-  const ErrorResult err = choose_levels(levels, group_of, layout.size);
-  const ErrorResult serr = choose_levels(surface_levels, surface_group, ns);
+  ErrorResult err = choose_levels(levels, group_of, x0, layout.size);
+  ErrorResult serr = choose_levels(surface_levels, surface_group, omega0, ns);
+  clear_where_invalid(err, group_of, fv.valid);  // 0 there like every field (NaN in the file)
+  clear_where_invalid(serr, surface_group, surface_ok0);
 
   FieldsFile f;
   add_grid(grid_, f);
@@ -231,20 +256,21 @@ FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<do
     f.fields.push_back({#name "_stderr", shape_of(grid_, nc), slice(err.stderr_of, at, size),  \
                         unit, std::string("standard error of " #name ": ") + kErrorNote});     \
     f.fields.push_back({#name "_neff", shape_of(grid_, nc), slice(err.n_eff, at, size), "1",   \
-                        "effective number of independent samples behind " #name "_stderr"});   \
+                        std::string(#name "_stderr: ") + kNeffNote});                          \
     const std::string_view nm(#name);                                                          \
     if (nm == "nu" || nm == "p" || nm == "mu" || nm == "angular_velocity" || nm == "gammadot") \
       for (std::size_t b = 0; b < nb; ++b)                                                     \
-        if (!err.converged[at + b]) converged[b] = 0.0;                                        \
+        if (err.verdict[at + b] != BlockingVerdict::stated) converged[b] = 0.0;                \
   }
   SBDEM_TOROIDAL_FIELDS(SBDEM_OUTPUT_FIELD)
 #undef SBDEM_OUTPUT_FIELD
   for (std::size_t b = 0; b < nb; ++b)
     if (!fv.valid[b]) converged[b] = 0.0;
   f.fields.push_back({"stderr_converged", shape_of(grid_, 1), converged, "1",
-                      "1 where the blocking test found a block length past the correlation time "
-                      "for nu, p, mu, angular_velocity and gammadot (else their errors are lower "
-                      "bounds: the window is short against the correlation time)"});
+                      "1 where the errors of nu, p, mu, angular_velocity and gammadot are all "
+                      "stated (blocking with a plateau and at least 32 independent samples); 0 "
+                      "where any of them is NaN (the window is short against its correlation "
+                      "time) and in invalid bins"});
   f.valid = fv.valid;
 
   // Surface profile.
@@ -271,7 +297,7 @@ FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<do
                        {ns},
                        serr.n_eff,
                        "1",
-                       "effective number of independent samples behind angular_velocity_stderr"});
+                       std::string("angular_velocity_stderr: ") + kNeffNote});
   f.surface.push_back({"mass", {ns}, mass, "kg", "mean mass of the surface layer per sample"});
   f.surface.push_back({"valid", {ns}, valid, "1", "1 where the surface layer had mass"});
   add_attributes(f);
@@ -328,10 +354,9 @@ void ToroidalAverager::add_attributes(FieldsFile& f) const {
        "weight per area of the free material above the bin's centre (gravity_z_m_s2); elsewhere "
        "all fields but the four volume "
        "fractions are 0 (NaN in the file)"},
-      {"errors", std::string("NAME_stderr: ") + kErrorNote +
-                     "; NAME_neff: effective number of independent samples (in samples when "
-                     "block_samples = 1 and the bin was valid in every block, else in blocks of "
-                     "the shortest usable length)"}};
+      {"errors", std::string("NAME_stderr: ") + kErrorNote + "; NAME_neff: " + kNeffNote +
+                     "; stderr_converged: 1 where the errors of nu, p, mu, angular_velocity and "
+                     "gammadot are all stated"}};
 }
 
 FieldsFile ToroidalAverager::fields(
@@ -402,9 +427,10 @@ void ToroidalAverager::add_bin_errors(std::vector<double>& sums, int bin, BandCe
     levels.push_back(std::move(acc));
     merge_level(sums, counts, kSumFields);
   }
-  const ErrorResult e = choose_levels(levels, group, 3);
+  const ErrorResult e = choose_levels(levels, group, x0, 3);
   bc.mu_stderr = e.stderr_of[0], bc.p_stderr_Pa = e.stderr_of[1], bc.nu_stderr = e.stderr_of[2];
   bc.mu_neff = e.n_eff[0], bc.p_neff = e.n_eff[1], bc.nu_neff = e.n_eff[2];
+  bc.mu_error = e.verdict[0], bc.p_error = e.verdict[1], bc.nu_error = e.verdict[2];
   bc.blocks = static_cast<std::int64_t>(complete);
 }
 
