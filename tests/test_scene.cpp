@@ -218,13 +218,13 @@ TEST(SceneParse, ParticlesSceneValuesAndDefaults) {
   EXPECT_TRUE(p1.fixed);
   EXPECT_EQ(s.particles.radius_mean_m, (1.1e-3 + 0.875e-3) / 2.0);  // mean of the list
   ASSERT_EQ(s.walls.size(), 1u);
-  EXPECT_EQ(s.walls[0].kind, "plane");
+  EXPECT_EQ(s.walls[0].kind, WallEntry::Kind::plane);
   expect_vec(s.walls[0].normal, {0.0, 0.0, 1.0});  // normalised
   expect_vec(s.walls[0].velocity_m_s, {0.25, 0.0, 0.0});
   EXPECT_EQ(s.neighbors.skin_fraction, 0.2);
   EXPECT_FALSE(s.averaging.enabled);
   EXPECT_EQ(s.output.snapshot_interval_s, 0.0);
-  EXPECT_EQ(s.parallel.decomposition, "auto");
+  EXPECT_EQ(s.parallel.decomposition, ParallelSpec::Decomposition::automatic);
   EXPECT_TRUE(s.warnings.empty());
 }
 
@@ -251,7 +251,7 @@ TEST(SceneParse, SplitBottomGetsReferenceDefaults) {
   EXPECT_EQ(s.time.dt_fraction, 50.0);
   EXPECT_FALSE(s.time.duration_s.has_value());
   EXPECT_FALSE(s.averaging.enabled);
-  EXPECT_EQ(s.parallel.decomposition, "auto");
+  EXPECT_EQ(s.parallel.decomposition, ParallelSpec::Decomposition::automatic);
   EXPECT_EQ(s.preparation.settle_ke_fraction, 1e-4);
   EXPECT_EQ(s.preparation.settle_max_s, 5.0);
   EXPECT_EQ(s.preparation.shell_radii, 2.0);
@@ -328,7 +328,7 @@ packing = "prepared.h5"
   EXPECT_EQ(s.averaging.interval_s, 0.5);
   EXPECT_EQ(s.output.snapshot_interval_s, 1.0);
   EXPECT_EQ(s.output.checkpoint_interval_s, 10.5);
-  EXPECT_EQ(s.parallel.decomposition, "metis");
+  EXPECT_EQ(s.parallel.decomposition, ParallelSpec::Decomposition::metis);
   EXPECT_EQ(s.preparation.settle_ke_fraction, 1e-5);
   EXPECT_EQ(s.preparation.settle_max_s, 2.0);
   EXPECT_EQ(s.preparation.shell_radii, 3.0);
@@ -623,7 +623,7 @@ TEST(SceneValidate, WallNormalAndKind) {
       {"particles.list[0]", "lies behind walls[0]"});
   const Scene c = parse(one_particle_with("[[walls]]\nkind = \"cylinder\"\nradius = 0.005\n"));
   EXPECT_EQ(c.walls[0].radius_m, 0.005);
-  EXPECT_EQ(c.walls[0].side, "inside");
+  EXPECT_EQ(c.walls[0].side, WallEntry::Side::inside);
   expect_error(one_particle_with("[[walls]]\npoint = [0, 0, 0]\n"), {"walls[0].normal", "missing"});
   const Scene s = parse(one_particle_with("[[walls]]\npoint = [0, 0, 0]\nnormal = [3, 0, 4]\n"));
   EXPECT_NEAR(s.walls[0].normal.x, 0.6, 1e-15);
@@ -706,9 +706,10 @@ TEST(SceneOverride, ReplaceAndAdd) {
 TEST(SceneOverride, VectorAndStrings) {
   const Scene v = parse(kSplitBottom, {"gravity.g=[0,0,-1]"});
   expect_vec(v.gravity_m_s2, {0.0, 0.0, -1.0});
+  const auto metis = ParallelSpec::Decomposition::metis;
   EXPECT_EQ(parse(kSplitBottom, {"parallel.decomposition=\"metis\""}).parallel.decomposition,
-            "metis");
-  EXPECT_EQ(parse(kSplitBottom, {"parallel.decomposition=metis"}).parallel.decomposition, "metis");
+            metis);
+  EXPECT_EQ(parse(kSplitBottom, {"parallel.decomposition=metis"}).parallel.decomposition, metis);
   EXPECT_TRUE(parse(kSplitBottom, {"time.allow_unstable_dt=true"}).time.allow_unstable_dt);
 }
 

@@ -383,9 +383,9 @@ void Driver::start_averaging() {
   c.diameter_mean_m = 2.0 * ctx_.derived.radius_mean_m;
   c.density_kg_m3 = ctx_.scene.material.density_kg_m3;
   c.stiffness_N_m = ctx_.scene.material.stiffness_N_m;
-  c.binning = a.binning == "centre"   ? Binning::centre
-              : a.binning == "branch" ? Binning::branch
-                                      : Binning::volume;
+  c.binning = a.binning == AveragingSpec::Binning::centre   ? Binning::centre
+              : a.binning == AveragingSpec::Binning::branch ? Binning::branch
+                                                            : Binning::volume;
   c.min_bulk_fraction = a.min_bulk_fraction;
   c.gravity_z_m_s2 = std::max(0.0, -ctx_.scene.gravity_m_s2.z);
   c.wall_margin_m = a.wall_margin_m.value_or(0.0);  // 0: one mean diameter

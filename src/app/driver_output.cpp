@@ -172,7 +172,8 @@ void Driver::report_decomposition() const {
   const int ranks = size_of(ctx_.comm);
   if (rank_ != 0 || ctx_.quiet) return;
   const DecompositionKind used = sim_->domain().kind_in_use();
-  const bool automatic = ctx_.scene.parallel.decomposition == "auto";
+  const bool automatic =
+      ctx_.scene.parallel.decomposition == ParallelSpec::Decomposition::automatic;
   std::printf("sbdem: decomposition %s on %d rank%s%s\n", decomposition_name(used), ranks,
               ranks == 1 ? "" : "s",
               !automatic ? ""
@@ -269,8 +270,8 @@ void Driver::write_run_json() {
   }
   j["resumable"] = !stopped_.empty();
   j["exit_status"] = !failed_.empty() ? 1 : stopped_.empty() ? 0 : kExitStopped;
-  j["decomposition"] =
-      decomposition_json(ctx_.comm, ctx_.scene.parallel.decomposition, sim.domain().kind_in_use());
+  j["decomposition"] = decomposition_json(ctx_.comm, enum_name(ctx_.scene.parallel.decomposition),
+                                          sim.domain().kind_in_use());
   j["build"] = build_json();
   j["scene_as_run"] = scene_as_run_toml(ctx_.scene);
   const RunProvenance* prov = ctx_.provenance;

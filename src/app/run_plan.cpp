@@ -225,7 +225,7 @@ void check_run_plan(const Scene& s, DerivedParameters& d) {
 }
 
 void check_decomposition(const Scene& s, const DerivedParameters& d, int ranks) {
-  if (ranks <= 1 || s.parallel.decomposition != "sectors") return;
+  if (ranks <= 1 || s.parallel.decomposition != ParallelSpec::Decomposition::sectors) return;
   double r_min = s.geometry.r_inner_m + d.radius_min_m;
   if (s.kind == SceneKind::particles) {
     r_min = 1e300;

@@ -468,21 +468,24 @@ void read_cylinder(const SectionReader& w, WallEntry& out) {
   const auto radius = checked(w, "radius", Range::positive);
   if (!radius) w.fail("radius", "missing (required for a cylinder, a positive number)");
   out.radius_m = *radius;
-  out.side = get_string(w, "side").value_or(out.side);
-  if (out.side != "inside" && out.side != "outside")
-    w.fail("side", "must be \"inside\" (particles at r < radius) or \"outside\" (got \"" +
-                       out.side + "\")");
+  const std::string side = get_string(w, "side").value_or(enum_name(out.side));
+  const auto s = enum_from<WallEntry::Side>(side);
+  if (!s)
+    w.fail("side",
+           "must be \"inside\" (particles at r < radius) or \"outside\" (got \"" + side + "\")");
+  out.side = *s;
 }
 
 WallEntry read_wall(const SectionReader& w) {
   WallEntry out;
-  out.kind = get_string(w, "kind").value_or(out.kind);
-  if (out.kind == "cylinder") {
+  const std::string kind = get_string(w, "kind").value_or(enum_name(out.kind));
+  const auto k = enum_from<WallEntry::Kind>(kind);
+  if (!k) w.fail("kind", "unknown wall kind \"" + kind + "\" (known: \"plane\", \"cylinder\")");
+  out.kind = *k;
+  if (out.kind == WallEntry::Kind::cylinder) {
     read_cylinder(w, out);
     return out;
   }
-  if (out.kind != "plane")
-    w.fail("kind", "unknown wall kind \"" + out.kind + "\" (known: \"plane\", \"cylinder\")");
   refuse_keys(w, "plane", {"radius", "side"});
   out.point_m = required_vec3(w, "point");
   out.normal_given = required_vec3(w, "normal");
@@ -508,13 +511,15 @@ void read_averaging(const SectionReader& s, AveragingSpec& a) {
   a.dz_m = checked(s, "dz", Range::positive).value_or(a.dz_m);
   a.start_degrees = checked(s, "start_degrees", Range::non_negative).value_or(a.start_degrees);
   a.interval_s = checked(s, "interval", Range::non_negative).value_or(a.interval_s);
-  a.binning = get_string(s, "binning").value_or(a.binning);
-  if (a.binning != "volume" && a.binning != "branch" && a.binning != "centre")
+  const std::string binning = get_string(s, "binning").value_or(enum_name(a.binning));
+  const auto b = enum_from<AveragingSpec::Binning>(binning);
+  if (!b)
     s.fail("binning",
            "must be \"volume\" (each particle and its stress shared among the bins "
            "by its volume in each, the default), \"branch\" (contact stress shared "
            "along the branch vectors) or \"centre\" (got \"" +
-               a.binning + "\")");
+               binning + "\")");
+  a.binning = *b;
   a.min_bulk_fraction =
       checked(s, "min_bulk_fraction", Range::positive).value_or(a.min_bulk_fraction);
   if (a.min_bulk_fraction > 1.0)
@@ -544,10 +549,10 @@ void read_preparation(const SectionReader& s, PreparationSpec& p) {
 }
 
 void read_parallel(const SectionReader& s, ParallelSpec& p) {
-  p.decomposition = get_string(s, "decomposition").value_or(p.decomposition);
-  if (p.decomposition != "auto" && p.decomposition != "sectors" && p.decomposition != "metis")
-    s.fail("decomposition",
-           "must be \"auto\", \"sectors\" or \"metis\" (got \"" + p.decomposition + "\")");
+  const std::string d = get_string(s, "decomposition").value_or(enum_name(p.decomposition));
+  const auto e = enum_from<ParallelSpec::Decomposition>(d);
+  if (!e) s.fail("decomposition", "must be \"auto\", \"sectors\" or \"metis\" (got \"" + d + "\")");
+  p.decomposition = *e;
 }
 
 bool has_key(const Table& root, const std::string& sec, const std::string& key) {

@@ -18,9 +18,10 @@ EngineConfig engine_config(const Scene& s, const DerivedParameters& d) {
   e.friction = s.material.friction > 0.0;
   e.store_pair_forces = s.averaging.enabled;  // only the averaging reads the pairs' forces
   e.sector_degrees = s.kind == SceneKind::split_bottom ? s.geometry.sector_degrees : 360.0;
-  e.decomposition = s.parallel.decomposition == "metis"     ? DecompositionKind::metis
-                    : s.parallel.decomposition == "sectors" ? DecompositionKind::sectors
-                                                            : DecompositionKind::automatic;
+  using D = ParallelSpec::Decomposition;
+  e.decomposition = s.parallel.decomposition == D::metis     ? DecompositionKind::metis
+                    : s.parallel.decomposition == D::sectors ? DecompositionKind::sectors
+                                                             : DecompositionKind::automatic;
   return e;
 }
 
@@ -35,8 +36,8 @@ InitialState particles_scene_state(const Scene& s) {
     st.particles.push_back(gid++, p.position_m, v, w, p.radius_m, sphere_mass(p.radius_m, rho), m);
   }
   for (const WallEntry& w : s.walls) {
-    if (w.kind == "cylinder")
-      st.walls.push_back(CylinderWall{w.radius_m, w.side == "inside", 0.0});
+    if (w.kind == WallEntry::Kind::cylinder)
+      st.walls.push_back(CylinderWall{w.radius_m, w.side == WallEntry::Side::inside, 0.0});
     else
       st.walls.push_back(PlaneWall{w.point_m, w.normal, w.velocity_m_s});
   }

@@ -6,9 +6,9 @@
 namespace sbdem {
 
 double wall_gap(const WallEntry& w, Vec3 x) {
-  if (w.kind != "cylinder") return dot(x - w.point_m, w.normal);
+  if (w.kind != WallEntry::Kind::cylinder) return dot(x - w.point_m, w.normal);
   const double r = std::hypot(x.x, x.y);
-  return w.side == "inside" ? w.radius_m - r : r - w.radius_m;
+  return w.side == WallEntry::Side::inside ? w.radius_m - r : r - w.radius_m;
 }
 
 }  // namespace sbdem

@@ -66,7 +66,8 @@ Getter none() {
 template <class F>
 Getter wall(const char* kind, F f) {
   return [kind, f](const Scene& s, std::size_t i) -> Text {
-    if (kind != nullptr && s.walls[i].kind != kind) return std::nullopt;
+    if (kind != nullptr && std::string_view(enum_name(s.walls[i].kind)) != kind)
+      return std::nullopt;
     return f(s.walls[i]);
   };
 }
@@ -295,7 +296,8 @@ SectionSpec walls_section() {
       "Smooth walls of a particles scene ([[walls]] tables); every particle must start on "
       "the particle side of every wall.",
       {{"kind", K::string, U::particles, "", "`\"plane\"`, or `\"cylinder\"` (about the z axis).",
-        "\"plane\"", wall(nullptr, [](const WallEntry& w) -> Text { return string_text(w.kind); })},
+        "\"plane\"",
+        wall(nullptr, [](const WallEntry& w) -> Text { return string_text(enum_name(w.kind)); })},
        {"point", K::vector3, U::particles, "m", "Plane: a point of the plane at t = 0.", "required",
         wall("plane", [](const WallEntry& w) -> Text { return vec_text(w.point_m); })},
        {"normal", K::vector3, U::particles, "",
@@ -314,8 +316,9 @@ SectionSpec walls_section() {
        {"side", K::string, U::particles, "",
         "Cylinder: `\"inside\"` (the particles are at r < radius: an outer wall) or "
         "`\"outside\"` (r > radius: an inner wall).",
-        "\"inside\"",
-        wall("cylinder", [](const WallEntry& w) -> Text { return string_text(w.side); })}}};
+        "\"inside\"", wall("cylinder", [](const WallEntry& w) -> Text {
+          return string_text(enum_name(w.side));
+        })}}};
 }
 
 SectionSpec preparation_section() {
@@ -399,7 +402,8 @@ SectionSpec averaging_section() {
             "each bin), \"branch\" (the same, but each contact's -l F along its branch vector) "
             "or \"centre\" (particles by centre, contacts by contact point). Cannot change on "
             "--restart.",
-            "", string([](const Scene& s) { return s.averaging.binning; }), R::grid},
+            "", string([](const Scene& s) { return std::string(enum_name(s.averaging.binning)); }),
+            R::grid},
            {"min_bulk_fraction", K::number, U::both, "1",
             "A bin is valid when at least this part of it is bulk material: open to free "
             "particles (beyond the glued shells), below the free surface, and at least "
@@ -437,16 +441,18 @@ SectionSpec output_section() {
 }
 
 SectionSpec parallel_section() {
-  return {"parallel",
-          false,
-          U::both,
-          "Parallel decomposition.",
-          {{"decomposition", K::string, U::both, "",
-            "How the ranks share the particles: `\"auto\"` (the default: sectors where they fit "
-            "the ranks, METIS otherwise; the choice is printed and in run.json), `\"sectors\"` "
-            "(azimuthal sectors, each one interaction range wide at the inner radius) or "
-            "`\"metis\"` (METIS parts of a cell graph).",
-            "", string([](const Scene& s) { return s.parallel.decomposition; }), R::may_change}}};
+  return {
+      "parallel",
+      false,
+      U::both,
+      "Parallel decomposition.",
+      {{"decomposition", K::string, U::both, "",
+        "How the ranks share the particles: `\"auto\"` (the default: sectors where they fit "
+        "the ranks, METIS otherwise; the choice is printed and in run.json), `\"sectors\"` "
+        "(azimuthal sectors, each one interaction range wide at the inner radius) or "
+        "`\"metis\"` (METIS parts of a cell graph).",
+        "", string([](const Scene& s) { return std::string(enum_name(s.parallel.decomposition)); }),
+        R::may_change}}};
 }
 
 std::vector<SectionSpec> make_schema() {
@@ -488,7 +494,8 @@ Scene default_scene(KindUse use) {
   Scene s;
   s.kind = use == U::particles ? SceneKind::particles : SceneKind::split_bottom;
   s.walls.resize(1);
-  s.walls[0].kind = "cylinder";  // the plane keys are required, the cylinder side is not
+  s.walls[0].kind =
+      WallEntry::Kind::cylinder;  // the plane keys are required, the cylinder side is not
   s.particles.list.resize(1);
   return s;
 }

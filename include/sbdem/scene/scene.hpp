@@ -1,11 +1,16 @@
 // The scene as the engine sees it: every key of the scene file (SPEC section 7), parsed,
 // defaulted and validated. Read from TOML by io/scene_file.cpp; its keys are listed once, in
-// scene/schema.cpp.
+// scene/schema.cpp. A member's initializer is the key's default.
+// Choices are enums, each with its spellings in scene files right below it (spellings(E));
+// enum_name() and enum_from() convert, once, where a scene is read or written.
 // All quantities SI; every member states its unit.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "sbdem/core/error.hpp"
@@ -14,6 +19,11 @@
 namespace sbdem {
 
 enum class SceneKind { split_bottom, particles };
+constexpr auto spellings(SceneKind) {
+  using K = SceneKind;
+  return std::to_array<std::pair<K, const char*>>(
+      {{K::split_bottom, "split_bottom"}, {K::particles, "particles"}});
+}
 
 struct MaterialSpec {
   double density_kg_m3 = 2000.0;
@@ -62,30 +72,47 @@ struct ParticlesSpec {
                                       // list is read from (app/packing_import.cpp)
 };
 
-struct WallEntry {              // kind "particles": [[walls]]
-  std::string kind = "plane";   // "plane" | "cylinder" (about the z axis)
-  Vec3 point_m;                 // plane: a point of the plane at t = 0
-  Vec3 normal;                  // plane: unit after validation, points into the particle side
-  Vec3 normal_given;            // plane: the normal as written (the scene as run echoes it)
-  Vec3 velocity_m_s;            // plane: translation velocity of the plane, m/s (its normal
-                                // part moves the plane, its tangential part drags along it)
-  double radius_m = 0.0;        // cylinder: radius about the z axis, m
-  std::string side = "inside";  // cylinder: "inside" (particles at r < radius) | "outside"
+struct WallEntry {                      // kind "particles": [[walls]]
+  enum class Kind { plane, cylinder };  // cylinder: about the z axis
+  enum class Side { inside, outside };  // cylinder: particles at r < radius | r > radius
+  Kind kind = Kind::plane;
+  Vec3 point_m;              // plane: a point of the plane at t = 0
+  Vec3 normal;               // plane: unit after validation, points into the particle side
+  Vec3 normal_given;         // plane: the normal as written (the scene as run echoes it)
+  Vec3 velocity_m_s;         // plane: translation velocity of the plane, m/s (its normal
+                             // part moves the plane, its tangential part drags along it)
+  double radius_m = 0.0;     // cylinder: radius about the z axis, m
+  Side side = Side::inside;  // cylinder: inside (an outer wall) | outside (an inner wall)
 };
+constexpr auto spellings(WallEntry::Kind) {
+  using K = WallEntry::Kind;
+  return std::to_array<std::pair<K, const char*>>({{K::plane, "plane"}, {K::cylinder, "cylinder"}});
+}
+constexpr auto spellings(WallEntry::Side) {
+  using S = WallEntry::Side;
+  return std::to_array<std::pair<S, const char*>>({{S::inside, "inside"}, {S::outside, "outside"}});
+}
 
 struct NeighborSpec {
   double skin_fraction = 0.2;  // Verlet skin as a fraction of the mean diameter
 };
 
 struct AveragingSpec {
+  // How particles and contacts are shared among the bins (averaging/toroidal.hpp).
+  enum class Binning { volume, branch, centre };
   bool enabled = false;  // true when the scene has an [averaging] section
   double dr_m = 0.0, dz_m = 0.0;
   double start_degrees = 30.0;
-  double interval_s = 0.0;         // simulated time between samples
-  std::string binning = "volume";  // "volume", "branch" or "centre" (toroidal.hpp)
+  double interval_s = 0.0;  // simulated time between samples
+  Binning binning = Binning::volume;
   double min_bulk_fraction = 0.9;  // valid bins: at least this part of the bin is bulk material
   std::optional<double> wall_margin_m;  // m, layered zone at walls and surface (unset: one d)
 };
+constexpr auto spellings(AveragingSpec::Binning) {
+  using B = AveragingSpec::Binning;
+  return std::to_array<std::pair<B, const char*>>(
+      {{B::volume, "volume"}, {B::branch, "branch"}, {B::centre, "centre"}});
+}
 
 struct OutputSpec {
   double snapshot_interval_s = 0.0;    // 0: only the final state
@@ -105,9 +132,15 @@ struct PreparationSpec {             // split_bottom: fill, settle, glue (SPEC s
 };
 
 struct ParallelSpec {
-  std::string decomposition = "auto";  // "auto" (sectors where they fit the ranks, else
-                                       // METIS) | "sectors" | "metis"
+  // automatic: sectors where they fit the ranks, else METIS.
+  enum class Decomposition { automatic, sectors, metis };
+  Decomposition decomposition = Decomposition::automatic;
 };
+constexpr auto spellings(ParallelSpec::Decomposition) {
+  using D = ParallelSpec::Decomposition;
+  return std::to_array<std::pair<D, const char*>>(
+      {{D::automatic, "auto"}, {D::sectors, "sectors"}, {D::metis, "metis"}});
+}
 
 struct Scene {
   std::string source_path;  // file it was read from ("<string>" for in-memory scenes)
@@ -131,5 +164,19 @@ struct Scene {
 
 // Signed distance from x to a wall's surface, m (positive on the particle side).
 double wall_gap(const WallEntry& wall, Vec3 x);
+
+// An enum value's spelling in scene files, and the value of a spelling (nullopt: none).
+template <class E>
+constexpr const char* enum_name(E value) {
+  for (const auto& [v, name] : spellings(value))
+    if (v == value) return name;
+  return "?";
+}
+template <class E>
+constexpr std::optional<E> enum_from(std::string_view name) {
+  for (const auto& [v, n] : spellings(E{}))
+    if (name == n) return v;
+  return std::nullopt;
+}
 
 }  // namespace sbdem
