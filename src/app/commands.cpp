@@ -216,7 +216,8 @@ void stop_if_requested(MPI_Comm comm) {
 }
 
 int run_command(MPI_Comm comm, const CommandOptions& opt) {
-  install_stop_handlers();  // a stop while checking the scene is honoured once it is checked
+  // A stop while checking the scene is honoured once it is checked; rank 0 alone says so.
+  install_stop_handlers(rank_of(comm) == 0);
   const std::optional<std::string> out_dir = out_dir_of(comm, opt);
   if (!out_dir) return 2;
   auto p = prepare(comm, opt);

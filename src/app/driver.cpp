@@ -278,8 +278,7 @@ void Driver::step_until(std::int64_t end_step, bool until_settled, double ke_thr
       throw RunInterrupted("run interrupted after step " + std::to_string(step));
     }
     if (schedule_.stop_poll_due(step)) poll_stop_request();
-    if (schedule_.progress_check_due(step - start))
-      print_progress(step - start, end_step - start, t0);
+    if (schedule_.progress_check_due(step - start)) print_progress(step - start, end_step, t0);
   }
 }
 
@@ -329,8 +328,9 @@ void Driver::poll_stop_request() {
                  " s ([output] wall_limit)");
 }
 
-// Collective: about every 2 s (rank 0's clock), the progress line on rank 0.
-void Driver::print_progress(std::int64_t done, std::int64_t n, Clock::time_point t0) {
+// Collective: about every 2 s (rank 0's clock), the progress line on rank 0: the absolute step
+// (the one counter of the run, across phases and restarts) out of the phase's last step.
+void Driver::print_progress(std::int64_t done, std::int64_t end_step, Clock::time_point t0) {
   int due = rank_ == 0 && !ctx_.quiet && seconds_since(last_print_) > 2.0 ? 1 : 0;
   MPI_Bcast(&due, 1, MPI_INT, 0, ctx_.comm);
   if (due == 0) return;
@@ -339,10 +339,11 @@ void Driver::print_progress(std::int64_t done, std::int64_t n, Clock::time_point
   last_print_ = Clock::now();
   if (rank_ != 0) return;
   const double wall = seconds_since(t0), rate = static_cast<double>(done) / wall;
-  const double eta = rate > 0 ? static_cast<double>(n - done) / rate : 0.0;
+  const std::int64_t step = sim_->step_count();
+  const double eta = rate > 0 ? static_cast<double>(end_step - step) / rate : 0.0;
   std::printf(
       "[%s] step %lld/%lld  phi %.2f deg  t %.5g s  %.0f steps/s  ETA %.0f s  KE %.4g J%s\n",
-      phase_name(rec_.phase), static_cast<long long>(done), static_cast<long long>(n),
+      phase_name(rec_.phase), static_cast<long long>(step), static_cast<long long>(end_step),
       drive_angle_deg(*sim_), sim_->time(), rate, eta, ke, errors.c_str());
   std::fflush(stdout);
 }

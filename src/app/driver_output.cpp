@@ -290,8 +290,10 @@ void Driver::write_run_json() {
       {"max_overlap_m", cs.max_overlap_m},
       {"max_overlap_over_mean_diameter", cs.max_overlap_m / (2.0 * ctx_.derived.radius_mean_m)}};
   Json files = {{"snapshots", fs::path(writer_->path()).filename().string()},
+                {"snapshots_xdmf", fs::path(writer_->xdmf_path()).filename().string()},
                 {"checkpoint", "checkpoint.h5"}};
   if (wrote_prepared_) files["prepared"] = "prepared.h5";
+  if (valid_bins_ >= 0) files["fields"] = "fields.h5", files["fields_xdmf"] = "fields.xdmf";
   j["files"] = std::move(files);
   if (ctx_.scene.kind == SceneKind::split_bottom) j["protocol"] = protocol_json(rec_, ctx_.scene);
   on_rank0<RunFailure>(ctx_.comm, [&] { write_json_file(out("run.json"), j); });

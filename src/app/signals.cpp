@@ -17,6 +17,7 @@ namespace {
 constexpr double kSecondSignalAfter_s = 1.0;
 
 volatile std::sig_atomic_t g_first_signal = 0;
+bool g_announce = true;   // this process prints the stop notes (rank 0: one line per job)
 timespec g_first_time{};  // written by the handler only, before g_first_signal is set
 
 double seconds_since_first() {
@@ -28,6 +29,7 @@ double seconds_since_first() {
 
 // write(2) is async-signal-safe; the message says what the second signal does.
 void say(const char* text) {
+  if (!g_announce) return;
   std::size_t n = 0;
   while (text[n] != '\0') ++n;
   if (write(STDERR_FILENO, text, n) < 0) return;
@@ -47,7 +49,8 @@ extern "C" void on_stop_signal(int sig) {
 }
 }  // namespace
 
-void install_stop_handlers() {
+void install_stop_handlers(bool announce) {
+  g_announce = announce;
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);

@@ -59,7 +59,7 @@ class Driver {
   void warn_no_valid_bins() const;
   void warn_all_glued() const;
   void set_averaging_walls();
-  void print_progress(std::int64_t done, std::int64_t n, Clock::time_point t0);
+  void print_progress(std::int64_t done, std::int64_t end_step, Clock::time_point t0);
   void start_averaging();
   void apply_stiffness_ramp();
   bool in_stiffness_ramp() const;

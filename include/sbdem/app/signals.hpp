@@ -12,7 +12,8 @@
 
 namespace sbdem {
 
-void install_stop_handlers();
+// announce: this process prints the notes of a stop (rank 0 only: one line per job).
+void install_stop_handlers(bool announce = true);
 // The signal number of the first stop request, 0 when none came.
 int stop_signal();
 const char* signal_name(int sig);
