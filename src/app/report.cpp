@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sbdem/app/error_scaling.hpp"
 #include "sbdem/app/run_plan.hpp"
 #include "sbdem/averaging/toroidal_grid.hpp"
 #include "sbdem/core/text.hpp"
@@ -167,6 +168,22 @@ void print_time_estimate(const Scene& s, const DerivedParameters& d, const Measu
                rate.ranks == 1 ? ", about half on 2" : "", t * rate.ranks / 64.0 / 3600.0);
 }
 
+// The band centre's errors expected for the scene's window (split_bottom with averaging).
+void print_expected_errors(const Scene& s, const DerivedParameters& d, std::FILE* out) {
+  const double w = averaging_window_degrees(s, d), n = band_particles_per_bin(s, d);
+  if (!(w > 0.0) || !(n > 0.0)) return;
+  const ExpectedErrors e = expected_errors(w, n);
+  std::fprintf(
+      out,
+      "expected error   band centre, 1 sigma, for the %.4g-degree window at about %.3g "
+      "particles per bin: mu +-%.2g %%, p +-%.2g %%, nu +-%.2g\n"
+      "                 (from %s; within about 30 %%, nu's a factor 2; p's time error only: "
+      "packings of one count also differ in bed height)\n"
+      "                 mu +-1 %% would need about %.3g degrees; an error is stated once "
+      "its window holds 32 independent samples\n",
+      w, n, 100.0 * e.rel_mu, 100.0 * e.rel_p, e.nu, kErrorScaling, window_for_rel_error(0.01, n));
+}
+
 }  // namespace
 
 void print_info(const Scene& s, const DerivedParameters& d, const MeasuredRate& rate,
@@ -202,6 +219,7 @@ void print_info(const Scene& s, const DerivedParameters& d, const MeasuredRate& 
   std::fprintf(out, "memory           about %.0f bytes per particle, %.3g MB in all\n",
                memory_per_particle_bytes(), n * memory_per_particle_bytes() / 1e6);
   print_time_estimate(s, d, rate, n, out);
+  print_expected_errors(s, d, out);
 }
 
 }  // namespace sbdem

@@ -50,6 +50,7 @@ BandCentre band_centre(const FieldsFile& f) {
   b.p_Pa = at(f, "p", best, k), b.p_stderr_Pa = at(f, "p_stderr", best, k);
   b.nu = at(f, "nu", best, k), b.nu_stderr = at(f, "nu_stderr", best, k);
   b.gammadot_1_s = at(f, "gammadot", best, k), b.I = at(f, "I", best, k);
+  b.n_particles = at(f, "n_particles", best, k);
   b.mu_neff = at(f, "mu_neff", best, k), b.p_neff = at(f, "p_neff", best, k);
   b.nu_neff = at(f, "nu_neff", best, k);
   // A file holds no verdicts: a finite error was stated, a NaN one was not (no plateau or

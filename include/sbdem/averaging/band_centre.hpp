@@ -22,6 +22,7 @@ struct BandCentre {
   double p_Pa = 0.0, p_stderr_Pa = kNaN;
   double nu = 0.0, nu_stderr = kNaN;
   double gammadot_1_s = 0.0, I = 0.0;
+  double n_particles = 0.0;  // mean particles in the bin
   double mu_neff = kNaN, p_neff = kNaN, nu_neff = kNaN;
   // Whether each error is stated and why not (a file read back: stated where it is finite).
   BlockingVerdict mu_error = BlockingVerdict::too_short, p_error = BlockingVerdict::too_short,
