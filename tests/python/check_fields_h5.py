@@ -79,6 +79,14 @@ def check_h5(path):
                 check(bool(np.all(np.isfinite(a))), f"{name}: finite in every bin")
                 continue
             check(bool(np.all(np.isnan(a[bad]))), f"{name}: NaN in every invalid bin")
+            if name.endswith("_stderr") or name.endswith("_neff"):
+                # an error that cannot be trusted is NaN (flagged), never 0 or a small number
+                ok = a[~bad]
+                check(bool(np.all(np.isnan(ok) | (np.isfinite(ok) & (ok >= 0)))),
+                      f"{name}: a finite non-negative error or NaN (flagged) in every valid bin")
+                if name.endswith("_stderr"):
+                    check(not bool(np.any(ok == 0.0)), f"{name}: no zero stated error")
+                continue
             check(bool(np.all(np.isfinite(a[~bad]))), f"{name}: finite in every valid bin")
         check(text(f["fields/density"].attrs["units"]) == "kg m-3", "density units kg m-3 (CF spelling)")
         check(text(f["fields/gammadot"].attrs["units"]) == "s-1", "gammadot units s-1")
