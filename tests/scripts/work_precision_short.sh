@@ -73,7 +73,10 @@ for r in evr:
     if r in coll or (r in shear and not reference):
         check(math.isfinite(num(r["measured_error"])), f"no measured error: {r}")
     if r["cell"] == "demo":
-        check(math.isfinite(num(r["stated_error"])) and num(r["stated_error"]) > 0, f"no stated error: {r}")
+        # stated: positive, or NaN where the run flags its error (the short windows are too
+        # short against the correlation time: issue 26 item 3), never 0
+        st = num(r["stated_error"])
+        check(math.isnan(st) or st > 0, f"a stated error that is neither positive nor flagged: {r}")
 
 wp = rows("work_precision.csv")
 check(len(wp) == 39, f"work_precision.csv has {len(wp)} rows, not 39")
