@@ -128,6 +128,26 @@ class Replicas(Base):
             self.sweep('replicas = -1\n[[point]]\n"gravity.g" = 1.0\n')
 
 
+class PackingFrom(Base):
+    """packing_from = NAME: a point starts from another point's prepared.h5 (a fill that cannot
+    fall into soft contacts under strong gravity re-settles a settled bed instead), and waits
+    for that point."""
+
+    def test_packing_from_another_point(self):
+        s = self.sweep('share_packing = false\n[[point]]\nname = "base"\n"gravity.g" = 10.0\n'
+                       '[[point]]\nname = "strong"\n"gravity.g" = 50.0\npacking_from = "base"\n')
+        base, strong = s.points
+        self.assertEqual(strong.packing_from, "base")
+        self.assertNotIn("packing_from", strong.overrides)
+        ov = s.point_overrides(strong)
+        self.assertEqual(ov["preparation.packing"], os.path.join("..", "base", "prepared.h5"))
+        self.assertNotIn("preparation.packing", s.point_overrides(strong, with_packing=False))
+        self.assertNotIn("preparation.packing", s.point_overrides(base))
+        runner = sw.Queue(s, jobs=1)
+        self.assertFalse(runner._ready(strong, []))  # base has not run
+        self.assertTrue(runner._ready(base, []))
+
+
 class Groups(Base):
     def test_points_share_a_geometry_unless_it_differs(self):
         s = self.sweep('[[point]]\n"gravity.g" = 1.0\n"geometry.rotation_hz" = 0.2\n'

@@ -29,6 +29,9 @@ A sweep file (TOML) names a base scene and the points:
     "geometry.rotation_hz" = 0.01
     # name = "..."               # optional; default from the values: g10_kn1000_f0.01
     # replicas = 4               # optional; default [sweep] replicas (default 1), see below
+    # packing_from = "NAME"      # optional: start from point NAME's prepared.h5 (re-settled
+                                 # under this point's g and k_n): for a fill that cannot fall
+                                 # into soft contacts under strong gravity; waits for NAME
 
     [slurm]                      # options of --slurm (all optional)
     partition = "compute"
@@ -377,6 +380,7 @@ class Point:
         self.group = None               # PrepGroup or None
         self.origin = ""                # where its own keys are: "[grid]" or "[[point]] #N"
         self.replica = None             # {replica, replicas, replica_group, seed} of a replica
+        self.packing_from = None        # name of the point whose prepared.h5 it starts from
 
     @property
     def lock(self):
@@ -486,7 +490,7 @@ class Sweep:
 
     def _check_overrides(self, d, where):
         for k, v in d.items():
-            if k in ("name", "replicas"):
+            if k in ("name", "replicas", "packing_from"):
                 continue
             if "." not in k:
                 raise SweepError(f"{self.path}: {where}: key '{k}' is not of the form section.key")
@@ -507,9 +511,11 @@ class Sweep:
         pts = self.doc.get("point", [])
         if not isinstance(pts, list):
             raise SweepError(f"{self.path}: 'point' must be an array of tables ([[point]])")
+        packing_from = {}  # origin -> the point whose prepared packing it starts from
         for i, p in enumerate(pts):
             self._check_overrides(p, f"[[point]] #{i + 1}")
-            own = {k: v for k, v in p.items() if k not in ("name", "replicas")}
+            own = {k: v for k, v in p.items() if k not in ("name", "replicas", "packing_from")}
+            packing_from[f"[[point]] #{i + 1}"] = p.get("packing_from")
             n = self._replica_count(p.get("replicas", self.replicas), f"[[point]] #{i + 1}")
             rows += self._replica_rows(own, p.get("name"), f"[[point]] #{i + 1}", n)
         if not rows:
@@ -528,6 +534,7 @@ class Sweep:
             ov.update(self._cadence_overrides(ov))
             p = Point(self, name, ov, list(own))
             p.origin = origin
+            p.packing_from = packing_from.get(origin)
             if replica:
                 p.replica = {"replica": replica[0], "replicas": replica[1], "replica_group": group,
                              "seed": replica[2]}
@@ -699,7 +706,9 @@ class Sweep:
 
     def point_overrides(self, p, with_packing=True):
         ov = dict(p.overrides)
-        if with_packing and p.group is not None and not p.group.failed():
+        if with_packing and p.packing_from:
+            ov["preparation.packing"] = os.path.relpath(self.out / p.packing_from / "prepared.h5", p.dir)
+        elif with_packing and p.group is not None and not p.group.failed():
             ov["preparation.packing"] = os.path.relpath(p.group.packing, p.dir)
         return ov
 
@@ -1133,6 +1142,10 @@ class Queue:
             self._ready(p, waiting_prep) and not p.lock.held_elsewhere() for p in waiting)
 
     def _ready(self, p, waiting_prep):
+        if p.packing_from:  # waits for the point whose packing it takes, unless that failed
+            src = next((q for q in self.sweep.points if q.name == p.packing_from), None)
+            if src is not None and not run_complete(src.dir) and self.sweep.state(src)[0] != "failed":
+                return False
         g = p.group
         if g is None or g.complete() or g.failed():
             return True
