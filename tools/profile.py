@@ -76,7 +76,14 @@ def model(r, rc, width):
 
 
 def fit_band(r, w, e):
-    """Weighted erf fit; errors scaled by sqrt(chi2_red) when the scatter exceeds them."""
+    """Weighted erf fit; errors scaled by sqrt(chi2_red) when the scatter exceeds them. A bin whose
+    error is flagged (NaN: the blocking found no plateau, or too few independent samples) weighs
+    as the largest stated error of the profile; with none stated, every bin weighs the same."""
+    stated = np.isfinite(e) & (e > 0)
+    if not stated.any():  # the errors from the scatter alone
+        p, cov = curve_fit(model, r, w, p0=[np.median(r), 0.005], maxfev=20000)
+        return p, np.sqrt(np.diag(cov)), math.nan
+    e = np.where(stated, e, e[stated].max())
     floor = max(1e-3, 0.1 * float(np.median(e[e > 0]))) if np.any(e > 0) else 1e-3
     sigma = np.maximum(e, floor)
     p, cov = curve_fit(model, r, w, p0=[np.median(r), 0.005], sigma=sigma, absolute_sigma=True,
