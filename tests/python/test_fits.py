@@ -4,8 +4,12 @@
 For every law of SPEC section 6: synthetic data from known parameters with Gaussian noise of
 known sigma -> the fit recovers each parameter within 3 of its stated 1-sigma errors, with a
 reduced chi-square near 1. Then a coverage check of the stated errors: over many noise
-realisations about 68 % of the fits land within 1 sigma of the truth. And the robustness
-contract: fits that cannot be done report so and never raise.
+realisations about 68 % of the fits land within 1 sigma of the truth. The honesty rules of
+issue 27 (class Honesty): parameters the data do not fix are flagged and their law is not
+drawn (a power law over less than a decade, a relative error above 100 %, a singular
+covariance, a saturation beyond the data), the physical bounds hold (F_2, mu_iso >= 0), and on
+data with noisy x the fit with the errors of x and y beats the fit with those of y alone. And
+the robustness contract: fits that cannot be done report so and never raise.
 
 Run: /usr/bin/python3 tests/python/test_fits.py   (or through tests/scripts/rheology_fits.sh)
 """
@@ -162,6 +166,158 @@ class RecoverParameters(unittest.TestCase):
         r = fits.fit_mu_pstar(x, y + 1e-3 * np.sin(np.arange(30)), s)
         self.assertTrue(r.ok, r.message)
         self.assertEqual(r.n, 29)
+
+
+class Honesty(unittest.TestCase):
+    """Issue 27 item 3: parameters the data do not fix are flagged (and their laws not drawn),
+    physical bounds hold, the errors of x are used, and each fit says what its errors are."""
+
+    def test_constrained_fit_is_drawn_and_says_its_errors(self):
+        rng = np.random.default_rng(RNG_SEED + 10)
+        pst = np.geomspace(1e-4, 3e-2, 120)
+        s = np.full(pst.shape, 0.01)
+        r = fits.fit_mu_pstar(pst, noisy(rng, 0.32 - (pst / 0.12) ** 0.5, 3 * s), s,
+                              error_bars="time error of one run")
+        self.assertTrue(r.drawable, r.reasons)
+        self.assertEqual(r.weak(), [])
+        self.assertEqual(r.error_bars, "time error of one run")
+        self.assertIn("scaled by sqrt(chi2_red)", r.error_scaling)  # scatter 3x the stated errors
+        d = r.as_dict()
+        for k in ("chi2_red", "n", "error_bars", "error_scaling", "method", "drawn"):
+            self.assertIn(k, d)
+        self.assertTrue(all(p["constrained"] for p in d["parameters"].values()))
+        honest = fits.fit_mu_pstar(pst, noisy(rng, 0.32 - (pst / 0.12) ** 0.5, s), s)
+        self.assertIn("not scaled", honest.error_scaling)
+
+    def test_power_law_over_less_than_a_decade_is_not_constrained(self):
+        """The paper reference row: p* over 0.8 decades; the free fit gave beta1 = 7.2 +- 50 and
+        drew it. Exponent and scale are flagged, the plateau with them, and it is not drawn."""
+        rng = np.random.default_rng(RNG_SEED + 11)
+        pst = np.geomspace(1.4e-3, 8.7e-3, 15)
+        s = np.full(pst.shape, 0.004)
+        r = fits.fit_mu_pstar(pst, noisy(rng, 0.32 - (pst / 0.12) ** 0.5, s), s)
+        self.assertTrue(r.ok, r.message)
+        self.assertFalse(r.drawable)
+        self.assertEqual(set(r.weak()), {"mu_r", "p*_sigma", "beta1"})
+        self.assertIn("decades", r.reasons["beta1"])
+        self.assertIn("shape", r.reasons["mu_r"])
+        self.assertFalse(r.as_dict()["drawn"])
+
+    def test_large_relative_error_is_not_constrained(self):
+        rng = np.random.default_rng(RNG_SEED + 12)
+        k = np.geomspace(1e-5, 3e-3, 12)
+        s = np.full(k.shape, 0.01)  # noise far above the variation of the law
+        r = fits.fit_mu_kappa(k, noisy(rng, 0.17 - (k / 0.5) ** 0.5, s), s)
+        self.assertTrue(r.ok, r.message)
+        self.assertFalse(r.drawable)
+        self.assertTrue(any("relative error" in w or "limit" in w for w in r.reasons.values()), r.reasons)
+
+    def test_singular_covariance_is_not_constrained(self):
+        """Two parameters the model cannot tell apart: the covariance is singular."""
+        x = np.linspace(1.0, 2.0, 20)
+        y = 0.3 * x
+        pars = [fits.Par("a"), fits.Par("b")]
+        r = fits._bounded_fit("t", "y = (a + b) x", pars, lambda xx, q: (q[0] + q[1]) * xx, x, y,
+                              np.full(x.shape, 0.01), None, [[0.1, 0.1]])
+        self.assertTrue(r.ok)
+        self.assertEqual(r.weak(), ["a", "b"])
+        self.assertIn("singular", r.reasons["a"])
+        self.assertFalse(r.drawable)
+
+    def test_saturation_beyond_the_data_is_not_constrained(self):
+        """mu(I) on data that never bend (I far below I_0): I_0 runs to the fit's limit, which
+        is no physical bound."""
+        I = np.geomspace(1e-5, 1e-3, 40)
+        mu = 0.15 + 30.0 * I
+        r = fits.fit_mu_I(I, mu + 1e-4 * np.sin(np.arange(40)), np.full(I.shape, 1e-3))
+        self.assertTrue(r.ok, r.message)
+        self.assertFalse(r.drawable)
+        self.assertIn("I_0", r.weak())
+
+    def test_physical_bounds_hold(self):
+        rng = np.random.default_rng(RNG_SEED + 13)
+        I = np.geomspace(1e-3, 1.0, 80)
+        s = np.full(I.shape, 0.004)
+        # the laptop's fast rows: F_dev falls towards zero at large I; a free fit gave F_2 = -0.03
+        fd = noisy(rng, 0.11 + (-0.03 - 0.11) / (1 + 0.2 / I), s)
+        r = fits.fit_fdev_I(I, fd, s)
+        self.assertTrue(r.ok, r.message)
+        self.assertGreaterEqual(r.value("F_2"), 0.0)
+        self.assertGreaterEqual(r.value("F_0"), 0.0)
+        self.assertIn("F_2", r.at_bound)
+        self.assertEqual(r.value("F_2"), 0.0)
+        # an intercept the data put below zero: mu_iso = 0 on its bound, b still fitted
+        fdev = np.linspace(0.05, 0.12, 60)
+        m = fits.fit_mu_fdev(fdev, noisy(rng, -0.03 + 2.0 * fdev, 0.002), np.full(60, 0.002))
+        self.assertEqual(m.value("mu_iso"), 0.0)
+        self.assertIn("mu_iso", m.at_bound)
+        self.assertGreater(m.value("b"), 0)
+        # exponents positive, fabric and friction plateaus non-negative, a* > 0, 0 < nu_c < 1
+        pst = np.geomspace(1e-4, 3e-2, 60)
+        for f, y in ((fits.fit_fdev_pstar, 0.01 - (pst / 0.02) ** 0.3),
+                     (fits.fit_mu_pstar, 0.02 - (pst / 0.05) ** 0.2)):
+            q = f(pst, noisy(rng, y, 0.003), np.full(pst.shape, 0.003))
+            if q.ok:
+                self.assertGreaterEqual(q.values[0], 0.0)
+                self.assertGreater(q.values[2], 0.0)
+        nu = np.linspace(0.60, 0.66, 50)
+        pk = fits.fit_packing(nu, noisy(rng, 0.4 * (nu - 0.58), 1e-3), np.full(50, 1e-3))
+        self.assertGreater(pk.value("a*"), 0)
+        self.assertTrue(0 < pk.value("nu_c") < 1)
+
+    def test_x_and_y_errors_beat_y_only(self):
+        """On data with noisy x, the effective-variance fit (errors of x and y) is closer to the
+        truth than the fit with the errors of y alone, which regression dilution biases; and it
+        keeps the y-only result beside it for comparison."""
+        rng = np.random.default_rng(RNG_SEED + 14)
+        a, nuc, b, mui = 0.4, 0.60, 1.5, 0.02
+        nu_t = np.linspace(0.605, 0.625, 60)
+        fd_t = np.linspace(0.07, 0.11, 60)
+        s_nu, s_ps, s_fd, s_mu = np.full(60, 2e-3), np.full(60, 2e-4), np.full(60, 6e-3), np.full(60, 4e-3)
+        both, yonly, bb, by = [], [], [], []
+        for _ in range(40):
+            nu, ps = noisy(rng, nu_t, s_nu), noisy(rng, a * (nu_t - nuc), s_ps)
+            r2 = fits.fit_packing(nu, ps, s_ps, s_nu)
+            r1 = fits.fit_packing(nu, ps, s_ps, None)
+            self.assertIn("effective variance", r2.method)
+            self.assertIn("y_errors_only", r2.extra)
+            self.assertAlmostEqual(r2.extra["y_errors_only"]["a*"]["value"], r1.value("a*"), places=6)
+            both.append(r2.value("a*"))
+            yonly.append(r1.value("a*"))
+            fd, mu = noisy(rng, fd_t, s_fd), noisy(rng, mui + b * fd_t, s_mu)
+            bb.append(fits.fit_mu_fdev(fd, mu, s_mu, s_fd).value("b"))
+            by.append(fits.fit_mu_fdev(fd, mu, s_mu, None).value("b"))
+        self.assertLess(abs(np.mean(both) - a), abs(np.mean(yonly) - a))
+        self.assertLess(abs(np.mean(both) - a), 0.1 * a)
+        self.assertLess(abs(np.mean(bb) - b), abs(np.mean(by) - b))
+        self.assertLess(abs(np.mean(bb) - b), 0.1 * b)
+
+    def test_errors_of_x_in_a_power_law(self):
+        rng = np.random.default_rng(RNG_SEED + 15)
+        pst = np.geomspace(1e-4, 3e-2, 100)
+        sx = 0.05 * pst
+        truth = {"mu_r": 0.32, "p*_sigma": 0.12, "beta1": 0.5}
+        y = 0.32 - (noisy(rng, pst, sx) / 0.12) ** 0.5  # the noise enters through x
+        r = fits.fit_mu_pstar(pst, noisy(rng, y, 0.003), np.full(pst.shape, 0.003), sigma_p_star=sx)
+        self.assertTrue(r.drawable, r.reasons)
+        for k, v in truth.items():
+            self.assertLess(abs(r.value(k) - v), 3 * r.error(k), f"{k}: {r.value(k)} +- {r.error(k)}")
+        self.assertLess(abs(r.chi2_red - 1), 0.5)
+
+
+    def test_points_without_a_stated_error_are_left_out_and_counted(self):
+        """sbdem states NaN where blocking cannot trust an error: such points are no data for a
+        weighted fit, and the fit says how many it left out."""
+        rng = np.random.default_rng(RNG_SEED + 16)
+        fd = np.linspace(0.05, 0.12, 40)
+        s = np.full(40, 0.004)
+        s[:5] = np.nan
+        sx = np.full(40, 0.002)
+        sx[5:8] = np.nan
+        r = fits.fit_mu_fdev(fd, noisy(rng, 0.02 + 1.5 * fd, 0.004), s, sx)
+        self.assertTrue(r.ok, r.message)
+        self.assertEqual(r.n, 32)
+        self.assertEqual(r.extra["left_out_error_not_stated"], 8)
 
 
 class Robustness(unittest.TestCase):
