@@ -1,34 +1,46 @@
 #!/usr/bin/python3
 """tools/rheology.py SWEEP_OUT_DIR [--out REPORT_DIR] [--mode quasistatic|rheology]
+tools/rheology.py --from-bins BINS.csv --out REPORT_DIR [--mode ...]
 
 The analysis of SPEC section 6 over a sweep's runs (the point directories of tools/sweep, or
 any folder of run directories, or one run directory): reads each run's fields.h5 and run.json,
 selects the shear-band bins (valid, gammadot > gammadot_c with gammadot_c = 10 Omega/2pi in
 the quasi-static analysis, Omega/2pi in the rheology one; fields.h5 marks a bin valid only where
 every field means what its name says: at least 90 % of it bulk material, a mean diameter or more
-beyond the glued shells and below the free surface; --nu-min, default 0, can leave out dilute
-bins on top of that), fits the
-laws with 1-sigma
-parameter errors (tools/sbdem_tools/fits.py: weighted by the NAME_stderr fields, errors
-scaled up by the reduced chi-square when the scatter exceeds the stated errors), and writes
-to REPORT_DIR (default SWEEP_OUT_DIR/report_MODE):
+beyond the glued shells and below the free surface; a valid bin with no valid bin beside it in
+its row is a sliver between walls, not bulk, and is left out here and blank in the maps;
+--nu-min, default 0, can leave out dilute bins on top of that), fits the laws with 1-sigma
+parameter errors (tools/sbdem_tools/fits.py: bounded least squares with the physical bounds,
+the errors of x and y both used where both exist, errors scaled up by sqrt(chi2_red) when the
+scatter exceeds the stated errors, each parameter judged constrained by the data or not; a law
+with a parameter not constrained is reported as such and its curve is not drawn), and writes to
+REPORT_DIR (default SWEEP_OUT_DIR/report_MODE):
 
-  report.md       fitted parameters per run and across runs (value +- error, bins used);
-                  fits that cannot be done are listed with the reason
-  fits.json       the same, machine readable
-  bins.csv        every selected bin (run, r, z, p, tau, mu, nu, gammadot, I, p_star, F_dev, ...)
-  *.png           tau vs p coloured by gammadot; mu vs kappa and vs p* (log x); nu and F_dev vs
-                  p*; mu vs F_dev; mu and F_dev vs I; maps/RUN.png: angular velocity,
-                  gammadot, p and mu over (r, z) with the band's edge gammadot = gammadot_c
+  report.md       fitted parameters per run and across runs (value +- error, constrained or
+                  why not, chi2_red, what the error bars contain); fits not done, with the reason
+  fits.json       the same, machine readable; "laws" and "parameters" name each law's
+                  parameters as kappa_law.mu_r, local_mu.beta1, packing.nu_c, ... (LAWS below)
+  bins.csv        every selected bin (run, r, z, p, tau, mu, nu, gammadot, I, p_star, F_dev,
+                  the shape factors, ...), enough to make the report again (--from-bins)
+  *.png, *.pdf    tau vs p coloured by gammadot; mu_0global vs kappa (log-linear); mu, nu,
+                  F_dev and the stress and fabric shape factors vs p* (log x); mu vs F_dev;
+                  mu and F_dev vs I: every point with its error bars (x and y), colour by g
+                  (by Omega/2pi against I), marker by k_n, one legend; maps/RUN.png: angular
+                  velocity, gammadot, p and mu over (r, z) with the band's edge
 
 Which runs feed which fit:
   per run       tau = mu_0global p (through the origin); p* = a* (nu - nu_c); mu = mu_iso + b F_dev
   quasi-static  runs whose rotation rate is at most --qs-max-hz (default: the most common rate
-                of the sweep, i.e. the quasi-static rows): mu_0global(kappa), mu(p*), p*(nu),
-                F_dev(p*), mu(F_dev) over their pooled bins
-  rheology      runs with the most common (g, k_n) (the rotation-rate rows; --all-runs: every
-                run): mu(I), the log law below I*, F_dev(I) at fixed pressure (bins within a
-                factor --fdev-p-window of the median p* of that set)
+                of the sweep, the lowest of those tied, i.e. the quasi-static rows), not dilute:
+                mu_0global(kappa), mu(p*), p*(nu), F_dev(p*), mu(F_dev) over their pooled bins
+  rheology      runs with the most common (g, k_n) (the rotation-rate rows and the quasi-static
+                row at that g, k_n; --all-runs: every run), not dilute: mu(I), the log law below
+                I*, F_dev(I) at fixed pressure (bins within a factor --fdev-p-window of the
+                median p* of that set)
+  dilute        a run whose shear-band bins have a median nu below --dense-nu (default 0.55,
+                about random loose packing: below it no lasting contact network carries the
+                stress) is dilute: its per-run fits are reported, its points drawn open, and it
+                is left out of every law above (--keep-dilute keeps it in the rheology fits)
 Replicas (runs of one point with other seeds: tools/sweep's replicas = N, or any runs whose
 scene as run differs only in scene.seed, the packing file, output and parallel keys): combined
 per bin into one ensemble (tools/sbdem_tools/fields.py Ensemble: the replicas' mean, the ensemble
@@ -37,9 +49,13 @@ error max(spread/sqrt(N), time error of the mean) below 10 replicas, the spread'
 ensemble errors (--error-bars time: the time errors), labelled. Runs of one point that sheared
 the same packing (same scene.seed and fill, or one packing file) or hold the same data are
 copies, not replicas: refused (exit 2) naming their directories.
+--from-bins BINS.csv: the report again from a bins.csv this tool wrote (the runs' fields.h5 not
+at hand): its bins stand for the valid bins of each run (a bin with no other bin beside it in
+its row is left out, as above), selected again at the mode's gammadot_c (which must not be below
+the file's); no maps. Make it from the widest selection (a --mode rheology bins.csv).
 Exit status: 0 when at least one run was analysed, 1 when none had usable fields, 2 on bad
 arguments or inputs that cannot be analysed (a fields.h5 that fails its checksum, copies of one
-run offered as replicas).
+run offered as replicas, a bins.csv that lacks columns or bins).
 """
 from __future__ import annotations
 
@@ -60,7 +76,9 @@ import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.colors import LogNorm, Normalize  # noqa: E402
+from matplotlib.colors import LogNorm  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.ticker import LogLocator, NullFormatter, FuncFormatter  # noqa: E402
 
 from sbdem_tools import fits  # noqa: E402
 from sbdem_tools.fields import FEW_REPLICAS, Ensemble, Run, fields_checksum, find_runs  # noqa: E402
@@ -68,17 +86,46 @@ from sbdem_tools.fields import FEW_REPLICAS, Ensemble, Run, fields_checksum, fin
 CSV_COLUMNS = ["run", "r_m", "z_m", "p_Pa", "p_stderr", "tau_Pa", "tau_stderr", "mu", "mu_stderr", "nu",
                "nu_stderr", "gammadot_1_s", "I", "I_k", "p_star", "p_star_stderr", "F_dev", "F_dev_stderr",
                "angular_velocity_rad_s", "kappa", "g_m_s2", "k_n_N_m", "rotation_hz", "gammadot_c_1_s",
-               "quasistatic_set", "rheology_set", "replicas"]
+               "quasistatic_set", "rheology_set", "replicas",
+               # added by issue 27 (after the older columns, which keep their places)
+               "I_stderr", "stress_shape", "stress_shape_stderr", "fabric_shape", "fabric_shape_stderr", "dilute"]
+
+# bins.csv column -> (the field, its error column)
+CSV_FIELDS = {"r": ("r_m", None), "z": ("z_m", None), "p": ("p_Pa", "p_stderr"), "tau": ("tau_Pa", "tau_stderr"),
+              "mu": ("mu", "mu_stderr"), "nu": ("nu", "nu_stderr"), "gammadot": ("gammadot_1_s", None),
+              "I": ("I", "I_stderr"), "I_k": ("I_k", None), "p_star": ("p_star", "p_star_stderr"),
+              "F_dev": ("F_dev", "F_dev_stderr"), "angular_velocity": ("angular_velocity_rad_s", None),
+              "stress_shape": ("stress_shape", "stress_shape_stderr"),
+              "fabric_shape": ("fabric_shape", "fabric_shape_stderr")}
+FIELDS = ("p", "tau", "mu", "nu", "gammadot", "I", "I_k", "p_star", "F_dev", "angular_velocity", "stress_shape",
+          "fabric_shape")
+
+DENSE_NU = 0.55  # --dense-nu: below this median nu a run's band is dilute (random loose packing ~0.55)
+
+# fits.json "laws": the study's name of each law (issue 27 item 5) -> (the fit's key, {name: fit's name})
+LAWS = {
+    "kappa_law": ("mu_kappa", {"mu_r": "mu_r", "kappa_0": "kappa_0", "alpha": "alpha"}),
+    "local_mu": ("mu_pstar", {"mu_r": "mu_r", "p_star_sigma": "p*_sigma", "beta1": "beta1"}),
+    "packing": ("packing", {"nu_c": "nu_c", "a_star": "a*"}),
+    "fabric": ("fdev_pstar", {"F_r": "F_r", "p_star_F": "p*_F", "beta2": "beta2"}),
+    "fabric_correlation": ("mu_fdev", {"b": "b", "mu_iso": "mu_iso"}),
+    "rate": ("mu_I", {"mu_0": "mu_0", "mu_2": "mu_2", "I_0": "I_0"}),
+    "rate_log": ("mu_log", {"alpha": "alpha", "I_star": "I*"}),
+    "rate_fabric": ("fdev_I", {"F_0": "F_0", "F_2": "F_2", "I_0": "I_0F"}),
+}
 
 
 # ---------------------------------------------------------------------------- formatting
 
 def pm(v, e):
-    """value +- error with the error to 2 significant digits."""
+    """value +- error with the error to 2 significant digits (an error far above the value:
+    both to 2 significant digits)."""
     if v is None or not math.isfinite(v):
         return "-"
     if e is None or not math.isfinite(e) or e <= 0:
-        return f"{v:.4g}"
+        return f"{v:.4g}" if e is None or not (isinstance(e, float) and math.isinf(e)) else f"{v:.4g} ± inf"
+    if e > 10 * abs(v):
+        return f"{v:.2g} ± {e:.2g}"
     digits = max(0, 1 - int(math.floor(math.log10(e))))
     if abs(v) >= 1e4 or (abs(v) < 1e-3 and v != 0) or digits > 6:
         exp = int(math.floor(math.log10(abs(v)))) if v != 0 else int(math.floor(math.log10(e)))
@@ -94,10 +141,43 @@ def g4(v):
 
 # ---------------------------------------------------------------------------- data
 
+def isolated_in_row(r, z, dr):
+    """Per bin (centres r, z): no other bin of the set in its row (same z) within one bin
+    spacing dr in r. The material of a toroidal bin's row is never one bin wide; such a bin is
+    a sliver between glued shells (at the split of the bottom, say), not bulk."""
+    r, z = np.asarray(r, dtype=float), np.asarray(z, dtype=float)
+    out = np.ones(r.shape, bool)
+    tol = 1e-6 * max(float(np.max(np.abs(z))) if z.size else 1.0, 1e-12)
+    for i in range(r.size):
+        row = (np.abs(z - z[i]) <= tol) & (np.abs(r - r[i]) <= 1.01 * dr) & (np.arange(r.size) != i)
+        out[i] = not row.any()
+    return out
+
+
+class BinsRun:
+    """A run as bins.csv gives it (--from-bins): its numbers, no fields."""
+
+    def __init__(self, name, row, path):
+        self.name, self.dir, self.path = name, Path(path).parent, Path(path)
+        num = lambda k: float(row[k]) if row.get(k) not in (None, "") else math.nan  # noqa: E731
+        self.g, self.k_n, self.rotation_hz, self.kappa = num("g_m_s2"), num("k_n_N_m"), num("rotation_hz"), num("kappa")
+        self.omega = 2 * math.pi * self.rotation_hz
+        self.gammadot_c_file = num("gammadot_c_1_s")
+        self.replicas = int(float(row.get("replicas") or 1))
+        self.members, self.error, self.corrupt, self.ok = [], None, False, True
+        self.run_json, self.point = {}, {}
+
+    def get(self, name):
+        return None
+
+    def gammadot_c(self, mode):
+        return (10.0 if mode == "quasistatic" else 1.0) * self.rotation_hz
+
+
 class RunData:
     """A run's selected bins (1-D arrays) and its per-run fits."""
 
-    def __init__(self, run: Run, mode, nu_min=0.0):
+    def __init__(self, run, mode, nu_min=0.0, dense_nu=DENSE_NU, rows=None):
         self.run = run
         self.name = run.name
         self.gc = run.gammadot_c(mode)
@@ -105,12 +185,37 @@ class RunData:
         self.fits = {}
         self.n = 0
         self.n_low_nu = 0   # shear-band bins left out for nu < nu_min
+        self.n_isolated = 0  # valid bins left out: no valid bin beside them in their row
         self.replicas = getattr(run, "replicas", 1)  # > 1: an Ensemble of that many replicas
         self.replica_of = None  # the ensemble's name, for a replica combined into one
         self.note = ""
-        if not run.ok:
+        self.mask = None
+        self.dilute = False
+        self.nu_median = math.nan
+        if rows is not None:
+            self._from_rows(rows, nu_min)
+        elif not run.ok:
             self.note = run.error
             return
+        else:
+            self._from_fields(run, nu_min)
+        if self.n:
+            nu = self.bins["nu"]
+            if np.isfinite(nu).any():
+                self.nu_median = float(np.nanmedian(nu))
+                self.dilute = self.nu_median < dense_nu
+
+    def _select(self, valid, gd, p, nu, nu_min):
+        sel = valid & np.isfinite(gd) & (gd > self.gc) & np.isfinite(p) & (p > 0)
+        if nu is not None and nu_min > 0:
+            # a bin that is mostly empty (free surface) or mostly glued wall particles (the bottom
+            # row) is no dense flow: its mu, nu and F_dev would dominate every fit
+            low = sel & ~(np.isfinite(nu) & (nu >= nu_min))
+            self.n_low_nu = int(low.sum())
+            sel = sel & ~low
+        return sel
+
+    def _from_fields(self, run, nu_min):
         need = [n for n in ("p", "tau", "gammadot") if run.get(n) is None]
         if need:
             self.note = f"fields.h5 lacks {', '.join(need)}"
@@ -118,20 +223,17 @@ class RunData:
         if not math.isfinite(self.gc):
             self.note = "no rotation rate in run.json (parameters.omega_rad_s)"
             return
-        gd = run.get("gammadot")
-        p = run.get("p")
-        sel = run.valid & np.isfinite(gd) & (gd > self.gc) & np.isfinite(p) & (p > 0)
-        nu = run.get("nu")
-        if nu is not None and nu_min > 0:
-            # a bin that is mostly empty (free surface) or mostly glued wall particles (the bottom
-            # row) is no dense flow: its mu, nu and F_dev would dominate every fit
-            low = sel & ~(np.isfinite(nu) & (nu >= nu_min))
-            self.n_low_nu = int(low.sum())
-            sel = sel & ~low
-        self.mask = sel
         R, Z = np.meshgrid(run.r, run.z, indexing="ij")
+        valid = np.asarray(run.valid, bool).copy()
+        dr = float(np.min(np.diff(run.r))) if len(run.r) > 1 else np.inf
+        iso = np.zeros_like(valid)
+        iso[valid] = isolated_in_row(R[valid], Z[valid], dr)
+        self.n_isolated = int(iso.sum())
+        self.bulk = valid & ~iso
+        sel = self._select(self.bulk, run.get("gammadot"), run.get("p"), run.get("nu"), nu_min)
+        self.mask = sel
         self.bins["r"], self.bins["z"] = R[sel], Z[sel]
-        for name in ("p", "tau", "mu", "nu", "gammadot", "I", "I_k", "p_star", "F_dev", "angular_velocity"):
+        for name in FIELDS:
             a = run.get(name)
             self.bins[name] = a[sel] if a is not None else np.full(int(sel.sum()), np.nan)
             e = run.stderr(name)
@@ -143,22 +245,52 @@ class RunData:
             self.note = f"no bin with gammadot > {self.gc:.3g} 1/s" + \
                 (f" and nu >= {nu_min:g} ({self.n_low_nu} below)" if self.n_low_nu else "")
 
+    def _from_rows(self, rows, nu_min):
+        def col(key):
+            if key is None or key not in rows[0]:
+                return None
+            return np.array([float(r[key]) if r[key] not in ("", None) else np.nan for r in rows])
+
+        r, z = col("r_m"), col("z_m")
+        ur = np.unique(r)
+        dr = float(np.min(np.diff(ur))) if len(ur) > 1 else np.inf
+        iso = isolated_in_row(r, z, dr)
+        self.n_isolated = int(iso.sum())
+        gd, p, nu = col("gammadot_1_s"), col("p_Pa"), col("nu")
+        sel = self._select(~iso, gd, p, nu, nu_min)
+        for name, (key, ekey) in CSV_FIELDS.items():
+            a = col(key)
+            self.bins[name] = a[sel] if a is not None else np.full(int(sel.sum()), np.nan)
+            if name in ("r", "z"):
+                continue
+            e = col(ekey)
+            self.bins[name + "_stderr"] = e[sel] if e is not None else None
+            self.bins[name + "_time_stderr"] = e[sel] if e is not None and self.replicas == 1 else None
+        self.n = int(sel.sum())
+        if self.n == 0:
+            self.note = f"no bin of the file with gammadot > {self.gc:.3g} 1/s"
+
     def col(self, name):
         return self.bins.get(name)
 
     def err(self, name):
         return self.bins.get(name + "_stderr")
 
+    def bars(self):
+        """What this unit's error bars are."""
+        if self.replicas > 1:
+            return f"ensemble error over {self.replicas} replicas"
+        return "time error of one run"
+
     def fit(self):
         b = self
-        self.fits["origin_line"] = fits.fit_origin_line(b.col("p"), b.col("tau"), b.err("tau")) if self.n else \
-            fits.fit_origin_line([], [])
-        if self.n:
-            self.fits["packing"] = fits.fit_packing(b.col("nu"), b.col("p_star"), b.err("p_star"), b.err("nu"))
-            self.fits["mu_fdev"] = fits.fit_mu_fdev(b.col("F_dev"), b.col("mu"), b.err("mu"), b.err("F_dev"))
-        else:
-            self.fits["packing"] = fits.fit_packing([], [])
-            self.fits["mu_fdev"] = fits.fit_mu_fdev([], [])
+        why = f"{self.bars()} (fields' NAME_stderr)"
+        self.fits["origin_line"] = fits.fit_origin_line(b.col("p"), b.col("tau"), b.err("tau"),
+                                                        sigma_x=b.err("p"), error_bars=why)
+        self.fits["packing"] = fits.fit_packing(b.col("nu"), b.col("p_star"), b.err("p_star"), b.err("nu"),
+                                                error_bars=why)
+        self.fits["mu_fdev"] = fits.fit_mu_fdev(b.col("F_dev"), b.col("mu"), b.err("mu"), b.err("F_dev"),
+                                                error_bars=why)
 
 
 def pooled(rds, name):
@@ -173,72 +305,227 @@ def pooled_err(rds, name):
     return np.concatenate(parts) if parts else None
 
 
+def bars_of(units):
+    """What the pooled points' error bars contain, in words."""
+    used = [u for u in units if u.n]
+    single = sum(1 for u in used if u.replicas == 1)
+    ens = [u for u in used if u.replicas > 1]
+    parts = []
+    if single:
+        parts.append(f"time errors (blocking, fields' NAME_stderr) of {single} single run{'s' if single > 1 else ''}: "
+                     f"no packing-to-packing spread in them")
+    if ens:
+        ns = sorted({u.replicas for u in ens})
+        parts.append(f"ensemble errors of {len(ens)} point{'s' if len(ens) > 1 else ''} over "
+                     f"{'/'.join(map(str, ns))} replicas")
+    return "; ".join(parts) or "none"
+
+
 def most_common(values):
+    """The most common value; of values tied, the lowest (the quasi-static rate among rows that
+    each have their own)."""
     vals = [v for v in values if v is not None and math.isfinite(v)]
     if not vals:
         return None
-    return Counter(round(v, 12) for v in vals).most_common(1)[0][0]
+    counts = Counter(round(v, 12) for v in vals)
+    top = max(counts.values())
+    return min(v for v, c in counts.items() if c == top)
 
 
 # ---------------------------------------------------------------------------- plots
 
+MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*", "h", "<", ">"]
+SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
 def _save(fig, path, made):
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    """PNG and PDF beside it (the PDF without a creation date, so a report made again from the
+    same files is the same)."""
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    fig.savefig(Path(path).with_suffix(".pdf"), bbox_inches="tight", metadata={"CreationDate": None})
     plt.close(fig)
     made.append(path)
 
 
 def _no_data(ax, text="no selected bins"):
-    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes)
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, wrap=True)
 
 
-def _logx_ok(x):
-    x = np.asarray(x, dtype=float)
-    return x.size and np.any(np.isfinite(x) & (x > 0))
+def _title(ax, text, width=80):
+    """A title wrapped to lines of at most width characters (its own line breaks kept)."""
+    import textwrap
+    ax.set_title("\n".join(textwrap.fill(t, width) for t in text.split("\n")), fontsize=9)
 
 
-def _colour_scatter(fig, ax, x, y, c, label, cmap, size=10):
-    """Scatter coloured by c on a log scale (linear if c is not all positive, one colour if c
-    has no finite value)."""
-    c = np.asarray(c, dtype=float)
-    fin = np.isfinite(c)
-    if not fin.any():
-        ax.scatter(x, y, s=size, color="C0")
+def _sci(v, _pos=None):
+    """A tick label of a log axis: 2×10⁻³, 10⁻³, or plain for 0.1 ... 1000."""
+    if v <= 0 or not math.isfinite(v):
+        return ""
+    e = int(math.floor(math.log10(v) + 1e-9))
+    m = v / 10 ** e
+    if -1 <= e <= 2:
+        return f"{v:g}"
+    mant = f"{m:.0f}" if abs(m - round(m)) < 1e-6 else f"{m:.1f}"
+    return (f"{mant}×" if mant != "1" else "") + "10" + str(e).translate(SUPERSCRIPT)
+
+
+def _log_axis(ax, which, values):
+    """A log axis whose labels never overlap: ticks at 1, 2, 3, 5 times the powers of ten over
+    a span below a decade, 1, 2, 5 times below two, the decades alone over more; minor ticks unlabelled; a span
+    below 0.6 decades is widened around the data so that two labelled ticks show."""
+    (ax.set_xscale if which == "x" else ax.set_yscale)("log")
+    axis = ax.xaxis if which == "x" else ax.yaxis
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    if not v.size:
         return
-    if np.all(c[fin] > 0):
-        norm = LogNorm(vmin=c[fin].min(), vmax=max(c[fin].max(), c[fin].min() * 1.0001))
+    lo, hi = float(v.min()), float(v.max())
+    dec = math.log10(hi / lo)
+    if dec < 0.6:
+        pad = 10 ** ((0.6 - dec) / 2 + 0.05)
+        (ax.set_xlim if which == "x" else ax.set_ylim)(lo / pad, hi * pad)
+    if dec < 1.0:
+        axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 3.0, 5.0), numticks=30))
+    elif dec < 2.0:
+        axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0), numticks=30))
     else:
-        norm = Normalize(vmin=c[fin].min(), vmax=c[fin].max())
-    if (~fin).any():
-        ax.scatter(x[~fin], y[~fin], s=size, color="0.6")
-    sc = ax.scatter(x[fin], y[fin], c=c[fin], s=size, cmap=cmap, norm=norm)
-    fig.colorbar(sc, ax=ax, label=label)
+        axis.set_major_locator(LogLocator(base=10, numticks=12 if dec < 8 else 6))
+    axis.set_major_formatter(FuncFormatter(_sci))
+    axis.set_minor_formatter(NullFormatter())
 
 
-def _error_bars(ax, units, xname, yname, bars, keep=None):
-    """y error bars under the scatter of the units' bins, labelled by their kind: an ensemble's
-    ensemble error over its N replicas (bars "ensemble", the default: the error that covers the
-    packing-to-packing spread) or the time error of its mean (bars "time"); a single run's time
-    error. keep(x, y): which bins the plot shows."""
+def _log_colorbar(cb, values):
+    """Ticks of a log colour bar as _log_axis sets those of an axis."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    dec = math.log10(v.max() / v.min()) if v.size else 0.0
+    subs = (1.0, 2.0, 3.0, 5.0) if dec < 1.0 else (1.0, 2.0, 5.0) if dec < 3.0 else (1.0,)
+    cb.ax.yaxis.set_major_locator(LogLocator(base=10, subs=subs, numticks=30))
+    cb.ax.yaxis.set_major_formatter(FuncFormatter(_sci))
+    cb.ax.yaxis.set_minor_formatter(NullFormatter())
+
+
+def _discrete_colours(values):
+    vals = sorted({round(v, 12) for v in values if v is not None and math.isfinite(v)})
+    cmap = plt.get_cmap("plasma")
+    if len(vals) == 1:
+        return {vals[0]: cmap(0.1)}
+    return {v: cmap(0.05 + 0.8 * i / (len(vals) - 1)) for i, v in enumerate(vals)}
+
+
+class Style:
+    """Colour by g (or by Omega/2pi, key "hz"), marker by k_n: one colour per value, no colour bar."""
+
+    def __init__(self, units, key="g"):
+        self.key = key
+        self.colours = _discrete_colours([self.number(u) for u in units])
+        kns = sorted({round(u.run.k_n, 9) for u in units if math.isfinite(u.run.k_n)})
+        self.markers = {k: MARKERS[i % len(MARKERS)] for i, k in enumerate(kns)}
+
+    def number(self, u):
+        return u.run.g if self.key == "g" else u.run.rotation_hz
+
+    def colour(self, u):
+        v = self.number(u)
+        return self.colours.get(round(v, 12), "0.4") if math.isfinite(v) else "0.4"
+
+    def marker(self, u):
+        return self.markers.get(round(u.run.k_n, 9), "o") if math.isfinite(u.run.k_n) else "o"
+
+    def handles(self):
+        name, unit = ("g", "m/s²") if self.key == "g" else ("Ω/2π", "1/s")
+        hs = [Line2D([], [], ls="none", marker="o", ms=6, color=c, label=f"{name} = {v:g} {unit}")
+              for v, c in self.colours.items()]
+        hs += [Line2D([], [], ls="none", marker=m, ms=6, color="0.3", label=f"k_n = {k:g} N/m")
+               for k, m in self.markers.items()]
+        return hs
+
+
+def _unit_errors(rd, name, bars):
+    """(error array or None, its label) of a unit's field: an ensemble's ensemble error (bars
+    "ensemble") or the time error of its mean (bars "time"); a single run's time error."""
+    if rd.replicas > 1 and bars == "ensemble":
+        return rd.err(name), f"error bars: ensemble error over {rd.replicas} replicas"
+    if rd.replicas > 1:
+        return rd.bins.get(name + "_time_stderr"), f"error bars: time error ({rd.replicas} replicas' mean)"
+    return rd.err(name), "error bars: time error (one run)"
+
+
+def _error_bars(ax, units, xname, yname, bars, keep=None, xerr=True):
+    """Error bars (of y, and of x where the data have them) under the markers of the units'
+    bins, labelled by their kind: an ensemble's ensemble error over its N replicas (bars
+    "ensemble", the default: the error that covers the packing-to-packing spread) or the time
+    error of its mean (bars "time"); a single run's time error. keep(rd): which of a unit's bins
+    the plot shows (a mask, or None for all)."""
     seen = set()
     for rd in units:
         x, y = rd.col(xname), rd.col(yname)
-        if rd.replicas > 1 and bars == "ensemble":
-            e, label = rd.err(yname), f"error bars: ensemble error over {rd.replicas} replicas"
-        elif rd.replicas > 1:
-            e, label = rd.bins.get(yname + "_time_stderr"), f"error bars: time error ({rd.replicas} replicas' mean)"
-        else:
-            e, label = rd.err(yname), "error bars: time error (one run)"
+        e, label = _unit_errors(rd, yname, bars)
+        ex = _unit_errors(rd, xname, bars)[0] if xerr else None
         if e is None or x is None or y is None:
             continue
         m = np.isfinite(x) & np.isfinite(y) & np.isfinite(e)
         if keep is not None:
-            m &= keep(x, y)
+            k = keep(rd)
+            if k is not None:
+                m &= k
         if m.any():
-            ax.errorbar(x[m], y[m], yerr=e[m], fmt="none", elinewidth=0.7, alpha=0.6, zorder=1,
-                        ecolor="k" if rd.replicas > 1 else "0.6", label=None if label in seen else label)
+            xe = np.where(np.isfinite(ex[m]), ex[m], 0.0) if ex is not None else None
+            ax.errorbar(x[m], y[m], yerr=e[m], xerr=xe, fmt="none", elinewidth=0.7, alpha=0.7, zorder=1,
+                        ecolor="k" if rd.replicas > 1 else "0.55", label=None if label in seen else label)
             seen.add(label)
+
+
+def _points(ax, units, xname, yname, style, keep=None, filled=True):
+    """The units' bins as markers (colour and marker by style; open: not fitted). Returns how
+    many of them have no stated error of y (sbdem's NaN: blocking could not trust it), which
+    the fits leave out."""
+    n = 0
+    for rd in units:
+        x, y = rd.col(xname), rd.col(yname)
+        if x is None or y is None:
+            continue
+        m = np.isfinite(x) & np.isfinite(y)
+        if keep is not None:
+            k = keep(rd)
+            if k is not None:
+                m &= k
+        if m.any():
+            c = style.colour(rd)
+            ax.plot(x[m], y[m], ls="none", marker=style.marker(rd), ms=4.5, mec=c, mfc=c if filled else "none",
+                    mew=0.9, zorder=3)
+            e = rd.err(yname)
+            n += int((m & ~np.isfinite(e)).sum()) if e is not None else 0
+    return n
+
+
+def _unstated_note(n):
+    return Line2D([], [], ls="none", label=f"{n} bins without a stated error (no bar): left out of the fits") \
+        if n else None
+
+
+def _fit_label(f):
+    return f"fit: {f.formula}\n(χ²_red {f.chi2_red:.3g}, {f.n} points)"
+
+
+def _not_drawn(f, what="fit"):
+    """A legend line that says why a law's curve is not drawn."""
+    if f is None:
+        return None
+    if not f.ok:
+        text = f"{what} not done: {f.message}"
+    else:
+        text = f"{what} not drawn: {', '.join(f.weak())} not constrained by these data"
+    import textwrap
+    return Line2D([], [], ls="none", label="\n".join(textwrap.wrap(text, 42)))
+
+
+def _legend(ax, style, extra=()):
+    h, _ = ax.get_legend_handles_labels()
+    hs = (style.handles() if style else []) + h + [e for e in extra if e is not None]
+    if hs:
+        ax.legend(handles=hs, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7.5, frameon=False,
+                  borderaxespad=0.0, handletextpad=0.4)
 
 
 def _placeholder(path, made, why):
@@ -247,126 +534,185 @@ def _placeholder(path, made, why):
     _save(fig, path, made)
 
 
-def plot_all(out, rds, qs, rh, across, mode, made, notes, bars="ensemble"):
-    """Every plot of SPEC 6 (rds: the units of the fits, an ensemble in place of its replicas);
-    a plot that fails is replaced by a placeholder and noted."""
+NICE = {"mu": "μ", "p_star": "p*", "nu": "ν", "F_dev": "F_dev", "stress_shape": "stress shape factor",
+        "fabric_shape": "fabric shape factor"}
+LABEL = {"p_star": "p* = p d / k_n", "mu": "μ = τ / p", "nu": "ν (volume fraction)",
+         "F_dev": "F_dev (fabric anisotropy)",
+         "I": "I = γ̇ d / √(p/ρ)", "stress_shape": "stress shape factor σ₂/σ₁ (deviator)",
+         "fabric_shape": "fabric shape factor F₂/F₁ (deviator)"}
+
+
+def plot_all(out, rds, qs, rh, across, mode, made, notes, bars="ensemble", shown=None):
+    """Every plot of SPEC 6 (rds: the units of the fits, an ensemble in place of its replicas;
+    shown: dilute units drawn open beside them, not fitted); a plot that fails is replaced by a
+    placeholder and noted."""
+    shown = shown or {}
     used = [rd for rd in rds if rd.n]
     qs_used = [rd for rd in qs if rd.n]
     rh_used = [rd for rd in rh if rd.n]
+    qs_open = [rd for rd in shown.get("qs", []) if rd.n]
+    rh_open = [rd for rd in shown.get("rh", []) if rd.n]
+    cut = "γ̇ > 10 Ω/2π" if mode == "quasistatic" else "γ̇ > Ω/2π"
+    g_style = Style(used)
+    plural = lambda k, w: f"{k} {w}{'' if k == 1 else 's'}"  # noqa: E731
 
     def tau_vs_p(fig, ax):
         if not used:
             return _no_data(ax)
         p, tau, gd = pooled(used, "p"), pooled(used, "tau"), pooled(used, "gammadot")
         _error_bars(ax, used, "p", "tau", bars)
-        _colour_scatter(fig, ax, p, tau, gd, "gammadot [1/s]", "viridis", 12)
+        fin = np.isfinite(gd) & (gd > 0)
+        if fin.any() and gd[fin].max() > 1.05 * gd[fin].min():
+            sc = ax.scatter(p[fin], tau[fin], c=gd[fin], s=14, cmap="viridis", zorder=3,
+                            norm=LogNorm(vmin=gd[fin].min(), vmax=gd[fin].max()))
+            cb = fig.colorbar(sc, ax=ax, label="γ̇ [1/s]", pad=0.02)
+            _log_colorbar(cb, gd[fin])
+        else:
+            ax.scatter(p, tau, s=14, color="C0", zorder=3,
+                       label=f"γ̇ = {gd[fin][0]:.3g} 1/s" if fin.any() else None)
         for rd in used:
             f = rd.fits.get("origin_line")
-            if f and f.ok:
+            if f and f.drawable:
                 pmax = np.nanmax(rd.col("p"))
-                ax.plot([0, pmax], [0, f.value("mu_0global") * pmax], lw=0.6, color="0.5", alpha=0.7)
+                ax.plot([0, pmax], [0, f.value("mu_0global") * pmax], lw=0.7, color="0.4", alpha=0.8)
+        ax.plot([], [], lw=0.7, color="0.4", label="τ = μ_0global p, per run")
         ax.set_xlim(left=0)
         ax.set_ylim(bottom=0)
         ax.set_xlabel("p [Pa]")
-        ax.set_ylabel("tau [Pa]")
-        ax.set_title("shear band bins; lines: tau = mu_0global p per run", fontsize=9)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7)
+        ax.set_ylabel("τ [Pa]")
+        ax.set_title(f"τ against p: {len(p)} shear-band bins ({cut}) of {plural(len(used), 'run')}, "
+                     f"coloured by γ̇", fontsize=9)
+        ax.legend(fontsize=7.5, loc="upper left")
 
     def mu_vs_kappa(fig, ax):
-        pts = [(rd.run.kappa, rd.fits["origin_line"].value("mu_0global"), rd.fits["origin_line"].error("mu_0global"),
-                rd in qs, rd.replicas > 1) for rd in used if rd.fits["origin_line"].ok and np.isfinite(rd.run.kappa)]
-        ax.set_xlabel("kappa = m g / (k_n d)")
-        ax.set_ylabel("mu_0global")
+        ax.set_xlabel("κ = m g / (k_n d)")
+        ax.set_ylabel("μ_0global (τ = μ_0global p per run)")
+        ok = lambda rd: rd.fits["origin_line"].ok and np.isfinite(rd.run.kappa) and rd.run.kappa > 0  # noqa: E731
+        pts = [rd for rd in qs_used + qs_open if ok(rd)]
+        others = [rd for rd in used if ok(rd) and rd not in pts]
+        title = f"μ_0global against κ: {plural(len(qs_used), 'quasi-static run')}"
+        if qs_open:
+            title += f", open: {plural(len(qs_open), 'dilute run')} (not in the κ law)"
+        if others:
+            title += f"; {plural(len(others), 'rate row')} not shown"
+        _title(ax, title + "\nerror bars: each run's fit error (its bins' errors, scaled by √χ²_red where > 1)")
         if not pts:
-            return _no_data(ax, "no per-run fit")
-        for inset, style in ((True, dict(fmt="o", color="C0", label="quasi-static runs")),
-                             (False, dict(fmt="o", mfc="none", color="C3", label="other runs (not fitted)"))):
-            for ens in (False, True):
-                sub = [t for t in pts if t[3] == inset and t[4] == ens]
-                if not sub:
-                    continue
-                st = dict(style, fmt="s") if ens else style
-                lab = st["label"] + (" (ensembles: fit error from the ensemble errors)" if ens else "")
-                ax.errorbar([t[0] for t in sub], [t[1] for t in sub], yerr=[t[2] for t in sub], capsize=3,
-                            **dict(st, label=lab))
+            return _no_data(ax, "no quasi-static run with a per-run fit")
+        for rd in pts:
+            f = rd.fits["origin_line"]
+            c = g_style.colour(rd)
+            ax.errorbar([rd.run.kappa], [f.value("mu_0global")], yerr=[f.error("mu_0global")], fmt=g_style.marker(rd),
+                        ms=5.5, color=c, mfc="none" if rd.dilute else c, capsize=2.5, elinewidth=0.8)
         f = across.get("mu_kappa")
-        ks = [t[0] for t in pts if t[0] > 0]
-        if f is not None and f.ok and ks:
-            k = np.geomspace(min(ks) / 2, max(ks) * 2, 200)
-            ax.plot(k, f.model(k), "k-", lw=1, label="mu_r - (kappa/kappa_0)^alpha")
-        if _logx_ok(ks):
-            ax.set_xscale("log")
-        ax.legend(fontsize=8)
+        ks = [rd.run.kappa for rd in pts]
+        extra = []
+        if f is not None and f.drawable:
+            k = np.geomspace(min(ks) / 1.5, max(ks) * 1.5, 200)
+            ax.plot(k, f.model(k), "k-", lw=1.1, label=_fit_label(f))
+        else:
+            extra.append(_not_drawn(f, "κ law"))
+        _log_axis(ax, "x", ks)
+        _legend(ax, g_style, extra)
 
-    kap = np.concatenate([np.full(rd.n, rd.run.kappa) for rd in qs_used]) if qs_used else np.array([])
-
-    def scatter_vs(xname, yname, fit, xlabel, ylabel, logx, transform=None):
+    def scatter_vs(xname, yname, fit, logx, transform=None, fit_name="fit"):
         def draw(fig, ax):
-            ax.set_xlabel(xlabel)
-            ax.set_ylabel(ylabel)
-            ax.set_title("quasi-static runs, shear band bins", fontsize=9)
-            x, y = pooled(qs_used, xname), pooled(qs_used, yname)
+            ax.set_xlabel(LABEL.get(xname, xname))
+            ax.set_ylabel(LABEL.get(yname, yname))
+            units = qs_used + qs_open
+            x, y = pooled(units, xname), pooled(units, yname)
             m = np.isfinite(x) & np.isfinite(y) & ((x > 0) if logx else True)
+            title = (f"{NICE.get(yname, yname)} against {NICE.get(xname, xname)}: shear-band bins ({cut}) of "
+                     f"{plural(len(qs_used), 'quasi-static run')}")
+            if qs_open:
+                title += f"\nopen markers: {plural(len(qs_open), 'dilute run')} (not fitted)"
+            _title(ax, title)
             if not m.any():
-                return _no_data(ax)
-            _error_bars(ax, qs_used, xname, yname, bars, (lambda xx, yy: xx > 0) if logx else None)
-            _colour_scatter(fig, ax, x[m], y[m], kap[m], "kappa", "plasma")
-            if fit is not None and fit.ok:
+                return _no_data(ax, f"no {yname} in the selected bins" if len(y) else "no selected bins")
+            pos = (lambda rd: rd.col(xname) > 0) if logx else None
+            _error_bars(ax, units, xname, yname, bars, pos)
+            unstated = _points(ax, qs_used, xname, yname, g_style, pos)
+            _points(ax, qs_open, xname, yname, g_style, pos, filled=False)
+            extra = [_unstated_note(unstated)]
+            if fit is not None and fit.drawable:
                 lo, hi = x[m].min(), x[m].max()
                 xx = np.geomspace(lo, hi, 200) if logx else np.linspace(lo, hi, 200)
                 yy = transform(xx, fit) if transform else fit.model(xx)
-                ax.plot(xx, yy, "k-", lw=1.2, label=fit.formula)
-            if ax.get_legend_handles_labels()[0]:
-                ax.legend(fontsize=7)
+                ax.plot(xx, yy, "k-", lw=1.2, label=_fit_label(fit), zorder=4)
+            elif fit is not None:
+                extra.append(_not_drawn(fit, fit_name))
             if logx:
-                ax.set_xscale("log")
+                _log_axis(ax, "x", x[m])
+            _legend(ax, g_style, extra)
         return draw
 
-    hz = np.concatenate([np.full(rd.n, rd.run.rotation_hz) for rd in rh_used]) if rh_used else np.array([])
+    hz_style = Style(rh_used + rh_open, key="hz")
+    win = across.get("fdev_I_window_range")
 
-    def vs_I(yname, fkeys, ylabel):
+    def vs_I(yname, fkeys):
         def draw(fig, ax):
-            ax.set_xlabel("I = gammadot d / sqrt(p / rho)")
-            ax.set_ylabel(ylabel)
-            title = "rheology runs, shear band bins"
-            if fkeys[0] == "fdev_I" and "fdev_I_window" in across:
-                title = f"F_dev at fixed pressure: p* in {across['fdev_I_window']}"
-            ax.set_title(title, fontsize=9)
-            x, y = pooled(rh_used, "I"), pooled(rh_used, yname)
-            m = np.isfinite(x) & np.isfinite(y) & (x > 0)
+            ax.set_xlabel(LABEL["I"])
+            ax.set_ylabel(LABEL.get(yname, yname))
+            units = rh_used + rh_open
+            keep = lambda rd: rd.col("I") > 0  # noqa: E731
+            if fkeys[0] == "fdev_I" and win:
+                def keep(rd):
+                    ps = rd.col("p_star")
+                    return (rd.col("I") > 0) & (ps >= win[0]) & (ps <= win[1])
+                title = (f"F_dev against I at fixed pressure (p* in [{win[0]:.3g}, {win[1]:.3g}]): shear-band "
+                         f"bins ({cut}) of the {plural(len(rh_used), 'rheology run')}")
+            else:
+                title = (f"{NICE.get(yname, yname)} against I: shear-band bins ({cut}) of the "
+                         f"{plural(len(rh_used), 'rheology run')}")
+            if rh_open:
+                title += f"\nopen markers: {plural(len(rh_open), 'dilute run')} (not fitted)"
+            _title(ax, title)
+            xs = [rd.col("I")[keep(rd)] for rd in units if rd.n]
+            ys = [rd.col(yname)[keep(rd)] for rd in units if rd.n]
+            x = np.concatenate(xs) if xs else np.array([])
+            y = np.concatenate(ys) if ys else np.array([])
+            m = np.isfinite(x) & np.isfinite(y)
             if not m.any():
                 return _no_data(ax)
-            _error_bars(ax, rh_used, "I", yname, bars, lambda xx, yy: xx > 0)
-            _colour_scatter(fig, ax, x[m], y[m], hz[m], "Omega/2pi [1/s]", "cividis")
+            _error_bars(ax, units, "I", yname, bars, keep)
+            unstated = _points(ax, rh_used, "I", yname, hz_style, keep)
+            _points(ax, rh_open, "I", yname, hz_style, keep, filled=False)
+            extra = [_unstated_note(unstated)]
             for k, style in zip(fkeys, ("k-", "r--")):
                 f = across.get(k)
-                if f is None or not f.ok:
+                if f is None or not f.drawable:
+                    extra.append(_not_drawn(f, {"mu_I": "μ(I)", "mu_log": "log law", "fdev_I": "F_dev(I)"}[k]))
                     continue
                 lo = x[m].min()
                 hi = min(f.value("I*"), x[m].max()) if k == "mu_log" else x[m].max()
                 if hi > lo:
                     xx = np.geomspace(lo, hi, 200)
-                    ax.plot(xx, f.model(xx), style, lw=1.2, label=f.formula)
-            ax.set_xscale("log")
-            if ax.get_legend_handles_labels()[0]:
-                ax.legend(fontsize=8)
+                    ax.plot(xx, f.model(xx), style, lw=1.2, label=_fit_label(f), zorder=4)
+            _log_axis(ax, "x", x[m])
+            _legend(ax, hz_style, extra)
         return draw
 
     plots = [
         ("tau_vs_p.png", tau_vs_p),
         ("mu_vs_kappa.png", mu_vs_kappa),
-        ("mu_vs_pstar.png", scatter_vs("p_star", "mu", across.get("mu_pstar"), "p* = p d / k_n", "mu = tau / p", True)),
+        ("mu_vs_pstar.png", scatter_vs("p_star", "mu", across.get("mu_pstar"), True, fit_name="μ(p*)")),
         # packing: p* = a* (nu - nu_c) drawn as nu = nu_c + p*/a*
-        ("nu_vs_pstar.png", scatter_vs("p_star", "nu", across.get("packing"), "p* = p d / k_n", "nu", True,
-                                       transform=lambda ps, f: f.value("nu_c") + ps / f.value("a*"))),
-        ("fdev_vs_pstar.png", scatter_vs("p_star", "F_dev", across.get("fdev_pstar"), "p* = p d / k_n", "F_dev", True)),
-        ("mu_vs_fdev.png", scatter_vs("F_dev", "mu", across.get("mu_fdev"), "F_dev", "mu", False)),
-        ("mu_vs_I.png", vs_I("mu", ("mu_I", "mu_log"), "mu")),
-        ("fdev_vs_I.png", vs_I("F_dev", ("fdev_I",), "F_dev")),
+        ("nu_vs_pstar.png", scatter_vs("p_star", "nu", across.get("packing"), True,
+                                       transform=lambda ps, f: f.value("nu_c") + ps / f.value("a*"),
+                                       fit_name="packing")),
+        ("fdev_vs_pstar.png", scatter_vs("p_star", "F_dev", across.get("fdev_pstar"), True, fit_name="F_dev(p*)")),
+        ("mu_vs_fdev.png", scatter_vs("F_dev", "mu", across.get("mu_fdev"), False, fit_name="μ(F_dev)")),
+        ("mu_vs_I.png", vs_I("mu", ("mu_I", "mu_log"))),
+        ("fdev_vs_I.png", vs_I("F_dev", ("fdev_I",))),
+        ("stress_shape_vs_pstar.png", scatter_vs("p_star", "stress_shape", None, True)),
+        ("fabric_shape_vs_pstar.png", scatter_vs("p_star", "fabric_shape", None, True)),
     ]
     for name, draw in plots:
-        fig, ax = plt.subplots(figsize=(6, 4.5))
+        field = name.split("_vs_")[0]
+        if field in ("stress_shape", "fabric_shape") and not np.isfinite(pooled(qs_used + qs_open, field)).any():
+            notes.append(f"{name}: not drawn, the selected bins have no {field} (fields.h5 before the shape "
+                         f"factors, or a bins.csv without them)")
+            continue
+        fig, ax = plt.subplots(figsize=(6.2, 4.4))
         try:
             draw(fig, ax)
             _save(fig, out / name, made)
@@ -377,15 +723,27 @@ def plot_all(out, rds, qs, rh, across, mode, made, notes, bars="ensemble"):
 
 
 def plot_map(path, rd, made):
+    """Maps of one run: bins that are not bulk (invalid, or valid but alone in their row) blank."""
     run = rd.run
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True, sharey=True)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True, sharey=True, layout="constrained")
     re_, ze_ = run.r_edges * 1e3, run.z_edges * 1e3
-    gd = run.get("gammadot")
-    R, Z = np.meshgrid(run.r * 1e3, run.z * 1e3, indexing="ij")
-    panels = [("angular_velocity", "angular velocity / Omega", None), ("gammadot", "gammadot [1/s]", "log"),
-              ("p", "p [Pa]", None), ("mu", "mu = tau/p", None)]
-    for ax, (name, label, scale) in zip(axes.ravel(), panels):
+    bulk = getattr(rd, "bulk", None)
+    if bulk is None:
+        bulk = np.asarray(run.valid, bool)
+
+    def field(name):
         a = run.get(name)
+        if a is not None:
+            a = a.copy()
+            a[~bulk] = np.nan
+        return a
+
+    gd = field("gammadot")
+    R, Z = np.meshgrid(run.r * 1e3, run.z * 1e3, indexing="ij")
+    panels = [("angular_velocity", "angular velocity / Ω", None), ("gammadot", "γ̇ [1/s]", "log"),
+              ("p", "p [Pa]", None), ("mu", "μ = τ/p", None)]
+    for ax, (name, label, scale) in zip(axes.ravel(), panels):
+        a = field(name)
         if a is None:
             _no_data(ax, f"no {name}")
             continue
@@ -413,9 +771,11 @@ def plot_map(path, rd, made):
         ax.set_xlabel("r [mm]")
     for ax in axes[:, 0]:
         ax.set_ylabel("z [mm]")
-    fig.suptitle(f"{rd.name}: g {g4(run.g)}, k_n {g4(run.k_n)}, Omega/2pi {g4(run.rotation_hz)} 1/s; "
-                 f"red: gammadot = {rd.gc:.3g} 1/s (band edge)", fontsize=10)
-    _save(fig, path, made)
+    fig.suptitle(f"{rd.name}: g {g4(run.g)} m/s², k_n {g4(run.k_n)} N/m, Ω/2π {g4(run.rotation_hz)} 1/s; "
+                 f"red: γ̇ = {rd.gc:.3g} 1/s (band edge); blank: bins that are not bulk", fontsize=10)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    made.append(path)
 
 
 # ---------------------------------------------------------------------------- report
@@ -423,77 +783,143 @@ def plot_map(path, rd, made):
 def fit_rows(f):
     if not f.ok:
         return f"not done: {f.message}"
-    text = "; ".join(f"{k} = {pm(v, e)}" for k, v, e in zip(f.names, f.values, f.errors))
-    weak = f.weak()
-    if weak:
-        text += f" — **weakly constrained** ({', '.join(weak)}: error larger than the value)"
-    return text
+    parts = []
+    if f.extra.get("left_out_error_not_stated"):
+        parts.append(f"({f.extra['left_out_error_not_stated']} points without a stated error left out)")
+    for k, v, e, c in zip(f.names, f.values, f.errors, f.constrained):
+        t = f"{k} = {pm(v, e)}"
+        if k in f.at_bound:
+            t += " (on its physical bound)"
+        if not c:
+            t += f" **not constrained** ({f.reasons.get(k, '')})"
+        parts.append(t)
+    return "; ".join(parts)
+
+
+def law_entry(f, study_names):
+    """fits.json "laws" entry of a fit: its parameters under the study's names."""
+    d = {"fit": f.law, "formula": f.formula, "done": f.ok, "message": f.message, "chi2_red": f.chi2_red,
+         "n_points": f.n, "error_bars": f.error_bars, "error_scaling": f.error_scaling, "method": f.method,
+         "drawn": f.drawable, "parameters": {}}
+    for study, name in study_names.items():
+        if f.ok and name in f.names:
+            i = f.names.index(name)
+            d["parameters"][study] = {"value": f.values[i], "error": f.errors[i], "constrained": bool(f.constrained[i]),
+                                      "at_bound": name in f.at_bound,
+                                      **({"not_constrained_because": f.reasons[name]} if name in f.reasons else {})}
+        else:
+            d["parameters"][study] = {"value": None, "error": None, "constrained": False,
+                                      "not_constrained_because": f.message or "fit not done"}
+    if "y_errors_only" in f.extra:
+        d["y_errors_only"] = {s: f.extra["y_errors_only"].get(n) for s, n in study_names.items()}
+    return d
+
+
+def laws_of(across):
+    laws = {}
+    for study, (key, names) in LAWS.items():
+        f = across.get(key)
+        if isinstance(f, fits.FitResult):
+            laws[study] = law_entry(f, names)
+    flat = {}
+    for study, d in laws.items():
+        for p, q in d["parameters"].items():
+            flat[f"{study}.{p}"] = dict(q, chi2_red=d["chi2_red"], n_points=d["n_points"], error_bars=d["error_bars"],
+                                        error_scaling=d["error_scaling"])
+    return laws, flat
 
 
 def write_report(out, root, mode, rds, qs, rh, across, notes, made, args):
+    dense_nu = getattr(args, "dense_nu", DENSE_NU)
     L = []
     L.append(f"# Rheology report ({mode})")
     L.append("")
     L.append(f"Runs from `{root}`. Shear-band selection: valid bins with gammadot > gammadot_c, "
              f"gammadot_c = {'10 ' if mode == 'quasistatic' else ''}Omega/2pi, and nu >= {args.nu_min:g} "
-             f"(fields.h5's valid flag leaves out the bins at the glued walls and the free surface; "
-             f"bins left out for nu < {args.nu_min:g}: in fast "
-             f"runs also dilute flowing bins: {sum(rd.n_low_nu for rd in rds)}; per run in the column 'low ν'; "
-             f"--nu-min 0 keeps them).")
-    L.append("Errors are 1 sigma: weighted by the fields' NAME_stderr where present, and scaled up by "
-             "sqrt(chi2_red) when the scatter between bins exceeds their stated errors; errors of x "
-             "(p, p*, F_dev, I) are not propagated.")
+             f"(fields.h5's valid flag leaves out the bins at the glued walls and the free surface; a valid bin "
+             f"with no valid bin beside it in its row, a sliver between glued shells, is left out too: "
+             f"{sum(rd.n_isolated for rd in rds)} such bins; bins left out for nu < {args.nu_min:g}: "
+             f"{sum(rd.n_low_nu for rd in rds)}, per run in the column 'low ν').")
+    L.append("")
+    L.append(f"Dilute runs: {DILUTE_RULE.format(nu=dense_nu)}"
+             + (" (--keep-dilute: kept in the rheology fits)." if getattr(args, "keep_dilute", False) else "."))
+    L.append("")
+    L.append("Fits: bounded least squares (tools/sbdem_tools/fits.py) within the physical bounds (frictions and "
+             "fabric norms >= 0, exponents in (0, 20], a* > 0), with the errors of x and y both (effective "
+             "variance: orthogonal distance regression for a line) where both exist; parameter errors are 1 sigma, "
+             "scaled up by sqrt(chi2_red) when the scatter exceeds the stated errors. A parameter is **not "
+             "constrained** when the covariance is singular, it ends on a limit of the fit, x spans less than "
+             "a decade for a law in log x, its relative error exceeds 100 % (scales, exponents, slopes), or, "
+             "for an offset, its error exceeds its value and the data's largest magnitude (or the law's shape is "
+             "not constrained); such a law's curve is not drawn.")
     L.append("")
     L.append("## Runs")
     L.append("")
-    L.append("| run | g [m/s²] | k_n [N/m] | Ω/2π [1/s] | κ | γ̇_c [1/s] | bins | low ν | I (median) | μ_0global | "
-             "χ²_red | a* | ν_c | μ_iso | b | sets |")
-    L.append("|" + "---|" * 16)
+    L.append("| run | g [m/s²] | k_n [N/m] | Ω/2π [1/s] | κ | γ̇_c [1/s] | bins | low ν | ν (median) | I (median) | "
+             "μ_0global | χ²_red | a* | ν_c | μ_iso | b | sets |")
+    L.append("|" + "---|" * 17)
     for rd in rds:
         run = rd.run
         if not rd.n:
             L.append(f"| {rd.name} | {g4(run.g)} | {g4(run.k_n)} | {g4(run.rotation_hz)} | {g4(run.kappa)} | "
-                     f"{g4(rd.gc)} | 0 | {rd.n_low_nu} | - | {rd.note or 'not analysed'} | | | | | | |")
+                     f"{g4(rd.gc)} | 0 | {rd.n_low_nu} | - | - | {rd.note or 'not analysed'} | | | | | | |")
             continue
         o, pk, mf = rd.fits["origin_line"], rd.fits["packing"], rd.fits["mu_fdev"]
         I = rd.col("I")
         Imed = float(np.nanmedian(I)) if np.isfinite(I).any() else math.nan
         sets = ",".join(s for s, c in (("qs", rd in qs), ("rh", rd in rh)) if c) or "-"
+        if rd.dilute:
+            sets = ("dilute" + (", rh" if rd in rh else "")) if rd.replica_of is None else sets
         if rd.replica_of is not None:
             sets = f"replica of {rd.replica_of}"
         elif rd.replicas > 1:
             sets += f"; ensemble of {rd.replicas} replicas"
+
+        def cell(f, name):
+            if not f.ok:
+                return "n/a"
+            return pm(f.value(name), f.error(name)) + ("" if f.is_constrained(name) else " (nc)")
+
         L.append(f"| {rd.name} | {g4(run.g)} | {g4(run.k_n)} | {g4(run.rotation_hz)} | {g4(run.kappa)} | "
-                 f"{g4(rd.gc)} | {rd.n} | {rd.n_low_nu} | {g4(Imed)} | "
-                 f"{pm(o.value('mu_0global'), o.error('mu_0global')) if o.ok else 'n/a: ' + o.message} | "
-                 f"{g4(o.chi2_red)} | "
-                 f"{pm(pk.value('a*'), pk.error('a*')) if pk.ok else 'n/a'} | "
-                 f"{pm(pk.value('nu_c'), pk.error('nu_c')) if pk.ok else 'n/a'} | "
-                 f"{pm(mf.value('mu_iso'), mf.error('mu_iso')) if mf.ok else 'n/a'} | "
-                 f"{pm(mf.value('b'), mf.error('b')) if mf.ok else 'n/a'} | {sets} |")
+                 f"{g4(rd.gc)} | {rd.n} | {rd.n_low_nu} | {g4(rd.nu_median)} | {g4(Imed)} | "
+                 f"{cell(o, 'mu_0global') if o.ok else 'n/a: ' + o.message} | {g4(o.chi2_red)} | "
+                 f"{cell(pk, 'a*')} | {cell(pk, 'nu_c')} | {cell(mf, 'mu_iso')} | {cell(mf, 'b')} | {sets} |")
     L.append("")
-    L.append("Per-run fits: tau = mu_0global p through the origin; p* = a* (nu - nu_c); mu = mu_iso + b F_dev. "
-             "A per-run fit that could not be done is marked n/a (see fits.json for the reason). "
-             "Sets: qs = quasi-static set, rh = rheology set (below).")
+    L.append("Per-run fits: tau = mu_0global p through the origin; p* = a* (nu - nu_c); mu = mu_iso + b F_dev; "
+             "error bars: each run's time errors (an ensemble's ensemble errors). (nc): not constrained by the "
+             "run's bins (fits.json says why). n/a: not done (fits.json gives the reason). Sets: qs = quasi-static "
+             "set, rh = rheology set (below), dilute = left out of the law fits.")
     L.append("")
     L.append("## Across runs")
     L.append("")
-    L.append(f"Quasi-static set ({len(qs)} runs, Ω/2π ≤ {g4(across.get('qs_max_hz'))} 1/s): "
+    L.append(f"Quasi-static set ({len(qs)} runs, Ω/2π ≤ {g4(across.get('qs_max_hz'))} 1/s, not dilute): "
              + (", ".join(rd.name for rd in qs) or "none"))
     L.append("")
-    L.append(f"Rheology set ({len(rh)} runs{', all runs' if args.all_runs else ', the most common (g, k_n)'}): "
+    L.append(f"Rheology set ({len(rh)} runs{', all runs' if args.all_runs else ', the most common (g, k_n)'}"
+             f"{'' if getattr(args, 'keep_dilute', False) else ', not dilute'}): "
              + (", ".join(rd.name for rd in rh) or "none"))
     L.append("")
-    L.append("| law | fit | bins or runs | χ²_red | parameters |")
-    L.append("|---|---|---|---|---|")
-    order = ["mu_kappa", "mu_pstar", "packing", "fdev_pstar", "mu_fdev", "mu_I", "mu_log", "fdev_I"]
-    for k in order:
+    L.append("| law (fits.json) | fit | points | χ²_red | parameters | error bars | drawn |")
+    L.append("|---|---|---|---|---|---|---|")
+    for study, (k, _) in LAWS.items():
         f = across.get(k)
         if f is None:
             continue
-        L.append(f"| {k} | {f.formula} | {f.n} | {g4(f.chi2_red) if f.ok else '-'} | "
-                 f"{fit_rows(f)}{(' (' + f.message + ')') if f.ok and f.message else ''} |")
+        bars = (f"{f.error_bars}; {f.error_scaling}" if f.ok else "-")
+        L.append(f"| {study} ({k}) | {f.formula} | {f.n} | {g4(f.chi2_red) if f.ok else '-'} | "
+                 f"{fit_rows(f)}{(' — ' + f.message) if f.ok and f.message else ''} | {bars} | "
+                 f"{'yes' if f.drawable else 'no'} |")
     L.append("")
+    ys = [(study, across[k]) for study, (k, _) in LAWS.items()
+          if isinstance(across.get(k), fits.FitResult) and "y_errors_only" in across[k].extra]
+    if ys:
+        L.append("Fitted with the errors of y alone (x taken as exact), for comparison: "
+                 + "; ".join(f"{study}: " + ", ".join(f"{n} = {pm(v['value'], v['error'])}"
+                                                      for n, v in f.extra["y_errors_only"].items())
+                             for study, f in ys)
+                 + ". Where these differ from the fits above by more than their errors, the noise of x matters and "
+                   "the fit above (both errors) is the one to quote.")
+        L.append("")
     if "mu_log" in across and across["mu_log"].ok:
         L.append(f"The log law uses mu_0 = {g4(across['mu_log'].extra.get('mu_0_fixed'))} from the saturating "
                  f"mu(I) fit (held fixed) and the bins with I < I*.")
@@ -529,11 +955,14 @@ def write_report(out, root, mode, rds, qs, rh, across, notes, made, args):
         L.append("")
     L.append("## Plots")
     L.append("")
+    L.append("Each also as PDF beside it (same name, .pdf); maps PNG only.")
+    L.append("")
     for p in made:
         rel = p.relative_to(out)
         L.append(f"- [{rel}]({rel})")
     L.append("")
-    L.append("Files: `bins.csv` (every selected bin), `fits.json` (all fits, machine readable).")
+    L.append("Files: `bins.csv` (every selected bin), `fits.json` (all fits, machine readable: `laws` and "
+             "`parameters` under the study's names, `across` and `runs` as before).")
     (out / "report.md").write_text("\n".join(L) + "\n")
 
 
@@ -545,66 +974,96 @@ def write_csv(path, rds, qs, rh):
             if not rd.n:
                 continue
             run = rd.run
-            cols = {
-                "r_m": rd.col("r"), "z_m": rd.col("z"), "p_Pa": rd.col("p"), "p_stderr": rd.err("p"),
-                "tau_Pa": rd.col("tau"), "tau_stderr": rd.err("tau"), "mu": rd.col("mu"), "mu_stderr": rd.err("mu"),
-                "nu": rd.col("nu"), "nu_stderr": rd.err("nu"), "gammadot_1_s": rd.col("gammadot"), "I": rd.col("I"),
-                "I_k": rd.col("I_k"), "p_star": rd.col("p_star"), "p_star_stderr": rd.err("p_star"),
-                "F_dev": rd.col("F_dev"), "F_dev_stderr": rd.err("F_dev"),
-                "angular_velocity_rad_s": rd.col("angular_velocity"),
-            }
+            cols = {"r_m": rd.col("r"), "z_m": rd.col("z")}
+            for name, (key, ekey) in CSV_FIELDS.items():
+                if name in ("r", "z"):
+                    continue
+                cols[key] = rd.col(name)
+                if ekey:
+                    cols[ekey] = rd.err(name)
             const = {"run": rd.name, "kappa": run.kappa, "g_m_s2": run.g, "k_n_N_m": run.k_n,
                      "rotation_hz": run.rotation_hz, "gammadot_c_1_s": rd.gc, "quasistatic_set": int(rd in qs),
-                     "rheology_set": int(rd in rh), "replicas": rd.replicas}
+                     "rheology_set": int(rd in rh), "replicas": rd.replicas, "dilute": int(rd.dilute)}
             for i in range(rd.n):
                 row = []
                 for c in CSV_COLUMNS:
                     if c in const:
                         v = const[c]
                     else:
-                        a = cols[c]
+                        a = cols.get(c)
                         v = a[i] if a is not None else ""
-                    row.append(f"{v:.10g}" if isinstance(v, (float, np.floating)) else v)
+                    if isinstance(v, (float, np.floating)):
+                        v = f"{v:.10g}" if math.isfinite(v) else ""
+                    row.append(v)
                 w.writerow(row)
 
 
 # ---------------------------------------------------------------------------- main
 
 class InputError(Exception):
-    """Inputs that cannot be analysed honestly (a corrupt fields.h5, copies of one run):
-    exit 2 with this message."""
+    """Inputs that cannot be analysed honestly (a corrupt fields.h5, copies of one run, a
+    bins.csv that cannot stand for its runs): exit 2 with this message."""
+
+
+DILUTE_RULE = ("a run whose shear-band bins have a median nu below {nu:g} (about random loose packing: below it "
+               "no lasting contact network carries the stress) is dilute: its per-run fits are reported and its "
+               "points drawn open, but it is left out of every law fit")
 
 
 def analyse(root, out, mode, args):
     notes = []
-    rds, ens, pairs = load_units(root, mode, args, notes)
+    if getattr(args, "from_bins", None):
+        rds, ens, pairs = load_bins(Path(args.from_bins), mode, args, notes)
+    else:
+        rds, ens, pairs = load_units(root, mode, args, notes)
     units = [rd for rd in rds if rd.replica_of is None] + ens  # an ensemble in place of its replicas
     used = [rd for rd in units if rd.n]
-    qs, rh, across = fit_across(used, args)
+    qs, rh, across, shown = fit_across(used, args)
     if not used:
         notes.append("no run had selected bins: every fit is reported as not done")
+    for rd in used:
+        if rd.dilute:
+            notes.append(f"{rd.name}: dilute (median nu {rd.nu_median:.3f} < {getattr(args, 'dense_nu', DENSE_NU):g}): "
+                         f"left out of the law fits")
     # outputs
     out.mkdir(parents=True, exist_ok=True)
-    (out / "maps").mkdir(exist_ok=True)
     made = []
-    plot_all(out, units, qs, rh, across, mode, made, notes, bars=args.error_bars)
-    for rd in rds + ens:
-        if rd.run.ok and rd.run.get("gammadot") is not None:
-            try:
-                plot_map(out / "maps" / f"{rd.name}.png", rd, made)
-            except Exception as e:  # a broken map must not lose the report
-                notes.append(f"{rd.name}: map not drawn: {e}")
-                plt.close("all")
+    plot_all(out, units, qs, rh, across, mode, made, notes, bars=args.error_bars, shown=shown)
+    map_units = [] if getattr(args, "no_maps", False) else \
+        [rd for rd in rds + ens if rd.run.ok and rd.run.get("gammadot") is not None]
+    if map_units:
+        (out / "maps").mkdir(exist_ok=True)
+    for rd in map_units:
+        try:
+            plot_map(out / "maps" / f"{rd.name}.png", rd, made)
+        except Exception as e:  # a broken map must not lose the report
+            notes.append(f"{rd.name}: map not drawn: {e}")
+            plt.close("all")
+    if getattr(args, "from_bins", None):
+        notes.append(f"made from {args.from_bins} (bins.csv of an earlier report; the runs' fields.h5 not at hand): "
+                     f"no maps; fields the file lacks (the shape factors of older files) are not plotted")
     write_csv(out / "bins.csv", units, qs, rh)
     across["ensembles"] = ensembles(pairs)
+    laws, flat = laws_of(across)
     fj = {"root": str(root), "mode": mode, "qs_max_hz": qs_max_of(across), "nu_min": args.nu_min,
-          "error_rule": ERROR_RULE,
+          "dense_nu": getattr(args, "dense_nu", DENSE_NU),
+          "dilute_rule": DILUTE_RULE.format(nu=getattr(args, "dense_nu", DENSE_NU)),
+          "error_rule": ERROR_RULE, "constraint_rule": CONSTRAINT_RULE,
+          "laws": laws, "parameters": flat,
           "runs": {rd.name: run_entry(rd, qs, rh) for rd in rds + ens},
-          "across": {k: (v.as_dict() if isinstance(v, fits.FitResult) else v) for k, v in across.items()}}
+          "across": {k: (v.as_dict() if isinstance(v, fits.FitResult) else v) for k, v in across.items()
+                     if k != "fdev_I_window_range"}}
     (out / "fits.json").write_text(json.dumps(_finite(fj), indent=1) + "\n")
     write_report(out, root, mode, rds + ens, qs, rh, across, notes, made, args)
     return rds + ens, across, made
 
+
+CONSTRAINT_RULE = ("a parameter is not constrained when the fit's covariance is singular or its error not finite, "
+                   "it ends on a limit of the fit that is no physical bound, it is the scale or exponent of a law "
+                   f"in log x and x spans less than {fits.MIN_DECADES:g} decade, a positive quantity's relative "
+                   "error exceeds 100 %, or an offset's error exceeds both its value and the data's largest magnitude "
+                   "(or the "
+                   "law's shape is not constrained); a law with any parameter not constrained is not drawn")
 
 ERROR_RULE = (f"replicas of a point (other seeds, other packings) are combined per bin: the mean, and the "
               f"ensemble error max(s, t) with s = std(x, ddof=1)/sqrt(N) the spread of the N replicas and "
@@ -620,7 +1079,8 @@ def qs_max_of(across):
 def run_entry(rd, qs, rh):
     run = rd.run
     e = {"g": run.g, "k_n": run.k_n, "rotation_hz": run.rotation_hz, "kappa": run.kappa, "gammadot_c": rd.gc,
-         "bins": rd.n, "bins_low_nu": rd.n_low_nu, "note": rd.note, "quasistatic_set": rd in qs,
+         "bins": rd.n, "bins_low_nu": rd.n_low_nu, "bins_isolated": rd.n_isolated, "nu_median": rd.nu_median,
+         "dilute": rd.dilute, "note": rd.note, "quasistatic_set": rd in qs,
          "rheology_set": rd in rh, "in_fits": rd.replica_of is None,
          "fits": {k: f.as_dict() for k, f in rd.fits.items()}}
     if rd.replicas > 1:
@@ -631,22 +1091,27 @@ def run_entry(rd, qs, rh):
     return e
 
 
+def _unit_args(args):
+    return getattr(args, "nu_min", 0.0), getattr(args, "dense_nu", DENSE_NU)
+
+
 def load_units(root, mode, args, notes):
     """The runs of root as RunData, and their replica groups combined: (every run, the
     ensembles, [(ensemble, its members)]). Copies of one run, or a corrupt fields.h5, are an
     InputError."""
+    nu_min, dense_nu = _unit_args(args)
     runs = [Run(d) for d in find_runs(root)]
     corrupt = [r.error for r in runs if r.corrupt]
     if corrupt:
         raise InputError("\n".join(corrupt))
-    rds = [RunData(r, mode, args.nu_min) for r in runs]
+    rds = [RunData(r, mode, nu_min, dense_nu) for r in runs]
     by_run = {id(rd.run): rd for rd in rds}
     ens, pairs, names = [], [], {r.name for r in runs}
     for members in replica_groups(runs):
         refuse_duplicates(members)
         name = ensemble_name(members, names)
         names.add(name)
-        e = RunData(Ensemble(name, members), mode, args.nu_min)
+        e = RunData(Ensemble(name, members), mode, nu_min, dense_nu)
         ens.append(e)
         pairs.append((e, [by_run[id(m)] for m in members]))
         for m in members:
@@ -659,26 +1124,70 @@ def load_units(root, mode, args, notes):
     return rds, ens, pairs
 
 
+NEEDED_COLUMNS = ("run", "r_m", "z_m", "p_Pa", "tau_Pa", "mu", "nu", "gammadot_1_s", "kappa", "g_m_s2", "k_n_N_m",
+                  "rotation_hz", "gammadot_c_1_s")
+
+
+def load_bins(path, mode, args, notes):
+    """The units of a bins.csv (--from-bins), one per run name in the file's order."""
+    nu_min, dense_nu = _unit_args(args)
+    try:
+        with open(path, newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except OSError as e:
+        raise InputError(f"{path}: {e}")
+    if not rows:
+        raise InputError(f"{path}: no bins")
+    lack = [c for c in NEEDED_COLUMNS if c not in rows[0]]
+    if lack:
+        raise InputError(f"{path}: not a bins.csv of tools/rheology.py (no column {', '.join(lack)})")
+    groups = {}
+    for r in rows:
+        groups.setdefault(r["run"], []).append(r)
+    rds = []
+    for name, rs in groups.items():
+        run = BinsRun(name, rs[0], path)
+        if run.gammadot_c(mode) < run.gammadot_c_file * (1 - 1e-9):
+            raise InputError(f"{path}: run {name} holds the bins with gammadot > {run.gammadot_c_file:.3g} 1/s only; "
+                             f"the {mode} selection needs gammadot > {run.gammadot_c(mode):.3g} 1/s (make it from "
+                             f"a --mode rheology bins.csv)")
+        rd = RunData(run, mode, nu_min, dense_nu, rows=rs)
+        if rd.n:
+            rd.fit()
+        elif rd.note:
+            notes.append(f"{rd.name}: {rd.note}")
+        rds.append(rd)
+    return rds, [], []
+
+
 def fit_across(used, args):
-    """The quasi-static and rheology sets of the units used, and the across-run fits."""
+    """The quasi-static and rheology sets of the units used, the across-run fits, and the dilute
+    units shown beside each set (open markers, not fitted)."""
+    keep_dilute = getattr(args, "keep_dilute", False)
     qs_max = args.qs_max_hz if args.qs_max_hz is not None else most_common([rd.run.rotation_hz for rd in used])
-    qs = [rd for rd in used if qs_max is not None and rd.run.rotation_hz <= qs_max * (1 + 1e-9)]
+    at_qs = [rd for rd in used if qs_max is not None and rd.run.rotation_hz <= qs_max * (1 + 1e-9)]
+    qs = [rd for rd in at_qs if not rd.dilute]
     if args.all_runs:
-        rh = list(used)
+        family = list(used)
     else:
         combo = Counter((round(rd.run.g, 9), round(rd.run.k_n, 9)) for rd in used).most_common(1)
-        rh = [rd for rd in used if combo and (round(rd.run.g, 9), round(rd.run.k_n, 9)) == combo[0][0]]
+        family = [rd for rd in used if combo and (round(rd.run.g, 9), round(rd.run.k_n, 9)) == combo[0][0]]
+    rh = [rd for rd in family if keep_dilute or not rd.dilute]
+    shown = {"qs": [rd for rd in at_qs if rd.dilute], "rh": [rd for rd in family if rd not in rh]}
     across = {"qs_max_hz": qs_max}
     across["mu_kappa"] = fit_mu_kappa(qs)
     # pooled quasi-static laws
-    across["mu_pstar"] = fits.fit_mu_pstar(pooled(qs, "p_star"), pooled(qs, "mu"), pooled_err(qs, "mu"))
+    bars = bars_of(qs)
+    across["mu_pstar"] = fits.fit_mu_pstar(pooled(qs, "p_star"), pooled(qs, "mu"), pooled_err(qs, "mu"),
+                                           sigma_p_star=pooled_err(qs, "p_star"), error_bars=bars)
     across["packing"] = fits.fit_packing(pooled(qs, "nu"), pooled(qs, "p_star"), pooled_err(qs, "p_star"),
-                                         pooled_err(qs, "nu"))
-    across["fdev_pstar"] = fits.fit_fdev_pstar(pooled(qs, "p_star"), pooled(qs, "F_dev"), pooled_err(qs, "F_dev"))
+                                         pooled_err(qs, "nu"), error_bars=bars)
+    across["fdev_pstar"] = fits.fit_fdev_pstar(pooled(qs, "p_star"), pooled(qs, "F_dev"), pooled_err(qs, "F_dev"),
+                                               sigma_p_star=pooled_err(qs, "p_star"), error_bars=bars)
     across["mu_fdev"] = fits.fit_mu_fdev(pooled(qs, "F_dev"), pooled(qs, "mu"), pooled_err(qs, "mu"),
-                                         pooled_err(qs, "F_dev"))
+                                         pooled_err(qs, "F_dev"), error_bars=bars)
     fit_rheology(rh, args, across)
-    return qs, rh, across
+    return qs, rh, across, shown
 
 
 def fit_mu_kappa(qs):
@@ -686,22 +1195,26 @@ def fit_mu_kappa(qs):
     pts = [(rd.run.kappa, rd.fits["origin_line"].value("mu_0global"), rd.fits["origin_line"].error("mu_0global"))
            for rd in qs if rd.fits["origin_line"].ok]
     distinct = len({round(math.log10(t[0]), 6) for t in pts if t[0] > 0})
+    bars = ("each run's fit error of mu_0global (from its bins' " + bars_of(qs) + ", scaled by sqrt(chi2_red) of "
+            "that run's fit where > 1)")
     if distinct < 4:
         f = fits.fit_mu_kappa([], [])
         f.n = len(pts)
         f.message = f"too few distinct kappa ({distinct} < 4) among the quasi-static runs"
     else:
-        f = fits.fit_mu_kappa([t[0] for t in pts], [t[1] for t in pts], [t[2] for t in pts])
+        f = fits.fit_mu_kappa([t[0] for t in pts], [t[1] for t in pts], [t[2] for t in pts], error_bars=bars)
     f.extra["runs"] = [rd.name for rd in qs if rd.fits["origin_line"].ok]
     return f
 
 
 def fit_rheology(rh, args, across):
     """mu(I), the log law below I* and F_dev(I) at fixed pressure over the rheology set."""
-    I, mu, smu = pooled(rh, "I"), pooled(rh, "mu"), pooled_err(rh, "mu")
-    across["mu_I"] = fits.fit_mu_I(I, mu, smu)
-    mu0 = across["mu_I"].value("mu_0") if across["mu_I"].ok else None
-    across["mu_log"] = fits.fit_mu_log(I, mu, mu0, smu, I_max=args.I_star_max)
+    I, mu, smu, sI = pooled(rh, "I"), pooled(rh, "mu"), pooled_err(rh, "mu"), pooled_err(rh, "I")
+    bars = bars_of(rh)
+    across["mu_I"] = fits.fit_mu_I(I, mu, smu, sigma_I=sI, error_bars=bars)
+    # the log law holds mu_0 of the saturating fit: only when that fit constrains it
+    mu0 = across["mu_I"].value("mu_0") if across["mu_I"].is_constrained("mu_0") else None
+    across["mu_log"] = fits.fit_mu_log(I, mu, mu0, smu, I_max=args.I_star_max, error_bars=bars)
     ps = pooled(rh, "p_star")
     fd, sfd = pooled(rh, "F_dev"), pooled_err(rh, "F_dev")
     good = np.isfinite(ps) & (ps > 0)
@@ -709,8 +1222,10 @@ def fit_rheology(rh, args, across):
         med = float(np.median(ps[good]))
         lo, hi = med / args.fdev_p_window, med * args.fdev_p_window
         win = good & (ps >= lo) & (ps <= hi)
-        across["fdev_I"] = fits.fit_fdev_I(I[win], fd[win], sfd[win] if sfd is not None else None)
+        across["fdev_I"] = fits.fit_fdev_I(I[win], fd[win], sfd[win] if sfd is not None else None,
+                                           sigma_I=sI[win] if sI is not None else None, error_bars=bars)
         across["fdev_I_window"] = f"[{lo:.3g}, {hi:.3g}]"
+        across["fdev_I_window_range"] = (lo, hi)
     else:
         across["fdev_I"] = fits.fit_fdev_I([], [])
 
@@ -839,15 +1354,21 @@ def _finite(o):
     return o
 
 
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="tools/rheology.py", description=__doc__.split("\n\n")[1],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("sweep_out_dir", help="a sweep's output root (or a folder of runs, or one run directory)")
+    ap.add_argument("sweep_out_dir", nargs="?",
+                    help="a sweep's output root (or a folder of runs, or one run directory)")
     ap.add_argument("--out", help="report directory (default SWEEP_OUT_DIR/report_MODE)")
+    ap.add_argument("--from-bins", metavar="BINS.csv",
+                    help="make the report from a bins.csv of an earlier report instead of the runs' fields.h5 "
+                         "(needs --out)")
     ap.add_argument("--mode", choices=("quasistatic", "rheology"), default="quasistatic",
                     help="shear-band threshold: 10 Omega/2pi (quasistatic) or Omega/2pi (rheology)")
     ap.add_argument("--qs-max-hz", type=float, help="quasi-static set: runs with Omega/2pi at most this "
-                                                    "(default: the most common rate)")
+                                                    "(default: the most common rate, the lowest of those tied)")
     ap.add_argument("--all-runs", action="store_true", help="rheology fits over every run, not only the most "
                                                             "common (g, k_n)")
     ap.add_argument("--I-star-max", type=float, help="log law: start from the bins with I below this")
@@ -859,24 +1380,47 @@ def main(argv=None):
     ap.add_argument("--nu-min", type=float, default=0.0,
                     help="also leave out shear-band bins with nu below this (dilute, collisional bins of fast "
                          "runs; default 0: fields.h5's valid flag already leaves out wall and surface bins)")
+    ap.add_argument("--dense-nu", type=float, default=DENSE_NU,
+                    help=f"a run whose shear-band bins have a median nu below this is dilute and left out of the "
+                         f"law fits (default {DENSE_NU:g}, about random loose packing)")
+    ap.add_argument("--keep-dilute", action="store_true",
+                    help="keep dilute runs in the rheology fits (mu(I), F_dev(I))")
+    ap.add_argument("--no-maps", action="store_true", help="leave out the maps of every run (they take the time)")
     args = ap.parse_args(argv)
-    root = Path(args.sweep_out_dir)
-    if not root.is_dir():
-        print(f"tools/rheology.py: error: {root}: no such directory", file=sys.stderr)
-        return 2
+    if args.from_bins:
+        src = Path(args.from_bins)
+        if not src.is_file():
+            print(f"tools/rheology.py: error: {src}: no such file", file=sys.stderr)
+            return 2
+        if not args.out:
+            print("tools/rheology.py: error: --from-bins needs --out (the file's own report is not overwritten)",
+                  file=sys.stderr)
+            return 2
+        root = src
+    else:
+        if not args.sweep_out_dir:
+            print("tools/rheology.py: error: give SWEEP_OUT_DIR or --from-bins BINS.csv", file=sys.stderr)
+            return 2
+        root = Path(args.sweep_out_dir)
+        if not root.is_dir():
+            print(f"tools/rheology.py: error: {root}: no such directory", file=sys.stderr)
+            return 2
     out = Path(args.out) if args.out else root / f"report_{args.mode}"
     try:
         rds, across, made = analyse(root, out, args.mode, args)
     except InputError as e:
         print(f"tools/rheology.py: error: {e}", file=sys.stderr)
         return 2
-    single = [rd for rd in rds if rd.replicas == 1]
+    single = [rd for rd in rds if rd.replicas == 1 or args.from_bins]
     n_ens = len(rds) - len(single)
     n_ok = sum(1 for rd in single if rd.n)
     n_fit = sum(1 for k, f in across.items() if isinstance(f, fits.FitResult) and f.ok)
     n_all = sum(1 for f in across.values() if isinstance(f, fits.FitResult))
+    n_drawn = sum(1 for f in across.values() if isinstance(f, fits.FitResult) and f.drawable)
+    n_dilute = sum(1 for rd in rds if rd.dilute and rd.replica_of is None)
     print(f"tools/rheology.py: {len(single)} run(s), {n_ok} with shear-band bins"
-          + (f", {n_ens} replica ensemble(s)" if n_ens else "") + f"; {n_fit}/{n_all} across-run fits done; "
+          + (f", {n_ens} replica ensemble(s)" if n_ens else "") + (f", {n_dilute} dilute" if n_dilute else "")
+          + f"; {n_fit}/{n_all} across-run fits done, {n_drawn} constrained and drawn; "
           f"report {out / 'report.md'}, {len(made)} plots")
     return 0 if n_ok else 1
 

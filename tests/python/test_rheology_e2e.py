@@ -3,8 +3,10 @@
 two runs -> report.md, bins.csv, fits.json and every plot; the per-run tau = mu_0global p
 matches the synthetic data; fits that need more runs are reported as not done, never a crash.
 Then a fuller synthetic sweep (the 16 rows of SPEC section 5) -> every across-run law fitted,
-and the known packing and fabric-friction parameters recovered. And broken inputs (a run
-without fields.h5, an empty sweep, a fields.h5 without stderr) still give a report.
+the known packing and fabric-friction parameters recovered, fits.json naming them as the study
+does (kappa_law.mu_r, packing.nu_c, ...), every figure as PNG and PDF (the honesty rules of
+issue 27 are tests/python/test_rheology_honest.py). And broken inputs (a run without
+fields.h5, an empty sweep, a fields.h5 without stderr) still give a report.
 
 Run: /usr/bin/python3 tests/python/test_rheology_e2e.py (or tests/scripts/rheology_fits.sh)
 """
@@ -26,7 +28,7 @@ import synthetic  # noqa: E402
 
 RHEOLOGY = ROOT / "tools" / "rheology.py"
 PLOTS = ["tau_vs_p.png", "mu_vs_kappa.png", "mu_vs_pstar.png", "nu_vs_pstar.png", "fdev_vs_pstar.png",
-         "mu_vs_fdev.png", "mu_vs_I.png", "fdev_vs_I.png"]
+         "mu_vs_fdev.png", "mu_vs_I.png", "fdev_vs_I.png"]  # the shape factors' plots need those fields
 ROWS = [(0.5, 0.005, 100), (1, 0.01, 100), (2, 0.01, 100), (5, 0.01, 100), (5, 0.01, 500), (10, 0.01, 100),
         (10, 0.01, 1000), (10, 0.01, 1e4), (20, 0.01, 100), (20, 0.01, 400), (50, 0.01, 100), (50, 0.01, 1000),
         (10, 0.1, 100), (10, 0.5, 100), (10, 1.0, 100), (10, 2.0, 100)]
@@ -80,9 +82,9 @@ class TwoRuns(unittest.TestCase):
             self.assertIn(f"| {run} |", text)
         self.assertIn("±", text)
         # two runs: the kappa law cannot be fitted, and says why
-        self.assertRegex(text, r"\| mu_kappa \|.*not done: too few distinct kappa")
+        self.assertRegex(text, r"\| kappa_law \(mu_kappa\) \|.*not done: too few distinct kappa")
         for law in ("mu_pstar", "packing", "fdev_pstar", "mu_fdev", "mu_I", "fdev_I", "mu_log"):
-            self.assertIn(f"| {law} |", text)
+            self.assertIn(f" ({law}) |", text)
 
     def test_per_run_mu_matches_the_data(self):
         fj = json.loads((self.out / "fits.json").read_text())
@@ -132,7 +134,7 @@ class FullSweep(unittest.TestCase):
             names.append(name)
         (root / "sweep.json").write_text(json.dumps({"points": names}))
         cls.out = root / "report_quasistatic"
-        cls.proc = rheology(root)  # default report directory
+        cls.proc = rheology(root, "--no-maps")  # default report directory; maps: TwoRuns
         cls.fits = json.loads((cls.out / "fits.json").read_text()) if cls.proc.returncode == 0 else None
 
     @classmethod
@@ -156,6 +158,38 @@ class FullSweep(unittest.TestCase):
             # the synthetic friction also has a small inertial part that the laws do not model
             self.assertLess(abs(par["value"] - truth), max(4 * par["error"], 0.03 * abs(truth)),
                             f"{key}.{name}: {par} vs {truth}")
+
+    def test_laws_named_as_the_study(self):
+        """fits.json "laws" and "parameters": each law's parameters under the study's names
+        (issue 27 item 5) with value, error, constrained, and the fit's chi2_red, n_points and
+        error_bars; the values are those of "across"."""
+        names = ["kappa_law.mu_r", "kappa_law.kappa_0", "kappa_law.alpha", "local_mu.mu_r", "local_mu.p_star_sigma",
+                 "local_mu.beta1", "packing.nu_c", "packing.a_star", "fabric.F_r", "fabric.p_star_F", "fabric.beta2",
+                 "fabric_correlation.b", "fabric_correlation.mu_iso", "rate.mu_0", "rate.mu_2", "rate.I_0"]
+        flat = self.fits["parameters"]
+        for n in names:
+            self.assertIn(n, flat)
+            for k in ("value", "error", "constrained", "chi2_red", "n_points", "error_bars"):
+                self.assertIn(k, flat[n], n)
+            self.assertIsInstance(flat[n]["constrained"], bool)
+            self.assertTrue(flat[n]["constrained"], f"{n}: {flat[n]}")  # the synthetic sweep fixes every law
+        a = self.fits["across"]
+        self.assertEqual(flat["packing.a_star"]["value"], a["packing"]["parameters"]["a*"]["value"])
+        self.assertEqual(flat["local_mu.p_star_sigma"]["error"], a["mu_pstar"]["parameters"]["p*_sigma"]["error"])
+        self.assertEqual(flat["kappa_law.alpha"]["n_points"], 12)
+        law = synthetic.LAW
+        for n, truth in (("packing.nu_c", law["nu_c"]), ("packing.a_star", law["a*"]),
+                         ("fabric_correlation.b", law["b"]), ("kappa_law.mu_r", law["mu_r"])):
+            v = flat[n]
+            self.assertLess(abs(v["value"] - truth), max(4 * v["error"], 0.03 * abs(truth)), f"{n}: {v} vs {truth}")
+        self.assertIn("time error", flat["packing.nu_c"]["error_bars"])
+        self.assertTrue(self.fits["laws"]["rate"]["drawn"])
+
+    def test_figures_png_and_pdf(self):
+        for name in PLOTS:
+            self.assertTrue(is_png(self.out / name), name)
+            pdf = (self.out / name).with_suffix(".pdf")
+            self.assertTrue(pdf.is_file() and pdf.read_bytes()[:5] == b"%PDF-", pdf)
 
     def test_rheology_set_is_the_rate_rows(self):
         rh = sorted(k for k, r in self.fits["runs"].items() if r["rheology_set"])
