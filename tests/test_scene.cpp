@@ -14,6 +14,7 @@
 
 #include "sbdem/contact/contact_params.hpp"
 #include "sbdem/io/scene_file.hpp"
+#include "sbdem/model/derived.hpp"
 #include "sbdem/particles/sphere.hpp"
 #include "sbdem/scene/schema.hpp"
 
@@ -79,6 +80,20 @@ std::string error_of(const std::string& text, const std::vector<std::string>& ov
 void expect_error(const std::string& text, std::initializer_list<std::string> fragments,
                   const std::vector<std::string>& overrides = {}) {
   const std::string msg = error_of(text, overrides);
+  EXPECT_EQ(msg.rfind(kFile + ": ", 0), 0u) << msg;
+  for (const auto& f : fragments)
+    EXPECT_NE(msg.find(f), std::string::npos) << "'" << f << "' not in: " << msg;
+}
+
+// The scene reads, and deriving its parameters fails with a message like expect_error's.
+void expect_derive_error(const std::string& text, std::initializer_list<std::string> fragments) {
+  std::string msg;
+  try {
+    (void)derive_parameters(parse(text));
+    ADD_FAILURE() << "no InputError from derive_parameters for:\n" << text;
+  } catch (const InputError& e) {
+    msg = e.what();
+  }
   EXPECT_EQ(msg.rfind(kFile + ": ", 0), 0u) << msg;
   for (const auto& f : fragments)
     EXPECT_NE(msg.find(f), std::string::npos) << "'" << f << "' not in: " << msg;
@@ -674,10 +689,11 @@ TEST(SceneValidate, KindSpecificSectionsAreRejectedInTheOtherKind) {
 }
 
 TEST(SceneValidate, DegenerateMeanPairHasNoContactTime) {
-  // So small a sphere that its mass underflows: no real contact time for the mean pair.
-  expect_error(split_bottom_with("[particles]\nradius_mean = 1e-120\n"),
-               {"material.restitution", "material.stiffness", "no real contact time"});
-  expect_error(
+  // So small a sphere that its mass underflows: no real contact time for the mean pair. The
+  // scene reads; its derived parameters refuse it (model/derived.cpp, before any run).
+  expect_derive_error(split_bottom_with("[particles]\nradius_mean = 1e-120\n"),
+                      {"material.restitution", "material.stiffness", "no real contact time"});
+  expect_derive_error(
       "[scene]\nkind = \"particles\"\n[[particles.list]]\nposition = [0,0,0]\nradius = 1e-120\n",
       {"material.restitution", "material.stiffness", "no real contact time"});
 }

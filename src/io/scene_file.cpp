@@ -6,7 +6,8 @@
 //   3. the schema is walked section by section, [scene] first (its kind decides which
 //      sections and keys the file may have): each key's value checked for its type and
 //      range and stored through the key's binding, then the section's check; then the
-//      scene's checks (scene/checks.hpp) and the contact time of a mean pair.
+//      scene's checks (scene/checks.hpp). The physics of the numbers (an overdamped pair, the
+//      time step) is checked with the derived parameters (model/derived.hpp).
 // Every error is an InputError "FILE: KEY: REASON". The scene as run (source_text) is the
 // file's own text when there are no overrides; otherwise scene_as_run_toml() of the scene
 // read, which re-parses to the same Scene.
@@ -29,9 +30,7 @@
 #include <string_view>
 #include <toml.hpp>
 
-#include "sbdem/contact/contact_params.hpp"
 #include "sbdem/core/text.hpp"
-#include "sbdem/particles/sphere.hpp"
 #include "sbdem/scene/checks.hpp"
 #include "sbdem/scene/schema.hpp"
 
@@ -426,20 +425,6 @@ void read_all(const SceneSource& c, const Table& root, Scene& s) {
   for (std::size_t i = 1; i < schema.size(); ++i) read_section(c, root, schema[i], s);
 }
 
-// The contact law needs a real (underdamped) contact time for a pair of mean particles.
-void check_mean_pair(const SceneSource& c, const Scene& s) {
-  const double a = s.particles.radius_mean_m;
-  const double m_r = 0.5 * sphere_mass(a, s.material.density_kg_m3);
-  const double k = s.material.stiffness_N_m;
-  const double eta = damping_from_restitution(k, s.material.restitution, m_r);
-  const double t_c = contact_time(k, eta, m_r);
-  if (!(t_c > 0.0) || !std::isfinite(t_c))
-    throw_input(c, "material.restitution, material.stiffness",
-                "a pair of mean particles (radius " + shortest(a) + " m, reduced mass " +
-                    shortest(m_r) + " kg) has no real contact time (overdamped: k_n = " +
-                    shortest(k) + " N/m, eta_n = " + shortest(eta) + " kg/s)");
-}
-
 // ---------------------------------------------------------------- overrides
 
 std::string trim(std::string_view s) {
@@ -519,7 +504,6 @@ Scene parse_scene(const std::string& toml_text, const std::string& source_name,
   s.overrides = overrides;
   read_all(c, root, s);
   check_scene(s, c.file);
-  check_mean_pair(c, s);
   s.source_text = overrides.empty() ? toml_text : scene_as_run_toml(s);
   return s;
 }

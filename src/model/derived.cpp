@@ -8,6 +8,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "sbdem/core/text.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/particles/sphere.hpp"
 
@@ -56,7 +57,19 @@ void check_time_step(const Scene& s, DerivedParameters& d) {
   }
 }
 
-// The smallest pair has no real contact time (the mean pair has: scene_file checks it). The
+// The contact law needs a real (underdamped) contact time for a pair of mean particles (a
+// mass that underflows to 0 gives none either).
+void check_mean_pair(const Scene& s, const DerivedParameters& d) {
+  const double t_c = d.contact_time_s;
+  if (t_c > 0.0 && std::isfinite(t_c)) return;
+  const ContactParams& c = d.contact;
+  throw InputError(s.source_path + ": material.restitution, material.stiffness: a pair of mean " +
+                   "particles (radius " + shortest(d.radius_mean_m) + " m, reduced mass " +
+                   shortest(d.reduced_mass_kg) + " kg) has no real contact time (overdamped: " +
+                   "k_n = " + shortest(c.k_n) + " N/m, eta_n = " + shortest(c.eta_n) + " kg/s)");
+}
+
+// The smallest pair has no real contact time (the mean pair has: check_mean_pair). The
 // smallest radius is what to change: particles.radius_ratio, or the list's smallest radius.
 [[noreturn]] void refuse_overdamped_smallest_pair(const Scene& s, const DerivedParameters& d) {
   const ContactParams& c = d.contact;
@@ -190,6 +203,7 @@ DerivedParameters derive_parameters(const Scene& s) {
   c.mu_p = s.material.friction;
   d.contact_time_s = contact_time(c.k_n, c.eta_n, d.reduced_mass_kg);
   d.contact_time_min_s = contact_time(c.k_n, c.eta_n, 0.5 * d.mass_min_kg);
+  check_mean_pair(s, d);
   if (!std::isfinite(d.contact_time_s) || !std::isfinite(d.contact_time_min_s))
     refuse_overdamped_smallest_pair(s, d);
   d.dt_s = d.contact_time_s / s.time.dt_fraction;

@@ -34,7 +34,8 @@ struct DerivedParameters {
   std::vector<std::string> warnings;  // "FILE: KEY: reason" notes that do not stop the run
 };
 
-// Throws InputError (naming material.restitution / material.stiffness) for an overdamped pair,
+// Throws InputError (naming material.restitution / material.stiffness) for an overdamped pair
+// (a pair of mean particles, then the smallest),
 // (naming time.dt_fraction) for dt above the stability bound unless the scene sets
 // time.allow_unstable_dt, and (naming the geometry key) for a split_bottom cell that cannot
 // hold its fill. Warns when dt exceeds t_c/10 of the smallest pair.
