@@ -875,6 +875,71 @@ TEST(SceneSchema, DocumentsEveryKeyTheReaderKnows) {
       parse(kSplitBottom, {"preparation.allow_unsettled=true"}).preparation.allow_unsettled);
 }
 
+// The one table is the reader, the writer and --set at once: every key is bound, and every
+// key's value in a default scene, given back with --set, reads to the same value.
+TEST(SceneSchema, EveryKeyIsBoundAndItsValueReadsBackThroughSet) {
+  int checked = 0;
+  for (const SectionSpec& sec : scene_schema()) {
+    for (const KeySpec& k : sec.keys) {
+      if (k.type == KeyType::tables) continue;
+      EXPECT_TRUE(k.bind.set && k.bind.get) << sec.name << "." << k.name << " is not bound";
+      EXPECT_EQ(k.type == KeyType::choice, !k.bind.choices.empty()) << k.name;
+      if (sec.tables || !k.default_note.empty()) continue;  // entries; defaults in words
+      const bool particles = k.kinds == KindUse::particles;
+      const std::string text = particles ? one_particle_with("") : kSplitBottom;
+      const Scene s = parse(text);
+      const std::optional<std::string> v = k.value(s, 0);
+      if (!v) continue;  // not set by default
+      const std::string key = std::string(sec.name) + "." + std::string(k.name);
+      const Scene again = parse(text, {key + "=" + *v});
+      EXPECT_EQ(k.value(again, 0), v) << key;
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 30);
+}
+
+TEST(SceneSchema, ChoicesAreTheEnumsSpellings) {
+  using B = AveragingSpec::Binning;
+  for (const B b : {B::volume, B::branch, B::centre}) {
+    EXPECT_EQ(enum_from<B>(enum_name(b)), b);
+    EXPECT_EQ(
+        parse(kSplitBottom, {std::string("averaging.binning=") + enum_name(b)}).averaging.binning,
+        b);
+  }
+  EXPECT_STREQ(enum_name(ParallelSpec::Decomposition::automatic), "auto");
+  EXPECT_FALSE(enum_from<WallEntry::Side>("up").has_value());
+  expect_error(kSplitBottom,
+               {"averaging.binning", "unknown binning \"bins\"",
+                "\"volume\", \"branch\" or "
+                "\"centre\""},
+               {"averaging.binning=bins"});
+  const Scene c = parse(
+      "[scene]\nkind = \"particles\"\n[[particles.list]]\nposition = [0.01, 0, 0]\nradius = "
+      "1e-3\n[[walls]]\nkind = \"cylinder\"\nradius = 0.05\nside = \"inside\"\n"
+      "[[walls]]\nkind = \"cylinder\"\nradius = 0.005\nside = \"outside\"\n");
+  EXPECT_EQ(c.walls[0].kind, WallEntry::Kind::cylinder);
+  EXPECT_EQ(c.walls[1].side, WallEntry::Side::outside);
+}
+
+TEST(SceneSchema, KeysOfAnotherWallKindAreRefusedNamingBoth) {
+  expect_error(one_particle_with("[[walls]]\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\nside = "
+                                 "\"inside\"\n"),
+               {"walls[0].side", "not a key of a plane wall",
+                "plane walls: point, normal, velocity; cylinder walls: radius, side"});
+}
+
+TEST(SceneSchema, TheDocsSayTheAllowedValues) {
+  const std::string md = scene_keys_markdown();
+  EXPECT_NE(md.find("| default | meaning | allowed |"), std::string::npos);
+  EXPECT_NE(md.find("| Particle density. | > 0 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| (0, 1] |"), std::string::npos);
+  EXPECT_NE(md.find("| (0, 360] |"), std::string::npos);
+  EXPECT_NE(md.find("| \"auto\", \"sectors\", \"metis\" |"), std::string::npos);
+  EXPECT_NE(md.find("| `side` | string | particles |  | \"inside\" |"), std::string::npos);
+  EXPECT_NE(md.find("| `point` | 3 numbers | particles | m | required |"), std::string::npos);
+}
+
 TEST(SceneStrict, SweepFileIsNamedAsOne) {
   expect_error("[sweep]\nname = \"x\"\nbase = \"cell.toml\"\n[[point]]\nname = \"a\"\n",
                {"this is a sweep file", "tools/sweep scenes/x.toml --run"});
