@@ -453,10 +453,8 @@ std::int64_t ToroidalAverager::write(
   MPI_Bcast(&ok, 1, MPI_INT, 0, comm);
   if (!ok)  // every rank: a failure of the run (run.json says why), not of one rank
     throw RunFailure(rank == 0 ? message : path + ": rank 0 could not write the fields file");
-  const FieldDataset* valid = f.find("valid");
-  std::int64_t n_valid = 0;
-  if (valid != nullptr)
-    for (const double v : valid->values) n_valid += v != 0.0;
+  std::int64_t n_valid = 0;  // rank 0 (the others hold an empty file)
+  for (const std::uint8_t v : f.valid) n_valid += v != 0;
   return n_valid;
 }
 
