@@ -46,17 +46,33 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from sbdem_tools.fields import Run  # noqa: E402
 
 
-def load(run: Path):
+def nearest(ref, other):
+    """Index into other of the bin centre nearest each of ref, and whether it is within half a bin."""
+    idx = np.abs(other[None, :] - ref[:, None]).argmin(axis=1)
+    half = 0.5 * float(np.min(np.diff(ref))) if len(ref) > 1 else np.inf
+    return idx, np.abs(other[idx] - ref) <= half * (1 + 1e-9)
+
+
+def load(run: Path, grid=None):
+    """The fields of a run on the grid (r, z) of the first run: seeds settle to slightly
+    different bed heights, so their grids can differ by a row; each bin is matched to the
+    nearest centre within half a bin (else it is invalid)."""
     fr = Run(run)
     if not fr.ok:
         sys.exit(f"tools/seed_coverage.py: {run}: {fr.error}")
     fields = {k: np.asarray(v, dtype=float) for k, v in fr.fields.items() if v.ndim >= 2}
     valid = fr.valid
+    if grid is not None:
+        (ir, okr), (iz, okz) = nearest(grid[0], fr.r), nearest(grid[1], fr.z)
+        fields = {k: v[ir][:, iz] for k, v in fields.items()}
+        valid = valid[ir][:, iz] & okr[:, None] & okz[None, :]
     window = float(fr.attrs["window_end_s"]) - float(fr.attrs["window_start_s"])
     samples = int(fr.attrs["n_samples"])
-    dz = np.diff(fr.z_edges)
-    if "below_surface_fraction" in fields:  # the free surface's height over each column
-        column = (np.nan_to_num(fields["below_surface_fraction"]) * dz[None, :]).sum(axis=1)
+    if "below_surface_fraction" in fr.fields:  # the free surface's height over each column
+        column = (np.nan_to_num(np.asarray(fr.fields["below_surface_fraction"], dtype=float))
+                  * np.diff(fr.z_edges)[None, :]).sum(axis=1)
+        if grid is not None:
+            column = column[ir]
         fields["_column_height"] = column
         fields["_bed_height"] = float(column[1:-1].mean())  # over the inner columns
     try:
@@ -64,7 +80,7 @@ def load(run: Path):
     except (OSError, KeyError, ValueError):
         g = 9.81
     fields["_g"] = float(g)
-    return fields, valid, window, samples
+    return fields, valid, window, samples, (fr.r, fr.z)
 
 
 def hydrostatic_p(loaded):
@@ -121,7 +137,8 @@ def group_figures(xs, es, min_stated):
 
 
 def coverage(runs, names, min_strain, hydrostatic=False, min_stated=3):
-    loaded = [load(r) for r in runs]
+    first = load(runs[0])
+    loaded = [first[:4]] + [load(r, first[4])[:4] for r in runs[1:]]
     heights = columns = None
     if hydrostatic and all("_bed_height" in f for f, _, _, _ in loaded):
         heights, columns = hydrostatic_p(loaded)
