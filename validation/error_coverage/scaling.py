@@ -14,9 +14,12 @@ W^-1/2; the variance of one sample of a bin's mu falls as 1/N. It holds while sa
 closer than the correlation time (about 1-3 degrees in the band).
 
 Each --replicas group (independent seeds of one scene and window) gives C from the seeds'
-spread of errors.band_centre (mu, p_Pa, nu of run.json): the truth, quenched disorder
-included. Each --single run gives C from its own stated errors (errors.band_centre
-mu_stderr, ...; skipped where null). Default singles: validation/paper_reference and
+spread of the band centre's mu, p and nu: the truth, quenched disorder included. Every
+seed's values are read from fields.h5 at the group's most common band-centre bin
+(errors.band_centre of run.json): the mid-height row follows the top of the valid region,
+which differs between packings, and p changes by rho g dz from one row to the next. Each
+--single run gives C from its own stated errors (errors.band_centre mu_stderr, ...; skipped
+where null). Default singles: validation/paper_reference and
 validation/paper_sweep/*. The fit is the geometric mean over the sources (one point each),
 with the spread of ln C as its scatter.
 """
@@ -64,6 +67,16 @@ def read(run):
     return j["errors"]["band_centre"], scene
 
 
+def bin_values(run, where):
+    """mu, p, nu of a run's fields.h5 at the bin nearest (r, z), or None if that bin is invalid."""
+    with h5py.File(run / "fields.h5", "r") as f:
+        i = int(abs(f["grid/r"][()] - where[0]).argmin())
+        k = int(abs(f["grid/z"][()] - where[1]).argmin())
+        if not f["fields/valid"][i, k]:
+            return None
+        return {name: float(f["fields/" + name][i, k]) for name in ("mu", "p", "nu")}
+
+
 def c_values(rel_mu, rel_p, abs_nu, w, n):
     k = math.sqrt(w * n)
     return {"mu": rel_mu * k if rel_mu is not None else None,
@@ -76,13 +89,22 @@ def replica_source(runs):
     w = sum(window_degrees(r, s) for r, s in zip(runs, scenes)) / len(runs)
     n = particles_per_bin(scenes[0])
 
+    # The band centre is the bin of largest shear rate in the mid-height row, and the row
+    # follows the top of the valid region, which differs between packings (p changes by
+    # rho g dz from one row to the next): every seed's values are taken at the group's most
+    # common band-centre bin (the nearest bin centre of each seed's grid).
+    where = [(round(b["r_m"], 5), round(b["z_m"], 4)) for b in bands if b.get("found")]
+    common = max(set(where), key=where.count)
+    values = [bin_values(r, common) for r in runs]
+
     def spread(key):
-        x = [b[key] for b in bands if b.get("found")]
+        x = [v[key] for v in values if v is not None]
         m = sum(x) / len(x)
         return math.sqrt(sum((v - m) ** 2 for v in x) / (len(x) - 1)), m
 
-    (smu, mu), (sp, p), (snu, nu) = spread("mu"), spread("p_Pa"), spread("nu")
-    return {"source": f"{len(runs)} seeds: " + ", ".join(str(r) for r in runs), "kind": "replica spread",
+    (smu, mu), (sp, p), (snu, nu) = spread("mu"), spread("p"), spread("nu")
+    return {"source": f"{len(runs)} seeds at the bin r {common[0]:.4g} m, z {common[1]:.3g} m: "
+            + ", ".join(str(r) for r in runs), "kind": "replica spread",
             "window_degrees": w, "particles_per_bin": n, "mu": mu, "rel_error_mu": smu / mu,
             "p_Pa": p, "rel_error_p": sp / p, "nu": nu, "error_nu": snu,
             "C": c_values(smu / mu, sp / p, snu, w, n)}
@@ -116,7 +138,9 @@ def main(argv=None):
     ap.add_argument("--replicas", nargs="+", type=Path, action="append", default=[],
                     help="one group of independent seeds (repeat for more groups)")
     ap.add_argument("--single", nargs="+", type=Path,
-                    default=[ROOT / "validation/paper_reference"] + sorted((ROOT / "validation/paper_sweep").glob("*/")))
+                    default=[ROOT / "validation/paper_reference"] + sorted(
+                        d.parent for d in (ROOT / "validation/paper_sweep").glob("*/run.json")
+                        if (d.parent / "fields.h5").exists()))
     ap.add_argument("--json", type=Path)
     a = ap.parse_args(argv)
     sources = [replica_source(g) for g in a.replicas] + [single_source(r) for r in a.single]

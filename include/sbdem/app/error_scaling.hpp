@@ -7,10 +7,12 @@
 // from the scene: fill_fraction x Theta x r_split x dr x dz / V_p (Theta the wedge, dr the
 // grid's radial bin, dz the one asked for, V_p the mean particle volume). A fixed correlation
 // strain in the band (a fixed rotation angle) gives W^-1/2, the variance of one sample of a
-// bin falls as 1/N. Measured: C_mu = 1.99 (6 sources, 1.78-2.36: W 40-150 degrees, N 30-250,
-// 0.01-0.5 rev/s), C_p = 0.80 (0.53-1.00; the seeds' spread of p includes their bed heights),
-// C_nu = 0.17 (0.06-0.31, rough: nu's correlation time is long against these windows). It
-// holds while samples come faster than the correlation time (1-3 degrees in the band).
+// bin falls as 1/N. Measured over 10 sources (the spread of 8-16 demo seeds at 40 and 120
+// degrees, four groups; the stated errors of the reference run and five paper-cell sweep
+// points: W 40-150 degrees, N 30-250, 0.01-0.5 rev/s, g 1-10): C_mu = 1.96 (1.43-2.64, scatter
+// x1.18), C_p = 0.84 (0.53-1.30; the seeds' spread of p includes their bed heights), C_nu = 0.17
+// (0.06-0.35, rough: nu's seeds differ beyond its time error). It holds while samples come
+// faster than the correlation time (1-3 degrees in the band).
 // With a target relative error of mu (averaging.target_rel_error), error_target says whether
 // a run has reached it and the window it needs: from its own stated error where there is one
 // (W (rel / target)^2), else from the scaling.
@@ -24,12 +26,12 @@
 
 namespace sbdem {
 
-inline constexpr double kErrorScaleMu = 1.99;  // C_mu (relative error of mu)
-inline constexpr double kErrorScaleP = 0.80;   // C_p (relative error of p)
+inline constexpr double kErrorScaleMu = 1.96;  // C_mu (relative error of mu)
+inline constexpr double kErrorScaleP = 0.84;   // C_p (relative error of p)
 inline constexpr double kErrorScaleNu = 0.17;  // C_nu (error of nu)
 inline constexpr const char* kErrorScaling =
     "the scaling measured in validation/error_coverage: relative error = C / sqrt(window in "
-    "degrees x particles per bin), C_mu 1.99, C_p 0.80; nu's error C_nu 0.17 / sqrt(...)";
+    "degrees x particles per bin), C_mu 1.96, C_p 0.84; nu's error C_nu 0.17 / sqrt(...)";
 
 // Particles per bin at the band centre (split_bottom scenes with averaging; 0 otherwise).
 double band_particles_per_bin(const Scene& s, const DerivedParameters& d);
