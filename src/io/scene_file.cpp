@@ -18,7 +18,6 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -339,9 +338,9 @@ std::string variant_keys(const SectionSpec& sec) {
   return out;
 }
 
-// The keys of one table in schema order; for entries of several variants the keys of every
-// variant first (the one that picks it among them), then those of the entry's own variant,
-// after refusing the keys of another.
+// The keys of one table in schema order. For entries of several variants (walls): first the
+// keys common to all of them (among them the one that picks the variant), then, after
+// refusing the keys of another variant, those of the entry's own.
 void read_keys(const TableReader& r, const SectionSpec& sec, Scene& s, std::size_t entry) {
   for (const KeySpec& k : sec.keys)
     if (k.type != KeyType::tables && k.bind.when.empty()) read_key(r, sec, k, s, entry);
