@@ -11,7 +11,8 @@
 #   2. a second invocation runs nothing (every run is complete) and writes the same CSV;
 #   3. --restate rewrites every run's fields.h5 from its checkpoint without a step (the tool
 #      checks steps before = after and no step stepped; record.json says so), and with the same
-#      binary the CSV's errors are unchanged;
+#      binary the CSV's errors are unchanged; cpu_seconds is then the process's CPU time less
+#      its restate's (start-up and output without a step);
 #   4. a run that fails (a wrapper of sbdem that fails the 2-diameter bins) is reported and the
 #      others go on: exit 1 naming the failed runs; SIGTERM while a run is in progress stops the
 #      tool with exit 3, and the same command then finishes the study.
@@ -88,12 +89,12 @@ sys.exit(1 if bad else 0)
 PY
 }
 check_csv || fail "error_vs_runtime.csv of tools/error_study --short is not right (above)"
-cut -d, -f1-10 "$out/error_vs_runtime.csv" >"$out.first.csv"
+cut -d, -f1-4,6-10 "$out/error_vs_runtime.csv" >"$out.first.csv"
 
 # 2. resumable: nothing to run the second time
 "$py" "$tool" --short --out "$out" --bin "$SBDEM_BIN" >"$out.again.log" 2>&1 || fail "second invocation failed ($out.again.log)"
 grep -q "0 runs made, 27 already there, 0 missing" "$out.again.log" || { tail -3 "$out.again.log"; fail "the second invocation ran again"; }
-cmp -s "$out.first.csv" <(cut -d, -f1-10 "$out/error_vs_runtime.csv") || fail "the second invocation wrote another CSV"
+cmp -s "$out.first.csv" <(cut -d, -f1-4,6-10 "$out/error_vs_runtime.csv") || fail "the second invocation wrote another CSV"
 
 # 3. --restate: no step, same fields with the same binary
 "$py" "$tool" --short --out "$out" --bin "$SBDEM_BIN" --restate >"$out.restate.log" 2>&1 || {
@@ -109,8 +110,14 @@ for r in shear:
     e = r["restated"][-1]
     assert e["ok"] and e["steps_stepped"] == 0 and e["steps_before"] == e["steps_after"] == r["steps"], e
 PY
-cmp -s "$out.first.csv" <(cut -d, -f1-10 "$out/error_vs_runtime.csv") || {
-  diff "$out.first.csv" <(cut -d, -f1-10 "$out/error_vs_runtime.csv") | head; fail "--restate with the same binary changed the errors"; }
+"$py" - "$out/error_vs_runtime.csv" <<'PY' || fail "after --restate cpu_seconds is not the process CPU less the restate's"
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert all(r["cpu_method"] == "process CPU less its restate's" for r in rows if r["replicas"] != "0"), rows[0]
+assert all(0 < float(r["cpu_seconds"]) <= float(r["process_cpu_seconds"]) for r in rows), rows[0]
+PY
+cmp -s "$out.first.csv" <(cut -d, -f1-4,6-10 "$out/error_vs_runtime.csv") || {
+  diff "$out.first.csv" <(cut -d, -f1-4,6-10 "$out/error_vs_runtime.csv") | head; fail "--restate with the same binary changed the errors"; }
 
 # 4. a failing run is reported, the rest goes on; SIGTERM stops, the same command continues
 mkdir -p "$PWD/fake_bin"
