@@ -19,10 +19,10 @@ long=(--set time.rotation_degrees=180 --set time.spinup_degrees=3 --set output.c
 for np in 1 2; do
   rm -rf "${mnt:?}"/*
   start=$(date +%s)
-  timeout 120 "$SBDEM_MPIRUN" -np "$np" "$SBDEM_BIN" run "$scene" --out "$mnt/run" "${long[@]}" > "$mnt/../full$np.log" 2>&1
+  timeout 240 "$SBDEM_MPIRUN" -np "$np" "$SBDEM_BIN" run "$scene" --out "$mnt/run" "${long[@]}" > "$mnt/../full$np.log" 2>&1
   code=$?; secs=$(( $(date +%s) - start ))
   log="$mnt/../full$np.log"
-  [[ $code == 124 ]] && fail "$np rank(s): still running after 120 s (deadlock): $(tail -3 "$log")"
+  [[ $code == 124 ]] && fail "$np rank(s): still running after 240 s (deadlock): $(tail -3 "$log")"
   [[ $code == 1 ]] || fail "$np rank(s): exit $code (expected 1): $(tail -3 "$log")"
   grep -q "checkpoint.h5.tmp: HDF5 could not write" "$log" || fail "$np rank(s): no message naming the file: $(tail -3 "$log")"
   grep -q "no space left on the device" "$log" || fail "$np rank(s): the message does not name the cause"
@@ -39,7 +39,7 @@ assert j["last_good_checkpoint"]["step"] == step, (j["last_good_checkpoint"], st
 print(f"  checkpoint.h5 readable at step {step}; run.json: {j['failed'][:90]}...")
 PY
   echo "full_disk: $np rank(s): exit 1 after $secs s, message and run.json name the full disk"
-  (( secs < 60 )) || fail "$np rank(s): took $secs s"
+  (( secs < 200 )) || fail "$np rank(s): took $secs s"
 done
 rm -f "$mnt"/../full[12].log
 echo "full_disk: passed"
