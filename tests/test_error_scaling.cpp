@@ -65,6 +65,10 @@ TEST(ErrorScaling, TargetFromTheStatedErrorOrTheScaling) {
   EXPECT_FALSE(t.reached);
   EXPECT_TRUE(std::isnan(t.rel_error));
   EXPECT_NEAR(t.window_needed_degrees, window_for_rel_error(0.02, 30.0), 1e-9);
+  b.mu_neff = 8.0;  // 8 independent samples in 20 degrees: 32 need 80 degrees
+  t = error_target(b, 0.2, 20.0);
+  EXPECT_NEAR(t.window_needed_degrees, 80.0, 1e-9);
+  b.mu_neff = std::nan("");
   const Json j = error_target_json(t);
   EXPECT_TRUE(j["rel_error_mu"].is_number());  // NaN in memory, null in the file
   EXPECT_EQ(j["reached"], false);

@@ -500,7 +500,7 @@ def _points(ax, units, xname, yname, style, keep=None, filled=True):
 
 
 def _unstated_note(n):
-    return Line2D([], [], ls="none", label=f"{n} bins without a stated error (no bar): left out of the fits") \
+    return Line2D([], [], ls="none", label=f"{n} bins without a stated error (no bar; the report says how each fit treats them)") \
         if n else None
 
 
@@ -786,6 +786,8 @@ def fit_rows(f):
     parts = []
     if f.extra.get("left_out_error_not_stated"):
         parts.append(f"({f.extra['left_out_error_not_stated']} points without a stated error left out)")
+    if f.extra.get("errors_not_used"):
+        parts.append(f"({f.extra['errors_not_used']})")
     for k, v, e, c in zip(f.names, f.values, f.errors, f.constrained):
         t = f"{k} = {pm(v, e)}"
         if k in f.at_bound:
@@ -801,6 +803,9 @@ def law_entry(f, study_names):
     d = {"fit": f.law, "formula": f.formula, "done": f.ok, "message": f.message, "chi2_red": f.chi2_red,
          "n_points": f.n, "error_bars": f.error_bars, "error_scaling": f.error_scaling, "method": f.method,
          "drawn": f.drawable, "parameters": {}}
+    for key in ("left_out_error_not_stated", "errors_not_used"):
+        if key in f.extra:
+            d[key] = f.extra[key]
     for study, name in study_names.items():
         if f.ok and name in f.names:
             i = f.names.index(name)

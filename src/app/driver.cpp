@@ -279,7 +279,41 @@ void Driver::step_until(std::int64_t end_step, bool until_settled, double ke_thr
     }
     if (schedule_.stop_poll_due(step)) poll_stop_request();
     if (schedule_.progress_check_due(step - start)) print_progress(step - start, end_step, t0);
+    if (target_check_due(step) && target_reached()) break;
   }
+}
+
+// averaging.target_rel_error is checked every kTargetCheckDegrees of rotation: at whole
+// steps from the phase's start, the same on every rank and across restarts.
+constexpr double kTargetCheckDegrees = 5.0;
+
+bool Driver::target_check_due(std::int64_t step) const {
+  const double target = ctx_.scene.averaging.target_rel_error, omega = ctx_.derived.omega_rad_s;
+  if (!avg_ || !(target > 0.0) || avg_->samples() == 0 || !(omega > 0.0)) return false;
+  const double degrees_per_step = omega * ctx_.derived.dt_s * 180.0 / std::numbers::pi;
+  const auto every =
+      std::max<std::int64_t>(1, std::llround(kTargetCheckDegrees / degrees_per_step));
+  return (step - rec_.phase_start_step) % every == 0;
+}
+
+// Collective: band mu's stated relative error against the target, decided on rank 0 (which
+// holds the band centre) for every rank. Once reached, the run ends completed.
+bool Driver::target_reached() {
+  const ErrorTarget t = current_target();
+  int reached = rank_ == 0 && t.reached ? 1 : 0;
+  MPI_Bcast(&reached, 1, MPI_INT, 0, ctx_.comm);
+  if (reached != 0 && rank_ == 0)
+    ended_early_ = fmt::format(
+        "averaging.target_rel_error {} reached: band mu's relative error {:.3g} after {:.4g} "
+        "degrees of averaging, at {:.4g} degrees of rotation",
+        shortest(t.target), t.rel_error, t.window_degrees, drive_angle_deg(*sim_));
+  if (reached != 0 && rank_ == 0 && !ctx_.quiet) std::printf("sbdem: %s\n", ended_early_.c_str());
+  return reached != 0;
+}
+
+// Degrees of rotation averaged so far.
+double Driver::window_degrees() const {
+  return std::max(0.0, drive_angle_deg(*sim_) - ctx_.scene.averaging.start_degrees);
 }
 
 // Field samples are taken after every sample_every_-th step of the averaged phase (and from

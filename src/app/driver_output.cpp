@@ -189,7 +189,16 @@ std::string Driver::progress_errors() const {
   if (in_stiffness_ramp()) return rank_ == 0 ? "  Ebal n/a (stiffness ramp)" : "";
   const EnergyBalance b = sim_->energy_balance();
   const BandCentre band = current_band_centre();
-  return rank_ == 0 ? sbdem::progress_errors(b, avg_ ? &band : nullptr) : std::string();
+  if (rank_ != 0) return std::string();
+  const double target = ctx_.scene.averaging.target_rel_error;
+  return sbdem::progress_errors(b, avg_ ? &band : nullptr) +
+         (avg_ && band.found ? progress_target(error_target(band, target, window_degrees())) : "");
+}
+
+// Collective: band mu against averaging.target_rel_error (on rank 0).
+ErrorTarget Driver::current_target() const {
+  const BandCentre band = current_band_centre();
+  return error_target(band, ctx_.scene.averaging.target_rel_error, window_degrees());
 }
 
 // Collective: the band centre of the fields averaged so far (on rank 0; empty elsewhere).
@@ -209,6 +218,8 @@ Json Driver::errors_json(const EnergyBalance& b, const ContactStats& cs) const {
             {"steps_per_contact_smallest_pair", ctx_.derived.steps_per_contact_min}};
   if (rec_.overlap_peak) j["max_overlap_step"] = rec_.overlap_peak->step;
   if (avg_) j["band_centre"] = band_centre_json(current_band_centre());
+  if (avg_ && ctx_.scene.averaging.target_rel_error > 0.0)
+    j["target"] = error_target_json(current_target());
   return j;
 }
 
@@ -254,6 +265,7 @@ void Driver::write_run_json() {
             {"phase_seconds_over_ranks", phase_seconds_over_ranks_json(ctx_.comm, parts)},
             {"completed", stopped_.empty() && failed_.empty()}};
   if (!stopped_.empty()) j["stopped"] = stopped_ + "; continue with: " + restart_command();
+  if (!ended_early_.empty()) j["ended_early"] = ended_early_;
   if (!failed_.empty()) {
     j["failed"] = failed_;
     if (last_checkpoint_step_ >= 0)

@@ -2,9 +2,11 @@
 // the header).
 #include "sbdem/app/error_scaling.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
+#include "sbdem/averaging/blocking.hpp"
 #include "sbdem/averaging/toroidal_grid.hpp"
 #include "sbdem/core/text.hpp"
 
@@ -59,10 +61,15 @@ ErrorTarget error_target(const BandCentre& b, double target, double window_degre
     t.window_needed_degrees = window_degrees * (t.rel_error / target) * (t.rel_error / target);
     t.basis = "this run's stated error of band mu, scaled as window^-1/2";
   } else {
-    t.window_needed_degrees = std::max(window_degrees, window_for_rel_error(target, b.n_particles));
+    // Unstated: the window must reach the forecast error and hold kMinIndependent samples (at
+    // the rate this window gives them, mu_neff per window_degrees).
+    const double for_samples = b.mu_neff > 0.0 ? window_degrees * kMinIndependent / b.mu_neff : 0.0;
+    t.window_needed_degrees =
+        std::max({window_degrees, window_for_rel_error(target, b.n_particles), for_samples});
     t.basis =
-        "the measured scaling at this bin's particle count (band mu's own error is not stated "
-        "yet: no plateau or fewer than 32 independent samples)";
+        "the measured scaling at this bin's particle count and the independent samples so far "
+        "(band mu's own error is not stated yet: no plateau or fewer than 32 independent "
+        "samples)";
   }
   return t;
 }

@@ -182,6 +182,12 @@ void print_expected_errors(const Scene& s, const DerivedParameters& d, std::FILE
       "                 mu +-1 %% would need about %.3g degrees; an error is stated once "
       "its window holds 32 independent samples\n",
       w, n, 100.0 * e.rel_mu, 100.0 * e.rel_p, e.nu, kErrorScaling, window_for_rel_error(0.01, n));
+  const double target = s.averaging.target_rel_error;
+  if (target > 0.0)
+    std::fprintf(out,
+                 "                 averaging.target_rel_error %g: about %.3g degrees of window "
+                 "expected (the run ends there once band mu's stated error is that small)\n",
+                 target, window_for_rel_error(target, n));
 }
 
 }  // namespace

@@ -476,7 +476,19 @@ SectionSpec averaging_section() {
                            "is not bulk (bulk_fraction in fields.h5). A restart keeps the "
                            "checkpoint's value.",
                 .default_note = "not set (one mean diameter)",
-                .on_restart = R::free}},
+                .on_restart = R::free},
+               {.name = "target_rel_error",
+                .bind = at(&Scene::averaging, &A::target_rel_error),
+                .unit = "1",
+                .range = {.sign = Sign::non_negative, .lo = 0.0, .hi = 1.0, .hi_open = true},
+                .meaning = "End the run early, completed (exit 0, run.json's ended_early says "
+                           "why), once the band centre's mu has a stated relative standard "
+                           "error at or below this (checked every 5 degrees of rotation); the "
+                           "progress line and run.json (errors.target) give the current error "
+                           "and the window it needs, `sbdem info` the window expected. 0: off.",
+                .kinds = U::split_bottom,
+                .default_note = "0 (off)",
+                .on_restart = R::may_change}},
       .present = [](const Scene& s) { return s.averaging.enabled; },
       .check = check_averaging};
 }

@@ -319,6 +319,29 @@ class Honesty(unittest.TestCase):
         self.assertEqual(r.n, 32)
         self.assertEqual(r.extra["left_out_error_not_stated"], 8)
 
+    def test_mostly_unstated_errors_fit_that_axis_unweighted(self):
+        """nu's error is NaN in most bins of a single run (quenched structure: no plateau):
+        leaving those bins out would fit the few with a plateau; instead that axis is fitted
+        unweighted, every point kept, the errors from the scatter, and the fit says so."""
+        rng = np.random.default_rng(RNG_SEED + 17)
+        nu = np.linspace(0.60, 0.64, 40)
+        s_nu = np.full(40, np.nan)
+        s_nu[:6] = 0.001  # 85 % unstated
+        ps = noisy(rng, 0.5 * (nu - 0.585), 2e-4)
+        s_ps = np.full(40, 2e-4)
+        r = fits.fit_packing(nu, ps, s_ps, s_nu)
+        self.assertTrue(r.ok, r.message)
+        self.assertEqual(r.n, 40)
+        self.assertNotIn("left_out_error_not_stated", r.extra)
+        self.assertIn("errors of x are not stated", r.extra["errors_not_used"])
+        self.assertLess(abs(r.value("nu_c") - 0.585), 4 * r.error("nu_c"))
+        # all of y's errors unstated too: the fit is unweighted and its errors from residuals
+        r2 = fits.fit_packing(nu, ps, np.full(40, np.nan), s_nu)
+        self.assertTrue(r2.ok, r2.message)
+        self.assertEqual(r2.n, 40)
+        self.assertFalse(r2.weighted)
+        self.assertLess(abs(r2.value("a*") - 0.5), 4 * r2.error("a*"))
+
 
 class Robustness(unittest.TestCase):
     def test_too_few_points(self):

@@ -79,7 +79,10 @@ class PaperSweep(unittest.TestCase):
         qs = [n for n, r in self.fj["runs"].items() if r["quasistatic_set"]]
         self.assertTrue(qs, "no quasi-static row")
         # the pooled quasi-static laws use the quasi-static rows' bins, and those only
-        self.assertEqual(self.fj["laws"]["packing"]["n_points"], sum(self.fj["runs"][n]["bins"] for n in qs))
+        # (bins whose error sbdem did not state are counted where a fit leaves them out)
+        packing = self.fj["laws"]["packing"]
+        self.assertEqual(packing["n_points"] + packing.get("left_out_error_not_stated", 0),
+                         sum(self.fj["runs"][n]["bins"] for n in qs))
 
     def test_laws_named(self):
         for n in STUDY_NAMES:

@@ -68,6 +68,7 @@ MIN_DECADES = 1.0        # a law in log x needs x over at least this many decade
 SINGULAR_RCOND = 1e-7    # J's (columns normalised) smallest singular value below this times its largest
 EXPONENT_LIMITS = (1e-3, 20.0)  # the fit's limits of an exponent (positive; not physical beyond)
 SATURATION_REACH = 7.0   # the saturation scale within this many e-folds of the data's range
+MAX_UNSTATED_SHARE = 0.25  # an error array with more points NaN than this is not used (see _stated_or_none)
 
 
 @dataclass
@@ -176,6 +177,7 @@ def _clean(x, y, sigma, positive_x=False, sigma_x=None):
     m = np.isfinite(x) & np.isfinite(y)
     if positive_x:
         m &= x > 0
+    s, sx = _stated_or_none(s, m), _stated_or_none(sx, m)
     for a in (s, sx):
         if a is not None:
             m &= np.isfinite(a)
@@ -185,21 +187,49 @@ def _clean(x, y, sigma, positive_x=False, sigma_x=None):
     return x, y, s, sx
 
 
+def _stated_or_none(a, m):
+    """An error array is used only where it is stated for most of the points (m: finite x, y):
+    with more than MAX_UNSTATED_SHARE of them NaN (sbdem's verdict where blocking finds no
+    plateau, e.g. nu's quenched structure) leaving those points out would bias the fit to the
+    few bins that happen to have a plateau, so the axis is fitted unweighted instead (its errors
+    then come from the residuals' scatter). None when not used."""
+    if a is None or not np.any(m):
+        return a
+    unstated = ~np.isfinite(a[m])
+    return None if np.mean(unstated) > MAX_UNSTATED_SHARE else a
+
+
+class Unstated:
+    """What a fit did with errors that sbdem did not state (NaN): points left out (an axis with
+    a few unstated errors) and axes fitted unweighted (one with mostly unstated errors)."""
+
+    def __init__(self, left_out=0, unused=()):
+        self.left_out, self.unused = left_out, list(unused)
+
+    def __bool__(self):
+        return bool(self.left_out or self.unused)
+
+
 def _unstated(x, y, sigma=None, sigma_x=None, positive_x=False):
     """How many points have finite x and y but an error that is not finite (sbdem states NaN
-    where blocking cannot trust its error): they are left out of the fit, and counted."""
+    where blocking cannot trust its error): they are left out of the fit, and counted; and which
+    error arrays (y, x) are not used at all (see _stated_or_none)."""
     x = np.asarray(x, dtype=float).ravel()
     y = np.asarray(y, dtype=float).ravel()
     if x.shape != y.shape:
-        return 0
+        return Unstated()
     m = np.isfinite(x) & np.isfinite(y) & ((x > 0) if positive_x else True)
     bad = np.zeros(x.shape, bool)
-    for a in (sigma, sigma_x):
+    unused = []
+    for axis, a in (("y", sigma), ("x", sigma_x)):
         if a is not None:
             a = np.asarray(a, dtype=float).ravel()
             if a.shape == x.shape:
-                bad |= ~np.isfinite(a)
-    return int((m & bad).sum())
+                if _stated_or_none(a, m) is None:
+                    unused.append(axis)
+                else:
+                    bad |= ~np.isfinite(a)
+    return Unstated(int((m & bad).sum()), unused)
 
 
 def _clean_xy(x, y, sy, sx):
@@ -246,7 +276,7 @@ def _inside(p0, lo, hi):
     return p
 
 
-def _bounded_fit(law, formula, pars, f, x, y, s, sx, starts, error_bars=None, decades=None, unstated=0):
+def _bounded_fit(law, formula, pars, f, x, y, s, sx, starts, error_bars=None, decades=None, unstated=None):
     """Fit y = f(x, p) over the parameters pars (fitted values, ln X for log ones), from each of
     starts, keep the least cost. Returns a FitResult in the reported parametrisation."""
     names = [q.name for q in pars]
@@ -346,8 +376,12 @@ def _bounded_fit(law, formula, pars, f, x, y, s, sx, starts, error_bars=None, de
                            else "bounded least squares, unweighted"))
     if decades is not None:
         fr.extra["x_decades"] = decades
-    if unstated:
-        fr.extra["left_out_error_not_stated"] = unstated
+    if unstated and unstated.left_out:
+        fr.extra["left_out_error_not_stated"] = unstated.left_out
+    if unstated and unstated.unused:
+        fr.extra["errors_not_used"] = (
+            f"the errors of {' and '.join(unstated.unused)} are not stated (NaN) in more than "
+            f"{MAX_UNSTATED_SHARE:.0%} of the points: that axis is fitted unweighted")
     if at_bound:
         fr.message = f"on a physical bound: {', '.join(at_bound)} (the unbounded optimum lies beyond it)"
     return fr

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "sbdem/app/error_scaling.hpp"
 #include "sbdem/app/guards.hpp"
 #include "sbdem/app/output_schedule.hpp"
 #include "sbdem/app/run.hpp"
@@ -55,6 +56,9 @@ class Driver {
   void after_step();
   bool sample_due(std::int64_t step) const;  // a field sample after that step?
   void poll_stop_request();
+  bool target_check_due(std::int64_t step) const;
+  bool target_reached();
+  double window_degrees() const;
   void track_overlap_peak(double overlap_m, std::int64_t step);
   void warn_no_valid_bins() const;
   void warn_all_glued() const;
@@ -81,6 +85,7 @@ class Driver {
   PartSeconds part_seconds() const;
   std::string progress_errors() const;
   BandCentre current_band_centre() const;
+  ErrorTarget current_target() const;
   std::string restart_command() const;
   void report_decomposition() const;
   std::string out(const std::string& name) const;
@@ -107,6 +112,7 @@ class Driver {
   double output_s_ = 0.0;     // s, this rank: snapshots and checkpoints while stepping
   std::string stopped_;       // why the run stopped early on request ("" when it did not)
   std::string failed_;        // why the run failed (a guard, an unsettled bed; "" if not)
+  std::string ended_early_;   // why a completed run ended before its length (rank 0; "")
 };
 
 }  // namespace sbdem

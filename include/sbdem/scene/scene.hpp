@@ -107,6 +107,7 @@ struct AveragingSpec {
   Binning binning = Binning::volume;
   double min_bulk_fraction = 0.9;  // valid bins: at least this part of the bin is bulk material
   std::optional<double> wall_margin_m;  // m, layered zone at walls and surface (unset: one d)
+  double target_rel_error = 0.0;  // 1, end the run once band mu's relative error is this (0: off)
 };
 constexpr auto spellings(AveragingSpec::Binning) {
   using B = AveragingSpec::Binning;
