@@ -302,6 +302,9 @@ bool Driver::target_reached() {
   const ErrorTarget t = current_target();
   int reached = rank_ == 0 && t.reached ? 1 : 0;
   MPI_Bcast(&reached, 1, MPI_INT, 0, ctx_.comm);
+  // ended_early_ is set on every rank (the epilog's collective calls depend on it); its words
+  // are rank 0's, which holds the band centre.
+  if (reached != 0) ended_early_ = "averaging.target_rel_error reached";
   if (reached != 0 && rank_ == 0)
     ended_early_ = fmt::format(
         "averaging.target_rel_error {} reached: band mu's relative error {:.3g} after {:.4g} "
@@ -493,6 +496,8 @@ void Driver::epilog() {
   writer_->close();
   write_fields();
   write_run_json();
+  const std::string more = target_continuation();
+  if (rank_ == 0 && !ctx_.quiet && !more.empty()) std::printf("sbdem: %s\n", more.c_str());
   if (rank_ == 0 && !ctx_.quiet && stopped_.empty())
     std::printf("sbdem: done: %lld particles, %lld steps, %.1f s wall; outputs in %s\n",
                 static_cast<long long>(sim_->total_particles()),

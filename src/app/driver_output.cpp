@@ -6,6 +6,8 @@
 // a restart, with "restarted_from"; its key names are a contract, see
 // tests/python/check_run_json.py). The averaging accumulators go into checkpoints as their
 // extra arrays, the protocol record as /protocol.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -13,6 +15,7 @@
 #include "sbdem/app/driver.hpp"
 #include "sbdem/app/provenance.hpp"
 #include "sbdem/app/report.hpp"
+#include "sbdem/core/text.hpp"
 #include "sbdem/domain/collective.hpp"
 #include "sbdem/scene/schema.hpp"
 
@@ -161,9 +164,19 @@ void Driver::warn_no_valid_bins() const {
 
 // The command that continues this run: the scene file with the same overrides (the scene
 // as run, which the checkpoint also holds) and the checkpoint.
-std::string Driver::restart_command() const {
+// The command that continues this run, its --set overrides each given once (the last value of
+// a key wins, as on the command line), then `extra_set` (KEY=VALUE) if given, replacing KEY's.
+std::string Driver::restart_command(const std::string& extra_set) const {
+  const auto key_of = [](const std::string& o) { return o.substr(0, o.find('=')); };
+  std::vector<std::string> sets = ctx_.scene.overrides;
+  if (!extra_set.empty()) sets.push_back(extra_set);
   std::string cmd = "sbdem run " + shell_word(ctx_.scene.source_path);
-  for (const std::string& o : ctx_.scene.overrides) cmd += " --set " + shell_word(o);
+  for (std::size_t i = 0; i < sets.size(); ++i) {
+    const bool repeated =
+        std::any_of(sets.begin() + static_cast<std::ptrdiff_t>(i) + 1, sets.end(),
+                    [&](const std::string& later) { return key_of(later) == key_of(sets[i]); });
+    if (!repeated) cmd += " --set " + shell_word(sets[i]);
+  }
   return cmd + " --restart " + shell_word(out("checkpoint.h5"));
 }
 
@@ -201,6 +214,23 @@ ErrorTarget Driver::current_target() const {
   return error_target(band, ctx_.scene.averaging.target_rel_error, window_degrees());
 }
 
+// Collective: with averaging.target_rel_error not reached by the end of the run, how far to
+// continue (on rank 0; empty elsewhere, without a target, or once reached or stopped).
+std::string Driver::target_continuation() const {
+  const double target = ctx_.scene.averaging.target_rel_error;
+  if (!avg_ || !(target > 0.0) || !stopped_.empty() || !ended_early_.empty()) return "";
+  const ErrorTarget t = current_target();
+  if (rank_ != 0 || t.reached) return "";
+  std::string s = fmt::format("averaging.target_rel_error {} not reached", shortest(target));
+  if (std::isfinite(t.rel_error))
+    s += fmt::format(" (band mu's relative error {:.3g})", t.rel_error);
+  if (!std::isfinite(t.window_needed_degrees)) return s + "; no window can be forecast";
+  const double end = std::ceil(ctx_.scene.averaging.start_degrees + t.window_needed_degrees);
+  return s + fmt::format(": about {:.0f} degrees of window needed; continue with: {}",
+                         t.window_needed_degrees,
+                         restart_command(fmt::format("time.rotation_degrees={:.0f}", end)));
+}
+
 // Collective: the band centre of the fields averaged so far (on rank 0; empty elsewhere).
 BandCentre Driver::current_band_centre() const {
   if (!avg_ || avg_->samples() == 0) return {};
@@ -218,8 +248,11 @@ Json Driver::errors_json(const EnergyBalance& b, const ContactStats& cs) const {
             {"steps_per_contact_smallest_pair", ctx_.derived.steps_per_contact_min}};
   if (rec_.overlap_peak) j["max_overlap_step"] = rec_.overlap_peak->step;
   if (avg_) j["band_centre"] = band_centre_json(current_band_centre());
-  if (avg_ && ctx_.scene.averaging.target_rel_error > 0.0)
+  if (avg_ && ctx_.scene.averaging.target_rel_error > 0.0) {
     j["target"] = error_target_json(current_target());
+    const std::string more = target_continuation();
+    if (!more.empty()) j["target"]["not_reached"] = more;
+  }
   return j;
 }
 

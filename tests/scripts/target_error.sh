@@ -7,6 +7,7 @@
 #      with a stated relative error at or below the target, the run ended well before its 200
 #      degrees (fewer steps than the full run's), fields.h5 written; the progress line showed
 #      the target;
+#      continued (--restart) with 0.01 for 2 more degrees, it says how far to go and how;
 #   2. 2 ranks end at the same step (the decision is collective; the fields agree to round-off);
 #   3. a target outside [0, 1) is refused by `sbdem check`, exit 2, naming the key.
 # Needs SBDEM_BIN (sbdem) and SBDEM_MPIRUN (the project's mpirun wrapper), as ctest sets them.
@@ -45,6 +46,18 @@ assert t["window_degrees"] < 150, t["window_degrees"]
 print(f"ended at {sim:.3f} s simulated after {t['window_degrees']:.1f} degrees of averaging, "
       f"band mu's relative error {t['rel_error_mu']:.3g} (target 0.25), {j['steps']} steps")
 PY
+
+# 1b. continued with a target it cannot reach in 2 more degrees: it says how far to go, with a
+#     command that sets time.rotation_degrees once
+cp -r np1 np1b
+"$SBDEM_BIN" run "$src/inputs/demo.toml" --out np1b --restart np1b/checkpoint.h5 \
+  --set geometry.rotation_hz=0.5 --set averaging.target_rel_error=0.01 \
+  --set time.rotation_degrees=72 >np1b.log 2>&1 || { tail np1b.log >&2; fail "continuation exited $?"; }
+line=$(grep "target_rel_error 0.01 not reached" np1b.log) || fail "no 'not reached' line: $(tail -3 np1b.log)"
+[[ "$line" == *"continue with: sbdem run"*"--restart"* ]] || fail "no continuation command: $line"
+[[ $(grep -o "time.rotation_degrees=" <<<"$line" | wc -l) == 1 ]] || fail "rotation_degrees set twice: $line"
+"$py" -c "import json,sys; t=json.load(open('np1b/run.json'))['errors']['target']; \
+assert not t['reached'] and 'continue with' in t['not_reached'], t" || fail "np1b/run.json target (above)"
 
 run 2 np2
 "$py" - np1/run.json np2/run.json <<'PY' || fail "1 and 2 ranks ended differently (above)"

@@ -86,7 +86,8 @@ class Driver {
   std::string progress_errors() const;
   BandCentre current_band_centre() const;
   ErrorTarget current_target() const;
-  std::string restart_command() const;
+  std::string target_continuation() const;
+  std::string restart_command(const std::string& extra_set = "") const;
   void report_decomposition() const;
   std::string out(const std::string& name) const;
 
@@ -112,7 +113,7 @@ class Driver {
   double output_s_ = 0.0;     // s, this rank: snapshots and checkpoints while stepping
   std::string stopped_;       // why the run stopped early on request ("" when it did not)
   std::string failed_;        // why the run failed (a guard, an unsettled bed; "" if not)
-  std::string ended_early_;   // why a completed run ended before its length (rank 0; "")
+  std::string ended_early_;   // why a completed run ended before its length (words: rank 0)
 };
 
 }  // namespace sbdem
