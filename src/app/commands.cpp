@@ -24,8 +24,10 @@
 #include "sbdem/app/rate_probe.hpp"
 #include "sbdem/app/report.hpp"
 #include "sbdem/app/run.hpp"
+#include "sbdem/app/run_log.hpp"
 #include "sbdem/app/run_plan.hpp"
 #include "sbdem/app/signals.hpp"
+#include "sbdem/core/log.hpp"
 #include "sbdem/core/text.hpp"
 #include "sbdem/domain/collective.hpp"
 #include "sbdem/io/checkpoint.hpp"
@@ -42,12 +44,12 @@ namespace {
 
 void print_error(MPI_Comm comm, const std::string& msg) {
   // Messages may quote the input (a junk scene file): its control bytes are shown as \xNN.
-  if (rank_of(comm) == 0) std::fprintf(stderr, "sbdem: error: %s\n", printable(msg).c_str());
+  if (rank_of(comm) == 0) tellf(stderr, "sbdem: error: %s\n", printable(msg).c_str());
 }
 
 void print_warnings(MPI_Comm comm, const std::vector<std::string>& warnings) {
   if (rank_of(comm) != 0) return;
-  for (const auto& w : warnings) std::fprintf(stderr, "sbdem: warning: %s\n", printable(w).c_str());
+  for (const auto& w : warnings) tellf(stderr, "sbdem: warning: %s\n", printable(w).c_str());
 }
 
 struct Prepared {
@@ -187,7 +189,7 @@ int check_command(MPI_Comm comm, const CommandOptions& opt) {
     print_error(comm, e.what());
     return 2;
   }
-  if (rank_of(comm) == 0) std::printf("%s: ok\n", opt.scene_path.c_str());
+  if (rank_of(comm) == 0) tellf(stdout, "%s: ok\n", opt.scene_path.c_str());
   return 0;
 }
 
@@ -234,6 +236,11 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
     return 2;
   }
   const RunProvenance provenance = gather_provenance(comm, opt.argv, opt.overrides);
+  open_run_log(comm, p->scene, p->derived, *out_dir, provenance,
+               start.restart ? &*start.restart : nullptr);
+  struct LogCloser {
+    ~LogCloser() { close_log(); }
+  } closes_log_at_return;
   try {
     RunContext ctx{comm,
                    p->scene,
@@ -248,15 +255,15 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
     stop_if_requested(comm);
     run_scene(ctx);
   } catch (const RunStopped& e) {
-    if (rank_of(comm) == 0) std::printf("sbdem: %s\n", e.what());
+    if (rank_of(comm) == 0) tellf(stdout, "sbdem: %s\n", e.what());
     std::fflush(stdout);
     return e.resumable() ? kExitStopped : kExitStoppedAtStart;
   } catch (const RunFailure& e) {  // every rank: run.json says why, the checkpoint is kept
     if (rank_of(comm) == 0)
-      std::fprintf(stderr,
-                   "sbdem: run-time failure on rank 0: %s\nsbdem: %s/run.json says why the run "
-                   "stopped; %s/checkpoint.h5 is its last good state\n",
-                   e.what(), out_dir->c_str(), out_dir->c_str());
+      tellf(stderr,
+            "sbdem: run-time failure on rank 0: %s\nsbdem: %s/run.json says why the run "
+            "stopped; %s/checkpoint.h5 is its last good state\n",
+            e.what(), out_dir->c_str(), out_dir->c_str());
     return 1;
   } catch (const InputError& e) {
     const std::string msg = e.what();
@@ -264,7 +271,7 @@ int run_command(MPI_Comm comm, const CommandOptions& opt) {
     print_error(comm, msg.rfind(file, 0) == 0 ? msg : file + ": " + msg);
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "sbdem: run-time failure on rank %d: %s\n", rank_of(comm), e.what());
+    tellf(stderr, "sbdem: run-time failure on rank %d: %s\n", rank_of(comm), e.what());
     std::fflush(stderr);
     MPI_Abort(comm, 1);
     return 1;

@@ -21,6 +21,7 @@
 #include <numbers>
 
 #include "sbdem/app/signals.hpp"
+#include "sbdem/core/log.hpp"
 #include "sbdem/core/text.hpp"
 #include "sbdem/domain/collective.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
@@ -190,12 +191,12 @@ void Driver::warn_all_glued() const {
   const std::int64_t glued =
       p.glued_inner + p.glued_outer + p.glued_bottom_static + p.glued_bottom_rotating;
   if (rank_ != 0 || glued < sim_->total_particles()) return;
-  std::fprintf(stderr,
-               "sbdem: warning: all %lld particles were glued to the walls (within "
-               "preparation.shell_radii = %g mean radii of them): no free particle is left to "
-               "flow, and no field bin can be valid; give more particles (particles.count, "
-               "geometry.fill_height) or thinner shells\n",
-               static_cast<long long>(sim_->total_particles()), ctx_.scene.preparation.shell_radii);
+  tellf(stderr,
+        "sbdem: warning: all %lld particles were glued to the walls (within "
+        "preparation.shell_radii = %g mean radii of them): no free particle is left to "
+        "flow, and no field bin can be valid; give more particles (particles.count, "
+        "geometry.fill_height) or thinner shells\n",
+        static_cast<long long>(sim_->total_particles()), ctx_.scene.preparation.shell_radii);
 }
 
 void Driver::settle(const PhaseStep& step) {
@@ -228,8 +229,8 @@ void Driver::end_settling(const SettleReport& r) {
       prep.settle_ke_fraction, ctx_.derived.gravity_m_s2 > 0.0 ? "m g d" : "m (d/t_c)^2 at g = 0");
   if (prep.allow_unsettled) {
     if (rank_ == 0)
-      std::fprintf(stderr, "sbdem: warning: %s; shearing it anyway (preparation.allow_unsettled)\n",
-                   why.c_str());
+      tellf(stderr, "sbdem: warning: %s; shearing it anyway (preparation.allow_unsettled)\n",
+            why.c_str());
     return;
   }
   checkpoint();
@@ -328,10 +329,12 @@ void Driver::poll_stop_request() {
                  " s ([output] wall_limit)");
 }
 
-// Collective: about every 2 s (rank 0's clock), the progress line on rank 0: the absolute step
-// (the one counter of the run, across phases and restarts) out of the phase's last step.
+// Collective: every [output] progress_interval of wall time (rank 0's clock), the progress line
+// on rank 0: the absolute step (the one counter of the run, across phases and restarts) out of
+// the phase's last step.
 void Driver::print_progress(std::int64_t done, std::int64_t end_step, Clock::time_point t0) {
-  int due = rank_ == 0 && !ctx_.quiet && seconds_since(last_print_) > 2.0 ? 1 : 0;
+  const double every_s = ctx_.scene.output.progress_interval_s;
+  int due = rank_ == 0 && !ctx_.quiet && seconds_since(last_print_) >= every_s ? 1 : 0;
   MPI_Bcast(&due, 1, MPI_INT, 0, ctx_.comm);
   if (due == 0) return;
   const double ke = sim_->energies().kinetic_translational;
@@ -341,10 +344,10 @@ void Driver::print_progress(std::int64_t done, std::int64_t end_step, Clock::tim
   const double wall = seconds_since(t0), rate = static_cast<double>(done) / wall;
   const std::int64_t step = sim_->step_count();
   const double eta = rate > 0 ? static_cast<double>(end_step - step) / rate : 0.0;
-  std::printf(
-      "[%s] step %lld/%lld  phi %.2f deg  t %.5g s  %.0f steps/s  ETA %.0f s  KE %.4g J%s\n",
-      phase_name(rec_.phase), static_cast<long long>(step), static_cast<long long>(end_step),
-      drive_angle_deg(*sim_), sim_->time(), rate, eta, ke, errors.c_str());
+  tellf(stdout,
+        "[%s] step %lld/%lld  phi %.2f deg  t %.5g s  %.0f steps/s  ETA %.0f s  KE %.4g J%s\n",
+        phase_name(rec_.phase), static_cast<long long>(step), static_cast<long long>(end_step),
+        drive_angle_deg(*sim_), sim_->time(), rate, eta, ke, errors.c_str());
   std::fflush(stdout);
 }
 
@@ -438,7 +441,7 @@ void Driver::restore_energy_balance() {
 // Collective: the full state guard (throws RunFailure), its warnings printed on rank 0.
 void Driver::guard_state(bool warn, double known_overlap_m) {
   for (const std::string& w : guard_->check(*sim_, warn, known_overlap_m))
-    if (rank_ == 0) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+    if (rank_ == 0) tellf(stderr, "sbdem: warning: %s\n", w.c_str());
 }
 
 // A requested stop: everything written as at the end of a run (checkpoint of this step,
@@ -460,10 +463,9 @@ void Driver::epilog() {
   write_fields();
   write_run_json();
   if (rank_ == 0 && !ctx_.quiet && stopped_.empty())
-    std::printf("sbdem: done: %lld particles, %lld steps, %.1f s wall; outputs in %s\n",
-                static_cast<long long>(sim_->total_particles()),
-                static_cast<long long>(sim_->step_count()), seconds_since(t0_),
-                ctx_.out_dir.c_str());
+    tellf(stdout, "sbdem: done: %lld particles, %lld steps, %.1f s wall; outputs in %s\n",
+          static_cast<long long>(sim_->total_particles()),
+          static_cast<long long>(sim_->step_count()), seconds_since(t0_), ctx_.out_dir.c_str());
 }
 
 // Collective: what can still be written of a failed run. Writing may fail too (the failure may
@@ -475,8 +477,7 @@ void Driver::fail(const std::string& why) {
     if (sim_ && writer_) write_run_json();
   } catch (const RunFailure& again) {
     if (rank_ == 0)
-      std::fprintf(stderr, "sbdem: after the failure, run.json could not be written: %s\n",
-                   again.what());
+      tellf(stderr, "sbdem: after the failure, run.json could not be written: %s\n", again.what());
   }
 }
 

@@ -13,6 +13,7 @@
 #include "sbdem/app/driver.hpp"
 #include "sbdem/app/provenance.hpp"
 #include "sbdem/app/report.hpp"
+#include "sbdem/core/log.hpp"
 #include "sbdem/domain/collective.hpp"
 #include "sbdem/scene/schema.hpp"
 
@@ -73,9 +74,8 @@ void Driver::open_snapshots() {
       const std::string other =
           "particles_restart_" + std::to_string(ctx_.restart->info.step) + ".h5";
       if (rank_ == 0)
-        std::fprintf(stderr,
-                     "sbdem: warning: cannot continue the snapshots of %s (%s); they go to %s\n",
-                     out(name).c_str(), problem.c_str(), other.c_str());
+        tellf(stderr, "sbdem: warning: cannot continue the snapshots of %s (%s); they go to %s\n",
+              out(name).c_str(), problem.c_str(), other.c_str());
       name = other;
     }
   }
@@ -151,12 +151,12 @@ void Driver::write_fields() {
 void Driver::warn_no_valid_bins() const {
   if (valid_bins_ != 0 || avg_->samples() == 0 || rank_ != 0) return;
   const ToroidalGrid& g = avg_->grid();
-  std::fprintf(stderr,
-               "sbdem: warning: %s: no bin of the %d x %d grid is valid: every bin lies in the "
-               "glued shells, at the free surface or within averaging.wall_margin of them, or "
-               "carries less than a tenth of its weight (bulk_fraction and the fractions in the "
-               "file show which); a deeper bed or smaller averaging.dr, dz give bulk bins\n",
-               out("fields.h5").c_str(), g.nr, g.nz);
+  tellf(stderr,
+        "sbdem: warning: %s: no bin of the %d x %d grid is valid: every bin lies in the "
+        "glued shells, at the free surface or within averaging.wall_margin of them, or "
+        "carries less than a tenth of its weight (bulk_fraction and the fractions in the "
+        "file show which); a deeper bed or smaller averaging.dr, dz give bulk bins\n",
+        out("fields.h5").c_str(), g.nr, g.nz);
 }
 
 // The command that continues this run: the scene file with the same overrides (the scene
@@ -174,12 +174,11 @@ void Driver::report_decomposition() const {
   const DecompositionKind used = sim_->domain().kind_in_use();
   const bool automatic =
       ctx_.scene.parallel.decomposition == ParallelSpec::Decomposition::automatic;
-  std::printf("sbdem: decomposition %s on %d rank%s%s\n", decomposition_name(used), ranks,
-              ranks == 1 ? "" : "s",
-              !automatic ? ""
-              : used == DecompositionKind::sectors
-                  ? " (auto: the sectors fit the ranks)"
-                  : " (auto: sectors do not fit this many ranks here)");
+  tellf(stdout, "sbdem: decomposition %s on %d rank%s%s\n", decomposition_name(used), ranks,
+        ranks == 1 ? "" : "s",
+        !automatic                           ? ""
+        : used == DecompositionKind::sectors ? " (auto: the sectors fit the ranks)"
+                                             : " (auto: sectors do not fit this many ranks here)");
   std::fflush(stdout);
 }
 
@@ -291,7 +290,8 @@ void Driver::write_run_json() {
       {"max_overlap_over_mean_diameter", cs.max_overlap_m / (2.0 * ctx_.derived.radius_mean_m)}};
   Json files = {{"snapshots", fs::path(writer_->path()).filename().string()},
                 {"snapshots_xdmf", fs::path(writer_->xdmf_path()).filename().string()},
-                {"checkpoint", "checkpoint.h5"}};
+                {"checkpoint", "checkpoint.h5"},
+                {"log", "log.txt"}};
   if (wrote_prepared_) files["prepared"] = "prepared.h5";
   if (valid_bins_ >= 0) files["fields"] = "fields.h5", files["fields_xdmf"] = "fields.xdmf";
   j["files"] = std::move(files);

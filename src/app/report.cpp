@@ -186,8 +186,7 @@ void print_expected_errors(const Scene& s, const DerivedParameters& d, std::FILE
 
 }  // namespace
 
-void print_info(const Scene& s, const DerivedParameters& d, const MeasuredRate& rate,
-                std::FILE* out) {
+void print_derived(const Scene& s, const DerivedParameters& d, std::FILE* out) {
   std::fprintf(out, "scene            %s (%s)\n", s.source_path.c_str(),
                s.kind == SceneKind::split_bottom ? "split_bottom" : "particles");
   std::fprintf(out, "radii            mean %.4g m, min %.4g m, max %.4g m\n", d.radius_mean_m,
@@ -218,7 +217,12 @@ void print_info(const Scene& s, const DerivedParameters& d, const MeasuredRate& 
   print_cost(s, d, n, out);
   std::fprintf(out, "memory           about %.0f bytes per particle, %.3g MB in all\n",
                memory_per_particle_bytes(), n * memory_per_particle_bytes() / 1e6);
-  print_time_estimate(s, d, rate, n, out);
+}
+
+void print_info(const Scene& s, const DerivedParameters& d, const MeasuredRate& rate,
+                std::FILE* out) {
+  print_derived(s, d, out);
+  print_time_estimate(s, d, rate, scene_particle_count(s, d), out);
   print_expected_errors(s, d, out);
 }
 

@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "sbdem/app/driver.hpp"
+#include "sbdem/core/log.hpp"
 #include "sbdem/domain/collective.hpp"
 
 namespace sbdem {
@@ -29,13 +30,13 @@ void run_scene(const RunContext& ctx) {
     try {
       driver.fail(e.what());
     } catch (const std::exception& again) {
-      std::fprintf(stderr, "sbdem: run-time failure: %s; then, writing run.json: %s\n", e.what(),
-                   again.what());
+      tellf(stderr, "sbdem: run-time failure: %s; then, writing run.json: %s\n", e.what(),
+            again.what());
       MPI_Abort(ctx.comm, 1);
     }
     throw;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "sbdem: run-time failure on rank %d: %s\n", rank_of(ctx.comm), e.what());
+    tellf(stderr, "sbdem: run-time failure on rank %d: %s\n", rank_of(ctx.comm), e.what());
     std::fflush(stderr);
     MPI_Abort(ctx.comm, 1);
   }

@@ -100,6 +100,10 @@ void check_output(const Scene& s, const DerivedParameters& d, std::vector<std::s
       w.push_back(f + "output.snapshot_interval: about " + g6(std::round(snaps)) + " snapshots, " +
                   g6(bytes / 1e9) + " GB in particles.h5: writing may dominate the run");
   }
+  if (o.observables_interval_s > 0.0 && o.observables_interval_s < d.dt_s)
+    throw InputError(f + "output.observables_interval: " + g6(o.observables_interval_s) +
+                     " s is shorter than the time step dt = " + g6(d.dt_s) +
+                     " s; give at least dt (dt itself: a row every step) or 0 (no series)");
   if (o.checkpoint_interval_s > 0.0 && o.checkpoint_interval_s < d.dt_s)
     w.push_back(f + "output.checkpoint_interval: " + g6(o.checkpoint_interval_s) +
                 " s is shorter than dt = " + g6(d.dt_s) +

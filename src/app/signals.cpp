@@ -11,6 +11,8 @@
 #include <csignal>
 #include <cstddef>
 
+#include "sbdem/core/log.hpp"
+
 namespace sbdem {
 
 namespace {
@@ -33,6 +35,8 @@ void say(const char* text) {
   std::size_t n = 0;
   while (text[n] != '\0') ++n;
   if (write(STDERR_FILENO, text, n) < 0) return;
+  const int log = log_fd();  // the run's log.txt, when open
+  if (log >= 0 && write(log, text, n) < 0) return;
 }
 
 extern "C" void on_stop_signal(int sig) {

@@ -499,6 +499,21 @@ SectionSpec output_section() {
                     .meaning = "Simulated time between checkpoints (0: at the start of every "
                                "phase and at the end only); 0 or at least dt.",
                     .on_restart = R::may_change},
+                   {.name = "observables_interval",
+                    .bind = at(&Scene::output, &O::observables_interval_s),
+                    .unit = "s",
+                    .range = non_negative,
+                    .meaning = "Simulated time between rows of the observables series "
+                               "(observables.h5 /observables: energies, contacts, torques, "
+                               "band centre; 0: none); 0 or at least dt.",
+                    .on_restart = R::may_change},
+                   {.name = "progress_interval",
+                    .bind = at(&Scene::output, &O::progress_interval_s),
+                    .unit = "s",
+                    .range = non_negative,
+                    .meaning = "Wall-clock time between progress lines on the terminal and in "
+                               "log.txt (0: at every check, every 50 steps).",
+                    .on_restart = R::free},
                    {.name = "wall_limit",
                     .bind = at(&Scene::output, &O::wall_limit_s),
                     .unit = "s",

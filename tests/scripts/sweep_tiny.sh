@@ -148,6 +148,16 @@ with h5py.File(a + "/checkpoint.h5", "r") as fa, h5py.File(b + "/checkpoint.h5",
             n += 1
 print(f"final checkpoint: {n} datasets of particles and springs identical to the uninterrupted run")
 EOF
+  # The two logs do not fight: tools/sweep's capture of every attempt in sweep.log, sbdem's own
+  # log.txt one log of the run (its start, and a restart marker if it was continued).
+  d=out/$interrupted
+  [[ $(grep -c "^=== tools/sweep .*sbdem run scene.toml" "$d/sweep.log") -ge 2 ]] ||
+    fail "$d/sweep.log does not hold both attempts: $(grep '^===' "$d/sweep.log")"
+  grep -q "^==== sbdem r" "$d/sweep.log" && fail "$d/sweep.log holds sbdem's log.txt header: the two logs fight"
+  [[ $(grep -c "^==== sbdem run, started" "$d/log.txt") -eq 1 ]] || fail "$d/log.txt does not begin one run"
+  grep -q "^=== tools/sweep" "$d/log.txt" && fail "$d/log.txt holds tools/sweep's lines: the two logs fight"
+  tail -1 "$d/log.txt" | grep -q "^sbdem: done: " || fail "$d/log.txt does not end with done"
+  echo "logs: $d/sweep.log $(grep -c '^=== tools/sweep .*sbdem run' "$d/sweep.log") attempts; $d/log.txt: $(grep -c '^==== sbdem' "$d/log.txt") run/restart markers"
 fi
 
 # 4. status: all done

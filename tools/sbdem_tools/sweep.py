@@ -52,7 +52,9 @@ A sweep file (TOML) names a base scene and the points:
     sbatch = ["--mem-per-cpu=2G"]   # extra #SBATCH lines
 
 Each point's directory OUT/NAME holds scene.toml (the base scene with the overrides applied:
-the exact scene run), point.json (the overrides, the sweep and the cost estimate), log.txt,
+the exact scene run), point.json (the overrides, the sweep and the cost estimate), sweep.log
+(each attempt: its command, everything the launcher and sbdem printed, its outcome), log.txt
+(sbdem's own log of the run across its restarts),
 attempt.json (the last attempt: command, start, end, exit code), and sbdem's outputs.
 
 Replicas: `replicas = N` (in a [[point]], or in [sweep] as the default of every point, grid
@@ -157,8 +159,9 @@ SHORT = {"gravity.g": "g", "material.stiffness": "kn", "geometry.rotation_hz": "
          "geometry.fill_height": "H", "time.rotation_degrees": "deg", "particles.count": "N",
          "time.steps": "steps", "time.spinup_degrees": "spin"}
 NAME_ORDER = ["gravity.g", "material.stiffness", "geometry.rotation_hz"]
-OUTPUT_FILES = ("run.json", "particles.h5", "particles.xdmf", "fields.h5", "fields.xdmf", "checkpoint.h5",
-                "prepared.h5")
+SWEEP_LOG = "sweep.log"  # tools/sweep's capture of each attempt (sbdem's own is log.txt)
+OUTPUT_FILES = ("run.json", "log.txt", "observables.h5", "particles.h5", "particles.xdmf", "fields.h5",
+                "fields.xdmf", "checkpoint.h5", "prepared.h5")
 
 EXIT_BAD_INPUT = 2
 EXIT_STOPPED = 3  # sbdem: stopped cleanly before the end (signal, wall limit); resumable
@@ -923,7 +926,7 @@ class Task:
                 (self.dir / f).unlink(missing_ok=True)
             for f in self.dir.glob("particles_restart_*"):
                 f.unlink()
-        self.log = open(self.dir / "log.txt", "a")
+        self.log = open(self.dir / SWEEP_LOG, "a")  # sbdem writes log.txt itself
         cmd = self.command()
         self.log.write(f"\n=== tools/sweep {now_iso()} on {socket.gethostname()}: {shlex.join(cmd)}"
                        f" (in {self.dir})\n")
@@ -1195,7 +1198,7 @@ class Queue:
                          f"its {len(held)} point(s) wait for it: run the same command again")
             else:
                 self.say(f"[sweep] preparation {t.name} FAILED ({describe_exit(rc)}): its points fill and settle"
-                         f" themselves. Log tail ({t.dir / 'log.txt'}):\n{indent(tail(t.dir / 'log.txt'))}")
+                         f" themselves. Log tail ({t.dir / SWEEP_LOG}):\n{indent(tail(t.dir / SWEEP_LOG))}")
             return
         p = next(p for p in self.sweep.points if p.name == t.name)
         if t.outcome == "interrupted":
@@ -1212,8 +1215,8 @@ class Queue:
                      f"{j.get('steps', '?')} steps, {j.get('particle_steps_per_second', 0):.3g} particle-steps/s)")
         else:
             self.failed.append((p.name, rc))
-            self.say(f"[sweep] FAILED {p.name}: {describe_exit(rc)}; log tail ({p.dir / 'log.txt'}):\n"
-                     f"{indent(tail(p.dir / 'log.txt'))}")
+            self.say(f"[sweep] FAILED {p.name}: {describe_exit(rc)}; log tail ({p.dir / SWEEP_LOG}):\n"
+                     f"{indent(tail(p.dir / SWEEP_LOG))}")
 
     def progress(self):
         used = time.time() - self.t0
@@ -1452,7 +1455,7 @@ def run_one(sweep, name, retry_failed=False):
     if t.outcome == "interrupted":
         return stopped("the point")
     if t.outcome != "done":
-        print(tail(p.dir / "log.txt"), flush=True)
+        print(tail(p.dir / SWEEP_LOG), flush=True)
     return 0 if t.outcome == "done" else (rc if rc and rc > 0 else 1)
 
 

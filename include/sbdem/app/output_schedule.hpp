@@ -18,8 +18,9 @@ inline std::int64_t interval_steps(double interval_s, double dt_s) {
 class OutputSchedule {
  public:
   static constexpr std::int64_t kStopPollEvery = 20;  // steps between polls of stop requests
-  static constexpr std::int64_t kProgressEvery = 50;  // steps between asks whether 2 s passed
-  static constexpr std::int64_t kGuardEvery = 200;    // steps between full state guards
+  static constexpr std::int64_t kProgressEvery =
+      50;  // steps between asks whether the progress interval passed
+  static constexpr std::int64_t kGuardEvery = 200;  // steps between full state guards
 
   OutputSchedule(const OutputSpec& o, double dt_s, std::int64_t interrupt_at_step)
       : snapshot_every_(interval_steps(o.snapshot_interval_s, dt_s)),

@@ -19,6 +19,8 @@ namespace sbdem {
 // measured on this machine (sbdem info).
 void print_info(const Scene& scene, const DerivedParameters& d, const MeasuredRate& rate,
                 std::FILE* out);
+// The same without the speed and time estimate: the derived numbers alone (log.txt's header).
+void print_derived(const Scene& scene, const DerivedParameters& d, std::FILE* out);
 
 // JSON blocks of run.json.
 Json parameters_json(const Scene& scene, const DerivedParameters& d);

@@ -118,7 +118,9 @@ struct OutputSpec {
   double snapshot_interval_s = 0.0;    // 0: only the final state
   double checkpoint_interval_s = 0.0;  // 0: only at the end
   double wall_limit_s = 0.0;  // stop cleanly (checkpoint) after this much wall time; 0: none
-  std::string author;         // author of the outputs (H5MD /h5md/author); "": $USER
+  double observables_interval_s = 0.01;  // simulated s between rows of observables.h5; 0: none
+  double progress_interval_s = 2.0;      // wall-clock s between progress lines (0: every check)
+  std::string author;                    // author of the outputs (H5MD /h5md/author); "": $USER
 };
 
 struct PreparationSpec {             // split_bottom: fill, settle, glue (SPEC section 3)
