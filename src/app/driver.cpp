@@ -70,12 +70,14 @@ void Driver::prolog() {
     start_fresh();
   report_decomposition();
   open_snapshots();
+  open_observables();
   const GuardLimits limits = guard_limits(ctx_.scene, ctx_.derived);
   guard_ = std::make_unique<StateGuard>(limits, 2.0 * ctx_.derived.radius_mean_m);
   sim_->set_particle_bounds(particle_bounds(limits));
   stepping_since_ = Clock::now();
   if (protocol_step(rec_.phase).averaging) start_averaging();  // a restart into it
   snapshot();
+  if (ctx_.restart == nullptr && schedule_.observables_due(sim_->step_count())) observe();
   if (ctx_.restart == nullptr && rec_.phase != Phase::prepared) begin_phase();
 }
 
@@ -266,6 +268,7 @@ void Driver::step_until(std::int64_t end_step, bool until_settled, double ke_thr
     after_step();
     averaging_s_ += seconds_since(lap);
     if (schedule_.snapshot_due(step)) snapshot();
+    if (schedule_.observables_due(step)) observe();
     if (until_settled && (step - rec_.phase_start_step) % kSettleCheckEvery == 0 && settled())
       break;
     if (schedule_.checkpoint_due(step)) {
@@ -339,6 +342,7 @@ void Driver::print_progress(std::int64_t done, std::int64_t end_step, Clock::tim
   if (due == 0) return;
   const double ke = sim_->energies().kinetic_translational;
   const std::string errors = progress_errors();  // collective
+  flush_observables();
   last_print_ = Clock::now();
   if (rank_ != 0) return;
   const double wall = seconds_since(t0), rate = static_cast<double>(done) / wall;
@@ -458,6 +462,7 @@ void Driver::stop_cleanly(const std::string& why) {
 
 void Driver::epilog() {
   checkpoint();
+  flush_observables();
   snapshot();
   writer_->close();
   write_fields();
@@ -474,6 +479,7 @@ void Driver::fail(const std::string& why) {
   failed_ = why;
   try {
     if (writer_) writer_->close();
+    flush_observables();
     if (sim_ && writer_) write_run_json();
   } catch (const RunFailure& again) {
     if (rank_ == 0)

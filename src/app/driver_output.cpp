@@ -121,6 +121,7 @@ void Driver::write_state(const std::string& file, Phase phase) {
 
 void Driver::checkpoint() {
   if (last_checkpoint_step_ == sim_->step_count() && last_checkpoint_phase_ == rec_.phase) return;
+  flush_observables();  // the file holds every row of the state checkpointed
   write_state(out("checkpoint.h5"), rec_.phase);
   last_checkpoint_step_ = sim_->step_count();
   last_checkpoint_phase_ = rec_.phase;
@@ -293,6 +294,7 @@ void Driver::write_run_json() {
                 {"checkpoint", "checkpoint.h5"},
                 {"log", "log.txt"}};
   if (wrote_prepared_) files["prepared"] = "prepared.h5";
+  if (ctx_.scene.output.observables_interval_s > 0.0) files["observables"] = "observables.h5";
   if (valid_bins_ >= 0) files["fields"] = "fields.h5", files["fields_xdmf"] = "fields.xdmf";
   j["files"] = std::move(files);
   if (ctx_.scene.kind == SceneKind::split_bottom) j["protocol"] = protocol_json(rec_, ctx_.scene);

@@ -2,6 +2,9 @@
 // then a broadcast of its text.
 #include "sbdem/domain/collective.hpp"
 
+#include <algorithm>
+#include <array>
+
 namespace sbdem {
 
 int rank_of(MPI_Comm comm) {
@@ -39,6 +42,22 @@ void sum_in_place(MPI_Comm comm, std::vector<std::uint64_t>& v) {
 
 void sum_in_place(MPI_Comm comm, std::vector<double>& v) {
   MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, MPI_SUM, comm);
+}
+
+void sum_in_place(MPI_Comm comm, std::vector<ExactSum>& v) {
+  constexpr int kW = ExactSum::kWords;
+  std::vector<std::int64_t> words(v.size() * kW);
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    const auto w = v[k].words();
+    std::copy(w.begin(), w.end(), words.begin() + static_cast<std::ptrdiff_t>(k * kW));
+  }
+  MPI_Allreduce(MPI_IN_PLACE, words.data(), static_cast<int>(words.size()), MPI_INT64_T, MPI_SUM,
+                comm);
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    std::array<std::int64_t, kW> w{};
+    std::copy_n(words.begin() + static_cast<std::ptrdiff_t>(k * kW), kW, w.begin());
+    v[k] = ExactSum::from_words(w);
+  }
 }
 
 std::pair<std::int64_t, std::int64_t> row_offsets(MPI_Comm comm, std::int64_t mine) {

@@ -3,7 +3,8 @@
 // and opens the outputs; the loop walks the protocol table (protocol/sequence.hpp) from the
 // phase the run starts in, stepping each phase and asking the output schedule after every step
 // what is due; the epilog writes the final checkpoint, snapshot, fields and run.json.
-// driver.cpp holds the run's course, driver_output.cpp what it writes.
+// driver.cpp holds the run's course, driver_output.cpp what it writes, driver_observables.cpp
+// the observables series.
 #pragma once
 #include <chrono>
 #include <cstdint>
@@ -18,6 +19,7 @@
 #include "sbdem/engine/simulation.hpp"
 #include "sbdem/io/h5md.hpp"
 #include "sbdem/io/json.hpp"
+#include "sbdem/io/observables.hpp"
 #include "sbdem/protocol/record.hpp"
 #include "sbdem/protocol/sequence.hpp"
 
@@ -84,6 +86,10 @@ class Driver {
   std::string restart_command() const;
   void report_decomposition() const;
   std::string out(const std::string& name) const;
+  // The observables series (driver_observables.cpp).
+  void open_observables();
+  void observe();
+  void flush_observables();
 
   const RunContext& ctx_;
   int rank_ = 0;
@@ -92,7 +98,8 @@ class Driver {
   Clock::time_point stepping_since_ = Clock::now();  // the wall limit counts from here
   std::unique_ptr<Simulation> sim_;
   std::unique_ptr<ParticleSnapshotWriter> writer_;
-  std::unique_ptr<ToroidalAverager> avg_;  // only when the scene asks for fields
+  std::unique_ptr<ObservablesWriter> observables_;  // rank 0, when the scene asks for them
+  std::unique_ptr<ToroidalAverager> avg_;           // only when the scene asks for fields
   std::unique_ptr<StateGuard> guard_;
   OutputSchedule schedule_;
   ProtocolRecord rec_;

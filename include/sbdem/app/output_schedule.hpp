@@ -25,6 +25,7 @@ class OutputSchedule {
   OutputSchedule(const OutputSpec& o, double dt_s, std::int64_t interrupt_at_step)
       : snapshot_every_(interval_steps(o.snapshot_interval_s, dt_s)),
         checkpoint_every_(interval_steps(o.checkpoint_interval_s, dt_s)),
+        observables_every_(interval_steps(o.observables_interval_s, dt_s)),
         interrupt_at_(interrupt_at_step) {}
 
   bool snapshot_due(std::int64_t step) const {
@@ -32,6 +33,9 @@ class OutputSchedule {
   }
   bool checkpoint_due(std::int64_t step) const {
     return checkpoint_every_ > 0 && step % checkpoint_every_ == 0;
+  }
+  bool observables_due(std::int64_t step) const {
+    return observables_every_ > 0 && step % observables_every_ == 0;
   }
   bool interrupt_due(std::int64_t step) const {
     return interrupt_at_ >= 0 && step >= interrupt_at_;
@@ -44,9 +48,10 @@ class OutputSchedule {
   bool full_guard_due(std::int64_t step) const { return step % kGuardEvery == 0; }
 
  private:
-  std::int64_t snapshot_every_ = 0;    // steps (0: first and final state only)
-  std::int64_t checkpoint_every_ = 0;  // steps (0: at phase starts and the end only)
-  std::int64_t interrupt_at_ = -1;     // tests: stop as if killed after this step
+  std::int64_t snapshot_every_ = 0;     // steps (0: first and final state only)
+  std::int64_t checkpoint_every_ = 0;   // steps (0: at phase starts and the end only)
+  std::int64_t observables_every_ = 0;  // steps (0: no observables series)
+  std::int64_t interrupt_at_ = -1;      // tests: stop as if killed after this step
 };
 
 }  // namespace sbdem

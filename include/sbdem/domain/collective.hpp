@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "sbdem/core/exact_sum.hpp"
+
 namespace sbdem {
 
 int rank_of(MPI_Comm comm);
@@ -56,6 +58,8 @@ void on_rank0(MPI_Comm comm, F&& f) {
 // Collective: the element-wise sums of v over the ranks, in place (unsigned: modulo 2^64).
 void sum_in_place(MPI_Comm comm, std::vector<std::uint64_t>& v);
 void sum_in_place(MPI_Comm comm, std::vector<double>& v);
+// Collective: the exact sums over the ranks, in place: the same bits on any number of ranks.
+void sum_in_place(MPI_Comm comm, std::vector<ExactSum>& v);
 // Collective: where this rank's rows of a dataset distributed by rank order start, and how
 // many rows all ranks hold: {sum of `mine` over the lower ranks, sum over all}.
 std::pair<std::int64_t, std::int64_t> row_offsets(MPI_Comm comm, std::int64_t mine);

@@ -40,6 +40,19 @@ struct EngineConfig {
   DecompositionKind decomposition = DecompositionKind::sectors;
 };
 
+// What the observables series records of the engine's state (global: summed exactly over the
+// ranks, core/exact_sum.hpp, so the same bits on any number of ranks): the free particles'
+// energies and the torques about +z that the free particles exert on the rotating part of the
+// cell (the outer cylinder, the bottom beyond r_split and the particles glued to them) and on
+// its static part (every other wall and glued or fixed particle), from the forces of the last
+// force pass (the walls' stored contact forces at their contact points, the glued particles'
+// forces and torques): no cost in the step.
+struct Observed {
+  double kinetic_translational_J = 0.0, kinetic_rotational_J = 0.0;
+  double potential_gravity_J = 0.0, elastic_J = 0.0;  // -m g . x; the contact springs
+  double torque_rotating_N_m = 0.0, torque_static_N_m = 0.0;
+};
+
 struct ContactStats {  // global
   std::int64_t pair_contacts = 0;
   std::int64_t wall_contacts = 0;
@@ -125,6 +138,8 @@ class Simulation {
 
   Energies energies() const;
   ContactStats contact_stats() const;
+  // Collective (engine/observe.cpp).
+  Observed observe() const;
   // Collective: start the energy balance here (clears the ledger, records the energies).
   void reset_energy_ledger();
   // Collective: the balance since the last reset_energy_ledger().
@@ -182,6 +197,11 @@ class Simulation {
   // Adds a force pass's energy figures to the ledger (dt_s = 0: only records the rates).
   void book_energy(const ContactPower& power, double dt_s);
   double prescribed_power_W() const;
+  // This rank's energy sums (double: energies(); ExactSum: observe()), in one fixed order.
+  template <class Sum>
+  void add_energies(Sum& kinetic_t, Sum& kinetic_r, Sum& gravity, Sum& elastic) const;
+  template <class Sum>
+  void add_torques(Sum& rotating, Sum& fixed) const;
   // step() leaves its final kick (velocity Verlet's step 5) pending: the next step's advance
   // pass does it first (one pass over the particles instead of two, the same operations).
   // Whatever shows or changes the particles between steps completes it first: particles(),

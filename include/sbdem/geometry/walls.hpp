@@ -68,6 +68,19 @@ inline bool moves(const Wall& w) {
   return std::visit([](const auto& wl) { return moves(wl); }, w);
 }
 
+// Whether the wall at a point belongs to the split-bottom cell's rotating part (the outer
+// cylinder, particles inside it, and the bottom beyond r_split), whatever it turns at now:
+// the observables' torque on the rotating part against the static one.
+inline bool rotating_part(const PlaneWall&, Vec3) {
+  return false;
+}
+inline bool rotating_part(const CylinderWall& w, Vec3) {
+  return w.particles_inside;
+}
+inline bool rotating_part(const SplitBottomWall& w, Vec3 p) {
+  return p.x * p.x + p.y * p.y > w.r_split_m * w.r_split_m;
+}
+
 // A short human-readable description of a wall, for messages and run.json.
 std::string describe(const Wall& wall);
 

@@ -146,6 +146,11 @@ void create_elements(const h5::File& f, std::int64_t n_total) {
 
 }  // namespace
 
+void write_h5md_header(const h5::File& f, const std::string& author, const Parameters& params) {
+  write_h5md_metadata(f, author);
+  write_parameters(f, f.id(), "parameters", params);
+}
+
 void create_structure(const std::string& path, std::int64_t n_total, const std::string& author,
                       const Parameters& params) {
   h5::File f = h5::File::create(path, {.format_v18 = true});

@@ -55,6 +55,9 @@ std::string view_path(const ElementSpec& e, std::int64_t t);
 void create_view(const h5::File& f, const ElementSpec& e, std::int64_t row, std::int64_t n_total);
 
 using Parameters = std::vector<std::pair<std::string, std::string>>;
+// /h5md (version, author, creator, units module) and /parameters of a new file (serial):
+// shared with observables.h5.
+void write_h5md_header(const h5::File& f, const std::string& author, const Parameters& params);
 // Rank 0 alone: the whole structure of a new file, with the serial driver.
 void create_structure(const std::string& path, std::int64_t n_total, const std::string& author,
                       const Parameters& params);
