@@ -21,6 +21,7 @@
 #include <numbers>
 
 #include "sbdem/app/signals.hpp"
+#include "sbdem/core/log.hpp"
 #include "sbdem/core/text.hpp"
 #include "sbdem/domain/collective.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
@@ -69,12 +70,14 @@ void Driver::prolog() {
     start_fresh();
   report_decomposition();
   open_snapshots();
+  open_observables();
   const GuardLimits limits = guard_limits(ctx_.scene, ctx_.derived);
   guard_ = std::make_unique<StateGuard>(limits, 2.0 * ctx_.derived.radius_mean_m);
   sim_->set_particle_bounds(particle_bounds(limits));
   stepping_since_ = Clock::now();
   if (protocol_step(rec_.phase).averaging) start_averaging();  // a restart into it
   snapshot();
+  if (ctx_.restart == nullptr && schedule_.observables_due(sim_->step_count())) observe();
   if (ctx_.restart == nullptr && rec_.phase != Phase::prepared) begin_phase();
 }
 
@@ -190,12 +193,12 @@ void Driver::warn_all_glued() const {
   const std::int64_t glued =
       p.glued_inner + p.glued_outer + p.glued_bottom_static + p.glued_bottom_rotating;
   if (rank_ != 0 || glued < sim_->total_particles()) return;
-  std::fprintf(stderr,
-               "sbdem: warning: all %lld particles were glued to the walls (within "
-               "preparation.shell_radii = %g mean radii of them): no free particle is left to "
-               "flow, and no field bin can be valid; give more particles (particles.count, "
-               "geometry.fill_height) or thinner shells\n",
-               static_cast<long long>(sim_->total_particles()), ctx_.scene.preparation.shell_radii);
+  tellf(stderr,
+        "sbdem: warning: all %lld particles were glued to the walls (within "
+        "preparation.shell_radii = %g mean radii of them): no free particle is left to "
+        "flow, and no field bin can be valid; give more particles (particles.count, "
+        "geometry.fill_height) or thinner shells\n",
+        static_cast<long long>(sim_->total_particles()), ctx_.scene.preparation.shell_radii);
 }
 
 void Driver::settle(const PhaseStep& step) {
@@ -228,8 +231,8 @@ void Driver::end_settling(const SettleReport& r) {
       prep.settle_ke_fraction, ctx_.derived.gravity_m_s2 > 0.0 ? "m g d" : "m (d/t_c)^2 at g = 0");
   if (prep.allow_unsettled) {
     if (rank_ == 0)
-      std::fprintf(stderr, "sbdem: warning: %s; shearing it anyway (preparation.allow_unsettled)\n",
-                   why.c_str());
+      tellf(stderr, "sbdem: warning: %s; shearing it anyway (preparation.allow_unsettled)\n",
+            why.c_str());
     return;
   }
   checkpoint();
@@ -265,6 +268,7 @@ void Driver::step_until(std::int64_t end_step, bool until_settled, double ke_thr
     after_step();
     averaging_s_ += seconds_since(lap);
     if (schedule_.snapshot_due(step)) snapshot();
+    if (schedule_.observables_due(step)) observe();
     if (until_settled && (step - rec_.phase_start_step) % kSettleCheckEvery == 0 && settled())
       break;
     if (schedule_.checkpoint_due(step)) {
@@ -310,7 +314,7 @@ bool Driver::target_reached() {
         "averaging.target_rel_error {} reached: band mu's relative error {:.3g} after {:.4g} "
         "degrees of averaging, at {:.4g} degrees of rotation",
         shortest(t.target), t.rel_error, t.window_degrees, drive_angle_deg(*sim_));
-  if (reached != 0 && rank_ == 0 && !ctx_.quiet) std::printf("sbdem: %s\n", ended_early_.c_str());
+  if (reached != 0 && rank_ == 0 && !ctx_.quiet) tellf(stdout, "sbdem: %s\n", ended_early_.c_str());
   return reached != 0;
 }
 
@@ -365,23 +369,26 @@ void Driver::poll_stop_request() {
                  " s ([output] wall_limit)");
 }
 
-// Collective: about every 2 s (rank 0's clock), the progress line on rank 0: the absolute step
-// (the one counter of the run, across phases and restarts) out of the phase's last step.
+// Collective: every [output] progress_interval of wall time (rank 0's clock), the progress line
+// on rank 0: the absolute step (the one counter of the run, across phases and restarts) out of
+// the phase's last step.
 void Driver::print_progress(std::int64_t done, std::int64_t end_step, Clock::time_point t0) {
-  int due = rank_ == 0 && !ctx_.quiet && seconds_since(last_print_) > 2.0 ? 1 : 0;
+  const double every_s = ctx_.scene.output.progress_interval_s;
+  int due = rank_ == 0 && !ctx_.quiet && seconds_since(last_print_) >= every_s ? 1 : 0;
   MPI_Bcast(&due, 1, MPI_INT, 0, ctx_.comm);
   if (due == 0) return;
   const double ke = sim_->energies().kinetic_translational;
   const std::string errors = progress_errors();  // collective
+  flush_observables();
   last_print_ = Clock::now();
   if (rank_ != 0) return;
   const double wall = seconds_since(t0), rate = static_cast<double>(done) / wall;
   const std::int64_t step = sim_->step_count();
   const double eta = rate > 0 ? static_cast<double>(end_step - step) / rate : 0.0;
-  std::printf(
-      "[%s] step %lld/%lld  phi %.2f deg  t %.5g s  %.0f steps/s  ETA %.0f s  KE %.4g J%s\n",
-      phase_name(rec_.phase), static_cast<long long>(step), static_cast<long long>(end_step),
-      drive_angle_deg(*sim_), sim_->time(), rate, eta, ke, errors.c_str());
+  tellf(stdout,
+        "[%s] step %lld/%lld  phi %.2f deg  t %.5g s  %.0f steps/s  ETA %.0f s  KE %.4g J%s\n",
+        phase_name(rec_.phase), static_cast<long long>(step), static_cast<long long>(end_step),
+        drive_angle_deg(*sim_), sim_->time(), rate, eta, ke, errors.c_str());
   std::fflush(stdout);
 }
 
@@ -475,7 +482,7 @@ void Driver::restore_energy_balance() {
 // Collective: the full state guard (throws RunFailure), its warnings printed on rank 0.
 void Driver::guard_state(bool warn, double known_overlap_m) {
   for (const std::string& w : guard_->check(*sim_, warn, known_overlap_m))
-    if (rank_ == 0) std::fprintf(stderr, "sbdem: warning: %s\n", w.c_str());
+    if (rank_ == 0) tellf(stderr, "sbdem: warning: %s\n", w.c_str());
 }
 
 // A requested stop: everything written as at the end of a run (checkpoint of this step,
@@ -492,17 +499,17 @@ void Driver::stop_cleanly(const std::string& why) {
 
 void Driver::epilog() {
   checkpoint();
+  flush_observables();
   snapshot();
   writer_->close();
   write_fields();
   write_run_json();
   const std::string more = target_continuation();
-  if (rank_ == 0 && !ctx_.quiet && !more.empty()) std::printf("sbdem: %s\n", more.c_str());
+  if (rank_ == 0 && !ctx_.quiet && !more.empty()) tellf(stdout, "sbdem: %s\n", more.c_str());
   if (rank_ == 0 && !ctx_.quiet && stopped_.empty())
-    std::printf("sbdem: done: %lld particles, %lld steps, %.1f s wall; outputs in %s\n",
-                static_cast<long long>(sim_->total_particles()),
-                static_cast<long long>(sim_->step_count()), seconds_since(t0_),
-                ctx_.out_dir.c_str());
+    tellf(stdout, "sbdem: done: %lld particles, %lld steps, %.1f s wall; outputs in %s\n",
+          static_cast<long long>(sim_->total_particles()),
+          static_cast<long long>(sim_->step_count()), seconds_since(t0_), ctx_.out_dir.c_str());
 }
 
 // Collective: what can still be written of a failed run. Writing may fail too (the failure may
@@ -511,11 +518,11 @@ void Driver::fail(const std::string& why) {
   failed_ = why;
   try {
     if (writer_) writer_->close();
+    flush_observables();
     if (sim_ && writer_) write_run_json();
   } catch (const RunFailure& again) {
     if (rank_ == 0)
-      std::fprintf(stderr, "sbdem: after the failure, run.json could not be written: %s\n",
-                   again.what());
+      tellf(stderr, "sbdem: after the failure, run.json could not be written: %s\n", again.what());
   }
 }
 
