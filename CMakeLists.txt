@@ -13,10 +13,22 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 option(SBDEM_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
 option(SBDEM_BUILD_TESTS "Build the test suite" ON)
 option(SBDEM_BUILD_BENCHMARKS "Build the Google Benchmark kernels" ON)
+# The lane helpers of the SIMD passes (include/sbdem/core/pack.hpp): auto takes the x86-64
+# intrinsics on x86-64 and the portable C++ elsewhere (aarch64: NEON); generic takes the portable
+# ones on x86-64 too, to check them against the x86 paths (same bits, tools/cross_test).
+set(SBDEM_SIMD auto CACHE STRING "Lane helpers of the SIMD passes: auto or generic")
+set_property(CACHE SBDEM_SIMD PROPERTY STRINGS auto generic)
+if(NOT SBDEM_SIMD MATCHES "^(auto|generic)$")
+  message(FATAL_ERROR "SBDEM_SIMD is '${SBDEM_SIMD}': use auto or generic")
+endif()
 
-# Bitwise reproducibility across rank counts needs IEEE arithmetic: no fast-math,
-# no FMA contraction that a compiler may apply differently in two code paths.
+# Bitwise reproducibility across rank counts and machines needs IEEE arithmetic: no fast-math,
+# no FMA contraction that a compiler may apply differently in two code paths or two targets
+# (-ffp-contract=off on every target: GCC contracts by default on aarch64).
 set(SBDEM_CXX_FLAGS -Wall -Wextra -Wpedantic -Wshadow -ffp-contract=off)
+if(SBDEM_SIMD STREQUAL "generic")
+  list(APPEND SBDEM_CXX_FLAGS -DSBDEM_SIMD_GENERIC=1)
+endif()
 if(SBDEM_NATIVE)
   list(APPEND SBDEM_CXX_FLAGS -march=native)
 endif()

@@ -4,9 +4,14 @@
 // seam pairs too) settles without friction, then shears with friction and rotating walls,
 // once per width this CPU has; every state field of every particle, every spring and the
 // energy ledger (the passes' dissipation and wall work) must be bitwise equal to the SSE2 run.
+// A portable build (pack.hpp: aarch64, or SBDEM_SIMD=generic) has one path, generic: its run
+// prints the reference cell's digest (a hash of those bits), which tools/cross_test compares
+// with the digest of the x86 build (the same bits across builds and machines).
 // (Exact comparison: a regression check, no tolerance.)
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -51,12 +56,41 @@ Result run(SimdLevel level, bool store_pair_forces = true, bool look_every_step 
   return r;
 }
 
+// The narrowest path of this build: sse2 on x86-64, generic in a portable build.
+SimdLevel reference_level() {
+  return SBDEM_LANES_X86 ? SimdLevel::sse2 : SimdLevel::generic;
+}
+
+// FNV-1a, 64 bits, over the bytes of a run's result (state rows, forces, spring keys and
+// springs, ledger), in that order.
+std::uint64_t digest(const Result& r) {
+  std::uint64_t h = 0xcbf29ce484222325u;
+  auto add = [&h](const void* data, std::size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t k = 0; k < bytes; ++k) h = (h ^ p[k]) * 0x100000001b3u;
+  };
+  add(r.state.data(), r.state.size());
+  add(r.forces.data(), r.forces.size() * sizeof(Vec3));
+  add(r.springs.keys.data(), r.springs.keys.size() * sizeof(PairKey));
+  add(r.springs.springs.data(), r.springs.springs.size() * sizeof(Vec3));
+  add(&r.ledger, sizeof(EnergyLedger));
+  return h;
+}
+
+// The line tools/cross_test reads: the same on every build and machine.
+TEST(SimdPaths, DigestOfTheReferenceCell) {
+  const Result ref = run(reference_level());
+  std::printf("reference cell digest: %016llx (%s, %zu particles, %zu springs)\n",
+              static_cast<unsigned long long>(digest(ref)), simd_name(reference_level()),
+              ref.forces.size(), ref.springs.keys.size());
+}
+
 TEST(SimdPaths, EveryPackWidthGivesTheSameBits) {
-  const Result ref = run(SimdLevel::sse2);
+  const Result ref = run(reference_level());
   EXPECT_GT(ref.springs.keys.size(), 100u) << "too few frictional contacts to test the springs";
   for (SimdLevel level : {SimdLevel::avx2, SimdLevel::avx512}) {
     if (static_cast<int>(best_simd_level()) < static_cast<int>(level)) {
-      std::printf("%s: not on this CPU, skipped\n", simd_name(level));
+      std::printf("%s: not in this build or on this CPU, skipped\n", simd_name(level));
       continue;
     }
     const Result r = run(level);
@@ -71,8 +105,8 @@ TEST(SimdPaths, EveryPackWidthGivesTheSameBits) {
         << simd_name(level);
     EXPECT_EQ(std::memcmp(&r.ledger, &ref.ledger, sizeof(EnergyLedger)), 0) << simd_name(level);
     EXPECT_GT(r.ledger.dissipated_sliding_J, 0.0) << "no sliding: the ledger test is empty";
-    std::printf("%s: %zu particles, %zu springs, same bits as sse2\n", simd_name(level),
-                r.forces.size(), r.springs.keys.size());
+    std::printf("%s: %zu particles, %zu springs, same bits as %s\n", simd_name(level),
+                r.forces.size(), r.springs.keys.size(), simd_name(reference_level()));
   }
 }
 

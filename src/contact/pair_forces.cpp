@@ -97,17 +97,6 @@ void find_contact(const PairKinematics* kin, PairList& list, std::size_t q, Chun
 template <int W, class R>
 V3<R> rotate(const PairList& list, R image, V3<R> v);
 
-// Lane l of a comparison mask as bit l.
-inline unsigned lane_bits(PackOf<2>::bits m) {
-  return static_cast<unsigned>(_mm_movemask_pd(reinterpret_cast<__m128d>(m)));
-}
-__attribute__((target("avx"))) inline unsigned lane_bits(PackOf<4>::bits m) {
-  return static_cast<unsigned>(_mm256_movemask_pd(reinterpret_cast<__m256d>(m)));
-}
-__attribute__((target("avx512f,avx512dq"))) inline unsigned lane_bits(PackOf<8>::bits m) {
-  return static_cast<unsigned>(_mm512_movepi64_mask(reinterpret_cast<__m512i>(m)));
-}
-
 // W flag bytes (0 or 1) as W bits, and back (multiplications that move byte k's bit to bit
 // 24 + k, and bit k to byte k, without carries).
 template <int W>
@@ -129,36 +118,6 @@ void store_byte_bits(std::uint8_t* f, unsigned bits) {
   }
 }
 
-// Lanes of the set bits of a 4-bit mask, in order (the rest: 0).
-alignas(64) constexpr std::int32_t kCompact4[16][4] = {
-    {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
-    {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
-    {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
-
-// The 32-bit lanes of v in the order `lanes` gives (AVX vpermilps).
-__attribute__((target("avx2"))) inline __m128i permute4(__m128i v, __m128i lanes) {
-  return _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), lanes));
-}
-
-// Appends the list entries q0 + l of the set bits of `bits` (4 lanes) to b at n: pair, first,
-// second and image moved by one permutation each (AVX: four 32-bit lanes).
-__attribute__((target("avx2"))) inline void compact4(ChunkBuffers& b, std::size_t n,
-                                                     std::uint32_t q0, const std::uint32_t* first,
-                                                     const std::uint32_t* second,
-                                                     const std::int8_t* image, unsigned bits) {
-  const __m128i lanes = _mm_load_si128(reinterpret_cast<const __m128i*>(kCompact4[bits]));
-  std::int32_t img4 = 0;
-  __builtin_memcpy(&img4, image, 4);
-  const __m128i q = _mm_add_epi32(_mm_set1_epi32(static_cast<int>(q0)), lanes);
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(b.pair + n), q);
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(b.first + n),
-                   permute4(_mm_loadu_si128(reinterpret_cast<const __m128i*>(first)), lanes));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(b.second + n),
-                   permute4(_mm_loadu_si128(reinterpret_cast<const __m128i*>(second)), lanes));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(b.image + n),
-                   permute4(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(img4)), lanes));
-}
-
 // Appends the W entries q0 + l whose bit is set to b (returns the new count).
 template <int W>
 std::size_t compact(ChunkBuffers& b, std::size_t n, std::size_t q0, const PairList& list,
@@ -176,7 +135,8 @@ std::size_t compact(ChunkBuffers& b, std::size_t n, std::size_t q0, const PairLi
   } else {
     for (int h = 0; h < W; h += 4) {
       const unsigned quad = bits >> h & 0xFu;
-      compact4(b, n, static_cast<std::uint32_t>(q0 + h), first + h, second + h, image + h, quad);
+      compact_quad(b, n, static_cast<std::uint32_t>(q0 + h), first + h, second + h, image + h,
+                   quad);
       n += static_cast<std::size_t>(__builtin_popcount(quad));
     }
     return n;
@@ -500,7 +460,9 @@ void pair_pass(const ContactParams& p, double dt_s, ParticleStore& ps, PairList&
 // One entry per instruction set: the pass compiled for it (flatten inlines the pack code).
 // The AVX2 and SSE2 passes run the kernel on twins of packs (8 and 4 lanes, see Twin): the
 // pair pass 5-7 % faster than on single packs (37k ring, issue 15); twins of AVX-512 packs
-// (16 lanes) were 4 % slower, so that pass keeps single packs.
+// (16 lanes) were 4 % slower, so that pass keeps single packs. A portable build (pack.hpp) has
+// the baseline pass only: the SSE2 pass's code on the portable lanes.
+#if SBDEM_LANES_X86
 template <bool kFriction, bool kStoreForces>
 __attribute__((target("avx512f,avx512dq,avx512vl"), flatten)) void pair_pass_avx512(
     const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list, PairScratch& scratch,
@@ -514,10 +476,11 @@ __attribute__((target("avx2"), flatten)) void pair_pass_avx2(const ContactParams
                                                              ContactPower& power) {
   pair_pass<kFriction, kStoreForces, 4, true>(p, dt_s, ps, list, scratch, power);
 }
+#endif
 template <bool kFriction, bool kStoreForces>
-__attribute__((flatten)) void pair_pass_sse2(const ContactParams& p, double dt_s, ParticleStore& ps,
-                                             PairList& list, PairScratch& scratch,
-                                             ContactPower& power) {
+__attribute__((flatten)) void pair_pass_baseline(const ContactParams& p, double dt_s,
+                                                 ParticleStore& ps, PairList& list,
+                                                 PairScratch& scratch, ContactPower& power) {
   pair_pass<kFriction, kStoreForces, 2, true>(p, dt_s, ps, list, scratch, power);
 }
 
@@ -539,12 +502,14 @@ void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps,
       std::vector<Vec3>().swap(list.force);
   }
   switch (simd_level()) {
+#if SBDEM_LANES_X86
     case SimdLevel::avx512:
       return pair_pass_avx512<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
     case SimdLevel::avx2:
       return pair_pass_avx2<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
-    case SimdLevel::sse2:
-      return pair_pass_sse2<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
+#endif
+    default:  // sse2, or generic in a portable build
+      return pair_pass_baseline<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
   }
 }
 
@@ -691,6 +656,7 @@ void wall_pass_any(const ContactParams& p, double dt_s, const Wall& wall, WallCo
     wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, kin, power);
 }
 
+#if SBDEM_LANES_X86
 template <bool kFriction>
 __attribute__((target("avx512f,avx512dq,avx512vl"), flatten)) void wall_pass_avx512(
     const ContactParams& p, double dt_s, const Wall& wall, WallContacts& wc, ParticleStore& ps,
@@ -705,10 +671,12 @@ __attribute__((target("avx2"), flatten)) void wall_pass_avx2(const ContactParams
                                                              ContactPower& power) {
   wall_pass_any<kFriction, 4>(p, dt_s, wall, wc, ps, kin, power);
 }
+#endif
 template <bool kFriction>
-__attribute__((flatten)) void wall_pass_sse2(const ContactParams& p, double dt_s, const Wall& wall,
-                                             WallContacts& wc, ParticleStore& ps,
-                                             const PairKinematics* kin, ContactPower& power) {
+__attribute__((flatten)) void wall_pass_baseline(const ContactParams& p, double dt_s,
+                                                 const Wall& wall, WallContacts& wc,
+                                                 ParticleStore& ps, const PairKinematics* kin,
+                                                 ContactPower& power) {
   wall_pass_any<kFriction, 2>(p, dt_s, wall, wc, ps, kin, power);
 }
 
@@ -719,12 +687,14 @@ void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, Wall
                      ParticleStore& ps, const PairScratch& staged, ContactPower& power) {
   const PairKinematics* kin = staged.kinematics.data();
   switch (simd_level()) {
+#if SBDEM_LANES_X86
     case SimdLevel::avx512:
       return wall_pass_avx512<kFriction>(p, dt_s, wall, contacts, ps, kin, power);
     case SimdLevel::avx2:
       return wall_pass_avx2<kFriction>(p, dt_s, wall, contacts, ps, kin, power);
-    case SimdLevel::sse2:
-      return wall_pass_sse2<kFriction>(p, dt_s, wall, contacts, ps, kin, power);
+#endif
+    default:  // sse2, or generic in a portable build
+      return wall_pass_baseline<kFriction>(p, dt_s, wall, contacts, ps, kin, power);
   }
 }
 

@@ -1,4 +1,5 @@
-// The run-time choice of pack width (see lanes.hpp).
+// The run-time choice of pack width (see lanes.hpp): the widest the CPU has, asked once. A
+// portable build (pack.hpp) has one level, generic, whatever the CPU.
 #include "sbdem/core/lanes.hpp"
 
 #include <stdexcept>
@@ -9,6 +10,9 @@ namespace sbdem {
 namespace {
 
 bool cpu_has(SimdLevel level) {
+#if !SBDEM_LANES_X86
+  return level == SimdLevel::generic;
+#else
   switch (level) {
     case SimdLevel::avx512:
       return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
@@ -17,8 +21,11 @@ bool cpu_has(SimdLevel level) {
       return __builtin_cpu_supports("avx2");
     case SimdLevel::sse2:
       return true;
+    case SimdLevel::generic:
+      return false;  // the portable lanes are a build of their own (SBDEM_SIMD=generic)
   }
   return false;
+#endif
 }
 
 SimdLevel& current_level() {
@@ -29,6 +36,7 @@ SimdLevel& current_level() {
 }  // namespace
 
 SimdLevel best_simd_level() {
+  if (!SBDEM_LANES_X86) return SimdLevel::generic;
   for (SimdLevel l : {SimdLevel::avx512, SimdLevel::avx2})
     if (cpu_has(l)) return l;
   return SimdLevel::sse2;
@@ -39,9 +47,14 @@ SimdLevel simd_level() {
 }
 
 void set_simd_level(SimdLevel level) {
+  if (!cpu_has(level) && !SBDEM_LANES_X86)
+    throw std::invalid_argument(
+        std::string("this build has the portable lanes only (generic): no ") + simd_name(level));
   if (!cpu_has(level))
-    throw std::invalid_argument(std::string("this CPU has no ") + simd_name(level) +
-                                " instructions");
+    throw std::invalid_argument(
+        level == SimdLevel::generic
+            ? std::string("this build has the x86 lanes: configure with -DSBDEM_SIMD=generic")
+            : std::string("this CPU has no ") + simd_name(level) + " instructions");
   current_level() = level;
 }
 
@@ -53,6 +66,8 @@ const char* simd_name(SimdLevel level) {
       return "avx2";
     case SimdLevel::sse2:
       return "sse2";
+    case SimdLevel::generic:
+      return "generic";
   }
   return "?";
 }

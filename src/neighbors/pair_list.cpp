@@ -194,6 +194,8 @@ void search(const Items& it, const CellGrid& g, double skin, const std::vector<s
       }
 }
 
+// One entry per instruction set (a portable build, pack.hpp: the baseline only).
+#if SBDEM_LANES_X86
 __attribute__((target("avx512f,avx512dq,avx512vl"), flatten)) void search_avx512(
     const Items& it, const CellGrid& g, double skin, const std::vector<std::int8_t>& shift,
     std::vector<Candidate>& out) {
@@ -205,9 +207,10 @@ __attribute__((target("avx2"), flatten)) void search_avx2(const Items& it, const
                                                           std::vector<Candidate>& out) {
   search<4>(it, g, skin, shift, out);
 }
-__attribute__((flatten)) void search_sse2(const Items& it, const CellGrid& g, double skin,
-                                          const std::vector<std::int8_t>& shift,
-                                          std::vector<Candidate>& out) {
+#endif
+__attribute__((flatten)) void search_baseline(const Items& it, const CellGrid& g, double skin,
+                                              const std::vector<std::int8_t>& shift,
+                                              std::vector<Candidate>& out) {
   search<2>(it, g, skin, shift, out);
 }
 
@@ -241,14 +244,16 @@ void list_pairs(const ParticleStore& ps, const std::vector<Vec3>& pos,
   {
     const Items items = make_items(ps, pos, g);
     switch (simd_level()) {
+#if SBDEM_LANES_X86
       case SimdLevel::avx512:
         search_avx512(items, g, cfg.skin_m, shift, found);
         break;
       case SimdLevel::avx2:
         search_avx2(items, g, cfg.skin_m, shift, found);
         break;
-      case SimdLevel::sse2:
-        search_sse2(items, g, cfg.skin_m, shift, found);
+#endif
+      default:  // sse2, or generic in a portable build
+        search_baseline(items, g, cfg.skin_m, shift, found);
         break;
     }
   }

@@ -13,14 +13,21 @@
 // lane_sqrt picks that set's square-root instruction (correctly rounded, like std::sqrt).
 // Comparisons against a scalar, and `&` of two masks, must be avoided in such code: GCC 12
 // lowers them lane by lane there (compare packs with packs, nest selects instead).
+// The helpers that need an architecture's instructions (lane_sqrt, lane_bits, compact_quad)
+// are x86-64 intrinsics or portable C++, chosen once per build (pack.hpp); the rest is the
+// same C++ on every target.
 #pragma once
-#include <immintrin.h>
-
 #include <cmath>
 #include <cstdint>
 #include <type_traits>
 
+#include "sbdem/core/pack.hpp"
 #include "sbdem/core/vec3.hpp"
+#if SBDEM_LANES_X86
+#include "sbdem/core/lanes_x86.hpp"
+#else
+#include "sbdem/core/lanes_portable.hpp"
+#endif
 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"  // packs never cross a non-inlined call
@@ -28,32 +35,24 @@
 namespace sbdem {
 
 // Pack width of the contact passes and the neighbour search: chosen once from the CPU, or set
-// (e.g. to compare the paths). Every width gives the same bits.
-enum class SimdLevel { sse2 = 2, avx2 = 4, avx512 = 8 };  // value: doubles per pack
-SimdLevel best_simd_level();                              // widest the CPU supports
-SimdLevel simd_level();                                   // in use (best_simd_level() unless set)
-void set_simd_level(SimdLevel level);  // throws std::invalid_argument if the CPU lacks it
+// (e.g. to compare the paths). Every width gives the same bits. An x86-64 build has sse2, avx2
+// and avx512 (value: doubles per pack); a portable build (pack.hpp) has only `generic`, the
+// portable lanes on packs of 2 (the pass of sse2 in portable C++).
+enum class SimdLevel { generic = 1, sse2 = 2, avx2 = 4, avx512 = 8 };
+SimdLevel best_simd_level();           // widest the CPU and the build support
+SimdLevel simd_level();                // in use (best_simd_level() unless set)
+void set_simd_level(SimdLevel level);  // throws std::invalid_argument if CPU or build lack it
 const char* simd_name(SimdLevel level);
 
-template <int W>
-struct PackOf;
-template <>
-struct PackOf<2> {
-  typedef double type __attribute__((vector_size(16)));
-  typedef std::int64_t bits __attribute__((vector_size(16)));
-};
-template <>
-struct PackOf<4> {
-  typedef double type __attribute__((vector_size(32)));
-  typedef std::int64_t bits __attribute__((vector_size(32)));
-};
-template <>
-struct PackOf<8> {
-  typedef double type __attribute__((vector_size(64)));
-  typedef std::int64_t bits __attribute__((vector_size(64)));
-};
-template <int W>
-using Pack = typename PackOf<W>::type;
+#if SBDEM_LANES_X86
+using x86_lanes::compact_quad;
+using x86_lanes::lane_bits;
+using x86_lanes::lane_sqrt;
+#else
+using portable_lanes::compact_quad;
+using portable_lanes::lane_bits;
+using portable_lanes::lane_sqrt;
+#endif
 
 // Vector of three packs (lane l holds one contact's vector), with Vec3's operations.
 template <class R>
@@ -123,15 +122,6 @@ inline R lane_abs(R x) {
 
 inline double lane_sqrt(double x) {
   return std::sqrt(x);
-}
-inline Pack<2> lane_sqrt(Pack<2> x) {
-  return _mm_sqrt_pd(x);
-}
-__attribute__((target("avx"))) inline Pack<4> lane_sqrt(Pack<4> x) {
-  return _mm256_sqrt_pd(x);
-}
-__attribute__((target("avx512f"))) inline Pack<8> lane_sqrt(Pack<8> x) {
-  return _mm512_mask_sqrt_pd(x, 0xFF, x);
 }
 
 // Two packs driven as one of twice the lanes: every operation applies to both halves, one
