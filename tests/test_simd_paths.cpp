@@ -71,7 +71,9 @@ std::uint64_t digest(const Result& r) {
   };
   add(r.state.data(), r.state.size());
   add(r.forces.data(), r.forces.size() * sizeof(Vec3));
-  add(r.springs.keys.data(), r.springs.keys.size() * sizeof(PairKey));
+  for (const PairKey& k : r.springs.keys) {  // by field: PairKey has padding
+    add(&k.lo, sizeof k.lo), add(&k.hi, sizeof k.hi), add(&k.image, sizeof k.image);
+  }
   add(r.springs.springs.data(), r.springs.springs.size() * sizeof(Vec3));
   add(&r.ledger, sizeof(EnergyLedger));
   return h;
