@@ -102,7 +102,7 @@ void Driver::start_from_packing(const Checkpoint& p) {
   rec_.phase_start_step = sim_->step_count();
   begin_energy_balance();
   rec_.phase_min_time_s = sim_->time() + kResettleMinContactTimes * ctx_.derived.contact_time_s;
-  const double k_old = own.material.stiffness_N_m;
+  const double k_old = linear_stiffness_N_m(own);
   if (k_old < ctx_.derived.contact.k_n) {
     rec_.stiffness_ramp =
         StiffnessRamp::into(ctx_.derived.contact, ctx_.derived.contact_time_s, k_old, sim_->time());
@@ -383,7 +383,7 @@ void Driver::start_averaging() {
   c.z_top_m = sim_->domain().max(top) + 2.0 * a.dz_m;
   c.diameter_mean_m = 2.0 * ctx_.derived.radius_mean_m;
   c.density_kg_m3 = ctx_.scene.material.density_kg_m3;
-  c.stiffness_N_m = ctx_.scene.material.stiffness_N_m;
+  c.stiffness_N_m = ctx_.derived.contact.k_n;  // the law's (equivalent) linear k_n
   c.binning = a.binning == AveragingSpec::Binning::centre   ? Binning::centre
               : a.binning == AveragingSpec::Binning::branch ? Binning::branch
                                                             : Binning::volume;

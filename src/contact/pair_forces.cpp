@@ -1,5 +1,5 @@
-// The contact passes: build kinematics per contact (or per pack of contacts), call the one
-// Hookean kernel, add the results in list order (see the header).
+// The contact passes: build kinematics per contact (or per pack of contacts), call the law's
+// kernel (Law::evaluate), add the results in list order (see the header).
 // Over 400 lines: the SIMD pair and wall passes share their stages and pack helpers here.
 #include "sbdem/contact/pair_forces.hpp"
 
@@ -8,7 +8,7 @@
 #include <string>
 #include <utility>
 
-#include "sbdem/contact/hooke.hpp"
+#include "sbdem/contact/laws.hpp"
 
 // Pack-valued helpers below are only ever inlined into the flatten entry points.
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -363,7 +363,7 @@ void gather(const std::vector<Vec3>& field, const std::uint32_t* index, V3<Twin<
 // Stage 2: the kernel over the chunk's n contacts, a pack (or twin) of lanes at a time,
 // results into b. Returns the largest overlap of the chunk (a lane-wise select per pack: the
 // guard's figure).
-template <bool kFriction, int W, bool kTwin>
+template <class Law, bool kFriction, int W, bool kTwin>
 double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* kin,
                      const PairList& list, std::size_t n, ChunkBuffers& b) {
   using R = Lanes<W, kTwin>;
@@ -400,6 +400,11 @@ double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* 
     k.v_rel_pred = field3(fi, kVPred) - vj_pred;
     k.w_i_pred = field3(fi, kWPred);
     k.w_j_pred = wj_pred;
+    if constexpr (Law::kPairShape) {
+      const R cube_i = a_i * a_i * a_i, cube_j = a_j * a_j * a_j;
+      k.r_eff = (a_i * a_j) / (a_i + a_j);
+      k.m_eff = p.hertz.mass_per_cubic_radius * ((cube_i * cube_j) / (cube_i + cube_j));
+    }
     V3<R> spring{};
     if constexpr (kFriction) {
       k.v_rel_half = field3(fi, kVHalf) - vj_half;
@@ -407,7 +412,7 @@ double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* 
       k.w_j_half = wj_half;
       gather<W>(list.spring, b.pair + c0, spring);
     }
-    const ContactResultOf<R> r = hooke_contact<kFriction>(p, k, dt_s, spring);
+    const ContactResultOf<R> r = Law::template evaluate<kFriction>(p, k, dt_s, spring);
     store3<W>(r.force_i, b.fx + c0, b.fy + c0, b.fz + c0);
     store_lanes<W>(r.dashpot_power, b.power + c0);
     if constexpr (kFriction) {
@@ -469,56 +474,56 @@ bool prefetch_enabled() {
   return on;
 }
 
-template <bool kFriction, bool kStoreForces, bool kPrefetch, int W, bool kTwin>
+template <class Law, bool kFriction, bool kStoreForces, bool kPrefetch, int W, bool kTwin>
 void pair_chunks(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                  const PairKinematics* kin, ContactPower& power) {
   ChunkBuffers b;
-  const LeavingContacts leave{power, 0.5 * p.k_t, ps.n_owned};
+  const LeavingContacts leave{power, Law::leaving_half_k_t(p), ps.n_owned};
   for (std::size_t begin = 0; begin < list.size(); begin += kChunk) {
     const std::size_t end = std::min(list.size(), begin + kChunk);
     const std::size_t n =
         find_contacts<kFriction, kStoreForces, kPrefetch, W>(kin, list, ps, begin, end, b, leave);
     if (n == 0) continue;
-    const double m = contact_packs<kFriction, W, kTwin>(p, dt_s, kin, list, n, b);
+    const double m = contact_packs<Law, kFriction, W, kTwin>(p, dt_s, kin, list, n, b);
     power.max_overlap_m = m > power.max_overlap_m ? m : power.max_overlap_m;
     add_contacts<kFriction, kStoreForces>(list, n, b, ps, power);
   }
 }
 
-template <bool kFriction, bool kStoreForces, int W, bool kTwin = false>
+template <class Law, bool kFriction, bool kStoreForces, int W, bool kTwin = false>
 void pair_pass(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                PairScratch& scratch, ContactPower& power) {
   scratch.kinematics.resize(ps.size());
   for (std::size_t k = ps.n_owned; k < ps.size(); ++k) stage_for_pairs(ps, k, scratch);
   const PairKinematics* kin = scratch.kinematics.data();
   if (prefetch_enabled())
-    pair_chunks<kFriction, kStoreForces, true, W, kTwin>(p, dt_s, ps, list, kin, power);
+    pair_chunks<Law, kFriction, kStoreForces, true, W, kTwin>(p, dt_s, ps, list, kin, power);
   else
-    pair_chunks<kFriction, kStoreForces, false, W, kTwin>(p, dt_s, ps, list, kin, power);
+    pair_chunks<Law, kFriction, kStoreForces, false, W, kTwin>(p, dt_s, ps, list, kin, power);
 }
 
 // One entry per instruction set: the pass compiled for it (flatten inlines the pack code).
 // The AVX2 and SSE2 passes run the kernel on twins of packs (8 and 4 lanes, see Twin): the
 // pair pass 5-7 % faster than on single packs (37k ring, issue 15); twins of AVX-512 packs
 // (16 lanes) were 4 % slower, so that pass keeps single packs.
-template <bool kFriction, bool kStoreForces>
+template <class Law, bool kFriction, bool kStoreForces>
 __attribute__((target("avx512f,avx512dq,avx512vl"), flatten)) void pair_pass_avx512(
     const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list, PairScratch& scratch,
     ContactPower& power) {
-  pair_pass<kFriction, kStoreForces, 8>(p, dt_s, ps, list, scratch, power);
+  pair_pass<Law, kFriction, kStoreForces, 8>(p, dt_s, ps, list, scratch, power);
 }
-template <bool kFriction, bool kStoreForces>
+template <class Law, bool kFriction, bool kStoreForces>
 __attribute__((target("avx2"), flatten)) void pair_pass_avx2(const ContactParams& p, double dt_s,
                                                              ParticleStore& ps, PairList& list,
                                                              PairScratch& scratch,
                                                              ContactPower& power) {
-  pair_pass<kFriction, kStoreForces, 4, true>(p, dt_s, ps, list, scratch, power);
+  pair_pass<Law, kFriction, kStoreForces, 4, true>(p, dt_s, ps, list, scratch, power);
 }
-template <bool kFriction, bool kStoreForces>
+template <class Law, bool kFriction, bool kStoreForces>
 __attribute__((flatten)) void pair_pass_sse2(const ContactParams& p, double dt_s, ParticleStore& ps,
                                              PairList& list, PairScratch& scratch,
                                              ContactPower& power) {
-  pair_pass<kFriction, kStoreForces, 2, true>(p, dt_s, ps, list, scratch, power);
+  pair_pass<Law, kFriction, kStoreForces, 2, true>(p, dt_s, ps, list, scratch, power);
 }
 
 }  // namespace
@@ -528,7 +533,7 @@ void stage_owned_for_pairs(ParticleStore& ps, PairScratch& scratch) {
   for (std::size_t k = 0; k < ps.n_owned; ++k) stage_for_pairs(ps, k, scratch);
 }
 
-template <bool kFriction, bool kStoreForces>
+template <class Law, bool kFriction, bool kStoreForces>
 void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                          PairScratch& scratch, ContactPower& power) {
   if (list.keeps_forces != kStoreForces) {  // keep the pair forces from now on, or stop
@@ -540,11 +545,11 @@ void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps,
   }
   switch (simd_level()) {
     case SimdLevel::avx512:
-      return pair_pass_avx512<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
+      return pair_pass_avx512<Law, kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
     case SimdLevel::avx2:
-      return pair_pass_avx2<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
+      return pair_pass_avx2<Law, kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
     case SimdLevel::sse2:
-      return pair_pass_sse2<kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
+      return pair_pass_sse2<Law, kFriction, kStoreForces>(p, dt_s, ps, list, scratch, power);
   }
 }
 
@@ -616,12 +621,12 @@ std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const PairKinemat
   return n;
 }
 
-template <bool kFriction, bool kMoving, int W, class WallT>
+template <class Law, bool kFriction, bool kMoving, int W, class WallT>
 void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallContacts& wc,
                ParticleStore& ps, const PairKinematics* kin, ContactPower& power) {
   using P = Pack<W>;
   WallChunk b;
-  const LeavingContacts leave{power, 0.5 * p.k_t, ps.n_owned};
+  const LeavingContacts leave{power, Law::leaving_half_k_t(p), ps.n_owned};
   for (std::size_t begin = 0; begin < wc.particle.size(); begin += kChunk) {
     const std::size_t end = std::min(wc.particle.size(), begin + kChunk);
     const std::size_t n = wall_contacts<kFriction, kMoving>(wall, wc, kin, begin, end, b, leave);
@@ -644,9 +649,13 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
       k.v_rel_half = load3<W>(b.vhx + c0, b.vhy + c0, b.vhz + c0);
       k.w_i_half = load3<W>(b.whx + c0, b.why + c0, b.whz + c0);
       k.w_j_half = V3<P>{};
+      if constexpr (Law::kPairShape) {  // the wall: R* = a, m* = m
+        k.r_eff = k.branch_i + 0.5 * k.overlap;
+        k.m_eff = p.hertz.mass_per_cubic_radius * (k.r_eff * k.r_eff * k.r_eff);
+      }
       V3<P> spring{};
       if constexpr (kFriction) gather<W>(wc.spring, b.entry + c0, spring);
-      const ContactResultOf<P> r = hooke_contact<kFriction>(p, k, dt_s, spring);
+      const ContactResultOf<P> r = Law::template evaluate<kFriction>(p, k, dt_s, spring);
       store3<W>(r.force_i, b.fx + c0, b.fy + c0, b.fz + c0);
       store3<W>(r.torque_i, b.tx + c0, b.ty + c0, b.tz + c0);
       store3<W>(spring, b.sx + c0, b.sy + c0, b.sz + c0);
@@ -671,74 +680,80 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
 
 // The wall type and whether it moves resolved by direct calls, once per wall and pass
 // (flatten cannot inline through std::visit's table).
-template <bool kFriction, int W, class WallT>
+template <class Law, bool kFriction, int W, class WallT>
 void wall_pass_typed(const ContactParams& p, double dt_s, const WallT& wall, WallContacts& wc,
                      ParticleStore& ps, const PairKinematics* kin, ContactPower& power) {
   if (moves(wall))
-    wall_pass<kFriction, true, W>(p, dt_s, wall, wc, ps, kin, power);
+    wall_pass<Law, kFriction, true, W>(p, dt_s, wall, wc, ps, kin, power);
   else
-    wall_pass<kFriction, false, W>(p, dt_s, wall, wc, ps, kin, power);
+    wall_pass<Law, kFriction, false, W>(p, dt_s, wall, wc, ps, kin, power);
 }
-template <bool kFriction, int W>
+template <class Law, bool kFriction, int W>
 void wall_pass_any(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& wc,
                    ParticleStore& ps, const PairKinematics* kin, ContactPower& power) {
   static_assert(std::variant_size_v<Wall> == 3, "add the new wall type here");
   if (const auto* w = std::get_if<PlaneWall>(&wall))
-    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, kin, power);
+    wall_pass_typed<Law, kFriction, W>(p, dt_s, *w, wc, ps, kin, power);
   if (const auto* w = std::get_if<CylinderWall>(&wall))
-    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, kin, power);
+    wall_pass_typed<Law, kFriction, W>(p, dt_s, *w, wc, ps, kin, power);
   if (const auto* w = std::get_if<SplitBottomWall>(&wall))
-    wall_pass_typed<kFriction, W>(p, dt_s, *w, wc, ps, kin, power);
+    wall_pass_typed<Law, kFriction, W>(p, dt_s, *w, wc, ps, kin, power);
 }
 
-template <bool kFriction>
+template <class Law, bool kFriction>
 __attribute__((target("avx512f,avx512dq,avx512vl"), flatten)) void wall_pass_avx512(
     const ContactParams& p, double dt_s, const Wall& wall, WallContacts& wc, ParticleStore& ps,
     const PairKinematics* kin, ContactPower& power) {
-  wall_pass_any<kFriction, 8>(p, dt_s, wall, wc, ps, kin, power);
+  wall_pass_any<Law, kFriction, 8>(p, dt_s, wall, wc, ps, kin, power);
 }
-template <bool kFriction>
+template <class Law, bool kFriction>
 __attribute__((target("avx2"), flatten)) void wall_pass_avx2(const ContactParams& p, double dt_s,
                                                              const Wall& wall, WallContacts& wc,
                                                              ParticleStore& ps,
                                                              const PairKinematics* kin,
                                                              ContactPower& power) {
-  wall_pass_any<kFriction, 4>(p, dt_s, wall, wc, ps, kin, power);
+  wall_pass_any<Law, kFriction, 4>(p, dt_s, wall, wc, ps, kin, power);
 }
-template <bool kFriction>
+template <class Law, bool kFriction>
 __attribute__((flatten)) void wall_pass_sse2(const ContactParams& p, double dt_s, const Wall& wall,
                                              WallContacts& wc, ParticleStore& ps,
                                              const PairKinematics* kin, ContactPower& power) {
-  wall_pass_any<kFriction, 2>(p, dt_s, wall, wc, ps, kin, power);
+  wall_pass_any<Law, kFriction, 2>(p, dt_s, wall, wc, ps, kin, power);
 }
 
 }  // namespace
 
-template <bool kFriction>
+template <class Law, bool kFriction>
 void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& contacts,
                      ParticleStore& ps, const PairScratch& staged, ContactPower& power) {
   const PairKinematics* kin = staged.kinematics.data();
   switch (simd_level()) {
     case SimdLevel::avx512:
-      return wall_pass_avx512<kFriction>(p, dt_s, wall, contacts, ps, kin, power);
+      return wall_pass_avx512<Law, kFriction>(p, dt_s, wall, contacts, ps, kin, power);
     case SimdLevel::avx2:
-      return wall_pass_avx2<kFriction>(p, dt_s, wall, contacts, ps, kin, power);
+      return wall_pass_avx2<Law, kFriction>(p, dt_s, wall, contacts, ps, kin, power);
     case SimdLevel::sse2:
-      return wall_pass_sse2<kFriction>(p, dt_s, wall, contacts, ps, kin, power);
+      return wall_pass_sse2<Law, kFriction>(p, dt_s, wall, contacts, ps, kin, power);
   }
 }
 
-template void compute_pair_forces<true, true>(const ContactParams&, double, ParticleStore&,
-                                              PairList&, PairScratch&, ContactPower&);
-template void compute_pair_forces<false, true>(const ContactParams&, double, ParticleStore&,
-                                               PairList&, PairScratch&, ContactPower&);
-template void compute_pair_forces<true, false>(const ContactParams&, double, ParticleStore&,
-                                               PairList&, PairScratch&, ContactPower&);
-template void compute_pair_forces<false, false>(const ContactParams&, double, ParticleStore&,
-                                                PairList&, PairScratch&, ContactPower&);
-template void add_wall_forces<true>(const ContactParams&, double, const Wall&, WallContacts&,
-                                    ParticleStore&, const PairScratch&, ContactPower&);
-template void add_wall_forces<false>(const ContactParams&, double, const Wall&, WallContacts&,
-                                     ParticleStore&, const PairScratch&, ContactPower&);
+// Every pass of every law (the laws' one registration: contact/laws.hpp).
+#define SBDEM_INSTANTIATE_PASSES(Law)                                                              \
+  template void compute_pair_forces<Law, true, true>(const ContactParams&, double, ParticleStore&, \
+                                                     PairList&, PairScratch&, ContactPower&);      \
+  template void compute_pair_forces<Law, false, true>(                                             \
+      const ContactParams&, double, ParticleStore&, PairList&, PairScratch&, ContactPower&);       \
+  template void compute_pair_forces<Law, true, false>(                                             \
+      const ContactParams&, double, ParticleStore&, PairList&, PairScratch&, ContactPower&);       \
+  template void compute_pair_forces<Law, false, false>(                                            \
+      const ContactParams&, double, ParticleStore&, PairList&, PairScratch&, ContactPower&);       \
+  template void add_wall_forces<Law, true>(const ContactParams&, double, const Wall&,              \
+                                           WallContacts&, ParticleStore&, const PairScratch&,      \
+                                           ContactPower&);                                         \
+  template void add_wall_forces<Law, false>(const ContactParams&, double, const Wall&,             \
+                                            WallContacts&, ParticleStore&, const PairScratch&,     \
+                                            ContactPower&);
+SBDEM_CONTACT_LAWS(SBDEM_INSTANTIATE_PASSES)
+#undef SBDEM_INSTANTIATE_PASSES
 
 }  // namespace sbdem

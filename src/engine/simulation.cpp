@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "sbdem/contact/laws.hpp"
 #include "sbdem/core/heap.hpp"
 
 namespace sbdem {
@@ -83,13 +84,16 @@ void Simulation::repartition() {
   rebuild();
 }
 
+// The pass table: [law][friction][store_pair_forces], the law's index chosen by visit_law.
 void Simulation::select_kernel() {
   using Pass = ContactPower (Simulation::*)(double);
-  static constexpr Pass kPasses[2][2] = {
-      // [friction][store_pair_forces]
-      {&Simulation::compute_forces<false, false>, &Simulation::compute_forces<false, true>},
-      {&Simulation::compute_forces<true, false>, &Simulation::compute_forces<true, true>}};
-  force_pass_ = kPasses[cfg_.friction][cfg_.store_pair_forces];
+  force_pass_ = visit_law(cfg_.contact.law, [&](auto law) {
+    using L = decltype(law);
+    static constexpr Pass kPasses[2][2] = {
+        {&Simulation::compute_forces<L, false, false>, &Simulation::compute_forces<L, false, true>},
+        {&Simulation::compute_forces<L, true, false>, &Simulation::compute_forces<L, true, true>}};
+    return kPasses[cfg_.friction][cfg_.store_pair_forces];
+  });
 }
 
 void Simulation::store_pair_forces(bool on) {
@@ -241,16 +245,16 @@ void Simulation::run_steps(std::int64_t n) {
   for (std::int64_t s = 0; s < n; ++s) step();
 }
 
-template <bool kFriction, bool kStoreForces>
+template <class Law, bool kFriction, bool kStoreForces>
 ContactPower Simulation::compute_forces(double spring_dt_s) {
   PhaseClock clock;
   ContactPower power;
-  compute_pair_forces<kFriction, kStoreForces>(cfg_.contact, spring_dt_s, ps_, pairs_,
-                                               pair_scratch_, power);
+  compute_pair_forces<Law, kFriction, kStoreForces>(cfg_.contact, spring_dt_s, ps_, pairs_,
+                                                    pair_scratch_, power);
   clock.lap(times_.pair_contacts);
   for (std::size_t w = 0; w < walls_.size(); ++w)
-    add_wall_forces<kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_,
-                               pair_scratch_, power);
+    add_wall_forces<Law, kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_,
+                                    pair_scratch_, power);
   clock.lap(times_.wall_contacts);
   return power;
 }
@@ -331,14 +335,24 @@ Energies Simulation::energies() const {
         0.5 * 0.4 * m * ps_.radius[k] * ps_.radius[k] * norm2(ps_.angular_velocity[k]);
     e.potential_gravity -= m * dot(cfg_.gravity_m_s2, ps_.position[k]);
   }
+  e.elastic =
+      visit_law(cfg_.contact.law, [&](auto law) { return elastic_energy<decltype(law)>(); });
+  return {domain_.sum(e.kinetic_translational), domain_.sum(e.kinetic_rotational),
+          domain_.sum(e.potential_gravity), domain_.sum(e.elastic)};
+}
+
+// The law's stored energy of this rank's contacts (pairs counted by the owner of the lower id).
+template <class Law>
+double Simulation::elastic_energy() const {
   const ContactParams& c = cfg_.contact;
+  double elastic = 0.0;
   for (std::size_t q = 0; q < pairs_.size(); ++q) {
     const std::uint32_t i = pairs_.first[q], j = pairs_.second[q];
     if (i >= ps_.n_owned) continue;  // counted by the rank that owns the lower id
     const Vec3 xj = wedge_.apply(pairs_.image[q], ps_.position[j]);
     const double overlap = ps_.radius[i] + ps_.radius[j] - norm(ps_.position[i] - xj);
-    if (overlap > 0.0)
-      e.elastic += 0.5 * c.k_n * overlap * overlap + 0.5 * c.k_t * norm2(pairs_.spring[q]);
+    const double r_eff = ps_.radius[i] * ps_.radius[j] / (ps_.radius[i] + ps_.radius[j]);
+    if (overlap > 0.0) elastic += Law::stored_energy_J(c, overlap, r_eff, pairs_.spring[q]);
   }
   for (std::size_t w = 0; w < walls_.size(); ++w) {
     const WallContacts& wc = wall_contacts_[w];
@@ -347,12 +361,10 @@ Energies Simulation::energies() const {
       const double overlap =
           ps_.radius[i] -
           std::visit([&](const auto& wl) { return wl.hit(ps_.position[i]).gap_m; }, walls_[w]);
-      if (overlap > 0.0)
-        e.elastic += 0.5 * c.k_n * overlap * overlap + 0.5 * c.k_t * norm2(wc.spring[q]);
+      if (overlap > 0.0) elastic += Law::stored_energy_J(c, overlap, ps_.radius[i], wc.spring[q]);
     }
   }
-  return {domain_.sum(e.kinetic_translational), domain_.sum(e.kinetic_rotational),
-          domain_.sum(e.potential_gravity), domain_.sum(e.elastic)};
+  return elastic;
 }
 
 ContactStats Simulation::contact_stats() const {

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "sbdem/contact/laws.hpp"
 #include "sbdem/core/text.hpp"
 #include "sbdem/geometry/split_bottom.hpp"
 #include "sbdem/particles/sphere.hpp"
@@ -34,7 +35,7 @@ void radius_range(const Scene& s, DerivedParameters& d) {
 // held by about 12 contacts: omega^2 = 12 k_n / m_min (the tangential springs with the
 // rotational inertia of a sphere give the same frequency for k_t/k_n = 2/7).
 void check_time_step(const Scene& s, DerivedParameters& d) {
-  d.dt_stable_s = 2.0 / std::sqrt(12.0 * s.material.stiffness_N_m / d.mass_min_kg);
+  d.dt_stable_s = 2.0 / std::sqrt(12.0 * d.contact.k_n / d.mass_min_kg);
   std::ostringstream m;
   if (d.dt_s > d.dt_stable_s && !s.time.allow_unstable_dt) {
     m << s.source_path << ": time.dt_fraction: dt = t_c/" << s.time.dt_fraction << " = " << d.dt_s
@@ -196,13 +197,12 @@ DerivedParameters derive_parameters(const Scene& s) {
   d.mass_min_kg = sphere_mass(d.radius_min_m, rho);
   d.reduced_mass_kg = 0.5 * d.mass_mean_kg;
   ContactParams& c = d.contact;
-  c.k_n = s.material.stiffness_N_m;
-  c.eta_n = damping_from_restitution(c.k_n, s.material.restitution, d.reduced_mass_kg);
-  c.k_t = s.material.tangential_stiffness_ratio * c.k_n;
-  c.eta_t = s.material.tangential_damping_ratio * c.eta_n;
-  c.mu_p = s.material.friction;
-  d.contact_time_s = contact_time(c.k_n, c.eta_n, d.reduced_mass_kg);
-  d.contact_time_min_s = contact_time(c.k_n, c.eta_n, 0.5 * d.mass_min_kg);
+  visit_law(s.material.contact_law, [&](auto law) {  // a mean pair, and the smallest
+    using L = decltype(law);
+    c = L::from_material(s.material, 0.5 * d.radius_mean_m, d.reduced_mass_kg);
+    d.contact_time_s = L::contact_time_s(c, 0.5 * d.radius_mean_m, d.reduced_mass_kg);
+    d.contact_time_min_s = L::contact_time_s(c, 0.5 * d.radius_min_m, 0.5 * d.mass_min_kg);
+  });
   check_mean_pair(s, d);
   if (!std::isfinite(d.contact_time_s) || !std::isfinite(d.contact_time_min_s))
     refuse_overdamped_smallest_pair(s, d);
@@ -234,6 +234,11 @@ double settle_energy_scale_J(const DerivedParameters& d) {
   if (d.gravity_m_s2 > 0.0) return d.mass_mean_kg * d.gravity_m_s2 * diameter;
   const double v = diameter / d.contact_time_s;  // a diameter per contact time
   return d.mass_mean_kg * v * v;
+}
+
+double linear_stiffness_N_m(const Scene& s) {
+  if (s.material.contact_law == ContactLawKind::hooke) return s.material.stiffness_N_m;
+  return derive_parameters(s).contact.k_n;
 }
 
 double scene_particle_count(const Scene& s, const DerivedParameters& d) {

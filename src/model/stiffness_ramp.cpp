@@ -12,6 +12,7 @@ ContactParams ramped_contact(const ContactParams& target, double k_old_N_m, doub
   ContactParams c = target;
   c.k_n *= s, c.k_t *= s;
   c.eta_n *= std::sqrt(s), c.eta_t *= std::sqrt(s);
+  c.hertz.e_star_Pa *= s, c.hertz.g_star_Pa *= s;  // Hertz-Mindlin: its stiffnesses scale so
   return c;
 }
 

@@ -129,7 +129,8 @@ std::unique_ptr<Simulation> continued_simulation(MPI_Comm comm, const Scene& sce
 
 bool packing_needs_resettle(const Scene& scene, const Scene& own) {
   const Vec3 g0 = own.gravity_m_s2, g1 = scene.gravity_m_s2;
-  return !(g0 == g1) || own.material.stiffness_N_m != scene.material.stiffness_N_m;
+  return !(g0 == g1) || own.material.contact_law != scene.material.contact_law ||
+         linear_stiffness_N_m(own) != linear_stiffness_N_m(scene);
 }
 
 }  // namespace sbdem

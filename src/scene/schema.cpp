@@ -70,9 +70,32 @@ SectionSpec material_section() {
   return {
       .name = "material",
       .meaning =
-          "The contact law (SPEC 2), frictional Hookean spring-dashpot, the same for pairs "
-          "and walls.",
-      .keys = {{.name = "density",
+          "The contact law (SPEC 2, 2b): frictional Hookean spring-dashpot or Hertz-Mindlin, the "
+          "same for pairs and walls.",
+      .keys = {{.name = "contact_law",
+                .bind = at(&Scene::material, &M::contact_law),
+                .meaning = "`\"hooke\"`: the linear spring-dashpot of SPEC 2 (stiffness, "
+                           "tangential ratios); `\"hertz_mindlin\"`: Hertz normal force and "
+                           "no-slip Mindlin tangential stiffness from youngs_modulus and "
+                           "poisson_ratio, damping that keeps restitution (SPEC 2b)."},
+               {.name = "youngs_modulus",
+                .bind = at(&Scene::material, &M::youngs_modulus_Pa),
+                .unit = "Pa",
+                .range = positive,
+                .meaning = "hertz_mindlin: Young's modulus E of the particles (and walls)."},
+               {.name = "poisson_ratio",
+                .bind = at(&Scene::material, &M::poisson_ratio),
+                .range = {.lo = 0.0, .hi = 0.5, .hi_open = true},
+                .meaning = "hertz_mindlin: Poisson ratio nu; E* = E / (2 (1 - nu^2)), "
+                           "G* = E / (4 (2 - nu)(1 + nu))."},
+               {.name = "impact_speed",
+                .bind = at(&Scene::material, &M::impact_speed_m_s),
+                .unit = "m/s",
+                .range = positive,
+                .meaning = "hertz_mindlin: impact speed v of a mean pair the contact time "
+                           "t_c = 2.87 (m*^2 / (R* E*^2 v))^(1/5) is taken at (dt = t_c / "
+                           "dt_fraction; a faster impact is shorter)."},
+               {.name = "density",
                 .bind = at(&Scene::material, &M::density_kg_m3),
                 .unit = "kg/m^3",
                 .range = positive,
@@ -82,7 +105,7 @@ SectionSpec material_section() {
                 .bind = at(&Scene::material, &M::stiffness_N_m),
                 .unit = "N/m",
                 .range = positive,
-                .meaning = "Normal spring constant k_n."},
+                .meaning = "hooke: normal spring constant k_n."},
                {.name = "restitution",
                 .bind = at(&Scene::material, &M::restitution),
                 .range = unit_interval,

@@ -43,6 +43,8 @@ struct ContactKinematicsOf {
   Vec3Of<R> w_i_pred, w_j_pred;  // rad/s
   Vec3Of<R> v_rel_half;          // m/s, v_i - v_j at t+dt/2
   Vec3Of<R> w_i_half, w_j_half;  // rad/s
+  R r_eff;                       // m, R* = a_i a_j / (a_i + a_j) (a wall: a_i); set only for a
+  R m_eff;                       // kg, m* = m_i m_j / (m_i + m_j)  law with kPairShape
 };
 using ContactKinematics = ContactKinematicsOf<double>;
 
@@ -75,42 +77,89 @@ inline V project_spring(V spring, V n) {
   return pick(proj2 > zero, lane_sqrt(len2 / proj2) * s, s);
 }
 
+// The tangential part of a contact, added to r: the spring projected and advanced, the trial
+// force of stiffness k_t and dashpot eta_t, the Coulomb cut at mu_p |fn|, the torques, the
+// dissipation figures (see the file's head). K is double (one k_t for every contact: Hooke)
+// or R (a stiffness per contact: Hertz-Mindlin); the operations are the same either way.
+template <class R, class K>
+inline void add_tangential(ContactResultOf<R>& r, K k_t, K eta_t, double mu_p, R fn, R v_n,
+                           const ContactKinematicsOf<R>& c, double dt_s, Vec3Of<R>& spring) {
+  using V = Vec3Of<R>;
+  const V n = c.normal;
+  const V vt_half = tangential_velocity(c.v_rel_half, n, dot(c.v_rel_half, n), c.w_i_half,
+                                        c.w_j_half, c.branch_i, c.branch_j);
+  const V vt_pred =
+      tangential_velocity(c.v_rel_pred, n, v_n, c.w_i_pred, c.w_j_pred, c.branch_i, c.branch_j);
+  const V spring_start = project_spring(spring, n);
+  spring = spring_start + dt_s * vt_half;
+  const V ft_trial = -k_t * spring - eta_t * vt_pred;
+  const R ft2 = norm2(ft_trial);
+  const R limit = mu_p * lane_abs(fn);
+  const auto slides = ft2 > limit * limit;
+  const V ft = pick(slides, (limit / lane_sqrt(ft2)) * ft_trial, ft_trial);
+  const V spring_trial = spring;
+  spring = pick(slides, (-1.0 / k_t) * (ft + eta_t * vt_pred), spring);
+  const R tangential_dashpot = eta_t * norm2(vt_pred);
+  r.dashpot_power += pick(slides, R{}, tangential_dashpot);
+  r.sliding_power = pick(slides, tangential_dashpot, R{});
+  r.slide_loss = (0.5 * k_t) * dot(spring_trial - spring, spring_start + spring);
+  r.force_i += ft;
+  const V nxft = cross(n, ft);
+  r.torque_i = -c.branch_i * nxft;
+  r.torque_j = -c.branch_j * nxft;
+}
+
 template <bool kFriction, class R>
 inline ContactResultOf<R> hooke_contact(const ContactParams& p, const ContactKinematicsOf<R>& c,
                                         double dt_s, Vec3Of<R>& spring) {
-  using V = Vec3Of<R>;
-  const V n = c.normal;
+  const Vec3Of<R> n = c.normal;
   const R v_n = dot(c.v_rel_pred, n);
   const R fn = p.k_n * c.overlap - p.eta_n * v_n;
   ContactResultOf<R> r{fn * n, {}, {}, fn, (p.eta_n * v_n) * v_n, R{}, R{}};
   if constexpr (kFriction) {
-    const V vt_half = tangential_velocity(c.v_rel_half, n, dot(c.v_rel_half, n), c.w_i_half,
-                                          c.w_j_half, c.branch_i, c.branch_j);
-    const V vt_pred =
-        tangential_velocity(c.v_rel_pred, n, v_n, c.w_i_pred, c.w_j_pred, c.branch_i, c.branch_j);
-    const V spring_start = project_spring(spring, n);
-    spring = spring_start + dt_s * vt_half;
-    const V ft_trial = -p.k_t * spring - p.eta_t * vt_pred;
-    const R ft2 = norm2(ft_trial);
-    const R limit = p.mu_p * lane_abs(fn);
-    const auto slides = ft2 > limit * limit;
-    const V ft = pick(slides, (limit / lane_sqrt(ft2)) * ft_trial, ft_trial);
-    const V spring_trial = spring;
-    spring = pick(slides, (-1.0 / p.k_t) * (ft + p.eta_t * vt_pred), spring);
-    const R tangential_dashpot = p.eta_t * norm2(vt_pred);
-    r.dashpot_power += pick(slides, R{}, tangential_dashpot);
-    r.sliding_power = pick(slides, tangential_dashpot, R{});
-    r.slide_loss = (0.5 * p.k_t) * dot(spring_trial - spring, spring_start + spring);
-    r.force_i += ft;
-    const V nxft = cross(n, ft);
-    r.torque_i = -c.branch_i * nxft;
-    r.torque_j = -c.branch_j * nxft;
+    add_tangential(r, p.k_t, p.eta_t, p.mu_p, fn, v_n, c, dt_s, spring);
   } else {
     (void)dt_s;
     (void)spring;
   }
   return r;
 }
+
+// The law (contact/laws.hpp: what a law declares): Hooke, SPEC section 2.
+struct HookeLaw {
+  static constexpr ContactLawKind kKind = ContactLawKind::hooke;
+  static constexpr bool kPairShape = false;  // reads neither r_eff nor m_eff
+  static constexpr int kSlots = 1;           // the tangential spring (a Vec3, m)
+
+  // Parameters from the scene's material and a pair of mean particles (radius R*, reduced
+  // mass m_r: eta_n is set to give it the restitution e).
+  static ContactParams from_material(const MaterialSpec& m, double /*r_eff_m*/,
+                                     double reduced_mass_kg) {
+    ContactParams c;
+    c.k_n = m.stiffness_N_m;
+    c.eta_n = damping_from_restitution(c.k_n, m.restitution, reduced_mass_kg);
+    c.k_t = m.tangential_stiffness_ratio * c.k_n;
+    c.eta_t = m.tangential_damping_ratio * c.eta_n;
+    c.mu_p = m.friction;
+    return c;
+  }
+  // Contact time of a pair of reduced mass m_eff (radius r_eff unused); NaN when overdamped.
+  static double contact_time_s(const ContactParams& c, double /*r_eff_m*/, double m_eff_kg) {
+    return contact_time(c.k_n, c.eta_n, m_eff_kg);
+  }
+  template <bool kFriction, class R>
+  static ContactResultOf<R> evaluate(const ContactParams& p, const ContactKinematicsOf<R>& c,
+                                     double dt_s, Vec3Of<R>& spring) {
+    return hooke_contact<kFriction>(p, c, dt_s, spring);
+  }
+  // J, elastic energy of a contact of overlap delta > 0 and spring xi.
+  static double stored_energy_J(const ContactParams& c, double overlap_m, double /*r_eff_m*/,
+                                Vec3 spring_m) {
+    return 0.5 * c.k_n * overlap_m * overlap_m + 0.5 * c.k_t * norm2(spring_m);
+  }
+  // N/m, half the tangential stiffness a spring leaves a contact with (its energy is lost).
+  static double leaving_half_k_t(const ContactParams& c) { return 0.5 * c.k_t; }
+};
 
 }  // namespace sbdem
 

@@ -8,7 +8,8 @@
 // contact's force and torque to first and to second in list order — the order the list is
 // sorted in, fixed by ids and rebuild positions (see pair_list.hpp). Walls are added after
 // the pairs, in wall order, so every particle's force has one fixed summation order.
-// kFriction is a template parameter chosen once per phase: no branch per contact.
+// The contact law (contact/laws.hpp) and kFriction are template parameters chosen once per
+// run or phase: no branch per contact.
 #pragma once
 #include <vector>
 
@@ -87,14 +88,14 @@ void stage_owned_for_pairs(ParticleStore& ps, PairScratch& scratch);
 // energy figures of the pairs whose first particle is owned are added to power, and its
 // largest overlap (of every listed contact, ghosts' included) is folded into
 // power.max_overlap_m.
-template <bool kFriction, bool kStoreForces = true>
+template <class Law, bool kFriction, bool kStoreForces = true>
 void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                          PairScratch& scratch, ContactPower& power);
 
 // force and torque of the particles in the wall's list += their wall contacts; the list's
 // springs and forces are updated. Reads the particles' staged records (position, radius and
 // velocities as the pair pass saw them).
-template <bool kFriction>
+template <class Law, bool kFriction>
 void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, WallContacts& contacts,
                      ParticleStore& ps, const PairScratch& staged, ContactPower& power);
 

@@ -177,8 +177,10 @@ class Simulation {
   // then build the lists (fresh) or restore them with the springs (restart).
   Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore particles,
              std::vector<Wall> walls, const RestartState* restart);
-  template <bool kFriction, bool kStoreForces>
+  template <class Law, bool kFriction, bool kStoreForces>
   ContactPower compute_forces(double spring_dt_s);
+  template <class Law>
+  double elastic_energy() const;  // J, this rank's contacts
   // Adds a force pass's energy figures to the ledger (dt_s = 0: only records the rates).
   void book_energy(const ContactPower& power, double dt_s);
   double prescribed_power_W() const;

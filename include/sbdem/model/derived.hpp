@@ -45,6 +45,10 @@ DerivedParameters derive_parameters(const Scene& scene);
 // at g = 0 m (d / t_c)^2 (a mean particle moving one diameter per contact time).
 double settle_energy_scale_J(const DerivedParameters& d);
 
+// The law's linear (Hooke) or equivalent linear (derived) normal stiffness k_n of a scene, N/m:
+// what a packing was settled with.
+double linear_stiffness_N_m(const Scene& scene);
+
 // Number of particles the scene will hold (explicit list, count, or from the fill height).
 double scene_particle_count(const Scene& scene, const DerivedParameters& d);
 

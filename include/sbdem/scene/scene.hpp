@@ -25,13 +25,25 @@ constexpr auto spellings(SceneKind) {
       {{K::split_bottom, "split_bottom"}, {K::particles, "particles"}});
 }
 
+// The contact law of the scene (contact/laws.hpp registers each law's type).
+enum class ContactLawKind { hooke, hertz_mindlin };
+constexpr auto spellings(ContactLawKind) {
+  using L = ContactLawKind;
+  return std::to_array<std::pair<L, const char*>>(
+      {{L::hooke, "hooke"}, {L::hertz_mindlin, "hertz_mindlin"}});
+}
+
 struct MaterialSpec {
+  ContactLawKind contact_law = ContactLawKind::hooke;
   double density_kg_m3 = 2000.0;
   double stiffness_N_m = 100.0;                   // k_n
   double restitution = 0.875;                     // e of a pair of mean particles, in (0, 1]
   double friction = 0.01;                         // mu_p
   double tangential_stiffness_ratio = 2.0 / 7.0;  // k_t / k_n
   double tangential_damping_ratio = 0.25;         // eta_t / eta_n
+  double youngs_modulus_Pa = 1e7;                 // E (hertz_mindlin)
+  double poisson_ratio = 0.3;                     // nu (hertz_mindlin), in [0, 0.5)
+  double impact_speed_m_s = 1.0;                  // hertz_mindlin: the speed t_c is taken at
 };
 
 struct TimeSpec {
