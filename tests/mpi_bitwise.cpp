@@ -4,6 +4,7 @@
 // of rank boundaries) on all ranks of MPI_COMM_WORLD, with sectors and with METIS parts;
 // rank 0 repeats it alone on MPI_COMM_SELF. Every state field of every particle (by id) and
 // every tangential spring (by pair key) must be bitwise equal. Registered at 1-4 ranks.
+// With each contact law (Hooke; Hertz-Mindlin, E = 1e6 Pa, nu = 0.3).
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -19,8 +20,11 @@ namespace {
 
 using namespace sbdem;
 
-Scene small_cell() {
+Scene small_cell(ContactLawKind law) {
   Scene s;
+  s.material.contact_law = law;
+  s.material.youngs_modulus_Pa = 1e6;  // Hertz-Mindlin: t_c, and so the steps' simulated time,
+  s.material.impact_speed_m_s = 0.3;   // close to Hooke's (dt 1.3e-5 s, 1.24e-5 s)
   s.kind = SceneKind::split_bottom;
   s.seed = 11;
   s.geometry = {0.010, 0.030, 0.040, 90.0, 0.5, 0.010};  // fast rotation: many crossings
@@ -34,8 +38,8 @@ struct Gathered {
   std::vector<Vec3> springs;
 };
 
-Gathered run(MPI_Comm comm, DecompositionKind kind) {
-  const Scene s = small_cell();
+Gathered run(MPI_Comm comm, DecompositionKind kind, ContactLawKind law) {
+  const Scene s = small_cell(law);
   EngineConfig cfg = engine_config(s, derive_parameters(s));
   cfg.decomposition = kind;
   const auto owned_sim = sbdem::testing::sheared_cell(comm, s, cfg, 1500, 1500);
@@ -96,12 +100,12 @@ Gathered run(MPI_Comm comm, DecompositionKind kind) {
   return g;
 }
 
-void expect_same_bits(DecompositionKind kind) {
-  const Gathered world = run(MPI_COMM_WORLD, kind);
+void expect_same_bits(DecompositionKind kind, ContactLawKind law = ContactLawKind::hooke) {
+  const Gathered world = run(MPI_COMM_WORLD, kind, law);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   if (rank != 0) return;
-  const Gathered alone = run(MPI_COMM_SELF, kind);
+  const Gathered alone = run(MPI_COMM_SELF, kind, law);
   ASSERT_EQ(world.state.size(), alone.state.size());
   const std::size_t sb = ParticleStore::state_bytes();
   std::size_t differing = 0;
@@ -121,6 +125,9 @@ TEST(Bitwise, SectorsMatchSingleRank) {
 }
 TEST(Bitwise, MetisMatchesSingleRank) {
   expect_same_bits(DecompositionKind::metis);
+}
+TEST(Bitwise, HertzMindlinSectorsMatchSingleRank) {
+  expect_same_bits(DecompositionKind::sectors, ContactLawKind::hertz_mindlin);
 }
 
 }  // namespace

@@ -7,7 +7,8 @@
 // spheres in a box of walls (inputs/verify_bed.toml). The first part runs on k ranks and the
 // restart on another count: same count, P-1 -> P and P -> P-1 (1 -> 2, 2 -> 3, 3 -> 4 ...).
 // A prepared packing started without changes reproduces the run it came from; with another
-// g it re-settles and starts from the packing's particles (by id).
+// g it re-settles and starts from the packing's particles (by id). The cell and the bed again
+// with the Hertz-Mindlin law (material.contact_law = "hertz_mindlin").
 // Tolerance: none, all comparisons are of bytes.
 #include <gtest/gtest.h>
 #include <mpi.h>
@@ -257,11 +258,26 @@ TEST(Restart, PackingWithOtherGravityResettlesFromThePackingAndRestarts) {
   expect_same_state("resettle_ref/checkpoint.h5", "resettle_b/checkpoint.h5");
 }
 
-TEST(Restart, FrictionalBedInABoxOfWalls) {
+TEST(Restart, CellWithHertzMindlinWhileShearingOnFewerRanks) {
+  const std::vector<std::string> set = {"material.contact_law=\"hertz_mindlin\"",
+                                        "material.youngs_modulus=1e6", "material.impact_speed=0.3"};
+  run(kCell, {.out = "hm_ref", .overrides = set});
+  if (world_rank() == 0) {
+    EXPECT_GT(spring_count("hm_ref/checkpoint.h5"), 50u) << "too few springs to test";
+  }
+  const Checkpoint ref = read_checkpoint("hm_ref/checkpoint.h5");
+  const std::int64_t at = ref.info.step - 150;  // while shearing
+  run(kCell, {.out = "hm_a", .overrides = set, .interrupt_at = at});
+  run(kCell, {.out = "hm_b", .overrides = set, .restart = "hm_a/checkpoint.h5", .ranks = fewer()});
+  expect_same_state("hm_ref/checkpoint.h5", "hm_b/checkpoint.h5");
+}
+
+void expect_bed_continues(const std::vector<std::string>& law) {
   const std::string bed = bed_text();
   ASSERT_FALSE(bed.empty()) << "inputs/verify_bed.toml not found (SBDEM_SOURCE_DIR)";
-  const std::vector<std::string> set = {"time.steps=7000", "output.snapshot_interval=0.0",
-                                        "parallel.decomposition=\"metis\""};  // sectors: 1 rank
+  std::vector<std::string> set = {"time.steps=7000", "output.snapshot_interval=0.0",
+                                  "parallel.decomposition=\"metis\""};  // sectors: 1 rank
+  set.insert(set.end(), law.begin(), law.end());
   run(bed, {.out = "bed_ref", .overrides = set});
   if (world_rank() == 0) {
     EXPECT_GT(spring_count("bed_ref/checkpoint.h5"), 10u) << "too few springs to test";
@@ -272,6 +288,14 @@ TEST(Restart, FrictionalBedInABoxOfWalls) {
   run(bed, {.out = "bed_c", .overrides = set, .interrupt_at = 5000});
   run(bed, {.out = "bed_d", .overrides = set, .restart = "bed_c/checkpoint.h5", .ranks = fewer()});
   expect_same_state("bed_ref/checkpoint.h5", "bed_d/checkpoint.h5");
+}
+
+TEST(Restart, FrictionalBedInABoxOfWalls) {
+  expect_bed_continues({});
+}
+TEST(Restart, FrictionalHertzMindlinBedInABoxOfWalls) {
+  expect_bed_continues({"material.contact_law=\"hertz_mindlin\"", "material.youngs_modulus=1e6",
+                        "material.impact_speed=0.3"});
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 // seam pairs too) settles without friction, then shears with friction and rotating walls,
 // once per width this CPU has; every state field of every particle, every spring and the
 // energy ledger (the passes' dissipation and wall work) must be bitwise equal to the SSE2 run.
+// With each contact law (Hooke; Hertz-Mindlin, E = 1e6 Pa, impact speed 0.3 m/s).
 // (Exact comparison: a regression check, no tolerance.)
 #include <gtest/gtest.h>
 
@@ -26,9 +27,12 @@ struct Result {
   EnergyLedger ledger;       // the energy figures of the contact passes, summed in list order
 };
 
-Result run(SimdLevel level, bool store_pair_forces = true, bool look_every_step = false) {
+Result run(SimdLevel level, bool store_pair_forces = true, bool look_every_step = false,
+           ContactLawKind law = ContactLawKind::hooke) {
   set_simd_level(level);
   Scene s;
+  s.material.contact_law = law;
+  s.material.youngs_modulus_Pa = 1e6, s.material.impact_speed_m_s = 0.3;  // (Hertz-Mindlin)
   s.kind = SceneKind::split_bottom;
   s.seed = 5;
   s.geometry = {0.010, 0.030, 0.040, 90.0, 0.5, 0.010};
@@ -51,15 +55,15 @@ Result run(SimdLevel level, bool store_pair_forces = true, bool look_every_step 
   return r;
 }
 
-TEST(SimdPaths, EveryPackWidthGivesTheSameBits) {
-  const Result ref = run(SimdLevel::sse2);
+void expect_every_width_same_bits(ContactLawKind law) {
+  const Result ref = run(SimdLevel::sse2, true, false, law);
   EXPECT_GT(ref.springs.keys.size(), 100u) << "too few frictional contacts to test the springs";
   for (SimdLevel level : {SimdLevel::avx2, SimdLevel::avx512}) {
     if (static_cast<int>(best_simd_level()) < static_cast<int>(level)) {
       std::printf("%s: not on this CPU, skipped\n", simd_name(level));
       continue;
     }
-    const Result r = run(level);
+    const Result r = run(level, true, false, law);
     ASSERT_EQ(r.state.size(), ref.state.size());
     EXPECT_EQ(std::memcmp(r.state.data(), ref.state.data(), r.state.size()), 0) << simd_name(level);
     EXPECT_EQ(std::memcmp(r.forces.data(), ref.forces.data(), r.forces.size() * sizeof(Vec3)), 0)
@@ -74,6 +78,13 @@ TEST(SimdPaths, EveryPackWidthGivesTheSameBits) {
     std::printf("%s: %zu particles, %zu springs, same bits as sse2\n", simd_name(level),
                 r.forces.size(), r.springs.keys.size());
   }
+}
+
+TEST(SimdPaths, EveryPackWidthGivesTheSameBits) {
+  expect_every_width_same_bits(ContactLawKind::hooke);
+}
+TEST(SimdPaths, EveryPackWidthGivesTheSameBitsWithHertzMindlin) {
+  expect_every_width_same_bits(ContactLawKind::hertz_mindlin);
 }
 
 // The pass specialised not to keep the pairs' forces (no averaging) moves the particles
