@@ -198,6 +198,12 @@ void print_info(const Scene& s, const DerivedParameters& d, const MeasuredRate& 
       out,
       "contact          k_n %.4g N/m, eta_n %.4g kg/s, k_t %.4g N/m, eta_t %.4g kg/s, mu_p %.4g\n",
       d.contact.k_n, d.contact.eta_n, d.contact.k_t, d.contact.eta_t, d.contact.mu_p);
+  if (d.contact.law == ContactLawKind::hertz_mindlin)
+    std::fprintf(out,
+                 "hertz_mindlin    E* %.4g Pa, G* %.4g Pa, 2 sqrt(5/6) |beta| %.4g; k_n, k_t, eta: "
+                 "the equivalent linear law at the peak of a mean pair's impact at %.4g m/s\n",
+                 d.contact.hertz.e_star_Pa, d.contact.hertz.g_star_Pa,
+                 d.contact.hertz.damping_factor, d.contact.hertz.impact_speed_m_s);
   std::fprintf(out, "contact time     t_c %.4g s (mean pair), %.4g s (smallest pair)\n",
                d.contact_time_s, d.contact_time_min_s);
   std::fprintf(out,
