@@ -477,6 +477,7 @@ bool prefetch_enabled() {
 template <class Law, bool kFriction, bool kStoreForces, bool kPrefetch, int W, bool kTwin>
 void pair_chunks(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                  const PairKinematics* kin, ContactPower& power) {
+  static_assert(Law::kSlots == 1, "the lists and the contact history carry one slot (a spring)");
   ChunkBuffers b;
   const LeavingContacts leave{power, Law::leaving_half_k_t(p), ps.n_owned};
   for (std::size_t begin = 0; begin < list.size(); begin += kChunk) {
@@ -625,6 +626,7 @@ template <class Law, bool kFriction, bool kMoving, int W, class WallT>
 void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallContacts& wc,
                ParticleStore& ps, const PairKinematics* kin, ContactPower& power) {
   using P = Pack<W>;
+  static_assert(Law::kSlots == 1, "the lists and the contact history carry one slot (a spring)");
   WallChunk b;
   const LeavingContacts leave{power, Law::leaving_half_k_t(p), ps.n_owned};
   for (std::size_t begin = 0; begin < wc.particle.size(); begin += kChunk) {
