@@ -9,6 +9,7 @@
 // free particles (the pair pass, which lists no pair of two glued particles).
 #include <variant>
 
+#include "sbdem/contact/laws.hpp"
 #include "sbdem/core/exact_sum.hpp"
 #include "sbdem/domain/collective.hpp"
 #include "sbdem/engine/simulation.hpp"
@@ -31,25 +32,27 @@ void Simulation::add_energies(Sum& kinetic_t, Sum& kinetic_r, Sum& gravity, Sum&
     gravity += -(m * dot(cfg_.gravity_m_s2, ps_.position[k]));
   }
   const ContactParams& c = cfg_.contact;
-  for (std::size_t q = 0; q < pairs_.size(); ++q) {
-    const std::uint32_t i = pairs_.first[q], j = pairs_.second[q];
-    if (i >= ps_.n_owned) continue;  // counted by the rank that owns the lower id
-    const Vec3 xj = wedge_.apply(pairs_.image[q], ps_.position[j]);
-    const double overlap = ps_.radius[i] + ps_.radius[j] - norm(ps_.position[i] - xj);
-    if (overlap > 0.0)
-      elastic += 0.5 * c.k_n * overlap * overlap + 0.5 * c.k_t * norm2(pairs_.spring[q]);
-  }
-  for (std::size_t w = 0; w < walls_.size(); ++w) {
-    const WallContacts& wc = wall_contacts_[w];
-    for (std::size_t q = 0; q < wc.particle.size(); ++q) {
-      const std::uint32_t i = wc.particle[q];
-      const double overlap =
-          ps_.radius[i] -
-          std::visit([&](const auto& wl) { return wl.hit(ps_.position[i]).gap_m; }, walls_[w]);
-      if (overlap > 0.0)
-        elastic += 0.5 * c.k_n * overlap * overlap + 0.5 * c.k_t * norm2(wc.spring[q]);
+  visit_law(c.law, [&](auto law) {  // the law's stored energy of each contact
+    using Law = decltype(law);
+    for (std::size_t q = 0; q < pairs_.size(); ++q) {
+      const std::uint32_t i = pairs_.first[q], j = pairs_.second[q];
+      if (i >= ps_.n_owned) continue;  // counted by the rank that owns the lower id
+      const Vec3 xj = wedge_.apply(pairs_.image[q], ps_.position[j]);
+      const double overlap = ps_.radius[i] + ps_.radius[j] - norm(ps_.position[i] - xj);
+      const double r_eff = ps_.radius[i] * ps_.radius[j] / (ps_.radius[i] + ps_.radius[j]);
+      if (overlap > 0.0) elastic += Law::stored_energy_J(c, overlap, r_eff, pairs_.spring[q]);
     }
-  }
+    for (std::size_t w = 0; w < walls_.size(); ++w) {
+      const WallContacts& wc = wall_contacts_[w];
+      for (std::size_t q = 0; q < wc.particle.size(); ++q) {
+        const std::uint32_t i = wc.particle[q];
+        const double overlap =
+            ps_.radius[i] -
+            std::visit([&](const auto& wl) { return wl.hit(ps_.position[i]).gap_m; }, walls_[w]);
+        if (overlap > 0.0) elastic += Law::stored_energy_J(c, overlap, ps_.radius[i], wc.spring[q]);
+      }
+    }
+  });
 }
 
 template <class Sum>

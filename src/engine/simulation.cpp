@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "sbdem/contact/laws.hpp"
 #include "sbdem/core/heap.hpp"
 
 namespace sbdem {
@@ -83,13 +84,16 @@ void Simulation::repartition() {
   rebuild();
 }
 
+// The pass table: [law][friction][store_pair_forces], the law's index chosen by visit_law.
 void Simulation::select_kernel() {
   using Pass = ContactPower (Simulation::*)(double);
-  static constexpr Pass kPasses[2][2] = {
-      // [friction][store_pair_forces]
-      {&Simulation::compute_forces<false, false>, &Simulation::compute_forces<false, true>},
-      {&Simulation::compute_forces<true, false>, &Simulation::compute_forces<true, true>}};
-  force_pass_ = kPasses[cfg_.friction][cfg_.store_pair_forces];
+  force_pass_ = visit_law(cfg_.contact.law, [&](auto law) {
+    using L = decltype(law);
+    static constexpr Pass kPasses[2][2] = {
+        {&Simulation::compute_forces<L, false, false>, &Simulation::compute_forces<L, false, true>},
+        {&Simulation::compute_forces<L, true, false>, &Simulation::compute_forces<L, true, true>}};
+    return kPasses[cfg_.friction][cfg_.store_pair_forces];
+  });
 }
 
 void Simulation::store_pair_forces(bool on) {
@@ -241,16 +245,16 @@ void Simulation::run_steps(std::int64_t n) {
   for (std::int64_t s = 0; s < n; ++s) step();
 }
 
-template <bool kFriction, bool kStoreForces>
+template <class Law, bool kFriction, bool kStoreForces>
 ContactPower Simulation::compute_forces(double spring_dt_s) {
   PhaseClock clock;
   ContactPower power;
-  compute_pair_forces<kFriction, kStoreForces>(cfg_.contact, spring_dt_s, ps_, pairs_,
-                                               pair_scratch_, power);
+  compute_pair_forces<Law, kFriction, kStoreForces>(cfg_.contact, spring_dt_s, ps_, pairs_,
+                                                    pair_scratch_, power);
   clock.lap(times_.pair_contacts);
   for (std::size_t w = 0; w < walls_.size(); ++w)
-    add_wall_forces<kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_,
-                               pair_scratch_, power);
+    add_wall_forces<Law, kFriction>(cfg_.contact, spring_dt_s, walls_[w], wall_contacts_[w], ps_,
+                                    pair_scratch_, power);
   clock.lap(times_.wall_contacts);
   return power;
 }
