@@ -505,7 +505,8 @@ def _unstated_note(n):
 
 
 def _fit_label(f):
-    return f"fit: {f.formula}\n(χ²_red {f.chi2_red:.3g}, {f.n} points)"
+    quality = f"χ²_red {f.chi2_red:.3g}" if f.weighted else "unweighted"
+    return f"fit: {f.formula}\n({quality}, {f.n} points)"
 
 
 def _not_drawn(f, what="fit"):

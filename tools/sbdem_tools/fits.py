@@ -366,7 +366,9 @@ def _bounded_fit(law, formula, pars, f, x, y, s, sx, starts, error_bars=None, de
                 constrained[i] = False
                 reasons[q.name] = f"the law's shape ({', '.join(loose_shape)}) is not fixed by the data"
     pf = p.copy()
-    fr = FitResult(law, formula, names, values, errors, n, chi2_red, True, "", weighted,
+    # unweighted, chi2 is the residuals' sum of squares in y's units: no chi2_red to state
+    fr = FitResult(law, formula, names, values, errors, n, chi2_red if weighted else math.nan, True, "",
+                   weighted,
                    model=lambda xx, pf=pf: f(np.asarray(xx, dtype=float), pf),
                    constrained=constrained, reasons=reasons, at_bound=at_bound,
                    error_bars=error_bars or ("the stated 1-sigma errors of the points" if weighted else "none"),
