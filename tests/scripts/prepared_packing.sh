@@ -12,23 +12,8 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 command -v h5dump >/dev/null || fail "h5dump not found (Debian package hdf5-tools)"
 attr() { h5dump -a "$2" "$1" | awk '/\(0\)/{print $2}'; }
 
-rm -rf A B C D && cat > cell.toml <<'TOML'
-[scene]
-kind = "split_bottom"
-seed = 7
-[geometry]
-r_inner = 0.010
-r_split = 0.030
-r_outer = 0.040
-sector_degrees = 90.0
-rotation_hz = 0.1
-fill_height = 0.012
-[preparation]
-settle_max = 0.02
-allow_unsettled = true  # plumbing: the short settle cannot converge
-[time]
-steps = 300
-TOML
+rm -rf A B C D && { cat "${SBDEM_SOURCE_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}/tests/data/plumbing_cell.toml"
+  printf '[time]\nsteps = 300\n'; } > cell.toml
 
 "$SBDEM_BIN" run cell.toml --out A --quiet || fail "run A failed"
 [[ -f A/prepared.h5 ]] || fail "run A wrote no prepared.h5"

@@ -10,23 +10,8 @@
 set -uo pipefail
 : "${SBDEM_BIN:?}" "${SBDEM_MPIRUN:?}"
 fail() { echo "FAIL: $*" >&2; exit 1; }
-rm -rf a bad && cat > cell.toml <<'TOML'
-[scene]
-kind = "split_bottom"
-seed = 7
-[geometry]
-r_inner = 0.010
-r_split = 0.030
-r_outer = 0.040
-sector_degrees = 90.0
-rotation_hz = 0.1
-fill_height = 0.012
-[preparation]
-settle_max = 0.02
-allow_unsettled = true  # plumbing: the short settle cannot converge
-[time]
-steps = 400
-TOML
+rm -rf a bad && { cat "${SBDEM_SOURCE_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}/tests/data/plumbing_cell.toml"
+  printf '[time]\nsteps = 400\n'; } > cell.toml
 
 "$SBDEM_MPIRUN" -np 2 "$SBDEM_BIN" run cell.toml --out a --set output.progress_interval=0 \
   --set output.wall_limit=0.2 >term1.out 2>term1.err

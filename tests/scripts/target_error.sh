@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # averaging.target_rel_error (issue 26, item 5): a run that ends once band mu's stated error is
-# as small as asked. The demo cell at 0.5 rev/s (five times its rate, so that the 32 independent
-# samples a stated error needs come in about 20 s of one core; sampled every 2 ms, as at 0.1
+# as small as asked. The demo cell in a 45-degree wedge at 0.5 rev/s (five times its rate, so that the 32 independent
+# samples a stated error needs come in about 10 s of one core; sampled every 2 ms, as at 0.1
 # rev/s every 8 ms would be) with a 25 % target and room for 200 degrees. Checks:
 #   1. 1 rank: exit 0, run.json completed with ended_early naming the key, errors.target reached
 #      with a stated relative error at or below the target, the run ended well before its 200
@@ -18,7 +18,7 @@ mpirun="${SBDEM_MPIRUN:-$src/tools/mpirun}"
 py=/usr/bin/python3
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-sets=(--set geometry.rotation_hz=0.5 --set time.rotation_degrees=200
+sets=(--set geometry.rotation_hz=0.5 --set geometry.sector_degrees=45 --set time.rotation_degrees=200
   --set averaging.target_rel_error=0.25 --set averaging.interval=0.002)
 run() {  # run NRANKS DIR
   rm -rf "$2"
@@ -51,7 +51,8 @@ PY
 #     command that sets time.rotation_degrees once
 cp -r np1 np1b
 "$SBDEM_BIN" run "$src/inputs/demo.toml" --out np1b --restart np1b/checkpoint.h5 \
-  --set geometry.rotation_hz=0.5 --set averaging.target_rel_error=0.01 --set averaging.interval=0.002 \
+  --set geometry.rotation_hz=0.5 --set geometry.sector_degrees=45 --set averaging.target_rel_error=0.01 \
+  --set averaging.interval=0.002 \
   --set time.rotation_degrees=72 >np1b.log 2>&1 || { tail np1b.log >&2; fail "continuation exited $?"; }
 line=$(grep "target_rel_error 0.01 not reached" np1b.log) || fail "no 'not reached' line: $(tail -3 np1b.log)"
 [[ "$line" == *"continue with: sbdem run"*"--restart"* ]] || fail "no continuation command: $line"
