@@ -10,7 +10,7 @@ dimensions are (nr, nz) with units, long_name, _FillValue NaN, dimension scales 
 DataItem names an existing dataset of the shape it declares, one cell attribute per grid
 dataset. Where installed (else "skipped"): xarray.open_dataset(group="fields") with the
 engines h5netcdf and netcdf4 (coordinates r, z, component; .sel; the same values, NaN and
-all), and ParaView's pvpython with both XDMF readers (cells, bounds, cell centres and values
+all; cell_methods, the run's metadata on the group) and group="surface" (on r, with units), and ParaView's pvpython with both XDMF readers (cells, bounds, cell centres and values
 against h5py). Exit 0 when every check that could run passed.
 """
 import importlib.util
@@ -139,9 +139,25 @@ def check_xarray(run, fields, r, z):
                 check(v == fields["velocity"][i, k, 1] or (math.isnan(v) and math.isnan(fields["velocity"][i, k, 1])),
                       f"{engine}: .sel(r=, z=, component='theta')")
                 check(ds["nu"].attrs.get("units") == "1", f"{engine}: nu units")
+                check(ds["density"].attrs.get("cell_methods") == "time: mean"
+                      and ds["density"].attrs.get("ancillary_variables") == "density_stderr density_neff",
+                      f"{engine}: density cell_methods and ancillary_variables")
+                check("cell_methods" not in ds["density_stderr"].attrs, f"{engine}: no CF method claimed for a stderr")
+                check(isinstance(ds.attrs.get("scene"), str) and "sbdem_version" in ds.attrs
+                      and "gravity_m_s2" in ds.attrs and "omega_rad_s" in ds.attrs,
+                      f"{engine}: the run's metadata on the fields group")
+                kept = ("material_fraction", "open_fraction", "below_surface_fraction", "bulk_fraction")
+                check(all(n in ds["valid"].attrs["description"] for n in kept), f"{engine}: valid names the fields it keeps")
+            with xr.open_dataset(run / "fields.h5", group="surface", engine=engine) as sf:
+                av = sf["angular_velocity"]
+                check(list(av.dims) == ["r"] and av.attrs.get("units") == "rad s-1"
+                      and isinstance(av.attrs.get("long_name"), str), f"{engine}: /surface on r with str units")
+                check(sf["r_edges"].attrs.get("units") == "m" and len(sf["r_edges"]) == len(sf["r"]) + 1,
+                      f"{engine}: /surface r_edges")
+                check("sbdem_version" in sf.attrs, f"{engine}: the run's metadata on the surface group")
             with xr.open_dataset(run / "fields.h5", group="grid", engine=engine) as g:
                 check(g["r_edges"].attrs.get("units") == "m", f"{engine}: /grid opens with units")
-            print(f"xarray engine {engine}: opened group fields ({len(fields)} fields) and grid, .sel works")
+            print(f"xarray engine {engine}: opened groups fields ({len(fields)} fields), surface and grid, .sel works")
 
 
 def check_paraview(run, fields, r_edges, z_edges):

@@ -18,7 +18,12 @@
 //   /fields/component, component2    (3)               "r", "theta", "z" (variable-length)
 // so xarray.open_dataset(PATH, group="fields") gives r, z and component coordinates (engines
 // h5netcdf and netcdf4). /grid/* carry units too and are each their own dimension scale (so
-// group="grid" opens as well).
+// group="grid" opens as well). /surface/r and /surface/r_edges are the dimension scales of
+// /surface (group="surface" opens), whose datasets on r carry units and long_name too. A
+// window mean (any dataset but NAME_stderr, NAME_neff, valid and stderr_converged) carries
+// cell_methods "time: mean" and ancillary_variables naming its NAME_stderr, NAME_neff; /fields
+// and /surface carry the root's attributes (the run's metadata) as well; /fields/valid names
+// the fields kept in invalid bins (those not masked) and has flag_values 0, 1.
 // Beside PATH, fields.xdmf (PATH with .xdmf for .h5) lets ParaView open the (r, z) maps: a
 // mesh of the bins (a 2DSMesh whose nodes are the bin corners, r along x and z along y) with
 // every grid field of /fields as cell data (vectors as Vector, tensors as Tensor), referring

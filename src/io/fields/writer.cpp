@@ -4,7 +4,8 @@
 // may be of any length. The CF layer is generic over FieldsFile: whatever fields it holds,
 // each dataset of /fields with leading dimensions (nr, nz) gets its scales, units, long_name
 // and NaN fill; a trailing dimension of size 3 is a cylindrical component, any other size
-// gets an index scale dim_N. Dimension scales are what netCDF-4 reads as dimensions. The file
+// gets an index scale dim_N; /surface gets its own scales (r, r_edges) the same way; window
+// means get cell_methods. Dimension scales are what netCDF-4 reads as dimensions. The file
 // is written to PATH.tmp and renamed onto PATH, then the XDMF sidecar (xdmf.cpp) beside it.
 #include <cmath>
 #include <cstdio>
@@ -82,17 +83,27 @@ h5::H5Id write_vector(const h5::File& f, hid_t parent, const std::string& name,
   return h5::write_dataset(f, parent, name, {v.size()}, v.data());
 }
 
-// The coordinate datasets of /fields (dimension scales), created on demand by name.
+// The coordinate datasets (dimension scales) of one group, created on demand by name: /fields
+// (r, z of the grid, components, index scales) or /surface (r of its radial bins).
 class Scales {
  public:
-  Scales(const h5::File& file, hid_t group, const FieldsFile& f)
-      : file_(file), group_(group), f_(f) {}
-  // The scale of dimension d of a dataset of this shape (-1: none, off the grid).
+  Scales(const h5::File& file, hid_t group, const std::vector<double>& r,
+         const std::vector<double>* z, const char* what)
+      : file_(file), group_(group), r_(r), z_(z), what_(what) {}
+  // The scale of dimension d of a dataset of this shape.
   hid_t for_dim(const std::vector<std::size_t>& shape, std::size_t d) {
     if (d == 0) return get("r", shape[0]);
-    if (d == 1) return get("z", shape[1]);
-    if (shape[d] == 3 && d - 2 < 2) return get(kComponentNames[d - 2], 3);
+    if (d == 1 && z_ != nullptr) return get("z", shape[1]);
+    if (shape[d] == 3 && d >= 2 && d - 2 < 2) return get(kComponentNames[d - 2], 3);
     return get("dim_" + std::to_string(shape[d]), shape[d]);
+  }
+  // A coordinate of its own (a 1-D dataset that is its own dimension scale), with units m.
+  void own(const std::string& name, const std::vector<double>& v, const std::string& long_name) {
+    h5::H5Id ds = write_vector(file_, group_, name, v);
+    write_text(file_, ds.get(), "units", "m");
+    write_text(file_, ds.get(), "unit", "m");
+    write_text(file_, ds.get(), "long_name", long_name);
+    h5::set_scale(file_, ds.get(), name);
   }
 
  private:
@@ -104,13 +115,13 @@ class Scales {
     return made_.emplace(name, std::move(ds)).first->second.get();
   }
   h5::H5Id make(const std::string& name, std::size_t n) {
-    if (name == "r" || name == "z") {
+    if (name == "r" || (name == "z" && z_ != nullptr)) {
       const bool r = name == "r";
-      h5::H5Id ds = write_vector(file_, group_, name, r ? f_.r : f_.z);
+      h5::H5Id ds = write_vector(file_, group_, name, r ? r_ : *z_);
       write_text(file_, ds.get(), "units", "m");
       write_text(file_, ds.get(), "unit", "m");
       write_text(file_, ds.get(), "long_name",
-                 r ? "radius of the bin centre" : "height of the bin centre");
+                 std::string(r ? "radius" : "height") + " of the " + what_ + " centre");
       write_text(file_, ds.get(), "axis", r ? "X" : "Y");
       return ds;
     }
@@ -128,7 +139,9 @@ class Scales {
 
   const h5::File& file_;
   hid_t group_;
-  const FieldsFile& f_;
+  const std::vector<double>& r_;
+  const std::vector<double>* z_;
+  const char* what_;
   std::map<std::string, h5::H5Id> made_;
 };
 
@@ -149,26 +162,50 @@ std::vector<double> stored_values(const FieldDataset& d, const FieldsFile& f) {
   return v;
 }
 
+bool ends_with(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+// CF cell_methods and ancillary_variables of a dataset among those of its group: a window
+// mean (or a function of window means) is "time: mean" and names its NAME_stderr and
+// NAME_neff; the errors, their sample counts and the 0/1 flags are statistics of the window
+// that CF's cell methods do not name (no standard-error method): they get none.
+void write_cf_methods(const h5::File& file, hid_t dset, const FieldDataset& f,
+                      const std::vector<FieldDataset>& group) {
+  if (ends_with(f.name, "_stderr") || ends_with(f.name, "_neff") || f.name == "valid" ||
+      f.name == "stderr_converged")
+    return;
+  write_text(file, dset, "cell_methods", "time: mean");
+  std::string ancillary;
+  for (const char* tail : {"_stderr", "_neff"})
+    for (const FieldDataset& g : group)
+      if (g.name == f.name + tail) ancillary += (ancillary.empty() ? "" : " ") + g.name;
+  if (!ancillary.empty()) write_text(file, dset, "ancillary_variables", ancillary);
+}
+
+// One dataset of /fields (grid: on the (nr, nz) grid) or /surface (grid false, on its r).
 void write_field(const h5::File& file, hid_t group, const FieldDataset& f, const FieldsFile& ff,
-                 Scales& scales) {
+                 const std::vector<FieldDataset>& siblings, Scales& scales, bool surface) {
   std::size_t n = 1;
   for (const std::size_t d : f.shape) n *= d;
   if (n != f.values.size())
     throw std::runtime_error(file.path() + ": field " + f.name + " has " +
                              std::to_string(f.values.size()) + " values, its shape needs " +
                              std::to_string(n));
-  const bool grid = on_grid(f.shape, ff);
-  const std::vector<double> values = stored_values(f, ff);
+  const bool grid = !surface && on_grid(f.shape, ff);
+  const bool cf = grid || (surface && !f.shape.empty() && f.shape[0] == ff.surface_r.size());
+  const std::vector<double> values = grid ? stored_values(f, ff) : f.values;
   h5::Layout layout{.dims = std::vector<hsize_t>(f.shape.begin(), f.shape.end())};
   if (grid) layout.fill = kFill;
   h5::H5Id dset = h5::create_dataset(file, group, f.name, h5::Type<double>::file(), layout);
   h5::write_whole(file, dset.get(), values.data(), f.name);
   write_text(file, dset.get(), "unit", f.unit);
   write_text(file, dset.get(), "description", f.description);
-  if (!grid) return;
+  if (!cf) return;
   write_text(file, dset.get(), "units", cf_units(f.unit));
   write_text(file, dset.get(), "long_name", f.description);
-  h5::write_attr(file, dset.get(), "_FillValue", kFill);
+  if (grid) h5::write_attr(file, dset.get(), "_FillValue", kFill);
+  write_cf_methods(file, dset.get(), f, siblings);
   attach_scales(file, dset.get(), f.shape, scales, f.name);
 }
 
@@ -190,35 +227,63 @@ void write_grid(const h5::File& file, const FieldsFile& f) {
 void write_valid(const h5::File& file, hid_t fields, const FieldsFile& f, Scales& scales) {
   h5::H5Id valid =
       h5::write_dataset(file, fields, "valid", {f.r.size(), f.z.size()}, f.valid.data());
+  std::string kept;  // the grid fields the file keeps in invalid bins
+  std::size_t n_kept = 0;
+  for (const FieldDataset& d : f.fields)
+    if (!d.masked && on_grid(d.shape, f)) kept += (n_kept++ == 0 ? "" : ", ") + d.name;
   write_text(file, valid.get(), "unit", "1");
   write_text(file, valid.get(), "units", "1");
   write_text(file, valid.get(), "description",
-             "1 where the bin's fields are meaningful, else 0 (the fields are NaN there, "
-             "but for the three volume fractions of the bin)");
+             "1 where the bin's fields are meaningful, else 0 (the fields are NaN there" +
+                 (n_kept == 0 ? std::string(")") : ", but for " + kept + ", kept in every bin)"));
   write_text(file, valid.get(), "long_name", "bin holds meaningful fields (1) or not (0)");
+  h5::write_attr(file, valid.get(), "flag_values", std::vector<std::uint8_t>{0, 1});
+  write_text(file, valid.get(), "flag_meanings", "invalid valid");
   attach_scales(file, valid.get(), {f.r.size(), f.z.size()}, scales, "valid");
+}
+
+// A group whose attributes live in dense storage (no 64 KiB limit: it carries the scene text).
+h5::H5Id make_dense_group(const h5::File& file, const std::string& name) {
+  const std::string what = "create group " + name;
+  const h5::H5Id gcpl = h5::checked(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, file.path(), what);
+  h5::check(H5Pset_attr_phase_change(gcpl.get(), 0, 0), file.path(), what);
+  return h5::checked(H5Gcreate2(file.id(), name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
+                     H5Gclose, file.path(), what);
+}
+
+// The run's metadata (the root attributes) on obj too: xarray.open_dataset(group=...) shows
+// only the group's own attributes.
+void write_metadata(const h5::File& file, hid_t obj, const FieldsFile& f) {
+  for (const auto& [name, value] : f.string_attrs) write_text(file, obj, name, value);
+  for (const auto& [name, value] : f.number_attrs) h5::write_attr(file, obj, name, value);
+  for (const auto& [name, value] : f.integer_attrs) h5::write_attr(file, obj, name, value);
 }
 
 void write_contents(const h5::File& file, const FieldsFile& f) {
   write_grid(file, f);
-  h5::H5Id fields = h5::make_group(file, file.id(), "fields");
+  h5::H5Id fields = make_dense_group(file, "fields");
   if (f.valid.size() != f.r.size() * f.z.size())
     throw std::runtime_error(file.path() + ": valid flags do not match the (nr, nz) grid");
-  Scales scales(file, fields.get(), f);
-  for (const FieldDataset& d : f.fields) write_field(file, fields.get(), d, f, scales);
+  Scales scales(file, fields.get(), f.r, &f.z, "bin");
+  for (const FieldDataset& d : f.fields)
+    write_field(file, fields.get(), d, f, f.fields, scales, false);
   write_valid(file, fields.get(), f, scales);
   bool has_conventions = false;
   for (const auto& [name, value] : f.string_attrs) has_conventions |= name == "Conventions";
-  if (!has_conventions) write_text(file, file.id(), "Conventions", "CF-1.8");
-  if (!f.surface_r.empty()) {
-    h5::H5Id surface = h5::make_group(file, file.id(), "surface");
-    write_vector(file, surface.get(), "r", f.surface_r);
-    write_vector(file, surface.get(), "r_edges", f.surface_r_edges);
-    for (const FieldDataset& d : f.surface) write_field(file, surface.get(), d, f, scales);
+  for (const hid_t obj : {file.id(), fields.get()}) {
+    if (!has_conventions) write_text(file, obj, "Conventions", "CF-1.8");
+    write_metadata(file, obj, f);
   }
-  for (const auto& [name, value] : f.string_attrs) write_text(file, file.id(), name, value);
-  for (const auto& [name, value] : f.number_attrs) h5::write_attr(file, file.id(), name, value);
-  for (const auto& [name, value] : f.integer_attrs) h5::write_attr(file, file.id(), name, value);
+  if (!f.surface_r.empty()) {
+    h5::H5Id surface = make_dense_group(file, "surface");
+    Scales surface_scales(file, surface.get(), f.surface_r, nullptr, "surface bin");
+    surface_scales.for_dim({f.surface_r.size()}, 0);
+    surface_scales.own("r_edges", f.surface_r_edges, "radii of the surface bin edges");
+    for (const FieldDataset& d : f.surface)
+      write_field(file, surface.get(), d, f, f.surface, surface_scales, true);
+    if (!has_conventions) write_text(file, surface.get(), "Conventions", "CF-1.8");
+    write_metadata(file, surface.get(), f);
+  }
 }
 
 }  // namespace
