@@ -123,6 +123,7 @@ from collections import Counter
 from pathlib import Path
 
 from . import tomlio
+from .slurm import parse_slurm_time, requeue_job, sbatch_header, slurm_seconds_left  # noqa: F401
 
 TOOLS_DIR = Path(__file__).resolve().parent.parent
 REPO_DIR = TOOLS_DIR.parent
@@ -1320,26 +1321,6 @@ class Foreground:
         return rc
 
 
-def slurm_seconds_left(job_id):
-    """Seconds left before the time limit of a Slurm job (squeue %L), None if unknown."""
-    try:
-        r = subprocess.run(["squeue", "-h", "-j", str(job_id), "-o", "%L"], capture_output=True, text=True,
-                           timeout=30)
-    except (OSError, subprocess.TimeoutExpired):
-        return None
-    return parse_slurm_time(r.stdout.strip().splitlines()[0] if r.returncode == 0 and r.stdout.strip() else "")
-
-
-def parse_slurm_time(text):
-    """Seconds of a Slurm time ([days-]hours:minutes:seconds, or minutes:seconds); None for
-    UNLIMITED, NOT_SET, INVALID or anything else."""
-    m = re.fullmatch(r"(?:(\d+)-)?(?:(\d+):)?(\d+):(\d+)", text.strip())
-    if not m:
-        return None
-    days, hours, minutes, seconds = (int(g) if g else 0 for g in m.groups())
-    return ((days * 24 + hours) * 60 + minutes) * 60 + seconds
-
-
 def wall_limit_args(sweep, point_overrides):
     """A Slurm task's backstop to --signal: sbdem's own [output] wall_limit, set to stop
     signal_seconds before the job's time limit (Slurm may deliver the warning signal late, or,
@@ -1373,9 +1354,9 @@ def requeue_this_task(sweep, name, directory=None):
     limit = int(sweep.slurm.get("max_requeues", 20))
     if count >= limit:
         return f"requeued {count} times already ([slurm] max_requeues = {limit}): not again"
-    r = subprocess.run(["scontrol", "requeue", job], capture_output=True, text=True)
-    if r.returncode != 0:
-        return f"scontrol requeue {job} failed: {(r.stderr or r.stdout).strip()}"
+    ok, said = requeue_job(job)
+    if not ok:
+        return f"scontrol requeue {job} failed: {said}"
     return f"requeued job {job} (restart {count + 1} of at most {limit}): it continues from the checkpoint"
 
 
@@ -1520,25 +1501,11 @@ def slurm_script(sweep, path, sweep_tool=None):
     lines += [
         "# Points sharing a geometry wait for its preparation (the first task of it runs it);",
         f"# to prepare beforehand: tools/sweep {sweep.path} --prepare",
-        f"#SBATCH --job-name={sl.get('job_name', 'sbdem-' + sweep.name)}",
-        f"#SBATCH --array={array_spec(range(n), sl.get('throttle'))}",
-        f"#SBATCH --nodes={sl.get('nodes', 1)}",
-        f"#SBATCH --ntasks={sweep.ranks}",
-        "#SBATCH --cpus-per-task=1",
-        f"#SBATCH --output={logs}/%A_%a.out",
-        "#SBATCH --open-mode=append",
     ]
-    if "partition" in sl:
-        lines.append(f"#SBATCH --partition={sl['partition']}")
-    if "account" in sl:
-        lines.append(f"#SBATCH --account={sl['account']}")
-    if "time" in sl:
-        lines.append(f"#SBATCH --time={sl['time']}")
-    if signal_s:
-        lines.append(f"#SBATCH --signal=B:TERM@{signal_s}")
-    lines.append("#SBATCH --requeue" if requeue else "#SBATCH --no-requeue")
-    for extra in sl.get("sbatch", []):
-        lines.append(f"#SBATCH {extra}")
+    lines += sbatch_header(sl.get("job_name", "sbdem-" + sweep.name), sweep.ranks, f"{logs}/%A_%a.out",
+                           array=array_spec(range(n), sl.get("throttle")), nodes=sl.get("nodes", 1),
+                           partition=sl.get("partition"), account=sl.get("account"), time=sl.get("time"),
+                           signal_seconds=signal_s, requeue=requeue, extra=sl.get("sbatch", []))
     lines += [
         "set -euo pipefail",
         *sl.get("setup", []),
