@@ -83,10 +83,17 @@ std::uint64_t digest(const Result& r) {
   return h;
 }
 
-// The line tools/cross_test reads: the same on every build and machine.
+// The lines tools/cross_test reads: the same on every build and machine.
 TEST(SimdPaths, DigestOfTheReferenceCell) {
   const Result ref = run(reference_level());
   std::printf("reference cell digest: %016llx (%s, %zu particles, %zu springs)\n",
+              static_cast<unsigned long long>(digest(ref)), simd_name(reference_level()),
+              ref.forces.size(), ref.springs.keys.size());
+}
+// The same cell with Hertz-Mindlin (its dt and equivalent k_n come from std::pow).
+TEST(SimdPaths, DigestOfTheReferenceCellWithHertzMindlin) {
+  const Result ref = run(reference_level(), true, false, ContactLawKind::hertz_mindlin);
+  std::printf("hertz-mindlin cell digest: %016llx (%s, %zu particles, %zu springs)\n",
               static_cast<unsigned long long>(digest(ref)), simd_name(reference_level()),
               ref.forces.size(), ref.springs.keys.size());
 }

@@ -103,9 +103,13 @@ Domain::Domain(MPI_Comm comm, const WedgeTransform& wedge, DecompositionKind kin
 void Domain::partition(const ParticleStore& ps) {
   map_.clear();
   if (kind_ != DecompositionKind::metis) {
+    // sqrt of the squares, not std::hypot: glibc's hypot rounds differently on aarch64 (issue
+    // 30), and r_min picks the decomposition; sqrt is correctly rounded on every target.
     double r_min = 1e300;
-    for (std::size_t k = 0; k < ps.n_owned; ++k)
-      r_min = std::min(r_min, std::hypot(ps.position[k].x, ps.position[k].y));
+    for (std::size_t k = 0; k < ps.n_owned; ++k) {
+      const Vec3 x = ps.position[k];
+      r_min = std::min(r_min, std::sqrt(x.x * x.x + x.y * x.y));
+    }
     MPI_Allreduce(MPI_IN_PLACE, &r_min, 1, MPI_DOUBLE, MPI_MIN, comm_);
     const int max_ranks = SectorMap::max_ranks(wedge_, r_min, range_m_);
     const bool fits = size_ <= max_ranks;
