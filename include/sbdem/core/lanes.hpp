@@ -9,7 +9,7 @@
 // `bool` for scalars), combined with `&`.
 //
 // The pack code is compiled for the instruction set of the function it is finally inlined
-// into: callers are `flatten` functions with a `target` attribute (see pair_forces.cpp), and
+// into: callers are `flatten` functions with a `target` attribute (the contact passes), and
 // lane_sqrt picks that set's square-root instruction (correctly rounded, like std::sqrt).
 // Comparisons against a scalar, and `&` of two masks, must be avoided in such code: GCC 12
 // lowers them lane by lane there (compare packs with packs, nest selects instead).

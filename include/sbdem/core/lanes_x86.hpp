@@ -2,7 +2,7 @@
 // instruction of its width (correctly rounded, like std::sqrt), a comparison mask's lanes as
 // bits (movemask), and the compaction of four list entries by one permutation (a table of
 // lane orders, AVX vpermilps). Each function carries the target attribute of its instruction
-// set; it is inlined into the flatten entry points of that set (pair_forces.cpp).
+// set; it is inlined into the flatten entry points of that set (the contact passes).
 #pragma once
 #include <immintrin.h>
 
