@@ -1,7 +1,6 @@
-// Toroidal averager: sampling (particle and contact sums per bin, see toroidal.hpp), the
-// Over 400 lines: one sampler's bins, shares and accumulators; split with bin_shares.cpp.
-// blocks that hold them and their checkpoint. The reduction, the error analysis and the
-// fields file are in toroidal_output.cpp.
+// Toroidal averager: sampling (particle and contact sums per bin, see toroidal.hpp) and the
+// blocks that hold them. Their checkpoint is in toroidal_checkpoint.cpp; the reduction, the
+// error analysis and the fields file are in toroidal_output.cpp.
 #include "sbdem/averaging/toroidal.hpp"
 
 #include <algorithm>
@@ -328,123 +327,6 @@ void ToroidalAverager::add_collective_terms(const Simulation& sim, double* block
     surface[s * kSurfaceFields + kSurfaceMass] += ps.mass[k];
     surface[s * kSurfaceFields + kSurfaceOmega] += ps.mass[k] * v_theta / r;
   }
-}
-
-// ---------------------------------------------------------------- checkpoint
-
-namespace {
-constexpr double kStateFormat = 3.0;
-const char* const kStateName = "averaging_state";
-const char* const kBlocksName = "averaging_block_sums";
-const char* const kCountsName = "averaging_block_counts";
-const char* const kEnvelopesName = "averaging_wall_envelopes";
-
-const std::vector<double>& find_array(const ToroidalAverager::Arrays& arrays,
-                                      const std::string& name) {
-  for (const auto& [n, v] : arrays)
-    if (n == name) return v;
-  throw std::runtime_error("checkpoint: the toroidal averages have no array " + name +
-                           " (written by an older sbdem, whose averages cannot be continued)");
-}
-}  // namespace
-
-// format, nr, nz, r_min, r_max, z_max, wedge, binning, ray spacing, block length, samples,
-// t_first, t_last, probe radius, wall margin
-std::vector<double> ToroidalAverager::state_array() const {
-  return {kStateFormat,
-          static_cast<double>(grid_.nr),
-          static_cast<double>(grid_.nz),
-          grid_.r_min_m,
-          grid_.r_max_m,
-          grid_.z_max_m,
-          grid_.wedge_rad,
-          static_cast<double>(cfg_.binning),
-          cfg_.ray_spacing_m,
-          static_cast<double>(block_length_),
-          static_cast<double>(n_samples_),
-          t_first_s_,
-          t_last_s_,
-          cfg_.probe_radius_m,
-          cfg_.wall_margin_m};
-}
-
-ToroidalAverager::Arrays ToroidalAverager::checkpoint_arrays(MPI_Comm comm) const {
-  std::vector<double> global(blocks_.size());
-  MPI_Allreduce(blocks_.data(), global.data(), static_cast<int>(blocks_.size()), MPI_DOUBLE,
-                MPI_SUM, comm);
-  return {{kStateName, state_array()},
-          {kBlocksName, std::move(global)},
-          {kCountsName, block_counts_},
-          {kEnvelopesName, material_->wall_envelopes()}};
-}
-
-// The sample count of a state array of any format (format 1: index 8, later: index 10).
-double samples_in(const std::vector<double>& state) {
-  const std::size_t at = state.empty() || state[0] == 1.0 ? 8 : 10;
-  return state.size() > at ? state[at] : -1.0;
-}
-
-std::int64_t samples_averaged(const ToroidalAverager::Arrays& extra) {
-  for (const auto& [name, v] : extra)
-    if (name == kStateName) return static_cast<std::int64_t>(std::max(0.0, samples_in(v)));
-  return 0;
-}
-
-// The checkpoint's grid top (state[5]) is adopted: it was chosen from the fill when the
-// averages began, and the same [averaging] settings must give the same bins with it; so are
-// the ray spacing, probe radius and, once samples were taken, the wall margin the envelopes and
-// sums were made with (before the first sample the scene's wall margin holds).
-bool ToroidalAverager::restore(const Arrays& arrays, MPI_Comm comm) {
-  const std::vector<double>& state = find_array(arrays, kStateName);
-  const ToroidalGrid g = ToroidalGrid::from_spacing(cfg_.r_inner_m, cfg_.r_outer_m, 0.0,
-                                                    state.size() > 5 ? state[5] : cfg_.z_top_m,
-                                                    cfg_.dr_m, cfg_.dz_m, grid_.wedge_rad);
-  if (state.size() != state_array().size() || state[0] != kStateFormat) {
-    if (samples_in(state) != 0.0)
-      throw std::runtime_error(
-          "checkpoint: the toroidal averages are of another format (written by another sbdem "
-          "version, whose averages cannot be continued)");
-    grid_ = g;  // nothing averaged yet: start afresh on the checkpoint's grid
-    material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m, cfg_.wall_margin_m);
-    n_surface_ = grid_.nr * kSurfaceBinsPerBin;
-    return false;
-  }
-  const std::vector<double> mine = {kStateFormat,
-                                    static_cast<double>(g.nr),
-                                    static_cast<double>(g.nz),
-                                    g.r_min_m,
-                                    g.r_max_m,
-                                    g.z_max_m,
-                                    g.wedge_rad,
-                                    static_cast<double>(cfg_.binning)};
-  for (std::size_t e = 1; e < mine.size(); ++e)
-    if (state[e] != mine[e])
-      throw std::runtime_error(
-          "checkpoint: the toroidal averages were taken on another grid or binning than the "
-          "scene's [averaging] settings give (dr, dz, binning, sector or radii changed?)");
-  grid_ = g;
-  cfg_.ray_spacing_m = state[8];
-  cfg_.probe_radius_m = state[13];
-  if (state[10] > 0.0) cfg_.wall_margin_m = state[14];
-  material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m, cfg_.wall_margin_m);
-  n_surface_ = grid_.nr * kSurfaceBinsPerBin;
-  material_->restore_walls(find_array(arrays, kEnvelopesName));
-  const std::vector<double>& blocks = find_array(arrays, kBlocksName);
-  const std::vector<double>& counts = find_array(arrays, kCountsName);
-  double total = 0.0;
-  for (double c : counts) total += c;
-  if (blocks.size() != counts.size() * block_size() || total != state[10])
-    throw std::runtime_error(
-        "checkpoint: the toroidal average arrays do not match their sample count");
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
-  blocks_ = rank == 0 ? blocks : std::vector<double>(blocks.size(), 0.0);
-  block_counts_ = counts;
-  block_length_ = static_cast<std::int64_t>(state[9]);
-  n_samples_ = static_cast<std::int64_t>(state[10]);
-  t_first_s_ = state[11];
-  t_last_s_ = state[12];
-  return true;
 }
 
 }  // namespace sbdem

@@ -113,8 +113,10 @@ class ToroidalAverager {
   // sums, the others start from zero, so later samples continue the same totals. The grid's
   // top (z_top) is taken from the checkpoint, so a restart may construct the averager with any
   // z_top; everything else must give the same bins. Throws std::runtime_error if the arrays
-  // are missing or were made with another grid (dr, dz, radii, sector) or binning. Returns
-  // false when the checkpoint's averages had no sample yet and are of an earlier format: the
+  // are missing or were made with another grid (dr, dz, radii, sector) or binning, or, when
+  // they hold samples, lack a raw sum (naming it). Reads the named arrays of
+  // toroidal_checkpoint.cpp and the positional ones of format 3. Returns false when the
+  // checkpoint's averages had no sample yet and are of an earlier format or lack a sum: the
   // grid's top is taken, nothing else, and the caller sets the walls (set_walls).
   bool restore(const Arrays& arrays, MPI_Comm comm);
   // A note for fields.h5 (attribute "window") on how the window began, e.g. that a restart
@@ -142,7 +144,6 @@ class ToroidalAverager {
   void add_particle_tensors(const Simulation& sim, double* block) const;
   void add_collective_terms(const Simulation& sim, double* block, std::vector<double>& per_sample,
                             MPI_Comm comm);
-  std::vector<double> state_array() const;
   FieldsFile assemble(const double* global_blocks, const std::vector<double>& block_counts,
                       bool with_errors) const;
   void add_bin_errors(std::vector<double>& bin_block_sums, int bin, BandCentre& bc) const;

@@ -1,8 +1,9 @@
 // From the raw per-bin sums of the toroidal averager to the fields of SPEC section 4.
 //
-// Raw sums per bin (kSum* offsets, kSumFields doubles per bin), accumulated over samples;
-// vectors and tensors in the local cylindrical basis (r, theta, z), tensors row-major 3x3.
-// Particle quantities are each free particle's shares of the bin (see toroidal.hpp):
+// Raw sums per bin (SBDEM_TOROIDAL_SUMS: kSum* offsets, kSumFields doubles per bin),
+// accumulated over samples; vectors and tensors in the local cylindrical basis (r, theta, z),
+// tensors row-major 3x3. Particle quantities are each free particle's shares of the bin (see
+// toroidal.hpp):
 //   count, solid volume, mass, momentum m v (3), m v v (9), m v_theta / r, contacts,
 //   fabric V_p n n (9); contact stress -l F (9) of the branch pieces in the bin;
 //   mean flow: sum over samples of (sum m v)(sum m v)/(sum m) of the bin (9, from the sums
@@ -28,6 +29,7 @@
 // denominator (1/gammadot of an unsheared bin, a shape factor of an isotropic tensor) are 0.
 #pragma once
 #include <cstdint>
+#include <iterator>
 #include <string_view>
 #include <vector>
 
@@ -35,21 +37,54 @@
 
 namespace sbdem {
 
-// Offsets into one bin's raw sums.
-inline constexpr int kSumCount = 0;      // particles (samples x particle shares)
-inline constexpr int kSumVolume = 1;     // m^3, solid volume
-inline constexpr int kSumMass = 2;       // kg
-inline constexpr int kSumMomentum = 3;   // kg m/s, 3 components
-inline constexpr int kSumMvv = 6;        // kg m^2/s^2, 9 components
-inline constexpr int kSumContact = 15;   // N m, 9 components, -sum l F
-inline constexpr int kSumFabric = 24;    // m^3, 9 components, sum V_p n n
-inline constexpr int kSumContacts = 33;  // contacts (samples x contacts x shares)
-inline constexpr int kSumOmega = 34;     // kg rad/s, sum m v_theta / r
-inline constexpr int kSumMeanFlow = 35;  // kg m^2/s^2, 9 components (rank 0 books it)
-inline constexpr int kSumMaterial = 44;  // samples x material fraction (rank 0)
-inline constexpr int kSumBelow = 45;     // samples x fraction below the surface (rank 0)
-inline constexpr int kSumBulk = 46;      // samples x bulk fraction (rank 0)
-inline constexpr int kSumFields = 47;
+// X(Id, name, components, unit, what): one bin's raw sums in the order of its record. The
+// offsets kSum<Id> follow from the components (a new sum goes here, nowhere else); the name
+// is the sum's dataset in a checkpoint (averaging_sum_<name>).
+#define SBDEM_TOROIDAL_SUMS(X)                                                               \
+  X(Count, "count", 1, "1", "particles (samples x particle shares)")                         \
+  X(Volume, "volume", 1, "m^3", "solid volume")                                              \
+  X(Mass, "mass", 1, "kg", "mass")                                                           \
+  X(Momentum, "momentum", 3, "kg m/s", "momentum m v")                                       \
+  X(Mvv, "mvv", 9, "kg m^2/s^2", "m v v")                                                    \
+  X(Contact, "contact", 9, "N m", "contact stress moment -sum l F")                          \
+  X(Fabric, "fabric", 9, "m^3", "fabric sum V_p n n")                                        \
+  X(Contacts, "contacts", 1, "1", "contacts (samples x contacts x shares)")                  \
+  X(Omega, "omega", 1, "kg rad/s", "sum m v_theta / r")                                      \
+  X(MeanFlow, "mean_flow", 9, "kg m^2/s^2", "mean flow (sum m v)(sum m v)/(sum m) (rank 0)") \
+  X(Material, "material", 1, "1", "samples x material fraction (rank 0)")                    \
+  X(Below, "below", 1, "1", "samples x fraction below the surface (rank 0)")                 \
+  X(Bulk, "bulk", 1, "1", "samples x bulk fraction (rank 0)")
+
+struct RawSum {
+  const char* name;  // dataset name in a checkpoint (averaging_sum_NAME)
+  int components;    // doubles per bin
+  const char* unit;
+  const char* what;
+};
+inline constexpr RawSum kRawSums[] = {
+#define SBDEM_RAW_SUM_ENTRY(id, name, n, unit, what) RawSum{name, n, unit, what},
+    SBDEM_TOROIDAL_SUMS(SBDEM_RAW_SUM_ENTRY)
+#undef SBDEM_RAW_SUM_ENTRY
+};
+inline constexpr int kRawSumCount = static_cast<int>(std::size(kRawSums));
+
+// The offset of sum `index` (of kRawSums) in a bin's record: the components before it.
+constexpr int raw_sum_offset(int index) {
+  int offset = 0;
+  for (int i = 0; i < index; ++i) offset += kRawSums[i].components;
+  return offset;
+}
+enum RawSumIndex : int {
+#define SBDEM_RAW_SUM_INDEX(id, name, n, unit, what) kRawSumIndex##id,
+  SBDEM_TOROIDAL_SUMS(SBDEM_RAW_SUM_INDEX)
+#undef SBDEM_RAW_SUM_INDEX
+};
+// Offsets into one bin's raw sums: kSumCount, kSumVolume, ..., and the record's length.
+#define SBDEM_RAW_SUM_OFFSET(id, name, n, unit, what) \
+  inline constexpr int kSum##id = raw_sum_offset(kRawSumIndex##id);
+SBDEM_TOROIDAL_SUMS(SBDEM_RAW_SUM_OFFSET)
+#undef SBDEM_RAW_SUM_OFFSET
+inline constexpr int kSumFields = raw_sum_offset(kRawSumCount);
 inline constexpr int kSampleFields = 4;  // per sample and bin, reduced: mass, momentum (3)
 // Surface profile, per radial surface bin: mass and sum m v_theta / r of the surface layer.
 inline constexpr int kSurfaceMass = 0, kSurfaceOmega = 1, kSurfaceFields = 2;
