@@ -568,8 +568,10 @@ TEST(Averaging, FieldsFileLayout) {
   EXPECT_GT(n_valid, 0);
   EXPECT_LT(n_valid, static_cast<int>(nr * nz)) << "the top bins are empty";
   // 12 samples: too few independent samples for any error to be stated; NaN, not a small one.
-  for (std::size_t b = 0; b < f.valid.size(); ++b)
-    if (f.valid[b]) EXPECT_TRUE(std::isnan(field(f, "p_stderr").values[b])) << "bin " << b;
+  for (std::size_t bin = 0; bin < f.valid.size(); ++bin) {
+    if (!f.valid[bin]) continue;
+    EXPECT_TRUE(std::isnan(field(f, "p_stderr").values[bin])) << "bin " << bin;
+  }
   auto string_attr = [&](const std::string& name) {
     for (const auto& [n, v] : f.string_attrs)
       if (n == name) return v;

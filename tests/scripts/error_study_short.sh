@@ -148,7 +148,7 @@ chmod +x "$PWD/fake_bin/slow"
 pid=$!
 # SIGTERM once a run is in progress (its "[i/n] ..." line is out; a loaded host may take
 # seconds to import numpy before the tool is ready for signals)
-for _ in $(seq 1 600); do grep -q '^\[1/' "$PWD/es_stop.log" 2>/dev/null && break; sleep 0.1; done
+for _ in $(seq 1 600); do grep -q '^\[[0-9]*/' "$PWD/es_stop.log" 2>/dev/null && break; sleep 0.1; done
 sleep 1
 kill -TERM $pid
 wait $pid

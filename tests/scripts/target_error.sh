@@ -49,7 +49,7 @@ PY
 
 # 1b. continued with a target it cannot reach in 2 more degrees: it says how far to go, with a
 #     command that sets time.rotation_degrees once
-cp -r np1 np1b
+rm -rf np1b && cp -r np1 np1b
 "$SBDEM_BIN" run "$src/inputs/demo.toml" --out np1b --restart np1b/checkpoint.h5 \
   --set geometry.rotation_hz=0.5 --set geometry.sector_degrees=45 --set averaging.target_rel_error=0.01 \
   --set averaging.interval=0.002 \
