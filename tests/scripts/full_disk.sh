@@ -24,7 +24,7 @@ for np in 1 2; do
   log="$mnt/../full$np.log"
   [[ $code == 124 ]] && fail "$np rank(s): still running after 240 s (deadlock): $(tail -3 "$log")"
   [[ $code == 1 ]] || fail "$np rank(s): exit $code (expected 1): $(tail -3 "$log")"
-  grep -q "checkpoint.h5.tmp: HDF5 could not write" "$log" || fail "$np rank(s): no message naming the file: $(tail -3 "$log")"
+  grep -qE "checkpoint.h5.tmp: (HDF5 could not write|not written)" "$log" || fail "$np rank(s): no message naming the file: $(tail -3 "$log")"
   grep -q "no space left on the device" "$log" || fail "$np rank(s): the message does not name the cause"
   grep -q "MPI_ABORT" "$log" && fail "$np rank(s): the job was aborted instead of ending with exit 1"
   [[ -e "$mnt/run/checkpoint.h5.tmp" ]] && fail "$np rank(s): checkpoint.h5.tmp left behind"

@@ -7,6 +7,8 @@
 // any rank (a full disk) is agreed by the HDF5 layer: every rank throws RunFailure at the same
 // call, PATH.tmp is removed and PATH is the last good checkpoint.
 #include <fcntl.h>
+#include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -140,6 +142,31 @@ CheckpointChecksums block_checksums(const CheckpointInfo& info, std::int64_t n_t
           fold(header_hash(info, n_total, n_walls, false), views, sums, n_distributed)};
 }
 
+// Collective: a checkpoint is not begun where it cannot fit. Rank 0 compares the free space of
+// the file's directory with the size of the checkpoint it replaces (plus 5 % and 256 KiB; the
+// first checkpoint is not checked): a full disk found before the write leaves nothing
+// half-written, and HDF5 does not always recover from a write that fails in its metadata (its
+// exit then crashes after MPI_Finalize).
+void check_room(const std::string& path, const std::string& tmp, MPI_Comm comm) {
+  std::string error;
+  struct stat last {};
+  if (rank_of(comm) == 0 && ::stat(path.c_str(), &last) == 0) {
+    const std::size_t slash = path.rfind('/');
+    const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash + 1);
+    struct statvfs fs {};
+    const auto need = static_cast<long long>(1.05 * static_cast<double>(last.st_size)) + 262144;
+    if (::statvfs(dir.c_str(), &fs) == 0) {
+      const auto free_bytes = static_cast<long long>(fs.f_bavail * fs.f_frsize);
+      if (free_bytes < need)
+        error = tmp + ": not written (a checkpoint needs about " + std::to_string(need) +
+                " bytes: the last one's size and a margin); no space left on the device: " +
+                std::to_string(free_bytes) + " bytes free in " + dir;
+    }
+  }
+  broadcast(error, 0, comm);
+  if (!error.empty()) throw RunFailure(error);
+}
+
 // Rank 0: fsync PATH.tmp and rename it onto PATH; the result is agreed over ranks.
 void publish(const std::string& tmp, const std::string& path, MPI_Comm comm) {
   std::string error;
@@ -177,6 +204,7 @@ void write_checkpoint(const std::string& path, MPI_Comm comm, const CheckpointIn
 
   h5::silence_errors();
   const std::string tmp = path + ".tmp";
+  check_room(path, tmp, comm);
   try {
     Writer W{h5::File::create_parallel(tmp, comm), rank_of(comm)};
     write_layout(W, info, n_total, n_walls, cols, B, protocol, extra, checksums);

@@ -166,6 +166,10 @@ File File::parallel(const std::string& path, MPI_Comm comm, bool create) {
   check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), path, what);
   check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, what);
   check(H5Pset_coll_metadata_write(fapl.get(), true), path, what);
+  // Closing the file closes whatever of it is still open: after a failed write (a full disk)
+  // a weak close would leave the file to the library's exit, which runs after MPI_Finalize
+  // freed its communicator (a crash there).
+  check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG), path, what);
   File f;
   f.path_ = path;
   f.comm_ = comm;
