@@ -13,8 +13,9 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 rm -rf a bad && { cat "${SBDEM_SOURCE_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)}/tests/data/plumbing_cell.toml"
   printf '[time]\nsteps = 400\n'; } > cell.toml
 
+# A wall limit of 1 ms: shorter than any machine's first steps, so the stop never races the end.
 "$SBDEM_MPIRUN" -np 2 "$SBDEM_BIN" run cell.toml --out a --set output.progress_interval=0 \
-  --set output.wall_limit=0.2 >term1.out 2>term1.err
+  --set output.wall_limit=0.001 >term1.out 2>term1.err
 rc=$?
 [[ $rc -eq 3 ]] || { cat term1.err; fail "the first part exited $rc, not 3 (stopped at the wall limit)"; }
 [[ -s a/log.txt ]] || fail "no a/log.txt"
@@ -50,7 +51,7 @@ for run, part in parts.items():
             n += 1
 print(f"   the {n} lines sbdem showed on the terminals are in log.txt, in order")
 PY
-grep -q "warning: .*output.wall_limit is 0.0 here but was 0.2" a/log.txt || fail "the restart's note is not in log.txt"
+grep -q "warning: .*output.wall_limit is 0.0 here but was 0.001" a/log.txt || fail "the restart's note is not in log.txt"
 [[ $(grep -c "^==== sbdem run, started " a/log.txt) -eq 1 ]] || fail "the restart replaced or repeated the run marker"
 grep -q "^==== sbdem restart, started .*: continues a/checkpoint.h5 at step [0-9]* (t = .* s, phase " a/log.txt ||
   fail "no restart marker in log.txt: $(grep '^====' a/log.txt)"

@@ -44,18 +44,24 @@ SH
 chmod +x fake/squeue fake/scontrol
 echo "10:00" >fake/left
 "$src/tools/sbatch_run" "$cell" --out job --signal-seconds 20 --mpirun "$SBDEM_MPIRUN" \
-  --sbdem "$SBDEM_BIN" --set time.steps=600 --set output.checkpoint_interval=0.002 \
+  --sbdem "$SBDEM_BIN" --set time.steps=20000 --set output.checkpoint_interval=0.002 \
   --set output.observables_interval=0.0005 >/dev/null ||
   fail "sbatch_run (job)"
 export PATH="$PWD/fake:$PATH" SLURM_JOB_ID=123 SLURM_RESTART_COUNT=0
 SECONDS=0
 bash job/job.sbatch >job1.out 2>&1 &
 pid=$!
-sleep 2
+# Each signal waits for the event it needs, never for a time: 20,000 steps last seconds on
+# the fastest machine (2,621 took 0.3 s in CI), far longer than these polls.
+waitfor() {  # waitfor WHAT TEST...: poll up to 60 s
+  local what=$1; shift
+  for _ in $(seq 1200); do "$@" && return 0; kill -0 "$pid" 2>/dev/null || break; sleep 0.05; done
+  cat job1.out; fail "$what"
+}
+waitfor "the run did not start" test -s job/log.txt
 kill -TERM "$pid"  # an early SIGTERM, 600 s left: ignored
-for _ in $(seq 300); do [[ -f job/checkpoint.h5 ]] && break; sleep 0.2; done
-[[ -f job/checkpoint.h5 ]] || { cat job1.out; fail "no checkpoint.h5 within 60 s"; }
-sleep 1
+waitfor "the early SIGTERM was not answered" grep -q 'not the time limit' job1.out
+waitfor "no checkpoint.h5 within 60 s" test -f job/checkpoint.h5
 echo "0:15" >fake/left
 kill -TERM "$pid"  # the time limit's warning
 wait "$pid"
@@ -71,7 +77,7 @@ SLURM_RESTART_COUNT=1 bash job/job.sbatch >job2.out 2>&1
 rc=$?
 cat job2.out
 ((rc == 0)) || fail "the requeued start exited $rc"
-grep -q -- '--restart .*job/checkpoint.h5.*time.steps=600.*output.wall_limit=1780' job2.out ||
+grep -q -- '--restart .*job/checkpoint.h5.*time.steps=20000.*output.wall_limit=1780' job2.out ||
   fail "the requeued start did not continue the checkpoint with the same overrides and the backstop"
 grep -q '"completed": true' job/run.json || fail "run.json does not say completed"
 ((1 == $(wc -l <fake/scontrol.log))) || fail "requeued more than once"

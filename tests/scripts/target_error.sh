@@ -19,7 +19,8 @@ py=/usr/bin/python3
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 sets=(--set geometry.rotation_hz=0.5 --set geometry.sector_degrees=45 --set time.rotation_degrees=200
-  --set averaging.target_rel_error=0.25 --set averaging.interval=0.002)
+  --set averaging.target_rel_error=0.25 --set averaging.interval=0.002
+  --set output.progress_interval=0)  # a progress line every 50 steps, however fast the machine
 run() {  # run NRANKS DIR
   rm -rf "$2"
   "$mpirun" -np "$1" "$SBDEM_BIN" run "$src/inputs/demo.toml" --out "$2" "${sets[@]}" >"$2.log" 2>&1
