@@ -164,8 +164,11 @@ echo "8. sideways gravity refused; control bytes shown as \\xNN"
 "$SBDEM_BIN" run "$scene" --out fine --set averaging.dr=0.00022 --set averaging.dz=0.00022 \
   --set averaging.start_degrees=0 > fine.log 2>&1 &
 pid=$!
-for _ in $(seq 100); do grep -q "decomposition" fine.log && break; sleep 0.1; done
-sleep 3
+# The closing starts after the settled packing is written (prepared.h5) and the glue: wait for
+# that file, not for a time (the settle takes 1-10 s, by the machine and its load).
+for _ in $(seq 1200); do [[ -f fine/prepared.h5 ]] && break; kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+[[ -f fine/prepared.h5 ]] || fail "no fine/prepared.h5 within 120 s: $(tail -2 fine.log)"
+sleep 1
 kill -TERM "$pid"
 for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
 kill -0 "$pid" 2>/dev/null && { kill -9 "$pid"; fail "still running 10 s after SIGTERM while closing the shells"; }
