@@ -55,6 +55,7 @@ find_package(ZLIB REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 
+include(GNUInstallDirs)
 file(GLOB_RECURSE SBDEM_LIB_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER SBDEM_LIB_SOURCES EXCLUDE REGEX ".*/app/main\\.cpp$")
 # The build's identity for `sbdem --version` and run.json: git describe is taken at every
@@ -95,15 +96,28 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/sbdem.1
   VERBATIM)
 add_custom_target(sbdem_manpage ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/sbdem.1)
 
-# cmake --install: the program and its man page, the scenes, the tools (run from the install
-# tree as from a clone: tools/sweep finds sbdem on PATH), the documents.
-include(GNUInstallDirs)
+# cmake --install: the program and its man page, the scenes (which `sbdem run|check|info NAME`
+# finds from PREFIX/bin, app/scene_lookup.cpp), the user tools (run from the install tree as
+# from a clone: they find the installed sbdem on PATH; the developer tools, which need a clone
+# and a build directory, stay out), the documents with docs/ beside the README it links from.
+set(SBDEM_DEVELOPER_TOOLS test check_format check_layout fuzz setup bench cross_test slurm_test
+    demo)
+set(SBDEM_TOOLS_EXCLUDE PATTERN "__pycache__" EXCLUDE PATTERN "*.pyc" EXCLUDE PATTERN "*.egg-info" EXCLUDE
+    PATTERN "build" EXCLUDE)
+foreach(tool IN LISTS SBDEM_DEVELOPER_TOOLS)
+  list(APPEND SBDEM_TOOLS_EXCLUDE PATTERN "${tool}" EXCLUDE)
+endforeach()
+file(RELATIVE_PATH SBDEM_INPUTS_FROM_BIN ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_FULL_DATADIR}/sbdem/inputs)
+set_source_files_properties(src/app/scene_lookup.cpp PROPERTIES
+  COMPILE_DEFINITIONS "SBDEM_INPUTS_FROM_BIN=\"${SBDEM_INPUTS_FROM_BIN}\"")
 install(TARGETS sbdem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sbdem.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 install(DIRECTORY inputs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sbdem/inputs)
 install(DIRECTORY tools/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sbdem/tools USE_SOURCE_PERMISSIONS
-        PATTERN "__pycache__" EXCLUDE PATTERN "*.pyc" EXCLUDE)
+        ${SBDEM_TOOLS_EXCLUDE})
 install(FILES README.md LICENSE CHANGELOG.md CITATION.cff DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
 
 if(SBDEM_BUILD_TESTS)
   enable_testing()

@@ -32,6 +32,7 @@
 #include "sbdem/domain/collective.hpp"
 #include "sbdem/io/checkpoint.hpp"
 #include "sbdem/io/scene_file.hpp"
+#include "sbdem/io/scene_keys.hpp"
 #include "sbdem/protocol/compatibility.hpp"
 #include "sbdem/scene/scene.hpp"
 #include "sbdem/scene/schema.hpp"
@@ -201,8 +202,12 @@ int info_command(MPI_Comm comm, const CommandOptions& opt) {
   return 0;
 }
 
-int keys_command(MPI_Comm comm) {
-  if (rank_of(comm) == 0) std::fputs(scene_keys_markdown().c_str(), stdout);
+int keys_command(MPI_Comm comm, bool json) {
+  if (rank_of(comm) != 0) return 0;
+  if (json)
+    std::fputs((scene_keys_json().dump(2) + "\n").c_str(), stdout);
+  else
+    std::fputs(scene_keys_markdown().c_str(), stdout);
   return 0;
 }
 

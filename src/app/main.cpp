@@ -1,5 +1,6 @@
 // sbdem command line: sbdem run|check|info SCENE.toml [--set section.key=value]... [--out DIR]
-// [--restart FILE], sbdem keys (the scene keys, docs/scene-keys.md) and sbdem --version. MPI is
+// [--restart FILE], sbdem keys [--json] (the scene keys, docs/scene-keys.md) and sbdem --version.
+// A scene that is not a path is looked up in the installed scenes (app/scene_lookup.hpp). MPI is
 // initialised here and nowhere else; every rank parses the same arguments, only rank 0 prints.
 #include <mpi.h>
 
@@ -8,6 +9,8 @@
 
 #include "sbdem/app/commands.hpp"
 #include "sbdem/app/provenance.hpp"
+#include "sbdem/app/scene_lookup.hpp"
+#include "sbdem/core/error.hpp"
 
 namespace {
 void add_scene_options(CLI::App* cmd, sbdem::CommandOptions& opt) {
@@ -47,6 +50,9 @@ int main(int argc, char** argv) {
   CLI::App* info = app.add_subcommand("info", "derived parameters, time scales, cost estimate");
   add_scene_options(info, opt);
   CLI::App* keys = app.add_subcommand("keys", "every scene key: type, default, unit, meaning");
+  bool keys_json = false;
+  keys->add_flag("--json", keys_json,
+                 "the schema as JSON (key, type, unit, default, allowed values, description)");
   app.footer(  // after the subcommands, which would inherit it
       "Exit status: 0 done; 1 run-time failure; 2 bad input (nothing written); 4 stopped before "
       "anything could be continued (while filling the cell: run the command again); 3 stopped "
@@ -63,8 +69,17 @@ int main(int argc, char** argv) {
     return code;
   }
   opt.out_given = out->count() > 0;
+  if (*run || *check || *info) {
+    try {  // the same files on every rank: every rank agrees
+      opt.scene_path = sbdem::resolve_scene_argument(opt.scene_path);
+    } catch (const sbdem::InputError& e) {
+      if (rank == 0) std::fprintf(stderr, "sbdem: error: %s\n", e.what());
+      MPI_Finalize();
+      return 2;
+    }
+  }
   if (*run) code = sbdem::run_command(MPI_COMM_WORLD, opt);
-  if (*keys) code = sbdem::keys_command(MPI_COMM_WORLD);
+  if (*keys) code = sbdem::keys_command(MPI_COMM_WORLD, keys_json);
   if (*check) code = sbdem::check_command(MPI_COMM_WORLD, opt);
   if (*info) code = sbdem::info_command(MPI_COMM_WORLD, opt);
   MPI_Finalize();

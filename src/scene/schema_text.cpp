@@ -129,8 +129,6 @@ std::string expected_text(const KeySpec& k) {
 
 // ---------------------------------------------------------------- the markdown page
 
-namespace {
-
 using U = KindUse;
 
 const char* type_text(KeyType t) {
@@ -158,6 +156,24 @@ const char* kinds_text(KindUse k) {
   return k == U::both ? "both" : (k == U::split_bottom ? "split_bottom" : "particles");
 }
 
+const char* on_restart_text(OnRestart r) {
+  switch (r) {
+    case OnRestart::same_run:
+      return "same_run";
+    case OnRestart::same_cell:
+      return "same_cell";
+    case OnRestart::grid:
+      return "grid";
+    case OnRestart::may_change:
+      return "may_change";
+    case OnRestart::free:
+      return "free";
+  }
+  return "";
+}
+
+namespace {
+
 // A default Scene of the kind that uses the key (split_bottom for keys of both kinds), with
 // one default entry in each array of tables, of the key's variant, so entry keys have
 // something to read.
@@ -173,12 +189,20 @@ Scene default_scene(const SectionSpec& sec, const KeySpec& k) {
   return s;
 }
 
+}  // namespace
+
+std::optional<std::string> default_value(const SectionSpec& sec, const KeySpec& k) {
+  return k.value(default_scene(sec, k), 0);
+}
+
 std::string default_text(const SectionSpec& sec, const KeySpec& k) {
   if (!k.default_note.empty()) return std::string(k.default_note);
   if (k.required) return "required";
-  const std::optional<std::string> v = k.value(default_scene(sec, k), 0);
+  const std::optional<std::string> v = default_value(sec, k);
   return v ? *v : "not set";
 }
+
+namespace {
 
 std::string cell(std::string_view text) {
   std::string out(text);

@@ -122,7 +122,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from . import tomlio
+from . import schema, tomlio
 from .slurm import parse_slurm_time, requeue_job, sbatch_header, slurm_seconds_left  # noqa: F401
 
 TOOLS_DIR = Path(__file__).resolve().parent.parent
@@ -150,10 +150,28 @@ def sweep_command():
     return [sys.executable, "-m", "sbdem_tools.sweep"]
 
 # Override keys that do not change how the cell is filled and settled: points differing only in
-# these share one prepared packing (sbdem re-settles when g or k_n differ from the packing's).
+# these share one prepared packing. The run-length, output, averaging and decomposition keys
+# come from sbdem's own schema (`sbdem keys --json`: the keys whose restart rule is may_change,
+# free or grid, shareable_key); of the physics keys, the fill and settle ignore friction
+# (off while settling), the rotation and the spin-up, and sbdem re-settles a packing whose g
+# or k_n differ (SHAREABLE_PHYSICS, the sweep's own rule). SHAREABLE_PREFIXES and
+# SHAREABLE_KEYS: the same set for an sbdem too old to print its schema.
+SHAREABLE_PHYSICS = {"gravity.g", "material.stiffness", "material.friction", "geometry.rotation_hz",
+                     "time.spinup_degrees"}
+SHAREABLE_RULES = {"may_change", "free", "grid"}
 SHAREABLE_PREFIXES = ("gravity.", "averaging.", "output.", "parallel.")
 SHAREABLE_KEYS = {"material.stiffness", "material.friction", "geometry.rotation_hz",
                   "time.rotation_degrees", "time.spinup_degrees", "time.duration", "time.steps"}
+
+
+def shareable_key(key, keys=None):
+    """Whether points that differ in key may share a prepared packing (keys: the sbdem's
+    schema.Schema, or None for the fallback lists)."""
+    if keys is None or not keys.has(key):
+        return key in SHAREABLE_KEYS or key.startswith(SHAREABLE_PREFIXES)
+    return key in SHAREABLE_PHYSICS or keys.rule(key) in SHAREABLE_RULES
+
+
 # Short names of keys in point names.
 SHORT = {"gravity.g": "g", "material.stiffness": "kn", "geometry.rotation_hz": "f",
          "material.friction": "mup", "material.restitution": "e", "scene.seed": "seed",
@@ -557,7 +575,8 @@ class Sweep:
         if n == 1:
             return [(own, name, origin, None)]
         seed0 = own.get("scene.seed", self.common.get("scene.seed",
-                                                      tomlio.get_dotted(self.base_doc, "scene.seed", 1)))
+                                                      tomlio.get_dotted(self.base_doc, "scene.seed",
+                                                                        self.sbdem_default("scene.seed", 1))))
         if not isinstance(seed0, int) or isinstance(seed0, bool):
             raise SweepError(f"{self.path}: {origin}: scene.seed: a whole number expected for replicas, got {seed0!r}")
         base = {k: v for k, v in own.items() if k != "scene.seed"}
@@ -648,11 +667,24 @@ class Sweep:
 
     # ------------------------------------------------------------ packing groups
 
+    def keys_schema(self):
+        """The scene schema of this sweep's sbdem (schema.Schema), None when it cannot say."""
+        return schema.load(self.sbdem)
+
+    def sbdem_default(self, key, fallback):
+        """sbdem's default of key, from its schema (fallback without one)."""
+        keys = self.keys_schema()
+        return fallback if keys is None else keys.default(key, fallback)
+
     def packing_supported(self):
-        """Does this sbdem read [preparation] packing? (An unknown key is bad input.)"""
+        """Does this sbdem read [preparation] packing? Its schema says; an sbdem too old to print
+        one is asked to check a scene with the key (an unknown key is bad input)."""
         if self._packing_supported is None:
             self._packing_supported = False
-            if self.sbdem.exists():
+            keys = self.keys_schema()
+            if keys is not None:
+                self._packing_supported = keys.has("preparation.packing")
+            elif self.sbdem.exists():
                 probe = tomlio.apply_overrides(self.base_doc, {"preparation.packing": "no-such-prepared.h5"})
                 with tempfile.TemporaryDirectory(prefix="sbdem_sweep_") as tmp:
                     f = Path(tmp) / "probe.toml"
@@ -684,9 +716,9 @@ class Sweep:
         if not self.packing_supported():
             return
         by_key = {}
+        keys = self.keys_schema()
         for p in self.points:
-            geo = {k: v for k, v in p.overrides.items()
-                   if not (k in SHAREABLE_KEYS or k.startswith(SHAREABLE_PREFIXES))}
+            geo = {k: v for k, v in p.overrides.items() if not shareable_key(k, keys)}
             by_key.setdefault(json.dumps(geo, sort_keys=True), (geo, []))[1].append(p)
         for key, (geo, pts) in by_key.items():
             name = "prep_" + (self._name_of(geo) if geo else "base")

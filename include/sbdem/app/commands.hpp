@@ -30,7 +30,8 @@ struct CommandOptions {
 int run_command(MPI_Comm comm, const CommandOptions& opt);
 int check_command(MPI_Comm comm, const CommandOptions& opt);
 int info_command(MPI_Comm comm, const CommandOptions& opt);
-// Prints docs/scene-keys.md (the scene schema as markdown) on rank 0.
-int keys_command(MPI_Comm comm);
+// Prints docs/scene-keys.md (the scene schema as markdown) on rank 0, or with json the schema
+// as JSON (io/scene_keys.hpp).
+int keys_command(MPI_Comm comm, bool json);
 
 }  // namespace sbdem

@@ -143,6 +143,16 @@ std::string value_problem(const SectionSpec& sec, const KeySpec& key, const KeyV
 std::string allowed_text(const KeySpec& key);
 std::string expected_text(const KeySpec& key);
 
+// The words of the docs for a key's type ("number", "3 numbers"), the kinds that use it
+// ("both", "split_bottom", "particles") and its restart rule ("same_cell"); its default as
+// TOML text in a default Scene of its kind (nullopt: not set), and in words for the docs
+// (the default_note, "required", the TOML text or "not set").
+const char* type_text(KeyType type);
+const char* kinds_text(KindUse kinds);
+const char* on_restart_text(OnRestart rule);
+std::optional<std::string> default_value(const SectionSpec& sec, const KeySpec& key);
+std::string default_text(const SectionSpec& sec, const KeySpec& key);
+
 // docs/scene-keys.md: every section and key with type, kinds, unit, default, meaning and
 // allowed values.
 std::string scene_keys_markdown();
