@@ -19,7 +19,6 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 from sbdem_tools.fields import Run  # noqa: E402
 
 

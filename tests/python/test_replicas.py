@@ -9,7 +9,6 @@ packing file, or the same data) are refused with exit 2, naming the directories.
 
 Run: /usr/bin/python3 tests/python/test_replicas.py (or tests/scripts/tools_python.sh)
 """
-import importlib.util
 import json
 import math
 import shutil
@@ -121,9 +120,7 @@ class Report(unittest.TestCase):
         self.assertIn("## Seeds of one point (replicas)", (self.out / "report.md").read_text())
 
     def test_error_bars_labelled(self):
-        spec = importlib.util.spec_from_file_location("rheology", ROOT / "tools" / "rheology.py")
-        rh = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(rh)
+        from sbdem_tools import rheology as rh  # the code of tools/rheology.py
         args = rh.argparse.Namespace(nu_min=0.0)
         rds, ens, _ = rh.load_units(self.root, "quasistatic", args, [])
         units = [rd for rd in rds if rd.replica_of is None] + ens

@@ -46,11 +46,12 @@ def is_png(path):
 
 
 def load_rheology():
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("rheology_under_test", RHEOLOGY)
-    rh = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(rh)
-    return rh
+    """The code of tools/rheology.py, the package's sbdem_tools.rheology, freshly loaded (so
+    what one test replaces in it does not reach the next)."""
+    import importlib
+    sys.path.insert(0, str(ROOT / "tools"))
+    import sbdem_tools.rheology as rh
+    return importlib.reload(rh)
 
 
 def add_shape_factors(run_dir):

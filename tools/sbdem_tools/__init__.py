@@ -1,10 +1,24 @@
-"""Shared Python code of the sbdem tools (tools/sweep, tools/rheology.py).
+"""The Python tools of sbdem as one package. Each tool is a module with a main(); the scripts
+in tools/ (run with Debian's /usr/bin/python3 from a clone or a `cmake --install` tree) and the
+console scripts of `pip install ./tools` (tools/pyproject.toml) call the same mains:
 
-Modules:
+  sweep          tools/sweep          sbdem-sweep           sweep files: expansion into run
+                                                            directories, local queue, Slurm
+                                                            arrays, status
+  sbatch_run     tools/sbatch_run     sbdem-sbatch-run      a Slurm job for one run that
+                                                            requeues itself
+  rheology       tools/rheology.py    sbdem-rheology        the fits of SPEC section 6 over runs
+  maps           tools/fields.py      sbdem-fields          maps of a run's fields.h5
+  profile        tools/profile.py     sbdem-profile         the surface profile and its erf fit
+  work_precision tools/work_precision sbdem-work-precision  error against CPU seconds
+
+Shared modules:
   tomlio   read TOML (tomllib), apply "section.key" overrides, write TOML back
-  sweep    sweep files: expansion into run directories, local queue, Slurm script, status
   fields   read a run's fields.h5 and run.json
   fits     the laws of SPEC section 6 with parameter uncertainties
+  schema   the scene keys as sbdem itself states them (`sbdem keys --json`)
+  paths    where sbdem, its launcher and its scenes are (clone, install tree or pip)
+  slurm    Slurm time limits, headers and requeues
 
-Every script runs under Debian's /usr/bin/python3 (numpy, scipy, h5py, matplotlib).
+Every module runs under Debian's /usr/bin/python3 (numpy, scipy, h5py, matplotlib).
 """

@@ -22,15 +22,13 @@ from __future__ import annotations
 import argparse
 import os
 import shlex
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+from . import paths
 from .slurm import sbatch_header
 from .sweep import launch_command
-
-ROOT = Path(__file__).resolve().parents[2]
 
 # The job's body after its variables; bash, run by Slurm's batch step.
 BODY = r'''
@@ -105,8 +103,9 @@ esac
 
 
 def default_sbdem():
-    built = ROOT / "build" / "sbdem"
-    return str(built) if built.exists() else (shutil.which("sbdem") or "sbdem")
+    """This clone's build/sbdem, else sbdem on PATH (sbdem_tools.paths), as text."""
+    found = paths.default_sbdem()
+    return str(found) if found.exists() else "sbdem"
 
 
 def job_script(a, out, scene):

@@ -123,22 +123,8 @@ from collections import Counter
 from pathlib import Path
 
 from . import schema, tomlio
+from .paths import TOOLS_DIR, default_mpirun, default_sbdem  # noqa: F401
 from .slurm import parse_slurm_time, requeue_job, sbatch_header, slurm_seconds_left  # noqa: F401
-
-TOOLS_DIR = Path(__file__).resolve().parent.parent
-REPO_DIR = TOOLS_DIR.parent
-
-
-def default_sbdem():
-    """build/sbdem of this clone, else sbdem on PATH (an installed copy of the tools)."""
-    built = REPO_DIR / "build" / "sbdem"
-    return built if built.exists() else (shutil.which("sbdem") or built)
-
-
-def default_mpirun():
-    """tools/mpirun beside this package (a clone or `cmake --install`), else mpirun."""
-    wrapper = TOOLS_DIR / "mpirun"
-    return str(wrapper) if wrapper.exists() else "mpirun"
 
 
 def sweep_command():
