@@ -15,6 +15,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from sbdem_tools import sweep as sw  # noqa: E402
+from sbdem_tools import sweep_slurm  # noqa: E402
 from sbdem_tools import tomlio  # noqa: E402
 
 CELL = ROOT / "tests" / "data" / "sweep_tiny_cell.toml"
@@ -272,13 +273,13 @@ class SlurmAndStops(Base):
         try:
             self.assertEqual(sw.wall_limit_args(s, {}), [])  # not under Slurm
             os.environ["SLURM_JOB_ID"] = "12345"
-            real = sw.slurm_seconds_left
-            sw.slurm_seconds_left = lambda job: 600
+            real = sweep_slurm.slurm_seconds_left  # wall_limit_args asks it there
+            sweep_slurm.slurm_seconds_left = lambda job: 600
             self.assertEqual(sw.wall_limit_args(s, {}), ["--set", "output.wall_limit=540"])
             self.assertEqual(sw.wall_limit_args(s, {"output.wall_limit": 100.0}), [])  # the scene's is shorter
-            sw.slurm_seconds_left = lambda job: 30
+            sweep_slurm.slurm_seconds_left = lambda job: 30
             self.assertEqual(sw.wall_limit_args(s, {}), [])  # less left than the margin: the signal's job
-            sw.slurm_seconds_left = real
+            sweep_slurm.slurm_seconds_left = real
         finally:
             os.environ.pop("SLURM_JOB_ID", None)
             if old is not None:

@@ -2,9 +2,10 @@
 in tools/ (run with Debian's /usr/bin/python3 from a clone or a `cmake --install` tree) and the
 console scripts of `pip install ./tools` (tools/pyproject.toml) call the same mains:
 
-  sweep          tools/sweep          sbdem-sweep           sweep files: expansion into run
-                                                            directories, local queue, Slurm
-                                                            arrays, status
+  sweep          tools/sweep          sbdem-sweep           sweeps (the command line; the
+                                                            concerns in sweep_file, sweep_runs,
+                                                            sweep_queue, sweep_slurm,
+                                                            sweep_status)
   sbatch_run     tools/sbatch_run     sbdem-sbatch-run      a Slurm job for one run that
                                                             requeues itself
   rheology       tools/rheology.py    sbdem-rheology        the fits of SPEC section 6 over runs

@@ -28,7 +28,7 @@ from pathlib import Path
 
 from . import paths
 from .slurm import sbatch_header
-from .sweep import launch_command
+from .sweep_runs import launch_command
 
 # The job's body after its variables; bash, run by Slurm's batch step.
 BODY = r'''
