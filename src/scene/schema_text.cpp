@@ -236,7 +236,8 @@ std::string scene_keys_markdown() {
         "the arrays of tables. `sbdem check SCENE` validates a scene, `sbdem info SCENE` "
         "prints what it derives (time step, time scales, particle count, cost); the scene as "
         "run, every key with its value, is kept in checkpoint.h5 and prepared.h5 "
-        "(/run/scene).\n";
+        "(/run/scene). `sbdem keys --json` prints the same table as JSON for tools (key, "
+        "type, kinds, unit, default, allowed values, description, restart rule).\n";
   for (const SectionSpec& sec : scene_schema()) markdown_section(md, sec);
   return md.str();
 }

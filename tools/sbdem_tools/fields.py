@@ -23,8 +23,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-SCALARS = ("nu", "density", "p", "tau", "mu", "gammadot", "I", "I_k", "p_star", "F_v", "F_dev",
-           "angular_velocity", "coordination", "n_particles", "p_kinetic")
+# The field names are the file's own (Run.get reads /fields/NAME as written): no list of them
+# is kept here (issue 29: a copy of sbdem's field list, SCALARS, was unused and went stale).
 
 
 def fields_checksum(h5file):
