@@ -5,8 +5,8 @@
   by one as they finish): the tool runs, the rate rows (rate_*) feed mu(I) only, the
   quasi-static rows are selected at gammadot_c = 10 Omega/2pi, every law of fits.json is named as
   the study names it, and the report made twice from the same files is the same (fits.json,
-  bins.csv byte for byte). A committed partial report (report_partial/) is what the tool makes of
-  the points it lists.
+  bins.csv byte for byte). The committed report (report/) is what the tool makes of the points it
+  lists (a point committed after it, such as the last one still running, does not change it).
 - validation/laptop: its reports are what `--from-bins validation/laptop/band_bins.csv` makes
   (the committed input: the runs' fields.h5 are not committed), the fast rows are dilute and out
   of the law fits, no fabric norm is negative.
@@ -93,10 +93,10 @@ class PaperSweep(unittest.TestCase):
                 self.assertTrue(law["error_bars"])
                 self.assertIn("chi2_red", law)
 
-    @unittest.skipUnless((SWEEP / "report_partial" / "fits.json").is_file(), "no partial report committed")
-    def test_partial_report_reproduces(self):
-        """The committed partial report is what the tool makes of the points it holds."""
-        committed = json.loads((SWEEP / "report_partial" / "fits.json").read_text())
+    @unittest.skipUnless((SWEEP / "report" / "fits.json").is_file(), "no report committed")
+    def test_report_reproduces(self):
+        """The committed report is what the tool makes of the points it holds."""
+        committed = json.loads((SWEEP / "report" / "fits.json").read_text())
         held = sorted(committed["runs"])
         with tempfile.TemporaryDirectory() as t:
             sub = Path(t) / "paper_sweep"
@@ -106,7 +106,7 @@ class PaperSweep(unittest.TestCase):
             p = rheology(sub, "--out", Path(t) / "r")
             self.assertEqual(p.returncode, 0, p.stderr)
             fresh = json.loads((Path(t) / "r" / "fits.json").read_text())
-        assert_same_parameters(self, committed["parameters"], fresh["parameters"], "paper_sweep/report_partial")
+        assert_same_parameters(self, committed["parameters"], fresh["parameters"], "paper_sweep/report")
 
 
 @unittest.skipUnless((LAPTOP / "band_bins.csv").is_file(), "no laptop band_bins.csv")
