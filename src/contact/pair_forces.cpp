@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "pass_lanes.hpp"
@@ -37,6 +38,12 @@ struct ChunkBuffers {
   alignas(64) double sx[kSize], sy[kSize], sz[kSize];            // new spring
   alignas(64) double power[kSize], sliding[kSize], loss[kSize];  // see ContactPower
 };
+// With rolling (Law::kRolling), the chunk's new rolling angles too.
+struct RollingChunkBuffers : ChunkBuffers {
+  alignas(64) double rx[kSize], ry[kSize], rz[kSize];  // rad, new rolling angle
+};
+template <class Law>
+using BuffersOf = std::conditional_t<Law::kRolling, RollingChunkBuffers, ChunkBuffers>;
 
 // WedgeTransform::apply(k, v) for the pair pass, bit for bit: (c x - s y, s x + c y, z) with
 // s = +-sin, the second component computed as c y - (-s) x (the same value). Written with
@@ -53,20 +60,27 @@ inline Vec3 rotated(const PairList& list, int k, Vec3 v) {
   return rotated(list.rot_cos, list.rot_sin, k, v);
 }
 
-// A pair that left contact: its spring and (kept) force are cleared.
-template <bool kFriction, bool kStoreForces>
+// A pair that left contact: its spring (and rolling angle) and (kept) force are cleared.
+template <bool kFriction, bool kStoreForces, bool kRolling>
 void clear_pair(PairList& list, std::size_t q, const LeavingContacts& leave) {
   if constexpr (kFriction) {
     if (list.first[q] < leave.n_owned)
       leave.power.slide_J += leave.half_k_t * norm2(list.spring[q]);
     list.spring[q] = Vec3{};
   }
+  if constexpr (kFriction && kRolling) {
+    const double a_i = leave.radius[list.first[q]], a_j = leave.radius[list.second[q]];
+    const double r_eff = (a_i * a_j) / (a_i + a_j);
+    if (list.first[q] < leave.n_owned)
+      leave.power.slide_J += leave.half_k_r_per_r2 * (r_eff * r_eff) * norm2(list.rolling[q]);
+    list.rolling[q] = Vec3{};
+  }
   if constexpr (kStoreForces) list.force[q] = Vec3{};
   list.touching[q] = 0;
 }
 
 // Stage 1, one pair: appends it to b if in contact (n counts them).
-template <bool kFriction, bool kStoreForces>
+template <bool kFriction, bool kStoreForces, bool kRolling>
 void find_contact(const PairKinematics* kin, PairList& list, std::size_t q, ChunkBuffers& b,
                   std::size_t& n, const LeavingContacts& leave) {
   const std::uint32_t i = list.first[q], j = list.second[q];
@@ -79,7 +93,8 @@ void find_contact(const PairKinematics* kin, PairList& list, std::size_t q, Chun
   b.pair[n] = static_cast<std::uint32_t>(q), b.first[n] = i, b.second[n] = j;
   b.image[n] = list.image[q];
   n += contact;
-  if ((contact ^ 1u) & list.touching[q]) clear_pair<kFriction, kStoreForces>(list, q, leave);
+  if ((contact ^ 1u) & list.touching[q])
+    clear_pair<kFriction, kStoreForces, kRolling>(list, q, leave);
   list.touching[q] = static_cast<std::uint8_t>(contact);
 }
 
@@ -142,7 +157,7 @@ constexpr std::size_t kPrefetchAhead = kChunk;
 // per lane as find_contact, so the same decisions. kPrefetch: prefetch the partners of the
 // pairs one chunk ahead (their records and force and torque: the accesses that follow no
 // stream the hardware could predict).
-template <bool kFriction, bool kStoreForces, bool kPrefetch, int W>
+template <bool kFriction, bool kStoreForces, bool kRolling, bool kPrefetch, int W>
 std::size_t find_contacts(const PairKinematics* kin, PairList& list, const ParticleStore& ps,
                           std::size_t begin, std::size_t end, ChunkBuffers& b,
                           const LeavingContacts& leave) {
@@ -189,9 +204,10 @@ std::size_t find_contacts(const PairKinematics* kin, PairList& list, const Parti
     store_byte_bits<W>(touching, contact);
     n = compact<W>(b, n, q0, list, contact);
     for (int l = 0; left != 0; ++l, left >>= 1)
-      if (left & 1u) clear_pair<kFriction, kStoreForces>(list, q0 + l, leave);
+      if (left & 1u) clear_pair<kFriction, kStoreForces, kRolling>(list, q0 + l, leave);
   }
-  for (; q0 < end; ++q0) find_contact<kFriction, kStoreForces>(kin, list, q0, b, n, leave);
+  for (; q0 < end; ++q0)
+    find_contact<kFriction, kStoreForces, kRolling>(kin, list, q0, b, n, leave);
   for (std::size_t c = n; c % kMaxLanes != 0; ++c) {  // pad with copies of the last contact
     b.pair[c] = b.pair[n - 1], b.first[c] = b.first[n - 1], b.second[c] = b.second[n - 1];
     b.image[c] = b.image[n - 1];
@@ -273,7 +289,7 @@ V3<R> rotate(const PairList& list, R image, V3<R> v) {
 // guard's figure).
 template <class Law, bool kFriction, int W, bool kTwin>
 double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* kin,
-                     const PairList& list, std::size_t n, ChunkBuffers& b) {
+                     const PairList& list, std::size_t n, BuffersOf<Law>& b) {
   using R = Lanes<W, kTwin>;
   constexpr int L = kTwin ? 2 * W : W;
   static_assert(kMaxLanes % L == 0, "chunks are padded to kMaxLanes");
@@ -312,15 +328,21 @@ double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* 
       const R cube_i = a_i * a_i * a_i, cube_j = a_j * a_j * a_j;
       k.r_eff = (a_i * a_j) / (a_i + a_j);
       k.m_eff = p.hertz.mass_per_cubic_radius * ((cube_i * cube_j) / (cube_i + cube_j));
+      if constexpr (Law::kRolling) {  // I_r = 1 / (1/I_i + 1/I_j), I = (7/5) m a^2
+        const R fifth_i = cube_i * (a_i * a_i), fifth_j = cube_j * (a_j * a_j);
+        k.rolling_inertia = (1.4 * p.rolling.mass_per_cubic_radius) *
+                            ((fifth_i * fifth_j) / (fifth_i + fifth_j));
+      }
     }
-    V3<R> spring{};
+    V3<R> spring{}, theta{};
     if constexpr (kFriction) {
       k.v_rel_half = field3(fi, kVHalf) - vj_half;
       k.w_i_half = field3(fi, kWHalf);
       k.w_j_half = wj_half;
       gather<W>(list.spring, b.pair + c0, spring);
+      if constexpr (Law::kRolling) gather<W>(list.rolling, b.pair + c0, theta);
     }
-    const ContactResultOf<R> r = Law::template evaluate<kFriction>(p, k, dt_s, spring);
+    const ContactResultOf<R> r = evaluate_law<Law, kFriction>(p, k, dt_s, spring, theta);
     store3<W>(r.force_i, b.fx + c0, b.fy + c0, b.fz + c0);
     store_lanes<W>(r.dashpot_power, b.power + c0);
     if constexpr (kFriction) {
@@ -329,6 +351,7 @@ double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* 
       store3<W>(spring, b.sx + c0, b.sy + c0, b.sz + c0);
       store_lanes<W>(r.sliding_power, b.sliding + c0);
       store_lanes<W>(r.slide_loss, b.loss + c0);
+      if constexpr (Law::kRolling) store3<W>(theta, b.rx + c0, b.ry + c0, b.rz + c0);
     }
   }
   double m = 0.0;
@@ -341,9 +364,11 @@ double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* 
 // is counted by the rank that owns it) go to power. (Arrays through local pointers and sums in
 // locals: a byte store may alias anything, so members read through the list and the store
 // would be reloaded after every store.)
-template <bool kFriction, bool kStoreForces>
-void add_contacts(PairList& list, std::size_t n, const ChunkBuffers& b, ParticleStore& ps,
+template <bool kFriction, bool kStoreForces, class Buffers>
+void add_contacts(PairList& list, std::size_t n, const Buffers& b, ParticleStore& ps,
                   ContactPower& power) {
+  constexpr bool kRolling = std::is_same_v<Buffers, RollingChunkBuffers>;
+  Vec3* theta = kRolling ? list.rolling.data() : nullptr;
   Vec3* pair_force = list.force.data();
   Vec3* spring = list.spring.data();
   Vec3* force = ps.force.data();
@@ -366,6 +391,7 @@ void add_contacts(PairList& list, std::size_t n, const ChunkBuffers& b, Particle
     force[j] += rotated(rot_cos, rot_sin, -img, -f);
     if constexpr (kFriction) {
       spring[b.pair[c]] = {b.sx[c], b.sy[c], b.sz[c]};
+      if constexpr (kRolling) theta[b.pair[c]] = {b.rx[c], b.ry[c], b.rz[c]};
       torque[i] += Vec3{b.tix[c], b.tiy[c], b.tiz[c]};
       torque[j] += rotated(rot_cos, rot_sin, -img, Vec3{b.tjx[c], b.tjy[c], b.tjz[c]});
     }
@@ -385,13 +411,16 @@ bool prefetch_enabled() {
 template <class Law, bool kFriction, bool kStoreForces, bool kPrefetch, int W, bool kTwin>
 void pair_chunks(const ContactParams& p, double dt_s, ParticleStore& ps, PairList& list,
                  const PairKinematics* kin, ContactPower& power) {
-  static_assert(Law::kSlots == 1, "the lists and the contact history carry one slot (a spring)");
-  ChunkBuffers b;
-  const LeavingContacts leave{power, Law::leaving_half_k_t(p), ps.n_owned};
+  static_assert(Law::kSlots == 1 + Law::kRolling, "the lists carry a spring and a rolling angle");
+  BuffersOf<Law> b;
+  LeavingContacts leave{power, Law::leaving_half_k_t(p), ps.n_owned};
+  if constexpr (Law::kRolling)
+    leave.half_k_r_per_r2 = Law::leaving_half_k_r_per_r2(p), leave.radius = ps.radius.data();
   for (std::size_t begin = 0; begin < list.size(); begin += kChunk) {
     const std::size_t end = std::min(list.size(), begin + kChunk);
     const std::size_t n =
-        find_contacts<kFriction, kStoreForces, kPrefetch, W>(kin, list, ps, begin, end, b, leave);
+        find_contacts<kFriction, kStoreForces, Law::kRolling, kPrefetch, W>(kin, list, ps, begin,
+                                                                            end, b, leave);
     if (n == 0) continue;
     const double m = contact_packs<Law, kFriction, W, kTwin>(p, dt_s, kin, list, n, b);
     power.max_overlap_m = m > power.max_overlap_m ? m : power.max_overlap_m;
@@ -477,7 +506,10 @@ void compute_pair_forces(const ContactParams& p, double dt_s, ParticleStore& ps,
       const ContactParams&, double, ParticleStore&, PairList&, PairScratch&, ContactPower&);       \
   template void compute_pair_forces<Law, false, false>(                                            \
       const ContactParams&, double, ParticleStore&, PairList&, PairScratch&, ContactPower&);
-SBDEM_CONTACT_LAWS(SBDEM_INSTANTIATE_PAIR_PASSES)
+#define SBDEM_INSTANTIATE_PAIR_PASSES_OF(Law) \
+  SBDEM_INSTANTIATE_PAIR_PASSES(Law) SBDEM_INSTANTIATE_PAIR_PASSES(WithRolling<Law>)
+SBDEM_CONTACT_LAWS(SBDEM_INSTANTIATE_PAIR_PASSES_OF)
+#undef SBDEM_INSTANTIATE_PAIR_PASSES_OF
 #undef SBDEM_INSTANTIATE_PAIR_PASSES
 
 }  // namespace sbdem

@@ -28,6 +28,8 @@ struct LeavingContacts {
   ContactPower& power;
   double half_k_t;  // N/m, k_t / 2
   std::size_t n_owned;
+  double half_k_r_per_r2 = 0.0;    // N m/rad/m^2, rolling: k_r / (2 R*^2) of a leaving contact
+  const double* radius = nullptr;  // m, the particles' radii (rolling: R* of a leaving pair)
 };
 
 // The lanes to consecutive doubles from `at` (no alignment needed).

@@ -4,6 +4,7 @@
 // added in list order, after the pairs (see pair_forces.hpp). Helpers shared with the pair
 // pass are in pass_lanes.hpp.
 #include <algorithm>
+#include <type_traits>
 #include <variant>
 
 #include "pass_lanes.hpp"
@@ -32,6 +33,15 @@ struct WallChunk {
   alignas(64) double vwx[kSize], vwy[kSize], vwz[kSize];  // wall velocity at the contact point
   alignas(64) double power[kSize], sliding[kSize], loss[kSize];  // see ContactPower
 };
+// With rolling (Law::kRolling): the wall's angular velocity at the contact point (a moving
+// wall), the particles' radii and the new rolling angles.
+struct RollingWallChunk : WallChunk {
+  alignas(64) double wwx[kSize], wwy[kSize], wwz[kSize];  // rad/s, the wall's rotation
+  alignas(64) double radius[kSize];                       // m
+  alignas(64) double rx[kSize], ry[kSize], rz[kSize];     // rad, new rolling angle
+};
+template <class Law>
+using WallChunkOf = std::conditional_t<Law::kRolling, RollingWallChunk, WallChunk>;
 
 template <int W>
 V3<Pack<W>> load3(const double* x, const double* y, const double* z) {
@@ -43,10 +53,11 @@ V3<Pack<W>> load3(const double* x, const double* y, const double* z) {
 // zero branch length and the wall's velocity at the contact point (kMoving = false: a static
 // wall, velocity zero; the relative velocities are the particle's, the same bits as
 // subtracting a zero velocity).
-template <bool kFriction, bool kMoving, class WallT>
+template <bool kFriction, bool kMoving, class WallT, class Chunk>
 std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const PairKinematics* kin,
-                          std::size_t begin, std::size_t end, WallChunk& b,
+                          std::size_t begin, std::size_t end, Chunk& b,
                           const LeavingContacts& leave) {
+  constexpr bool kRolling = std::is_same_v<Chunk, RollingWallChunk>;
   std::size_t n = 0;
   for (std::size_t q = begin; q < end; ++q) {
     const std::uint32_t i = wc.particle[q];
@@ -62,6 +73,10 @@ std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const PairKinemat
         leave.power.slide_J += leave.half_k_t * norm2(wc.spring[q]);
         wc.spring[q] = Vec3{};
       }
+      if constexpr (kFriction && kRolling) {  // R* = a
+        leave.power.slide_J += leave.half_k_r_per_r2 * (radius * radius) * norm2(wc.rolling[q]);
+        wc.rolling[q] = Vec3{};
+      }
       wc.force[q] = Vec3{};
       continue;
     }
@@ -72,7 +87,12 @@ std::size_t wall_contacts(const WallT& wall, WallContacts& wc, const PairKinemat
       const Vec3 v_wall = wall.velocity_at(x - branch * hit.normal);
       vp = vp - v_wall, vh = vh - v_wall;
       b.vwx[n] = v_wall.x, b.vwy[n] = v_wall.y, b.vwz[n] = v_wall.z;
+      if constexpr (kRolling) {
+        const Vec3 w_wall = wall.angular_velocity_at(x - branch * hit.normal);
+        b.wwx[n] = w_wall.x, b.wwy[n] = w_wall.y, b.wwz[n] = w_wall.z;
+      }
     }
+    if constexpr (kRolling) b.radius[n] = radius;
     b.entry[n] = static_cast<std::uint32_t>(q);
     b.nx[n] = hit.normal.x, b.ny[n] = hit.normal.y, b.nz[n] = hit.normal.z;
     b.overlap[n] = overlap, b.branch[n] = branch;
@@ -89,9 +109,10 @@ template <class Law, bool kFriction, bool kMoving, int W, class WallT>
 void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallContacts& wc,
                ParticleStore& ps, const PairKinematics* kin, ContactPower& power) {
   using P = Pack<W>;
-  static_assert(Law::kSlots == 1, "the lists and the contact history carry one slot (a spring)");
-  WallChunk b;
-  const LeavingContacts leave{power, Law::leaving_half_k_t(p), ps.n_owned};
+  static_assert(Law::kSlots == 1 + Law::kRolling, "the lists carry a spring and a rolling angle");
+  WallChunkOf<Law> b;
+  LeavingContacts leave{power, Law::leaving_half_k_t(p), ps.n_owned};
+  if constexpr (Law::kRolling) leave.half_k_r_per_r2 = Law::leaving_half_k_r_per_r2(p);
   for (std::size_t begin = 0; begin < wc.particle.size(); begin += kChunk) {
     const std::size_t end = std::min(wc.particle.size(), begin + kChunk);
     const std::size_t n = wall_contacts<kFriction, kMoving>(wall, wc, kin, begin, end, b, leave);
@@ -101,6 +122,9 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
       for (double* f : {b.nx, b.ny, b.nz, b.overlap, b.branch, b.vpx, b.vpy, b.vpz, b.wpx, b.wpy,
                         b.wpz, b.vhx, b.vhy, b.vhz, b.whx, b.why, b.whz})
         f[c] = f[n - 1];
+      if constexpr (Law::kRolling) {
+        for (double* f : {b.wwx, b.wwy, b.wwz, b.radius}) f[c] = f[n - 1];
+      }
     }
     for (std::size_t c0 = 0; c0 < n; c0 += W) {
       ContactKinematicsOf<P> k;
@@ -118,15 +142,23 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
         k.r_eff = k.branch_i + 0.5 * k.overlap;
         k.m_eff = p.hertz.mass_per_cubic_radius * (k.r_eff * k.r_eff * k.r_eff);
       }
-      V3<P> spring{};
+      V3<P> spring{}, theta{};
+      if constexpr (Law::kRolling) {  // the wall: I_r = I_i = (7/5) m a^2, R* = a
+        const P a = load_pack<W>(b.radius + c0), a2 = a * a;
+        k.r_eff = a;
+        k.rolling_inertia = (1.4 * p.rolling.mass_per_cubic_radius) * ((a2 * a2) * a);
+        if constexpr (kMoving) k.w_j_pred = k.w_j_half = load3<W>(b.wwx + c0, b.wwy + c0, b.wwz + c0);
+        if constexpr (kFriction) gather<W>(wc.rolling, b.entry + c0, theta);
+      }
       if constexpr (kFriction) gather<W>(wc.spring, b.entry + c0, spring);
-      const ContactResultOf<P> r = Law::template evaluate<kFriction>(p, k, dt_s, spring);
+      const ContactResultOf<P> r = evaluate_law<Law, kFriction>(p, k, dt_s, spring, theta);
       store3<W>(r.force_i, b.fx + c0, b.fy + c0, b.fz + c0);
       store3<W>(r.torque_i, b.tx + c0, b.ty + c0, b.tz + c0);
       store3<W>(spring, b.sx + c0, b.sy + c0, b.sz + c0);
       __builtin_memcpy(b.power + c0, &r.dashpot_power, sizeof(P));
       __builtin_memcpy(b.sliding + c0, &r.sliding_power, sizeof(P));
       __builtin_memcpy(b.loss + c0, &r.slide_loss, sizeof(P));
+      if constexpr (Law::kRolling) store3<W>(theta, b.rx + c0, b.ry + c0, b.rz + c0);
     }
     for (std::size_t c = 0; c < n; ++c) {
       const std::uint32_t q = b.entry[c], i = wc.particle[q];
@@ -136,6 +168,7 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
       power.slide_J += b.loss[c];
       if constexpr (kMoving) power.wall_W += dot(f, Vec3{b.vwx[c], b.vwy[c], b.vwz[c]});
       if constexpr (kFriction) wc.spring[q] = {b.sx[c], b.sy[c], b.sz[c]};
+      if constexpr (kFriction && Law::kRolling) wc.rolling[q] = {b.rx[c], b.ry[c], b.rz[c]};
       wc.force[q] = f;
       ps.force[i] += f;
       ps.torque[i] += Vec3{b.tx[c], b.ty[c], b.tz[c]};
@@ -215,7 +248,10 @@ void add_wall_forces(const ContactParams& p, double dt_s, const Wall& wall, Wall
   template void add_wall_forces<Law, false>(const ContactParams&, double, const Wall&,         \
                                             WallContacts&, ParticleStore&, const PairScratch&, \
                                             ContactPower&);
-SBDEM_CONTACT_LAWS(SBDEM_INSTANTIATE_WALL_PASSES)
+#define SBDEM_INSTANTIATE_WALL_PASSES_OF(Law) \
+  SBDEM_INSTANTIATE_WALL_PASSES(Law) SBDEM_INSTANTIATE_WALL_PASSES(WithRolling<Law>)
+SBDEM_CONTACT_LAWS(SBDEM_INSTANTIATE_WALL_PASSES_OF)
+#undef SBDEM_INSTANTIATE_WALL_PASSES_OF
 #undef SBDEM_INSTANTIATE_WALL_PASSES
 
 }  // namespace sbdem

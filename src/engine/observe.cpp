@@ -32,15 +32,21 @@ void Simulation::add_energies(Sum& kinetic_t, Sum& kinetic_r, Sum& gravity, Sum&
     gravity += -(m * dot(cfg_.gravity_m_s2, ps_.position[k]));
   }
   const ContactParams& c = cfg_.contact;
-  visit_law(c.law, [&](auto law) {  // the law's stored energy of each contact
+  visit_law(c.law, has_rolling(c), [&](auto law) {  // the law's stored energy of each contact
     using Law = decltype(law);
+    auto stored = [&](double overlap, double r_eff, const auto& list, std::size_t q) {
+      if constexpr (Law::kRolling)
+        return Law::stored_energy_J(c, overlap, r_eff, list.spring[q], list.rolling[q]);
+      else
+        return Law::stored_energy_J(c, overlap, r_eff, list.spring[q]);
+    };
     for (std::size_t q = 0; q < pairs_.size(); ++q) {
       const std::uint32_t i = pairs_.first[q], j = pairs_.second[q];
       if (i >= ps_.n_owned) continue;  // counted by the rank that owns the lower id
       const Vec3 xj = wedge_.apply(pairs_.image[q], ps_.position[j]);
       const double overlap = ps_.radius[i] + ps_.radius[j] - norm(ps_.position[i] - xj);
       const double r_eff = ps_.radius[i] * ps_.radius[j] / (ps_.radius[i] + ps_.radius[j]);
-      if (overlap > 0.0) elastic += Law::stored_energy_J(c, overlap, r_eff, pairs_.spring[q]);
+      if (overlap > 0.0) elastic += stored(overlap, r_eff, pairs_, q);
     }
     for (std::size_t w = 0; w < walls_.size(); ++w) {
       const WallContacts& wc = wall_contacts_[w];
@@ -49,7 +55,7 @@ void Simulation::add_energies(Sum& kinetic_t, Sum& kinetic_r, Sum& gravity, Sum&
         const double overlap =
             ps_.radius[i] -
             std::visit([&](const auto& wl) { return wl.hit(ps_.position[i]).gap_m; }, walls_[w]);
-        if (overlap > 0.0) elastic += Law::stored_energy_J(c, overlap, ps_.radius[i], wc.spring[q]);
+        if (overlap > 0.0) elastic += stored(overlap, ps_.radius[i], wc, q);
       }
     }
   });

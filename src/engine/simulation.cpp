@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <stdexcept>
 #include <cmath>
 
 #include "sbdem/contact/laws.hpp"
@@ -40,6 +41,12 @@ Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore par
   domain_.check_count(ps_, n_total_);
   ContactHistory history = restart.springs;
   history.walls.resize(walls_.size());
+  if (history.rolling != has_rolling(cfg_.contact))
+    throw std::invalid_argument(
+        history.rolling ? "the checkpoint carries rolling angles but the run has no rolling "
+                          "resistance (material.rolling_friction = 0)"
+                        : "the checkpoint has no rolling angles (written without rolling "
+                          "resistance, or by an older sbdem) but material.rolling_friction > 0");
   relist(history);
   release_free_memory();
 }
@@ -65,8 +72,12 @@ Simulation::Simulation(MPI_Comm comm, const EngineConfig& cfg, ParticleStore par
 }
 
 ContactHistory Simulation::contact_history(ArchiveOrder order) const {
-  ContactHistory h{archive_springs(ps_, pairs_, order), {}};
+  ContactHistory h{archive_springs(ps_, pairs_, order), {}, has_rolling(cfg_.contact)};
   for (const auto& wc : wall_contacts_) h.walls.push_back(archive_wall_springs(ps_, wc));
+  if (h.rolling) {  // every archive with its rolling column (lists without contacts have none)
+    h.pairs.rolling.resize(h.pairs.keys.size());
+    for (auto& w : h.walls) w.rolling.resize(w.ids.size());
+  }
   return h;
 }
 
@@ -84,10 +95,11 @@ void Simulation::repartition() {
   rebuild();
 }
 
-// The pass table: [law][friction][store_pair_forces], the law's index chosen by visit_law.
+// The pass table: [law (with or without rolling)][friction][store_pair_forces], the law's index
+// chosen by visit_law.
 void Simulation::select_kernel() {
   using Pass = ContactPower (Simulation::*)(double);
-  force_pass_ = visit_law(cfg_.contact.law, [&](auto law) {
+  force_pass_ = visit_law(cfg_.contact.law, has_rolling(cfg_.contact), [&](auto law) {
     using L = decltype(law);
     static constexpr Pass kPasses[2][2] = {
         {&Simulation::compute_forces<L, false, false>, &Simulation::compute_forces<L, false, true>},
@@ -107,7 +119,11 @@ void Simulation::set_friction(bool on) {
   cfg_.friction = on;
   if (!on) {
     std::fill(pairs_.spring.begin(), pairs_.spring.end(), Vec3{});
-    for (auto& wc : wall_contacts_) std::fill(wc.spring.begin(), wc.spring.end(), Vec3{});
+    std::fill(pairs_.rolling.begin(), pairs_.rolling.end(), Vec3{});
+    for (auto& wc : wall_contacts_) {
+      std::fill(wc.spring.begin(), wc.spring.end(), Vec3{});
+      std::fill(wc.rolling.begin(), wc.rolling.end(), Vec3{});
+    }
   }
   select_kernel();
 }
@@ -306,10 +322,11 @@ void Simulation::relist(const ContactHistory& history) {
   ps_.refresh_inverses();
   domain_.make_ghosts(ps_);
   build_pair_list(ps_, domain_.bin_position(), domain_.image_shift(), ns, wedge_, pairs_);
-  restore_springs(ps_, history.pairs, pairs_);
+  const bool rolling = has_rolling(cfg_.contact);
+  restore_springs(ps_, history.pairs, pairs_, rolling);
   for (std::size_t w = 0; w < walls_.size(); ++w) {
     build_wall_contacts(walls_[w], ps_, cfg_.skin_m, wall_contacts_[w]);
-    restore_wall_springs(ps_, history.walls[w], wall_contacts_[w]);
+    restore_wall_springs(ps_, history.walls[w], wall_contacts_[w], rolling);
   }
   rows_current_ = false;
   moving_prescribed_.clear();

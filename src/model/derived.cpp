@@ -203,6 +203,9 @@ DerivedParameters derive_parameters(const Scene& s) {
     d.contact_time_s = L::contact_time_s(c, 0.5 * d.radius_mean_m, d.reduced_mass_kg);
     d.contact_time_min_s = L::contact_time_s(c, 0.5 * d.radius_min_m, 0.5 * d.mass_min_kg);
   });
+  c.rolling.mu_r = s.material.rolling_friction;  // any law (contact/rolling.hpp)
+  c.rolling.damping_ratio = s.material.rolling_damping;
+  c.rolling.mass_per_cubic_radius = 4.0 / 3.0 * std::numbers::pi * rho;
   check_mean_pair(s, d);
   if (!std::isfinite(d.contact_time_s) || !std::isfinite(d.contact_time_min_s))
     refuse_overdamped_smallest_pair(s, d);

@@ -113,7 +113,19 @@ SectionSpec material_section() {
                {.name = "tangential_damping_ratio",
                 .bind = at(&Scene::material, &M::tangential_damping_ratio),
                 .range = non_negative,
-                .meaning = "eta_t / eta_n."}},
+                .meaning = "eta_t / eta_n."},
+               {.name = "rolling_friction",
+                .bind = at(&Scene::material, &M::rolling_friction),
+                .range = {.lo = 0.0, .hi = 1.0, .hi_open = true},
+                .meaning = "Rolling friction mu_r of the elastic-plastic rolling torque (SPEC 2b, "
+                           "either law): k_r = 2.25 k_n mu_r^2 R*^2, cut at mu_r R* |F_n|. 0: no "
+                           "rolling resistance (the law's passes without it)."},
+               {.name = "rolling_damping",
+                .bind = at(&Scene::material, &M::rolling_damping),
+                .range = {.lo = 0.0, .hi = 1.0},
+                .meaning = "Rolling damping ratio zeta: eta_r = 2 zeta sqrt(I_r k_r), I_r the "
+                           "pair's reduced inertia about the contact point (used when "
+                           "rolling_friction > 0)."}},
       .check = check_material};
 }
 

@@ -53,6 +53,7 @@ inline ContactResultOf<R> hertz_mindlin_contact(const ContactParams& p,
 struct HertzMindlinLaw {
   static constexpr ContactLawKind kKind = ContactLawKind::hertz_mindlin;
   static constexpr bool kPairShape = true;  // reads r_eff and m_eff
+  static constexpr bool kRolling = false;   // WithRolling<HertzMindlinLaw> adds it
   static constexpr int kSlots = 1;          // the tangential spring (a Vec3, m)
 
   // Peak overlap of an elastic head-on impact at speed v.
@@ -97,6 +98,13 @@ struct HertzMindlinLaw {
     return 4.0 / 15.0 * s_n * overlap_m * overlap_m + 0.5 * s_t * norm2(spring_m);
   }
   static double leaving_half_k_t(const ContactParams&) { return 0.0; }
+  // N/m, the current normal stiffness S_n = 2 E* sqrt(R* delta), and the one a contact leaves
+  // with (0).
+  template <class R>
+  static R normal_stiffness(const ContactParams& p, const ContactKinematicsOf<R>& c) {
+    return (2.0 * p.hertz.e_star_Pa) * lane_sqrt(c.r_eff * c.overlap);
+  }
+  static double leaving_k_n(const ContactParams&) { return 0.0; }
 };
 
 }  // namespace sbdem

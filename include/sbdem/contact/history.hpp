@@ -37,9 +37,16 @@ struct PairKey {
 };
 
 // Pair springs by key, sorted by key (or grouped, see archive_springs).
+// The history slots of one contact, as the archives and the wire carry them.
+struct ContactSlots {
+  Vec3 spring;   // m, tangential spring
+  Vec3 rolling;  // rad, rolling angle (zero without rolling)
+};
+
 struct SpringArchive {
   std::vector<PairKey> keys;
   std::vector<Vec3> springs;  // m, in lo's frame
+  std::vector<Vec3> rolling;  // rad, rolling angles in lo's frame (rolling laws), else empty
   // Spring stored for key, or zero when the pair had none (sorted archives).
   Vec3 find(const PairKey& key) const;
 };
@@ -48,19 +55,26 @@ struct SpringArchive {
 struct WallSpringArchive {
   std::vector<std::int64_t> ids;
   std::vector<Vec3> springs;  // m, in the particle's frame
+  std::vector<Vec3> rolling;  // rad, rolling angles (rolling laws), else empty
   Vec3 find(std::int64_t id) const;
 };
 
 // Every spring of this rank: its pairs, and one archive per wall (in wall order). What the
 // engine carries across a rebuild and what a checkpoint stores (the union over the ranks).
+// A second slot, the rolling angle, is carried beside each spring when `rolling` (a law with
+// rolling resistance: contact/rolling.hpp): every step below treats it as the spring (the
+// wedge rotates it, it travels and merges with its key, a contact is alive when either slot is
+// non-zero).
 struct ContactHistory {
   SpringArchive pairs;
   std::vector<WallSpringArchive> walls;
+  bool rolling = false;  // every archive carries a rolling angle per entry
 };
 
 // ---------------------------------------------------------------- out of and into the lists
 
-// Springs of the pairs currently in contact (non-zero spring). sorted: by key (what
+// Springs (and rolling angles, when the list has them) of the pairs currently in contact (a
+// non-zero slot). sorted: by key (what
 // SpringArchive promises; for checkpoints and find()). grouped: each lower id's entries
 // together and sorted, the groups in list order (a cheaper archive that only restore_springs
 // and the rebuild's wrap and migration steps take; they sort it when they change it). A
@@ -70,10 +84,12 @@ SpringArchive archive_springs(const ParticleStore& ps, const PairList& list,
                               ArchiveOrder order = ArchiveOrder::sorted);
 WallSpringArchive archive_wall_springs(const ParticleStore& ps, const WallContacts& contacts);
 
-// The listed pairs' springs from a sorted or grouped archive (zero for a key it lacks).
-void restore_springs(const ParticleStore& ps, const SpringArchive& archive, PairList& list);
+// The listed pairs' springs from a sorted or grouped archive (zero for a key it lacks); with
+// rolling, the rolling angles too (the lists then hold one per contact, else none).
+void restore_springs(const ParticleStore& ps, const SpringArchive& archive, PairList& list,
+                     bool rolling = false);
 void restore_wall_springs(const ParticleStore& ps, const WallSpringArchive& archive,
-                          WallContacts& contacts);
+                          WallContacts& contacts, bool rolling = false);
 
 // ---------------------------------------------------------------- the periodic wedge
 
@@ -98,10 +114,13 @@ void rotate_wraps(const std::vector<WrapRecord>& wraps, const WedgeTransform& we
 // the particles travel in, whose own records have other tags):
 //   'S' PairKey Vec3                  a pair spring (key, spring in lo's frame)
 //   'W' int32 wall, int64 id, Vec3    a wall spring
+//   'R', 'V': as 'S', 'W' with a second Vec3, the rolling angle (a history with rolling)
 class SpringMail {
  public:
   static constexpr unsigned char kPairTag = 'S';
   static constexpr unsigned char kWallTag = 'W';
+  static constexpr unsigned char kRollingPairTag = 'R';
+  static constexpr unsigned char kRollingWallTag = 'V';
 
   explicit SpringMail(std::size_t n_walls) : walls_(n_walls) {}
 
@@ -109,27 +128,29 @@ class SpringMail {
   // goes to, -1: it stays) to out[rank].
   template <class DestOf>
   static void pack(const ContactHistory& history, DestOf dest_of, std::vector<Bytes>& out);
-  // Reads the record that tag (kPairTag or kWallTag) starts at p (just past the tag); returns
-  // the position past the record.
+  // Reads the record that tag (one of the four) starts at p (just past the tag); returns the
+  // position past the record.
   const unsigned char* unpack(unsigned char tag, const unsigned char* p);
   // The springs received, merged into history (a key in both is kept once).
   void merge_into(ContactHistory& history);
 
  private:
-  std::vector<std::pair<PairKey, Vec3>> pairs_;
-  std::vector<std::vector<std::pair<std::int64_t, Vec3>>> walls_;
+  std::vector<std::pair<PairKey, ContactSlots>> pairs_;
+  std::vector<std::vector<std::pair<std::int64_t, ContactSlots>>> walls_;
 };
 
 template <class DestOf>
 void SpringMail::pack(const ContactHistory& history, DestOf dest_of, std::vector<Bytes>& out) {
   const SpringArchive& pairs = history.pairs;
+  const bool rolling = history.rolling;
   for (std::size_t e = 0; e < pairs.keys.size(); ++e) {
     const int q_lo = dest_of(pairs.keys[e].lo), q_hi = dest_of(pairs.keys[e].hi);
     for (int q : {q_lo, q_hi == q_lo ? -1 : q_hi}) {
       if (q < 0) continue;
-      out[q].push_back(kPairTag);
+      out[q].push_back(rolling ? kRollingPairTag : kPairTag);
       put(out[q], pairs.keys[e]);
       put(out[q], pairs.springs[e]);
+      if (rolling) put(out[q], pairs.rolling[e]);
     }
   }
   for (std::size_t w = 0; w < history.walls.size(); ++w) {
@@ -137,10 +158,11 @@ void SpringMail::pack(const ContactHistory& history, DestOf dest_of, std::vector
     for (std::size_t e = 0; e < a.ids.size(); ++e) {
       const int q = dest_of(a.ids[e]);
       if (q < 0) continue;
-      out[q].push_back(kWallTag);
+      out[q].push_back(rolling ? kRollingWallTag : kWallTag);
       put(out[q], static_cast<std::int32_t>(w));
       put(out[q], a.ids[e]);
       put(out[q], a.springs[e]);
+      if (rolling) put(out[q], a.rolling[e]);
     }
   }
 }

@@ -45,6 +45,7 @@ struct ContactKinematicsOf {
   Vec3Of<R> w_i_half, w_j_half;  // rad/s
   R r_eff;                       // m, R* = a_i a_j / (a_i + a_j) (a wall: a_i); set only for a
   R m_eff;                       // kg, m* = m_i m_j / (m_i + m_j)  law with kPairShape
+  R rolling_inertia;             // kg m^2, I_r (rolling.hpp); set only for a law with kRolling
 };
 using ContactKinematics = ContactKinematicsOf<double>;
 
@@ -129,6 +130,7 @@ inline ContactResultOf<R> hooke_contact(const ContactParams& p, const ContactKin
 struct HookeLaw {
   static constexpr ContactLawKind kKind = ContactLawKind::hooke;
   static constexpr bool kPairShape = false;  // reads neither r_eff nor m_eff
+  static constexpr bool kRolling = false;    // WithRolling<HookeLaw> adds it (rolling.hpp)
   static constexpr int kSlots = 1;           // the tangential spring (a Vec3, m)
 
   // Parameters from the scene's material and a pair of mean particles (radius R*, reduced
@@ -159,6 +161,12 @@ struct HookeLaw {
   }
   // N/m, half the tangential stiffness a spring leaves a contact with (its energy is lost).
   static double leaving_half_k_t(const ContactParams& c) { return 0.5 * c.k_t; }
+  // N/m, the current normal stiffness of a contact, and the one a contact leaves with.
+  template <class R>
+  static double normal_stiffness(const ContactParams& p, const ContactKinematicsOf<R>&) {
+    return p.k_n;
+  }
+  static double leaving_k_n(const ContactParams& c) { return c.k_n; }
 };
 
 }  // namespace sbdem

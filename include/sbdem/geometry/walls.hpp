@@ -25,6 +25,7 @@ struct PlaneWall {
   Vec3 velocity_m_s;  // rigid translation velocity of the wall (the plane itself stays put)
   WallHit hit(Vec3 x) const { return {dot(x - point_m, normal), normal}; }
   Vec3 velocity_at(Vec3) const { return velocity_m_s; }
+  Vec3 angular_velocity_at(Vec3) const { return {}; }  // rad/s (rolling resistance reads it)
 };
 
 struct CylinderWall {
@@ -38,6 +39,7 @@ struct CylinderWall {
     return {r - radius_m, e_r};
   }
   Vec3 velocity_at(Vec3 p) const { return {-omega_rad_s * p.y, omega_rad_s * p.x, 0.0}; }
+  Vec3 angular_velocity_at(Vec3) const { return {0.0, 0.0, omega_rad_s}; }
 };
 
 struct SplitBottomWall {
@@ -48,6 +50,10 @@ struct SplitBottomWall {
   Vec3 velocity_at(Vec3 p) const {
     if (p.x * p.x + p.y * p.y <= r_split_m * r_split_m) return {};
     return {-omega_rad_s * p.y, omega_rad_s * p.x, 0.0};
+  }
+  Vec3 angular_velocity_at(Vec3 p) const {
+    if (p.x * p.x + p.y * p.y <= r_split_m * r_split_m) return {};
+    return {0.0, 0.0, omega_rad_s};
   }
 };
 

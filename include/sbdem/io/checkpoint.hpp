@@ -10,6 +10,9 @@
 //   /springs/pairs/{lo, hi, image, spring}   (M) int64, (M) int64, (M) int8, (M, 3) float64:
 //                         the union of every rank's pair springs, sorted by key, no repeats
 //   /springs/walls/W/{id, spring}            (K_W) int64, (K_W, 3): wall W's springs by id
+//   /springs/pairs/rolling, /springs/walls/W/rolling   (M, 3), (K_W, 3) float64: the rolling
+//                         angles beside the springs, only from a run with rolling resistance
+//                         (material.rolling_friction > 0; without, the layout is unchanged)
 //   /protocol/NAME, /extra/NAME              (L) float64 named arrays: the run driver's
 //                         protocol numbers, and the caller's (averaging accumulators)
 // Writing is collective with parallel HDF5: each rank sends its owned particles (and its

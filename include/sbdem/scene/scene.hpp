@@ -44,6 +44,8 @@ struct MaterialSpec {
   double youngs_modulus_Pa = 1e7;                 // E (hertz_mindlin)
   double poisson_ratio = 0.3;                     // nu (hertz_mindlin), in [0, 0.5)
   double impact_speed_m_s = 1.0;                  // hertz_mindlin: the speed t_c is taken at
+  double rolling_friction = 0.0;                  // mu_r, in [0, 1); 0: no rolling resistance
+  double rolling_damping = 0.3;                   // zeta: eta_r = 2 zeta sqrt(I_r k_r), [0, 1]
 };
 
 struct TimeSpec {

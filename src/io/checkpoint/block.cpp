@@ -59,7 +59,7 @@ void sort_unique(std::vector<Rec>& recs, Key key, std::string& error, const char
   std::vector<Rec> out;
   for (const Rec& r : recs) {
     if (!out.empty() && key(out.back()) == key(r)) {
-      if (!same_bits(out.back().spring, r.spring))
+      if (!same_bits(out.back().spring, r.spring) || !same_bits(out.back().rolling, r.rolling))
         error = std::string("two different springs for one ") + what;
       continue;
     }
@@ -81,6 +81,7 @@ void gather_springs(LocalBlock& B, const ContactHistory& springs, std::size_t n_
     }
     PairRec r;
     r.lo = k.lo, r.hi = k.hi, r.image = k.image, r.spring = springs.pairs.springs[e];
+    if (springs.rolling) r.rolling = springs.pairs.rolling[e];
     pairs.push_back(r);
     dest.push_back(B.blocks.owner(k.lo));
   }
@@ -102,6 +103,7 @@ void gather_springs(LocalBlock& B, const ContactHistory& springs, std::size_t n_
       }
       WallRec r;
       r.wall = static_cast<std::int64_t>(w), r.id = id, r.spring = springs.walls[w].springs[e];
+      if (springs.rolling) r.rolling = springs.walls[w].rolling[e];
       walls.push_back(r);
       dest.push_back(B.blocks.owner(id));
     }
@@ -144,6 +146,7 @@ LocalBlock gather_block(const ParticleStore& ps, std::int64_t n_total,
   B.count = B.blocks.first(rank + 1) - B.first;
   gather_particles(B, ps, comm);
   gather_springs(B, springs, n_walls, comm);
+  B.rolling = springs.rolling;
   return B;
 }
 
@@ -153,9 +156,12 @@ SpringColumns columns_of(const LocalBlock& B) {
   c.hi = column_of(B.pairs, &PairRec::hi);
   c.image = images_of(B.pairs);
   c.spring = column_of(B.pairs, &PairRec::spring);
+  c.rolling = B.rolling;
+  if (c.rolling) c.rolling_angle = column_of(B.pairs, &PairRec::rolling);
   for (const auto& w : B.walls) {
     c.wall_id.push_back(column_of(w, &WallRec::id));
     c.wall_spring.push_back(column_of(w, &WallRec::spring));
+    if (c.rolling) c.wall_rolling.push_back(column_of(w, &WallRec::rolling));
   }
   return c;
 }

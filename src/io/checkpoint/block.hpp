@@ -21,10 +21,12 @@ struct PairRec {  // one pair spring on the wire (zero-initialised, so padding i
   std::int64_t lo = 0, hi = 0;
   std::int64_t image = 0;
   Vec3 spring;
+  Vec3 rolling;  // rad (zero without rolling)
 };
 struct WallRec {
   std::int64_t wall = 0, id = 0;
   Vec3 spring;
+  Vec3 rolling;
 };
 
 struct LocalBlock {
@@ -35,7 +37,8 @@ struct LocalBlock {
   std::int64_t pair_first = 0, pair_total = 0;
   std::vector<std::vector<WallRec>> walls;  // per wall, sorted by id, unique
   std::vector<std::int64_t> wall_first, wall_total;
-  std::string error;  // this rank's complaint, agreed over ranks before writing
+  bool rolling = false;  // the springs carry rolling angles (ContactHistory::rolling)
+  std::string error;     // this rank's complaint, agreed over ranks before writing
 };
 
 // Collective: this rank's block of n_total particles and n_walls walls' springs.

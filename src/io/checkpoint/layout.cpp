@@ -16,9 +16,12 @@ SpringColumns columns_of(const ContactHistory& s) {
     c.image.push_back(s.pairs.keys[e].image);
   }
   c.spring = s.pairs.springs;
+  c.rolling = s.rolling;
+  if (c.rolling) c.rolling_angle = s.pairs.rolling;
   for (const auto& w : s.walls) {
     c.wall_id.push_back(w.ids);
     c.wall_spring.push_back(w.springs);
+    if (c.rolling) c.wall_rolling.push_back(w.rolling);
   }
   return c;
 }
@@ -43,11 +46,16 @@ std::vector<DatasetView> spring_views(const SpringColumns& c, std::int64_t pair_
   v.push_back({"/springs/pairs/hi", c.hi.data(), 8, m, pair_first, pair_total});
   v.push_back({"/springs/pairs/image", c.image.data(), 1, m, pair_first, pair_total});
   v.push_back({"/springs/pairs/spring", c.spring.data(), 24, m, pair_first, pair_total});
+  if (c.rolling)
+    v.push_back({"/springs/pairs/rolling", c.rolling_angle.data(), 24, m, pair_first, pair_total});
   for (std::size_t w = 0; w < c.wall_id.size(); ++w) {
     const std::size_t k = c.wall_id[w].size();
     v.push_back({wall_group(w) + "/id", c.wall_id[w].data(), 8, k, wall_first[w], wall_total[w]});
     v.push_back(
         {wall_group(w) + "/spring", c.wall_spring[w].data(), 24, k, wall_first[w], wall_total[w]});
+    if (c.rolling)
+      v.push_back({wall_group(w) + "/rolling", c.wall_rolling[w].data(), 24, k, wall_first[w],
+                   wall_total[w]});
   }
   return v;
 }

@@ -24,6 +24,9 @@ struct SpringColumns {
   std::vector<Vec3> spring;                        // /springs/pairs/spring, m
   std::vector<std::vector<std::int64_t>> wall_id;  // /springs/walls/W/id
   std::vector<std::vector<Vec3>> wall_spring;      // /springs/walls/W/spring, m
+  bool rolling = false;                            // the rolling datasets exist:
+  std::vector<Vec3> rolling_angle;                 // /springs/pairs/rolling, rad
+  std::vector<std::vector<Vec3>> wall_rolling;     // /springs/walls/W/rolling, rad
 };
 SpringColumns columns_of(const ContactHistory& s);
 
@@ -40,7 +43,8 @@ struct DatasetView {
 // /particles/NAME, one per field of SBDEM_PARTICLE_STATE_FIELDS.
 std::vector<DatasetView> particle_views(const ParticleStore& ps, std::int64_t first,
                                         std::int64_t total);
-// /springs/pairs/... then /springs/walls/W/... for each wall.
+// /springs/pairs/... then /springs/walls/W/... for each wall (the rolling angles after the
+// springs, when the run has rolling resistance; a run without has exactly the older layout).
 std::vector<DatasetView> spring_views(const SpringColumns& c, std::int64_t pair_first,
                                       std::int64_t pair_total,
                                       const std::vector<std::int64_t>& wall_first,

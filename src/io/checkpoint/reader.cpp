@@ -114,13 +114,16 @@ void read_particles(const Reader& R, std::int64_t n, ParticleStore& ps) {
             std::to_string(ps.id[static_cast<std::size_t>(k)]) + " (rows must be in id order)");
 }
 
-void read_pair_springs(const Reader& R, std::int64_t n, SpringArchive& s) {
+// The rolling angles (a run with rolling resistance wrote them; an older or rolling-free
+// checkpoint has none: ContactHistory::rolling stays false, and a run with rolling refuses it).
+void read_pair_springs(const Reader& R, std::int64_t n, SpringArchive& s, bool rolling) {
   const auto lo = R.column<std::int64_t>("/springs/pairs/lo", -1, "");
   const auto m = static_cast<std::int64_t>(lo.size());
   const std::string why = " (M = " + std::to_string(m) + " from /springs/pairs/lo)";
   const auto hi = R.column<std::int64_t>("/springs/pairs/hi", m, why);
   const auto image = R.column<std::int8_t>("/springs/pairs/image", m, why);
   s.springs = R.column<Vec3>("/springs/pairs/spring", m, why);
+  if (rolling) s.rolling = R.column<Vec3>("/springs/pairs/rolling", m, why);
   for (std::size_t e = 0; e < lo.size(); ++e) {
     const PairKey k{lo[e], hi[e], image[e]};
     if (k.lo < 0 || k.hi >= n || k.lo >= k.hi || k.image < -1 || k.image > 1)
@@ -132,13 +135,16 @@ void read_pair_springs(const Reader& R, std::int64_t n, SpringArchive& s) {
 }
 
 void read_springs(const Reader& R, std::int64_t n, std::int64_t n_walls, ContactHistory& s) {
-  read_pair_springs(R, n, s.pairs);
+  s.rolling = h5::exists(R.file.id(), "/springs/pairs/rolling");
+  read_pair_springs(R, n, s.pairs, s.rolling);
   s.walls.resize(static_cast<std::size_t>(n_walls));
   for (std::size_t w = 0; w < s.walls.size(); ++w) {
     WallSpringArchive& a = s.walls[w];
     a.ids = R.column<std::int64_t>(wall_group(w) + "/id", -1, "");
     const auto k = static_cast<std::int64_t>(a.ids.size());
     a.springs = R.column<Vec3>(wall_group(w) + "/spring", k, " (from " + wall_group(w) + "/id)");
+    if (s.rolling)
+      a.rolling = R.column<Vec3>(wall_group(w) + "/rolling", k, " (from " + wall_group(w) + "/id)");
     for (std::size_t e = 0; e < a.ids.size(); ++e)
       if (a.ids[e] < 0 || a.ids[e] >= n || (e > 0 && a.ids[e] <= a.ids[e - 1]))
         R.bad(wall_group(w) + "/id row " + std::to_string(e) + " is out of range or order");

@@ -87,11 +87,14 @@ void write_springs(Writer& W, std::size_t n_walls, const SpringColumns& cols, co
   W.column("/springs/pairs/hi", cols.hi, B.pair_total, B.pair_first);
   W.column("/springs/pairs/image", cols.image, B.pair_total, B.pair_first);
   W.column("/springs/pairs/spring", cols.spring, B.pair_total, B.pair_first);
+  if (cols.rolling) W.column("/springs/pairs/rolling", cols.rolling_angle, B.pair_total, B.pair_first);
   h5::H5Id walls = W.group("/springs/walls");
   for (std::size_t w = 0; w < n_walls; ++w) {
     h5::H5Id g = W.group(wall_group(w));
     W.column(wall_group(w) + "/id", cols.wall_id[w], B.wall_total[w], B.wall_first[w]);
     W.column(wall_group(w) + "/spring", cols.wall_spring[w], B.wall_total[w], B.wall_first[w]);
+    if (cols.rolling)
+      W.column(wall_group(w) + "/rolling", cols.wall_rolling[w], B.wall_total[w], B.wall_first[w]);
   }
 }
 
