@@ -11,12 +11,15 @@
 //              Hooke's k_n, Hertz-Mindlin's S_n), eta_r = 2 zeta sqrt(I_r k_r) (N m s), with
 //              I_r = 1 / (1/I_i + 1/I_j), I = (7/5) m a^2 a sphere's inertia about its contact
 //              point (a wall: I_j infinite) and zeta the damping ratio
-//   trial M  = -k_r theta - eta_r w_r(t+dt), cut at M_max = mu_r R* |F_n| (plastic rolling:
-//              the angle is reset to match, as Coulomb resets the spring)
-//   torques  T_i += M, T_j -= M (equal and opposite; no force)
-// Energy, like the tangential part: stored k_r |theta|^2 / 2; the dashpot eta_r |w_r|^2 counts
-// as damping while elastic and as sliding when plastic; the plastic cut's loss
-// k_r (theta_trial - theta) . (theta_start + theta) / 2 as the sliding loss of the step.
+//   spring   M_k = -k_r theta, cut at M_max = mu_r R* |F_n| (plastic rolling: the angle is
+//              reset to match, theta = -M_k / k_r)
+//   dashpot  M_d = -eta_r w_r(t+dt) while elastic, 0 while plastic (model C: the dashpot acts
+//              only below full mobilisation, so steady plastic rolling resists with exactly
+//              M_max and the dashpot never drives the spring backwards)
+//   torques  T_i += M_k + M_d, T_j -= M_k + M_d (equal and opposite; no force)
+// Energy, like the tangential part: stored k_r |theta|^2 / 2; the dashpot eta_r |w_r|^2 as
+// damping; the plastic cut's loss k_r (theta_trial - theta) . (theta_start + theta) / 2 as the
+// sliding loss of the step (k_r theta . w_r dt in steady plastic rolling).
 // kFriction = false: no rolling torque (a frictionless phase keeps no history at all).
 #pragma once
 #include "sbdem/contact/hooke.hpp"
@@ -45,16 +48,16 @@ inline void add_rolling(ContactResultOf<R>& r, const ContactParams& p, K k_n,
   const V wr_pred = tangent_part(c.w_i_pred - c.w_j_pred, n);
   const V theta_start = project_spring(theta, n);
   theta = theta_start + dt_s * wr_half;
-  const V m_trial = -k_r * theta - eta_r * wr_pred;
-  const R m2 = norm2(m_trial);
+  const V spring_trial = -k_r * theta;
+  const R m2 = norm2(spring_trial);
   const R limit = lever * lane_abs(r.normal_force);
   const auto plastic = m2 > limit * limit;
-  const V m = pick(plastic, (limit / lane_sqrt(m2)) * m_trial, m_trial);
+  const V spring = pick(plastic, (limit / lane_sqrt(m2)) * spring_trial, spring_trial);
   const V theta_trial = theta;
-  theta = pick(plastic, (-1.0 / k_r) * (m + eta_r * wr_pred), theta);
-  const R dashpot = eta_r * norm2(wr_pred);
-  r.dashpot_power += pick(plastic, R{}, dashpot);
-  r.sliding_power += pick(plastic, dashpot, R{});
+  theta = pick(plastic, (-1.0 / k_r) * spring, theta);
+  const V dashpot = pick(plastic, V{}, -eta_r * wr_pred);
+  const V m = spring + dashpot;
+  r.dashpot_power += pick(plastic, R{}, eta_r * norm2(wr_pred));
   r.slide_loss += (0.5 * k_r) * dot(theta_trial - theta, theta_start + theta);
   r.torque_i += m;
   r.torque_j = r.torque_j - m;
