@@ -7,7 +7,8 @@
 // A portable build (pack.hpp: aarch64, or SBDEM_SIMD=generic) has one path, generic: its run
 // prints the reference cell's digest (a hash of those bits), which tools/cross_test compares
 // with the digest of the x86 build (the same bits across builds and machines).
-// With each contact law (Hooke; Hertz-Mindlin, E = 1e6 Pa, impact speed 0.3 m/s).
+// With each contact law (Hooke; Hertz-Mindlin, E = 1e6 Pa, impact speed 0.3 m/s), and with
+// each law plus rolling resistance (mu_r 0.1, 0.05: the rolling angles compared too).
 // (Exact comparison: a regression check, no tolerance.)
 #include <gtest/gtest.h>
 
@@ -33,10 +34,11 @@ struct Result {
 };
 
 Result run(SimdLevel level, bool store_pair_forces = true, bool look_every_step = false,
-           ContactLawKind law = ContactLawKind::hooke) {
+           ContactLawKind law = ContactLawKind::hooke, double mu_r = 0.0) {
   set_simd_level(level);
   Scene s;
   s.material.contact_law = law;
+  s.material.rolling_friction = mu_r;
   s.material.youngs_modulus_Pa = 1e6, s.material.impact_speed_m_s = 0.3;  // (Hertz-Mindlin)
   s.kind = SceneKind::split_bottom;
   s.seed = 5;
@@ -98,15 +100,18 @@ TEST(SimdPaths, DigestOfTheReferenceCellWithHertzMindlin) {
               ref.forces.size(), ref.springs.keys.size());
 }
 
-void expect_every_width_same_bits(ContactLawKind law) {
-  const Result ref = run(reference_level(), true, false, law);
-  EXPECT_GT(ref.springs.keys.size(), 100u) << "too few frictional contacts to test the springs";
+void expect_every_width_same_bits(ContactLawKind law, double mu_r = 0.0,
+                                  std::size_t more_springs_than = 100) {
+  const Result ref = run(reference_level(), true, false, law, mu_r);
+  if (mu_r > 0.0) EXPECT_EQ(ref.springs.rolling.size(), ref.springs.keys.size());
+  EXPECT_GT(ref.springs.keys.size(), more_springs_than)
+      << "too few frictional contacts to test the springs";
   for (SimdLevel level : {SimdLevel::avx2, SimdLevel::avx512}) {
     if (static_cast<int>(best_simd_level()) < static_cast<int>(level)) {
       std::printf("%s: not in this build or on this CPU, skipped\n", simd_name(level));
       continue;
     }
-    const Result r = run(level, true, false, law);
+    const Result r = run(level, true, false, law, mu_r);
     ASSERT_EQ(r.state.size(), ref.state.size());
     EXPECT_EQ(std::memcmp(r.state.data(), ref.state.data(), r.state.size()), 0) << simd_name(level);
     EXPECT_EQ(std::memcmp(r.forces.data(), ref.forces.data(), r.forces.size() * sizeof(Vec3)), 0)
@@ -116,6 +121,11 @@ void expect_every_width_same_bits(ContactLawKind law) {
                           r.springs.springs.size() * sizeof(Vec3)),
               0)
         << simd_name(level);
+    ASSERT_EQ(r.springs.rolling.size(), ref.springs.rolling.size());
+    EXPECT_EQ(std::memcmp(r.springs.rolling.data(), ref.springs.rolling.data(),
+                          r.springs.rolling.size() * sizeof(Vec3)),
+              0)
+        << simd_name(level) << ": rolling angles";
     EXPECT_EQ(std::memcmp(&r.ledger, &ref.ledger, sizeof(EnergyLedger)), 0) << simd_name(level);
     EXPECT_GT(r.ledger.dissipated_sliding_J, 0.0) << "no sliding: the ledger test is empty";
     std::printf("%s: %zu particles, %zu springs, same bits as %s\n", simd_name(level),
@@ -128,6 +138,10 @@ TEST(SimdPaths, EveryPackWidthGivesTheSameBits) {
 }
 TEST(SimdPaths, EveryPackWidthGivesTheSameBitsWithHertzMindlin) {
   expect_every_width_same_bits(ContactLawKind::hertz_mindlin);
+}
+TEST(SimdPaths, EveryPackWidthGivesTheSameBitsWithRolling) {
+  expect_every_width_same_bits(ContactLawKind::hooke, 0.1);
+  expect_every_width_same_bits(ContactLawKind::hertz_mindlin, 0.05, 90);  // (100 springs)
 }
 
 // The pass specialised not to keep the pairs' forces (no averaging) moves the particles
