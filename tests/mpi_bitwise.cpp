@@ -4,7 +4,8 @@
 // of rank boundaries) on all ranks of MPI_COMM_WORLD, with sectors and with METIS parts;
 // rank 0 repeats it alone on MPI_COMM_SELF. Every state field of every particle (by id) and
 // every tangential spring (by pair key) must be bitwise equal. Registered at 1-4 ranks.
-// With each contact law (Hooke; Hertz-Mindlin, E = 1e6 Pa, nu = 0.3).
+// With each contact law (Hooke; Hertz-Mindlin, E = 1e6 Pa, nu = 0.3), and with rolling
+// resistance (Hooke, mu_r = 0.1: the rolling angles by pair key too).
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -20,9 +21,10 @@ namespace {
 
 using namespace sbdem;
 
-Scene small_cell(ContactLawKind law) {
+Scene small_cell(ContactLawKind law, double mu_r) {
   Scene s;
   s.material.contact_law = law;
+  s.material.rolling_friction = mu_r;
   s.material.youngs_modulus_Pa = 1e6;  // Hertz-Mindlin: t_c, and so the steps' simulated time,
   s.material.impact_speed_m_s = 0.3;   // close to Hooke's (dt 1.3e-5 s, 1.24e-5 s)
   s.kind = SceneKind::split_bottom;
@@ -36,10 +38,17 @@ struct Gathered {
   std::vector<unsigned char> state;  // rows by id, ParticleStore::state_bytes() each
   std::vector<PairKey> keys;
   std::vector<Vec3> springs;
+  std::vector<Vec3> rolling;  // (rolling resistance on) the rolling angles by key
 };
 
-Gathered run(MPI_Comm comm, DecompositionKind kind, ContactLawKind law) {
-  const Scene s = small_cell(law);
+// One pair's history as gathered: key, spring, rolling angle (zero without rolling).
+struct Entry {
+  PairKey key;
+  Vec3 spring, rolling;
+};
+
+Gathered run(MPI_Comm comm, DecompositionKind kind, ContactLawKind law, double mu_r) {
+  const Scene s = small_cell(law, mu_r);
   EngineConfig cfg = engine_config(s, derive_parameters(s));
   cfg.decomposition = kind;
   const auto owned_sim = sbdem::testing::sheared_cell(comm, s, cfg, 1500, 1500);
@@ -63,14 +72,15 @@ Gathered run(MPI_Comm comm, DecompositionKind kind, ContactLawKind law) {
   Gathered g;
   const std::vector<unsigned char> rows = gather(mine.data(), static_cast<int>(mine.size()));
   const SpringArchive springs = sim.contact_history().pairs;
-  std::vector<unsigned char> sp(springs.keys.size() * (sizeof(PairKey) + sizeof(Vec3)));
+  const bool rolling = !springs.rolling.empty();
+  std::vector<Entry> mine_entries(springs.keys.size());  // zero-initialised: padding defined
+  std::memset(static_cast<void*>(mine_entries.data()), 0, mine_entries.size() * sizeof(Entry));
   for (std::size_t e = 0; e < springs.keys.size(); ++e) {
-    std::memcpy(sp.data() + e * (sizeof(PairKey) + sizeof(Vec3)), &springs.keys[e],
-                sizeof(PairKey));
-    std::memcpy(sp.data() + e * (sizeof(PairKey) + sizeof(Vec3)) + sizeof(PairKey),
-                &springs.springs[e], sizeof(Vec3));
+    mine_entries[e].key = springs.keys[e], mine_entries[e].spring = springs.springs[e];
+    if (rolling) mine_entries[e].rolling = springs.rolling[e];
   }
-  const std::vector<unsigned char> all_springs = gather(sp.data(), static_cast<int>(sp.size()));
+  const std::vector<unsigned char> all_springs =
+      gather(mine_entries.data(), static_cast<int>(mine_entries.size() * sizeof(Entry)));
   if (rank != 0) return g;
   g.state.resize(rows.size());
   for (std::size_t r = 0; r < rows.size() / sb; ++r) {
@@ -78,34 +88,30 @@ Gathered run(MPI_Comm comm, DecompositionKind kind, ContactLawKind law) {
     std::memcpy(&id, rows.data() + r * sb, sizeof(id));  // id is the first field of the list
     std::memcpy(g.state.data() + static_cast<std::size_t>(id) * sb, rows.data() + r * sb, sb);
   }
-  std::vector<std::pair<PairKey, Vec3>> entries(all_springs.size() /
-                                                (sizeof(PairKey) + sizeof(Vec3)));
-  for (std::size_t e = 0; e < entries.size(); ++e) {
-    std::memcpy(&entries[e].first, all_springs.data() + e * (sizeof(PairKey) + sizeof(Vec3)),
-                sizeof(PairKey));
-    std::memcpy(&entries[e].second,
-                all_springs.data() + e * (sizeof(PairKey) + sizeof(Vec3)) + sizeof(PairKey),
-                sizeof(Vec3));
-  }
+  std::vector<Entry> entries(all_springs.size() / sizeof(Entry));
+  std::memcpy(static_cast<void*>(entries.data()), all_springs.data(), all_springs.size());
   std::sort(entries.begin(), entries.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
+            [](const auto& a, const auto& b) { return a.key < b.key; });
   for (std::size_t e = 0; e < entries.size(); ++e) {
-    if (e > 0 && entries[e].first == entries[e - 1].first) {  // one pair on two ranks: same bits
-      EXPECT_EQ(std::memcmp(&entries[e].second, &entries[e - 1].second, sizeof(Vec3)), 0);
+    if (e > 0 && entries[e].key == entries[e - 1].key) {  // one pair on two ranks: same bits
+      EXPECT_EQ(std::memcmp(&entries[e].spring, &entries[e - 1].spring, sizeof(Vec3)), 0);
+      EXPECT_EQ(std::memcmp(&entries[e].rolling, &entries[e - 1].rolling, sizeof(Vec3)), 0);
       continue;
     }
-    g.keys.push_back(entries[e].first);
-    g.springs.push_back(entries[e].second);
+    g.keys.push_back(entries[e].key);
+    g.springs.push_back(entries[e].spring);
+    if (rolling) g.rolling.push_back(entries[e].rolling);
   }
   return g;
 }
 
-void expect_same_bits(DecompositionKind kind, ContactLawKind law = ContactLawKind::hooke) {
-  const Gathered world = run(MPI_COMM_WORLD, kind, law);
+void expect_same_bits(DecompositionKind kind, ContactLawKind law = ContactLawKind::hooke,
+                      double mu_r = 0.0) {
+  const Gathered world = run(MPI_COMM_WORLD, kind, law, mu_r);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   if (rank != 0) return;
-  const Gathered alone = run(MPI_COMM_SELF, kind, law);
+  const Gathered alone = run(MPI_COMM_SELF, kind, law, mu_r);
   ASSERT_EQ(world.state.size(), alone.state.size());
   const std::size_t sb = ParticleStore::state_bytes();
   std::size_t differing = 0;
@@ -118,6 +124,12 @@ void expect_same_bits(DecompositionKind kind, ContactLawKind law = ContactLawKin
   EXPECT_EQ(
       std::memcmp(world.springs.data(), alone.springs.data(), world.springs.size() * sizeof(Vec3)),
       0);
+  ASSERT_EQ(world.rolling.size(), mu_r > 0.0 ? world.keys.size() : 0u);
+  ASSERT_EQ(alone.rolling.size(), world.rolling.size());
+  EXPECT_EQ(
+      std::memcmp(world.rolling.data(), alone.rolling.data(), world.rolling.size() * sizeof(Vec3)),
+      0)
+      << "rolling angles";
 }
 
 TEST(Bitwise, SectorsMatchSingleRank) {
@@ -128,6 +140,12 @@ TEST(Bitwise, MetisMatchesSingleRank) {
 }
 TEST(Bitwise, HertzMindlinSectorsMatchSingleRank) {
   expect_same_bits(DecompositionKind::sectors, ContactLawKind::hertz_mindlin);
+}
+TEST(Bitwise, RollingSectorsMatchSingleRank) {
+  expect_same_bits(DecompositionKind::sectors, ContactLawKind::hooke, 0.1);
+}
+TEST(Bitwise, RollingMetisMatchesSingleRank) {
+  expect_same_bits(DecompositionKind::metis, ContactLawKind::hooke, 0.1);
 }
 
 }  // namespace
