@@ -8,12 +8,15 @@
 // restart on another count: same count, P-1 -> P and P -> P-1 (1 -> 2, 2 -> 3, 3 -> 4 ...).
 // A prepared packing started without changes reproduces the run it came from; with another
 // g it re-settles and starts from the packing's particles (by id). The cell and the bed again
-// with the Hertz-Mindlin law (material.contact_law = "hertz_mindlin").
+// with the Hertz-Mindlin law (material.contact_law = "hertz_mindlin"), and with rolling
+// resistance (material.rolling_friction = 0.1: the rolling angles by key too); a checkpoint
+// without rolling angles is refused by a run with rolling, naming the key.
 // Tolerance: none, all comparisons are of bytes.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -154,10 +157,15 @@ void expect_same_state(const std::string& a_path, const std::string& b_path) {
   EXPECT_TRUE(a.springs.pairs.keys == b.springs.pairs.keys) << "pair spring keys, " << b_path;
   EXPECT_TRUE(same_bytes(a.springs.pairs.springs, b.springs.pairs.springs))
       << "pair springs, " << b_path;
+  EXPECT_EQ(a.springs.rolling, b.springs.rolling) << b_path;
+  EXPECT_TRUE(same_bytes(a.springs.pairs.rolling, b.springs.pairs.rolling))
+      << "pair rolling angles, " << b_path;
   ASSERT_EQ(a.springs.walls.size(), b.springs.walls.size());
   for (std::size_t w = 0; w < a.springs.walls.size(); ++w) {
     EXPECT_EQ(a.springs.walls[w].ids, b.springs.walls[w].ids) << "wall " << w << ", " << b_path;
     EXPECT_TRUE(same_bytes(a.springs.walls[w].springs, b.springs.walls[w].springs)) << "wall " << w;
+    EXPECT_TRUE(same_bytes(a.springs.walls[w].rolling, b.springs.walls[w].rolling))
+        << "wall " << w << " rolling angles";
   }
   EXPECT_EQ(a.checksums.state, b.checksums.state) << b_path;
 }
@@ -272,6 +280,38 @@ TEST(Restart, CellWithHertzMindlinWhileShearingOnFewerRanks) {
   expect_same_state("hm_ref/checkpoint.h5", "hm_b/checkpoint.h5");
 }
 
+TEST(Restart, CellWithRollingWhileShearingOnFewerRanks) {
+  const std::vector<std::string> set = {"material.rolling_friction=0.1"};
+  run(kCell, {.out = "roll_ref", .overrides = set});
+  if (world_rank() == 0) {
+    const Checkpoint c = read_checkpoint("roll_ref/checkpoint.h5");
+    EXPECT_TRUE(c.springs.rolling);
+    EXPECT_EQ(c.springs.pairs.rolling.size(), c.springs.pairs.keys.size());
+    std::size_t turned = 0;
+    for (const Vec3& t : c.springs.pairs.rolling) turned += !(t == Vec3{});
+    EXPECT_GT(turned, 50u) << "too few rolling angles to test";
+  }
+  const Checkpoint ref = read_checkpoint("roll_ref/checkpoint.h5");
+  const std::int64_t at = ref.info.step - 150;  // while shearing
+  run(kCell, {.out = "roll_a", .overrides = set, .interrupt_at = at});
+  run(kCell, {.out = "roll_b", .overrides = set, .restart = "roll_a/checkpoint.h5", .ranks = fewer()});
+  expect_same_state("roll_ref/checkpoint.h5", "roll_b/checkpoint.h5");
+}
+
+// A checkpoint of a run without rolling resistance (as every older one) has no rolling angles:
+// it reads (rolling off), and a restart with rolling on is refused, naming the key.
+TEST(Restart, CheckpointWithoutRollingIsRefusedByARunWithRolling) {
+  const std::string ref = cell_reference() + "/checkpoint.h5";
+  if (world_rank() != 0) return;
+  const Checkpoint c = read_checkpoint(ref);
+  EXPECT_FALSE(c.springs.rolling);
+  EXPECT_TRUE(c.springs.pairs.rolling.empty());
+  const Scene s = parse_scene(kCell, "restart_test.toml", {"material.rolling_friction=0.1"});
+  const std::string why = restart_mismatch(s, c);
+  std::printf("refused: %s\n", why.c_str());
+  EXPECT_NE(why.find("rolling_friction"), std::string::npos) << why;
+}
+
 void expect_bed_continues(const std::vector<std::string>& law) {
   const std::string bed = bed_text();
   ASSERT_FALSE(bed.empty()) << "inputs/verify_bed.toml not found (SBDEM_SOURCE_DIR)";
@@ -292,6 +332,9 @@ void expect_bed_continues(const std::vector<std::string>& law) {
 
 TEST(Restart, FrictionalBedInABoxOfWalls) {
   expect_bed_continues({});
+}
+TEST(Restart, FrictionalRollingBedInABoxOfWalls) {
+  expect_bed_continues({"material.rolling_friction=0.1"});
 }
 TEST(Restart, FrictionalHertzMindlinBedInABoxOfWalls) {
   expect_bed_continues({"material.contact_law=\"hertz_mindlin\"", "material.youngs_modulus=1e6",
