@@ -294,7 +294,8 @@ TEST(Restart, CellWithRollingWhileShearingOnFewerRanks) {
   const Checkpoint ref = read_checkpoint("roll_ref/checkpoint.h5");
   const std::int64_t at = ref.info.step - 150;  // while shearing
   run(kCell, {.out = "roll_a", .overrides = set, .interrupt_at = at});
-  run(kCell, {.out = "roll_b", .overrides = set, .restart = "roll_a/checkpoint.h5", .ranks = fewer()});
+  run(kCell,
+      {.out = "roll_b", .overrides = set, .restart = "roll_a/checkpoint.h5", .ranks = fewer()});
   expect_same_state("roll_ref/checkpoint.h5", "roll_b/checkpoint.h5");
 }
 

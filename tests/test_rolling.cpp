@@ -105,7 +105,8 @@ TEST(Rolling, AngleOffThePlaneIsTurnedOntoItKeepingItsLength) {
 
 TEST(Rolling, OffTakesTheBaseLaw) {
   ContactParams c = hooke(0.5, 0.0, 0.3);
-  const bool with = visit_law(c.law, has_rolling(c), [](auto law) { return decltype(law)::kRolling; });
+  const bool with =
+      visit_law(c.law, has_rolling(c), [](auto law) { return decltype(law)::kRolling; });
   EXPECT_FALSE(with);
   c.rolling.mu_r = 0.1;
   EXPECT_TRUE(visit_law(c.law, has_rolling(c), [](auto law) { return decltype(law)::kRolling; }));
@@ -160,8 +161,8 @@ TEST(Rolling, SphereOnAPlaneStopsWhereTheRollingFrictionSays) {
           "zeta %.1f mu_r %.2f: stops after %.5f s (closed form %.5f, %+.2e), %.4e m (%.4e, "
           "%+.2e); energy: 0.7 m v0^2 %.4e J, dE %+.4e J, damping %.4e J, sliding %.4e J, rel. "
           "error %.2e\n",
-          zeta, mu_r, s.time_s, t, s.time_s / t - 1.0, s.distance_m, d, s.distance_m / d - 1.0,
-          ke, b.now.total() - b.start.total(), b.dissipated_damping_J, b.dissipated_sliding_J,
+          zeta, mu_r, s.time_s, t, s.time_s / t - 1.0, s.distance_m, d, s.distance_m / d - 1.0, ke,
+          b.now.total() - b.start.total(), b.dissipated_damping_J, b.dissipated_sliding_J,
           b.relative_error());
       const double tol = zeta == 0.0 ? 0.01 : 0.05;
       EXPECT_NEAR(s.time_s / t, 1.0, tol) << mu_r << " " << zeta;
@@ -195,8 +196,7 @@ double two_sphere_balance(double mu_r, EnergyBalance& b) {
   std::printf(
       "two spheres, mu_r %.2f: max |rel. error| %.3e  dE %+.4e J  D_damp %.4e J  "
       "D_slide %.4e J\n",
-      mu_r, worst, b.now.total() - b.start.total(), b.dissipated_damping_J,
-      b.dissipated_sliding_J);
+      mu_r, worst, b.now.total() - b.start.total(), b.dissipated_damping_J, b.dissipated_sliding_J);
   return worst;
 }
 

@@ -330,8 +330,8 @@ double contact_packs(const ContactParams& p, double dt_s, const PairKinematics* 
       k.m_eff = p.hertz.mass_per_cubic_radius * ((cube_i * cube_j) / (cube_i + cube_j));
       if constexpr (Law::kRolling) {  // I_r = 1 / (1/I_i + 1/I_j), I = (7/5) m a^2
         const R fifth_i = cube_i * (a_i * a_i), fifth_j = cube_j * (a_j * a_j);
-        k.rolling_inertia = (1.4 * p.rolling.mass_per_cubic_radius) *
-                            ((fifth_i * fifth_j) / (fifth_i + fifth_j));
+        k.rolling_inertia =
+            (1.4 * p.rolling.mass_per_cubic_radius) * ((fifth_i * fifth_j) / (fifth_i + fifth_j));
       }
     }
     V3<R> spring{}, theta{};
@@ -418,9 +418,8 @@ void pair_chunks(const ContactParams& p, double dt_s, ParticleStore& ps, PairLis
     leave.half_k_r_per_r2 = Law::leaving_half_k_r_per_r2(p), leave.radius = ps.radius.data();
   for (std::size_t begin = 0; begin < list.size(); begin += kChunk) {
     const std::size_t end = std::min(list.size(), begin + kChunk);
-    const std::size_t n =
-        find_contacts<kFriction, kStoreForces, Law::kRolling, kPrefetch, W>(kin, list, ps, begin,
-                                                                            end, b, leave);
+    const std::size_t n = find_contacts<kFriction, kStoreForces, Law::kRolling, kPrefetch, W>(
+        kin, list, ps, begin, end, b, leave);
     if (n == 0) continue;
     const double m = contact_packs<Law, kFriction, W, kTwin>(p, dt_s, kin, list, n, b);
     power.max_overlap_m = m > power.max_overlap_m ? m : power.max_overlap_m;

@@ -147,7 +147,8 @@ void wall_pass(const ContactParams& p, double dt_s, const WallT& wall, WallConta
         const P a = load_pack<W>(b.radius + c0), a2 = a * a;
         k.r_eff = a;
         k.rolling_inertia = (1.4 * p.rolling.mass_per_cubic_radius) * ((a2 * a2) * a);
-        if constexpr (kMoving) k.w_j_pred = k.w_j_half = load3<W>(b.wwx + c0, b.wwy + c0, b.wwz + c0);
+        if constexpr (kMoving)
+          k.w_j_pred = k.w_j_half = load3<W>(b.wwx + c0, b.wwy + c0, b.wwz + c0);
         if constexpr (kFriction) gather<W>(wc.rolling, b.entry + c0, theta);
       }
       if constexpr (kFriction) gather<W>(wc.spring, b.entry + c0, spring);

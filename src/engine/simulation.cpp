@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <stdexcept>
 #include <cmath>
+#include <stdexcept>
 
 #include "sbdem/contact/laws.hpp"
 #include "sbdem/core/heap.hpp"

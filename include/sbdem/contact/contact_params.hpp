@@ -28,7 +28,7 @@ struct ContactParams {
     double mass_per_cubic_radius = 0.0;  // kg/m^3, (4/3) pi rho: a sphere's mass over a^3
     double impact_speed_m_s = 1.0;       // m/s, the speed the contact time is stated at
   } hertz{};
-  struct RollingParams {  // rolling resistance (contact/rolling.hpp), any base law
+  struct RollingParams {                 // rolling resistance (contact/rolling.hpp), any base law
     double mu_r = 0.0;                   // 1, rolling friction; 0: off (the base law's passes)
     double damping_ratio = 0.0;          // 1, zeta: eta_r = 2 zeta sqrt(I_r k_r)
     double mass_per_cubic_radius = 0.0;  // kg/m^3, (4/3) pi rho (the inertias I_r)

@@ -87,7 +87,8 @@ void write_springs(Writer& W, std::size_t n_walls, const SpringColumns& cols, co
   W.column("/springs/pairs/hi", cols.hi, B.pair_total, B.pair_first);
   W.column("/springs/pairs/image", cols.image, B.pair_total, B.pair_first);
   W.column("/springs/pairs/spring", cols.spring, B.pair_total, B.pair_first);
-  if (cols.rolling) W.column("/springs/pairs/rolling", cols.rolling_angle, B.pair_total, B.pair_first);
+  if (cols.rolling)
+    W.column("/springs/pairs/rolling", cols.rolling_angle, B.pair_total, B.pair_first);
   h5::H5Id walls = W.group("/springs/walls");
   for (std::size_t w = 0; w < n_walls; ++w) {
     h5::H5Id g = W.group(wall_group(w));
