@@ -21,6 +21,11 @@
 // damping; the plastic cut's loss k_r (theta_trial - theta) . (theta_start + theta) / 2 as the
 // sliding loss of the step (k_r theta . w_r dt in steady plastic rolling).
 // kFriction = false: no rolling torque (a frictionless phase keeps no history at all).
+// Time step: the rolling mode's rate sqrt(k_r / I_r) is 0.90 mu_r sqrt(k_n / m) for two equal
+// spheres (R* = a/2, I_r = 0.7 m a^2) and 1.27 mu_r sqrt(k_n / m) on a wall, below the normal
+// mode's sqrt(2 k_n / m) for mu_r < 1: the base law's dt bound covers it.
+// Rotating walls: w_j is the wall's own rotation (Omega z beyond the split), so a particle
+// turning with the outer cylinder feels no rolling torque.
 #pragma once
 #include "sbdem/contact/hooke.hpp"
 

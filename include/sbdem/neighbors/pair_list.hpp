@@ -32,8 +32,6 @@ struct PairListData {
   std::vector<std::uint32_t> first, second;  // local indices; first has the lower global id
   std::vector<std::int8_t> image;            // wedge image of second in first's frame
   std::vector<Vec3> spring;                  // m, tangential spring in first's frame
-  std::vector<Vec3> rolling;                 // rad, rolling angle in first's frame (rolling
-                                             // laws: one per pair; else empty)
   std::vector<Vec3> force;                   // N, force on first (its frame) of the last pass
                                              // (empty unless keeps_forces)
   std::vector<std::uint8_t> touching;        // 1: spring or force may be non-zero
@@ -42,6 +40,8 @@ struct PairListData {
                              // later rebuilds do not allocate it (24 bytes a pair)
   WedgeTransform wedge;      // the transform `image` refers to
   double rot_cos = 1.0, rot_sin = 0.0;  // 1, cos and sin of one image's rotation
+  std::vector<Vec3> rolling;  // rad, rolling angle in first's frame (rolling laws: one per
+                              // pair; else empty; last, so the other members keep their place)
   std::size_t size() const { return first.size(); }
 };
 

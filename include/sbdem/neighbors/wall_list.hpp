@@ -16,8 +16,8 @@ namespace sbdem {
 struct WallContacts {
   std::vector<std::uint32_t> particle;  // local index (owned)
   std::vector<Vec3> spring;             // m, tangential spring in the particle's frame
-  std::vector<Vec3> rolling;            // rad, rolling angle (rolling laws; else empty)
   std::vector<Vec3> force;              // N, force of the wall on the particle (last pass)
+  std::vector<Vec3> rolling;            // rad, rolling angle (rolling laws; else empty)
 };
 
 // List the owned free particles whose surface is within skin_m of the wall.
