@@ -209,6 +209,14 @@ void print_derived(const Scene& s, const DerivedParameters& d, std::FILE* out) {
                  "the equivalent linear law at the peak of a mean pair's impact at %.4g m/s\n",
                  d.contact.hertz.e_star_Pa, d.contact.hertz.g_star_Pa,
                  d.contact.hertz.damping_factor, d.contact.hertz.impact_speed_m_s);
+  if (d.contact.rolling.on()) {
+    const double lever = d.contact.rolling.mu_r * 0.5 * d.radius_mean_m;  // mu_r R*, mean pair
+    std::fprintf(out,
+                 "rolling          mu_r %.4g, damping ratio %.4g; k_r 2.25 k_n (mu_r R*)^2 = %.4g "
+                 "N m/rad for a mean pair, its torque cut at mu_r R* |F_n|\n",
+                 d.contact.rolling.mu_r, d.contact.rolling.damping_ratio,
+                 2.25 * d.contact.k_n * lever * lever);
+  }
   std::fprintf(out, "contact time     t_c %.4g s (mean pair), %.4g s (smallest pair)\n",
                d.contact_time_s, d.contact_time_min_s);
   std::fprintf(out,
