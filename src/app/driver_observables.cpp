@@ -46,7 +46,9 @@ const std::vector<ObservableSpec>& observable_specs() {
   static const std::vector<ObservableSpec> specs = {
       {"kinetic_energy_translational", "J", "sum of m v^2/2 over the free particles"},
       {"kinetic_energy_rotational", "J", "sum of I w^2/2 over the free particles"},
-      {"elastic_energy", "J", "energy stored in the contact springs, k_n d^2/2 + k_t xi^2/2"},
+      {"elastic_energy", "J",
+       "energy stored in the contacts, the law's (Hooke: k_n d^2/2 + k_t xi^2/2; with rolling "
+       "resistance + k_r theta^2/2)"},
       {"potential_energy_gravity", "J", "-m g . x summed over the free particles"},
       {"energy_balance_residual", "J",
        "(E_now - E_start) - W_walls + D_damping + D_sliding since the phase began (NaN during a "

@@ -11,7 +11,7 @@ struct Energies {  // global (summed over ranks), J
   double kinetic_translational = 0.0;
   double kinetic_rotational = 0.0;
   double potential_gravity = 0.0;  // -m g . x
-  double elastic = 0.0;            // springs of the contacts: k_n d^2/2 + k_t xi^2/2
+  double elastic = 0.0;            // the contacts' (Hooke: k_n d^2/2 + k_t xi^2/2, + k_r theta^2/2)
   double total() const {
     return kinetic_translational + kinetic_rotational + potential_gravity + elastic;
   }
