@@ -40,6 +40,8 @@ struct PairListData {
                              // later rebuilds do not allocate it (24 bytes a pair)
   WedgeTransform wedge;      // the transform `image` refers to
   double rot_cos = 1.0, rot_sin = 0.0;  // 1, cos and sin of one image's rotation
+  std::vector<Vec3> rolling;  // rad, rolling angle in first's frame (rolling laws: one per
+                              // pair; else empty; last, so the other members keep their place)
   std::size_t size() const { return first.size(); }
 };
 
