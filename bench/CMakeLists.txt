@@ -12,3 +12,7 @@ foreach(source IN LISTS SBDEM_BENCHMARKS)
   target_link_libraries(${name} PRIVATE sbdem_bench_main sbdem_core benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE SBDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+
+# partition_census: decomposition counts for the scaling model (no benchmark, no MPI run).
+add_executable(partition_census partition_census.cpp)
+target_link_libraries(partition_census PRIVATE sbdem_core)

@@ -60,15 +60,7 @@ CellMap::Grid cell_grid(MPI_Comm comm, const ParticleStore& ps, const WedgeTrans
   }
   MPI_Allreduce(MPI_IN_PLACE, lo, 2, MPI_DOUBLE, MPI_MIN, comm);
   MPI_Allreduce(MPI_IN_PLACE, hi, 2, MPI_DOUBLE, MPI_MAX, comm);
-  CellMap::Grid g;
-  g.theta_span = wedge.has_seam() ? wedge.sector_rad() : 2.0 * M_PI;
-  g.r_lo = lo[0], g.r_hi = std::max(hi[0], lo[0] + range), g.z_lo = lo[1],
-  g.z_hi = std::max(hi[1], lo[1] + range);
-  g.n_r = std::max(1, static_cast<int>((g.r_hi - g.r_lo) / range));
-  g.n_z = std::max(1, static_cast<int>((g.z_hi - g.z_lo) / range));
-  g.n_theta = std::max(1, static_cast<int>(g.theta_span * g.r_lo / range));
-  if (g.n_theta == 2) g.n_theta = 1;  // two theta cells would be neighbours on both sides
-  return g;
+  return cell_grid_for(wedge, lo[0], hi[0], lo[1], hi[1], range);
 }
 
 }  // namespace
@@ -348,7 +340,7 @@ void Domain::make_ghosts(ParticleStore& ps) {
 }
 
 void Domain::update_ghosts(ParticleStore& ps, const PairScratch& staged) const {
-  constexpr std::size_t kVecs = 5, kBytes = kVecs * sizeof(Vec3);
+  constexpr std::size_t kBytes = kGhostRecordBytes;
   std::vector<Bytes> out(size_), in(size_);
   std::vector<MPI_Request> req;
   for (int q = 0; q < size_; ++q) {
@@ -389,7 +381,7 @@ void Domain::update_ghosts(ParticleStore& ps, const PairScratch& staged) const {
 std::int64_t Domain::ghost_bytes_per_step() const {
   std::int64_t n = 0;
   for (const auto& s : send_index_) n += static_cast<std::int64_t>(s.size());
-  return n * 5 * static_cast<std::int64_t>(sizeof(Vec3));
+  return n * static_cast<std::int64_t>(kGhostRecordBytes);
 }
 
 double Domain::sum(double v) const {

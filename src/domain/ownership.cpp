@@ -74,6 +74,19 @@ int SectorMap::max_ranks(const WedgeTransform& wedge, double r_inner_m, double r
   return std::max(1, static_cast<int>(std::floor(span / min_width)));
 }
 
+CellMap::Grid cell_grid_for(const WedgeTransform& wedge, double r_lo, double r_hi, double z_lo,
+                            double z_hi, double range) {
+  CellMap::Grid g;
+  g.theta_span = wedge.has_seam() ? wedge.sector_rad() : kTwoPi;
+  g.r_lo = r_lo, g.r_hi = std::max(r_hi, r_lo + range), g.z_lo = z_lo,
+  g.z_hi = std::max(z_hi, z_lo + range);
+  g.n_r = std::max(1, static_cast<int>((g.r_hi - g.r_lo) / range));
+  g.n_z = std::max(1, static_cast<int>((g.z_hi - g.z_lo) / range));
+  g.n_theta = std::max(1, static_cast<int>(g.theta_span * g.r_lo / range));
+  if (g.n_theta == 2) g.n_theta = 1;  // two theta cells would be neighbours on both sides
+  return g;
+}
+
 CellMap::CellMap(const WedgeTransform& wedge, const Grid& grid, std::vector<int> part)
     : wedge_(wedge), grid_(grid), part_(std::move(part)) {}
 

@@ -33,6 +33,10 @@ const char* decomposition_name(DecompositionKind kind);
 
 class Domain {
  public:
+  // Bytes per ghost per step in update_ghosts(): position, velocity, angular velocity and
+  // the predicted velocities (rebuild steps send ParticleStore::state_bytes() + 1 instead).
+  static constexpr std::size_t kGhostRecordBytes = 5 * sizeof(Vec3);
+
   Domain(MPI_Comm comm, const WedgeTransform& wedge, DecompositionKind kind, double range_m);
 
   int rank() const { return rank_; }

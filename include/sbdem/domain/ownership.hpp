@@ -61,6 +61,11 @@ class CellMap {
   std::vector<int> part_;
 };
 
+// The cells of a CellMap over particles whose axis distances span [r_lo, r_hi] and heights
+// [z_lo, z_hi]: at least range_m wide in r and z, and in theta at r_lo.
+CellMap::Grid cell_grid_for(const WedgeTransform& wedge, double r_lo, double r_hi, double z_lo,
+                            double z_hi, double range_m);
+
 using OwnershipMap = std::variant<SectorMap, CellMap>;
 
 // METIS partition of the cell graph of `grid` (26-neighbour edges, theta periodic) with
