@@ -16,3 +16,6 @@ endforeach()
 # partition_census: decomposition counts for the scaling model (no benchmark, no MPI run).
 add_executable(partition_census partition_census.cpp)
 target_link_libraries(partition_census PRIVATE sbdem_core)
+# mpi_costs: ping-pong, exchange and vote costs on 2 ranks for the same model.
+add_executable(mpi_costs mpi_costs.cpp)
+target_link_libraries(mpi_costs PRIVATE MPI::MPI_CXX)
