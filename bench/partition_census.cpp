@@ -72,9 +72,11 @@ std::string arg(int argc, char** argv, const std::string& name, const std::strin
   return fallback;
 }
 
-void report(const PartitionCensus& c, CensusMap map, int p, std::size_t n, double range) {
+void report(const PartitionCensus& c, CensusMap map, int p, std::size_t n, std::size_t pairs,
+            double range) {
   std::printf("{\"n\": %zu, \"map\": \"%s\", \"ranks\": %d, \"range_m\": %.6g, \"feasible\": %s",
               n, census_map_name(map), p, range, c.feasible ? "true" : "false");
+  std::printf(", \"listed_pairs\": %zu", pairs);
   std::printf(", \"n_theta\": %d, \"n_r\": %d", c.n_theta, c.n_r);
   if (!c.feasible) {
     std::printf(", \"reason\": \"%s\"}\n", c.reason.c_str());
@@ -122,6 +124,7 @@ int main(int argc, char** argv) {
   std::istringstream rs(arg(argc, argv, "--ranks", "2 4 8 16 32 64"));
   for (int p; rs >> p;)
     for (CensusMap m : maps)
-      report(take_partition_census(pk.x, pairs, ring, m, p, range), m, p, pk.x.size(), range);
+      report(take_partition_census(pk.x, pairs, ring, m, p, range), m, p, pk.x.size(),
+             pairs.size(), range);
   return 0;
 }

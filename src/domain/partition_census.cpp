@@ -52,6 +52,7 @@ void count_ranks(const std::vector<Vec3>& x, const Pairs& pairs, const std::vect
     ++out.rank[owner[i]].pairs;
     if (owner[j] != owner[i]) ++out.rank[owner[j]].pairs;
   }
+  out.owner = owner;
 }
 
 }  // namespace

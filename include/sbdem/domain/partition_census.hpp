@@ -33,6 +33,7 @@ struct PartitionCensus {
   std::string reason;
   int n_theta = 0, n_r = 0;  // sectors and radial bands (sector maps)
   std::vector<RankCensus> rank;
+  std::vector<int> owner;  // the owning rank of every particle (empty when not feasible)
 };
 
 // Pairs (i, j), i < j, with |x_i - x_j| < a_i + a_j + skin.
