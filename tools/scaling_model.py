@@ -75,7 +75,10 @@ def measure(build):
 
 
 def load(name):
-    return [json.loads(line) for line in open(os.path.join(DATA, name)) if line.strip()]
+    path = os.path.join(DATA, name)
+    if not os.path.exists(path):
+        return []
+    return [json.loads(line) for line in open(path) if line.strip()]
 
 
 def costs():
@@ -152,6 +155,28 @@ def strong_table(rows, k, fixed=False):
     return "\n".join(lines)
 
 
+def key_table(rows, k):
+    """Efficiency per map at 64, 512 and 4,096 ranks, code as is / with the O(P) fixes."""
+    lines = ["| N | P | sectors | sector x radius | METIS | best, as is | best, O(P) fixed |",
+             "|---|---|---|---|---|---|---|"]
+    for n in sorted({d["n"] for d in rows}):
+        for p in (64, 512, 4096):
+            cells = []
+            for m in MAPS:
+                d = [d for d in rows if d["n"] == n and d["ranks"] == p and d["map"] == m][0]
+                if not d["feasible"]:
+                    cells.append("infeasible")
+                    continue
+                e0 = T_C * n / (p * step_time(d, k)[0])
+                e1 = T_C * n / (p * step_time(d, k, True)[0])
+                cells.append(f"{100 * e0:.0f} / {100 * e1:.0f} %")
+            b0, b1 = best(rows, n, p, k), best(rows, n, p, k, True)
+            cells.append(f"{100 * T_C * n / (p * b0[1]):.0f} % ({b0[0]})")
+            cells.append(f"{100 * T_C * n / (p * b1[1]):.0f} % ({b1[0]})")
+            lines.append(f"| {n:.0e} | {p} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def efficiency_series(rows, n, k, fixed=False, per_map=None):
     xs, es = [], []
     for p in RANKS:
@@ -167,7 +192,7 @@ def efficiency_series(rows, n, k, fixed=False, per_map=None):
 def weak_series(rows, per_rank, k, fixed=False):
     xs, es = [], []
     for p in RANKS:
-        cands = [d for d in rows if d["ranks"] == p and abs(d["n"] / p - per_rank) < 2
+        cands = [d for d in rows if d["ranks"] == p and abs(d["n"] / (p * per_rank) - 1) < 0.03
                  and d["feasible"]]
         if cands:
             t = min(step_time(d, k, fixed)[0] for d in cands)
@@ -180,7 +205,7 @@ def plot(strong, weak, k, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
-    colors = {1000000: "C0", 10000000: "C1"}
+    colors = dict(zip(sorted({d["n"] for d in strong}), ("C0", "C1")))
     for n in sorted(colors):
         for m, style in (("sectors", "s"), ("sector_radius", "^"), ("metis", "o")):
             xs, es = efficiency_series(strong, n, k, per_map=m)
@@ -219,6 +244,7 @@ def model():
               f" [{1e6 * f['median_lo']:.1f}, {1e6 * f['median_hi']:.1f}]")
     print(f"- fit: alpha_shm {1e6 * k['alpha_shm']:.2f} us, 1/beta_shm "
           f"{1e-9 / k['beta_shm']:.1f} GB/s, c_loop {1e9 * k['c_loop']:.1f} ns per rank")
+    print("\n## efficiency at 64, 512, 4096 ranks (as is / O(P) fixed)\n" + key_table(strong, k))
     print("\n## strong scaling, code as is\n" + strong_table(strong, k))
     print("\n## strong scaling, peer-only loops and rebuild collectives\n"
           + strong_table(strong, k, fixed=True))
