@@ -64,9 +64,10 @@ Stats time_calls(F f, int rounds, double round_s) {
 
 void print(const char* what, long bytes, Stats s) {
   if (rank_ == 0)
-    std::printf("{\"what\": \"%s\", \"bytes\": %ld, \"median_s\": %.4g, \"min_s\": %.4g, "
-                "\"max_s\": %.4g}\n",
-                what, bytes, s.median, s.lo, s.hi);
+    std::printf(
+        "{\"what\": \"%s\", \"bytes\": %ld, \"median_s\": %.4g, \"min_s\": %.4g, "
+        "\"max_s\": %.4g}\n",
+        what, bytes, s.median, s.lo, s.hi);
   std::fflush(stdout);
 }
 
@@ -104,37 +105,34 @@ int main(int argc, char** argv) {
         },
         rounds, round_s);
     print("pingpong_one_way", bytes, {0.5 * pp.median, 0.5 * pp.lo, 0.5 * pp.hi});
-    print("exchange", bytes, time_calls(
-                                 [&] {
-                                   MPI_Request req[2];
-                                   MPI_Irecv(in.data(), bytes, MPI_BYTE, peer, 7, MPI_COMM_WORLD,
-                                             &req[0]);
-                                   MPI_Isend(out.data(), bytes, MPI_BYTE, peer, 7, MPI_COMM_WORLD,
-                                             &req[1]);
-                                   MPI_Waitall(2, req, MPI_STATUSES_IGNORE);
-                                 },
-                                 rounds, round_s));
+    print("exchange", bytes,
+          time_calls(
+              [&] {
+                MPI_Request req[2];
+                MPI_Irecv(in.data(), bytes, MPI_BYTE, peer, 7, MPI_COMM_WORLD, &req[0]);
+                MPI_Isend(out.data(), bytes, MPI_BYTE, peer, 7, MPI_COMM_WORLD, &req[1]);
+                MPI_Waitall(2, req, MPI_STATUSES_IGNORE);
+              },
+              rounds, round_s));
   }
   double v[3] = {0.0, 1.0, 2.0};
-  print("vote_allreduce_3_doubles", 24, time_calls(
-                                            [&] {
-                                              MPI_Allreduce(MPI_IN_PLACE, v, 3, MPI_DOUBLE,
-                                                            MPI_MAX, MPI_COMM_WORLD);
-                                            },
-                                            rounds, round_s));
+  print("vote_allreduce_3_doubles", 24,
+        time_calls([&] { MPI_Allreduce(MPI_IN_PLACE, v, 3, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD); },
+                   rounds, round_s));
   for (long p : {64L, 512L, 4096L}) {
     std::vector<int> count(p, 0);
     count[1] = count[p - 1] = 100;
-    print("rank_loop", p, time_calls(
-                              [&] {
-                                std::vector<std::vector<unsigned char>> out(p), in(p);
-                                for (long q = 0; q < p; ++q) in[q].resize(count[q] * 120);
-                                for (long q = 0; q < p; ++q) out[q].resize(count[q] * 120);
-                                long sum = 0;
-                                for (long q = 0; q < p; ++q) sum += in[q].size() + out[q].size();
-                                if (sum == 1) std::printf("?");
-                              },
-                              rounds, round_s));
+    print("rank_loop", p,
+          time_calls(
+              [&] {
+                std::vector<std::vector<unsigned char>> out(p), in(p);
+                for (long q = 0; q < p; ++q) in[q].resize(count[q] * 120);
+                for (long q = 0; q < p; ++q) out[q].resize(count[q] * 120);
+                long sum = 0;
+                for (long q = 0; q < p; ++q) sum += in[q].size() + out[q].size();
+                if (sum == 1) std::printf("?");
+              },
+              rounds, round_s));
   }
   MPI_Finalize();
   return 0;

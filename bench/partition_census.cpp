@@ -12,6 +12,8 @@
 // whose centres lie inside it (no settling: counts only). One JSON line per map and P:
 // owned, ghosts, sent records, peers and listed pairs per rank (mean and max), the bytes per
 // step of Domain::update_ghosts (kGhostRecordBytes a ghost) and of a rebuild.
+#include "sbdem/domain/partition_census.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -21,7 +23,6 @@
 #include <vector>
 
 #include "sbdem/domain/domain.hpp"
-#include "sbdem/domain/partition_census.hpp"
 #include "sbdem/io/lammps_data.hpp"
 
 namespace {
@@ -74,8 +75,8 @@ std::string arg(int argc, char** argv, const std::string& name, const std::strin
 
 void report(const PartitionCensus& c, CensusMap map, int p, std::size_t n, std::size_t pairs,
             double range) {
-  std::printf("{\"n\": %zu, \"map\": \"%s\", \"ranks\": %d, \"range_m\": %.6g, \"feasible\": %s",
-              n, census_map_name(map), p, range, c.feasible ? "true" : "false");
+  std::printf("{\"n\": %zu, \"map\": \"%s\", \"ranks\": %d, \"range_m\": %.6g, \"feasible\": %s", n,
+              census_map_name(map), p, range, c.feasible ? "true" : "false");
   std::printf(", \"listed_pairs\": %zu", pairs);
   std::printf(", \"n_theta\": %d, \"n_r\": %d", c.n_theta, c.n_r);
   if (!c.feasible) {
@@ -102,8 +103,9 @@ void report(const PartitionCensus& c, CensusMap map, int p, std::size_t n, std::
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: partition_census PACKING [--n N] [--ranks LIST] [--maps LIST] "
-                         "[--skin M]\n");
+    std::fprintf(stderr,
+                 "usage: partition_census PACKING [--n N] [--ranks LIST] [--maps LIST] "
+                 "[--skin M]\n");
     return 2;
   }
   const ImportedPacking imp = read_lammps_data(argv[1]);
@@ -120,11 +122,12 @@ int main(int argc, char** argv) {
   std::istringstream ms(arg(argc, argv, "--maps", "sectors,metis,sector_radius"));
   for (std::string m; std::getline(ms, m, ',');)
     maps.push_back(m == "sectors" ? CensusMap::sectors
-                                  : m == "metis" ? CensusMap::metis : CensusMap::sector_radius);
+                   : m == "metis" ? CensusMap::metis
+                                  : CensusMap::sector_radius);
   std::istringstream rs(arg(argc, argv, "--ranks", "2 4 8 16 32 64"));
   for (int p; rs >> p;)
     for (CensusMap m : maps)
-      report(take_partition_census(pk.x, pairs, ring, m, p, range), m, p, pk.x.size(),
-             pairs.size(), range);
+      report(take_partition_census(pk.x, pairs, ring, m, p, range), m, p, pk.x.size(), pairs.size(),
+             range);
   return 0;
 }

@@ -83,7 +83,8 @@ TEST(PartitionCensus, HaloCompleteAndCountsAddUp) {
       for (const RankCensus& rc : c.rank) owned += rc.owned, listed += rc.pairs;
       std::vector<std::set<std::uint32_t>> need(p);
       for (const auto& [i, j] : pairs)
-        if (c.owner[i] != c.owner[j]) ++cross, need[c.owner[j]].insert(i), need[c.owner[i]].insert(j);
+        if (c.owner[i] != c.owner[j])
+          ++cross, need[c.owner[j]].insert(i), need[c.owner[i]].insert(j);
       EXPECT_EQ(owned, static_cast<std::int64_t>(r.x.size()));
       EXPECT_EQ(listed, static_cast<std::int64_t>(pairs.size()) + cross);
       std::int64_t ghosts = 0, needed = 0;

@@ -19,7 +19,9 @@ namespace {
 using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
 using Targets = std::function<void(Vec3, int, std::vector<GhostTarget>&)>;
 
-double axis_distance(Vec3 x) { return std::sqrt(x.x * x.x + x.y * x.y); }
+double axis_distance(Vec3 x) {
+  return std::sqrt(x.x * x.x + x.y * x.y);
+}
 
 // Largest divisor of p not above limit (at least 1).
 int largest_divisor_up_to(int p, int limit) {
@@ -134,8 +136,9 @@ PartitionCensus take_partition_census(const std::vector<Vec3>& x, const Pairs& p
     }
     const SectorMap sm(wedge, n_ranks);
     for (std::size_t k = 0; k < x.size(); ++k) owner[k] = sm.owner(x[k]);
-    count_ranks(x, pairs, owner, [&](Vec3 p, int me, auto& t) { sm.ghost_targets(p, me, range_m, t); },
-                out);
+    count_ranks(
+        x, pairs, owner, [&](Vec3 p, int me, auto& t) { sm.ghost_targets(p, me, range_m, t); },
+        out);
     return out;
   }
   if (map == CensusMap::metis) {
@@ -152,8 +155,9 @@ PartitionCensus take_partition_census(const std::vector<Vec3>& x, const Pairs& p
     for (const Vec3& p : x) ++weight[probe.cell_of(p)];
     const CellMap cm(wedge, g, partition_cells(g, true, weight, n_ranks));
     for (std::size_t k = 0; k < x.size(); ++k) owner[k] = cm.owner(x[k]);
-    count_ranks(x, pairs, owner, [&](Vec3 p, int me, auto& t) { cm.ghost_targets(p, me, range_m, t); },
-                out);
+    count_ranks(
+        x, pairs, owner, [&](Vec3 p, int me, auto& t) { cm.ghost_targets(p, me, range_m, t); },
+        out);
     return out;
   }
   // Sector x radius: as many sectors as fit and divide P, then radial bands of equal count.
@@ -164,7 +168,8 @@ PartitionCensus take_partition_census(const std::vector<Vec3>& x, const Pairs& p
   std::vector<double> sorted = r;
   std::sort(sorted.begin(), sorted.end());
   std::vector<double> edge(n_r + 1);  // band j holds edge[j] <= r < edge[j + 1]
-  for (int j = 0; j <= n_r; ++j) edge[j] = sorted[std::min(sorted.size() - 1, j * sorted.size() / n_r)];
+  for (int j = 0; j <= n_r; ++j)
+    edge[j] = sorted[std::min(sorted.size() - 1, j * sorted.size() / n_r)];
   edge[0] = -1e300, edge[n_r] = 1e300;
   for (int j = 1; j + 1 < n_r; ++j)
     if (edge[j + 1] - edge[j] < range_m) {
