@@ -337,21 +337,32 @@ void Domain::make_ghosts(ParticleStore& ps) {
   bin_position_.resize(ps.size());
   for (std::size_t k = 0; k < ps.size(); ++k)
     bin_position_[k] = wedge_.apply(image_shift_[k], ps.position[k]);
+  peers_.clear();
+  for (int q = 0; q < size_; ++q)
+    if (!send_index_[q].empty() || recv_count_[q] > 0) peers_.push_back(q);
+  peer_out_.resize(peers_.size());
+  peer_in_.resize(peers_.size());
 }
 
+// Only the planned peers (peers_, ascending: the same order as a loop over all ranks) are
+// visited, into buffers kept from step to step: no work or allocation per rank of the
+// communicator (docs/SCALING.md: 13 us a step at 4,096 ranks otherwise).
 void Domain::update_ghosts(ParticleStore& ps, const PairScratch& staged) const {
   constexpr std::size_t kBytes = kGhostRecordBytes;
-  std::vector<Bytes> out(size_), in(size_);
   std::vector<MPI_Request> req;
-  for (int q = 0; q < size_; ++q) {
-    in[q].resize(static_cast<std::size_t>(recv_count_[q]) * kBytes);
+  req.reserve(2 * peers_.size());
+  for (std::size_t e = 0; e < peers_.size(); ++e) {
+    const int q = peers_[e];
+    peer_in_[e].resize(static_cast<std::size_t>(recv_count_[q]) * kBytes);
     if (recv_count_[q] > 0 && q != rank_) {
       req.emplace_back();
-      MPI_Irecv(in[q].data(), static_cast<int>(in[q].size()), MPI_BYTE, q, 7, comm_, &req.back());
+      MPI_Irecv(peer_in_[e].data(), static_cast<int>(peer_in_[e].size()), MPI_BYTE, q, 7, comm_,
+                &req.back());
     }
   }
-  for (int q = 0; q < size_; ++q) {
-    Bytes& b = out[q];
+  for (std::size_t e = 0; e < peers_.size(); ++e) {
+    const int q = peers_[e];
+    Bytes& b = peer_out_[e];
     b.resize(send_index_[q].size() * kBytes);
     Vec3* v = reinterpret_cast<Vec3*>(b.data());
     using K = PairKinematics;
@@ -361,17 +372,18 @@ void Domain::update_ghosts(ParticleStore& ps, const PairScratch& staged) const {
       *v++ = r.vec(K::kVPred), *v++ = r.vec(K::kWPred);
     }
     if (q == rank_)
-      in[q] = b;
+      peer_in_[e] = b;
     else if (!b.empty()) {
       req.emplace_back();
       MPI_Isend(b.data(), static_cast<int>(b.size()), MPI_BYTE, q, 7, comm_, &req.back());
     }
   }
   MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
-  for (int q = 0; q < size_; ++q) {
-    const Vec3* v = reinterpret_cast<const Vec3*>(in[q].data());
-    for (int e = 0; e < recv_count_[q]; ++e) {
-      const std::size_t k = static_cast<std::size_t>(recv_offset_[q] + e);
+  for (std::size_t e = 0; e < peers_.size(); ++e) {
+    const int q = peers_[e];
+    const Vec3* v = reinterpret_cast<const Vec3*>(peer_in_[e].data());
+    for (int g = 0; g < recv_count_[q]; ++g) {
+      const std::size_t k = static_cast<std::size_t>(recv_offset_[q] + g);
       ps.position[k] = *v++, ps.velocity[k] = *v++, ps.angular_velocity[k] = *v++;
       ps.velocity_pred[k] = *v++, ps.angular_velocity_pred[k] = *v++;
     }

@@ -90,6 +90,10 @@ class Domain {
   std::vector<std::vector<std::uint32_t>> send_index_;
   std::vector<std::vector<std::int8_t>> send_image_;
   std::vector<int> recv_count_, recv_offset_;
+  // The ranks this one sends ghosts to or receives them from (ascending), and the per-step
+  // buffers of update_ghosts, one per peer, kept to reuse their memory.
+  std::vector<int> peers_;
+  mutable std::vector<Bytes> peer_out_, peer_in_;
   std::vector<Vec3> bin_position_;
   std::vector<std::int8_t> image_shift_;
 };
