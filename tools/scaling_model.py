@@ -16,8 +16,9 @@ lines go to docs/scaling_data/. `model` reads them and, per decomposition and P,
 T_compute = t_c [(1 - f) owned_max + f pairs_max / (pairs / N)]: t_c the committed 1-rank cost
 per particle-step, f the pair pass' share of it, pairs counted on both ranks of a boundary.
 T_exchange = peers_max alpha + 120 B max(sent, ghosts)_max beta (update_ghosts' record).
-T_vote = ceil(log2 P) alpha (one all-reduce of 3 doubles per step). T_loop = c_loop P:
-update_ghosts' per-step bookkeeping over every rank of the communicator (measured).
+T_vote = ceil(log2 P) alpha (one all-reduce of 3 doubles per step). T_loop = c_loop 2 peers:
+update_ghosts' per-step bookkeeping per peer (c_loop measured; over every rank of the
+communicator, c_loop P, before commit 9c5ae6f: the last column of the efficiency table).
 T_rebuild: the rebuild's collectives over all ranks (2 Alltoall, 2 Alltoallv, Allgather,
 Allgatherv, 2 Allreduce) as (4 (P - 1) + 4 log2 P) alpha, every R steps. alpha, beta:
 inter-node figures assumed (InfiniBand HDR class), the intra-node ones measured here.
@@ -102,20 +103,20 @@ def costs():
                "c_loop": c_loop}
 
 
-def step_time(d, k, fixed=False):
-    """Predicted seconds per step and its parts for one census row d; fixed: the O(P) parts
-    replaced by the design changes of docs/SCALING.md (peer-only loop and rebuild collectives)."""
+def step_time(d, k, fixed=False, loop_all=False):
+    """Predicted seconds per step and its parts for one census row d; fixed: the rebuild's
+    collectives over the peers only (neighbourhood collectives, docs/SCALING.md); loop_all:
+    update_ghosts' loop over every rank, as before commit 9c5ae6f (now over the peers)."""
     p = d["ranks"]
     per = d.get("listed_pairs", 0) / d["n"] or 4.88
     comp = T_C * ((1 - F_PAIR) * d["owned_max"] + F_PAIR * d["pairs_max"] / per)
     exch = d["send_peers_max"] * ALPHA_NET + RECORD * max(d["sent_max"], d["ghosts_max"]) * BETA_NET
     stages = math.ceil(math.log2(p))
     vote = stages * ALPHA_NET
+    loop = k["c_loop"] * (p if loop_all else 2 * d["send_peers_max"])
     if fixed:
-        loop = k["c_loop"] * 2 * d["send_peers_max"]
         rebuild = (4 * d["send_peers_max"] + 4 * stages) * ALPHA_NET
     else:
-        loop = k["c_loop"] * p
         rebuild = (4 * (p - 1) + 4 * stages) * ALPHA_NET
     parts = {"compute": comp, "exchange": exch, "vote": vote, "loop": loop,
              "rebuild": rebuild / REBUILD_EVERY}
@@ -157,8 +158,9 @@ def strong_table(rows, k, fixed=False):
 
 def key_table(rows, k):
     """Efficiency per map at 64, 512 and 4,096 ranks, code as is / with the O(P) fixes."""
-    lines = ["| N | P | sectors | sector x radius | METIS | best, as is | best, O(P) fixed |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| N | P | sectors | sector x radius | METIS | best, as is | best, rebuild fixed |"
+             " best, loop over all ranks |",
+             "|---|---|---|---|---|---|---|---|"]
     for n in sorted({d["n"] for d in rows}):
         for p in (64, 512, 4096):
             cells = []
@@ -173,6 +175,9 @@ def key_table(rows, k):
             b0, b1 = best(rows, n, p, k), best(rows, n, p, k, True)
             cells.append(f"{100 * T_C * n / (p * b0[1]):.0f} % ({b0[0]})")
             cells.append(f"{100 * T_C * n / (p * b1[1]):.0f} % ({b1[0]})")
+            t_old = min(step_time(d, k, loop_all=True)[0] for d in rows
+                        if d["n"] == n and d["ranks"] == p and d["feasible"])
+            cells.append(f"{100 * T_C * n / (p * t_old):.0f} %")
             lines.append(f"| {n:.0e} | {p} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -213,13 +218,13 @@ def plot(strong, weak, k, path):
         xs, es = efficiency_series(strong, n, k)
         ax[0].plot(xs, es, "-", color=colors[n], label=f"N = {n:.0e}: best map, code as is")
         xs, es = efficiency_series(strong, n, k, fixed=True)
-        ax[0].plot(xs, es, "--", color=colors[n], label=f"N = {n:.0e}: peer-only loops/rebuild")
+        ax[0].plot(xs, es, "--", color=colors[n], label=f"N = {n:.0e}: rebuild over peers only")
     ax[0].set_title("strong scaling (markers: s sectors, ^ sector x radius, o METIS)", fontsize=9)
     for per_rank, c in ((2441, "C2"), (15625, "C3")):
         xs, es = weak_series(weak, per_rank, k)
         ax[1].plot(xs, es, "-o", ms=3, color=c, label=f"{per_rank} per rank: code as is")
         xs, es = weak_series(weak, per_rank, k, fixed=True)
-        ax[1].plot(xs, es, "--", color=c, label=f"{per_rank} per rank: peer-only loops/rebuild")
+        ax[1].plot(xs, es, "--", color=c, label=f"{per_rank} per rank: rebuild over peers only")
     ax[1].set_title("weak scaling (fixed particles per rank)", fontsize=9)
     for a in ax:
         a.set_xscale("log", base=2)
@@ -244,9 +249,9 @@ def model():
               f" [{1e6 * f['median_lo']:.1f}, {1e6 * f['median_hi']:.1f}]")
     print(f"- fit: alpha_shm {1e6 * k['alpha_shm']:.2f} us, 1/beta_shm "
           f"{1e-9 / k['beta_shm']:.1f} GB/s, c_loop {1e9 * k['c_loop']:.1f} ns per rank")
-    print("\n## efficiency at 64, 512, 4096 ranks (as is / O(P) fixed)\n" + key_table(strong, k))
+    print("\n## efficiency at 64, 512, 4096 ranks (as is / rebuild fixed)\n" + key_table(strong, k))
     print("\n## strong scaling, code as is\n" + strong_table(strong, k))
-    print("\n## strong scaling, peer-only loops and rebuild collectives\n"
+    print("\n## strong scaling, rebuild collectives over the peers\n"
           + strong_table(strong, k, fixed=True))
     for per_rank in (2441, 15625):
         for fixed in (False, True):
