@@ -4,7 +4,8 @@
 // sampled 20 times and written to fields.h5; rank 0 then runs the same bed alone on
 // MPI_COMM_SELF and writes its own file. The engine is bitwise identical on any rank count, so
 // the fields differ only by the order of the sums: every dataset must agree to 1e-12 of its
-// largest magnitude (regression tolerance; NAME_stderr against the largest magnitude of NAME),
+// largest magnitude (regression tolerance; NAME_stderr, NAME_stderr_time and NAME_stderr_space
+// against the largest magnitude of NAME; the averager keeps 4 error sub-sectors),
 // the valid flags and the integer attributes exactly.
 // Restart: a second averager takes the first 10 samples, hands its checkpoint arrays to a
 // third one (restore), which takes the last 10; its file must match the uninterrupted one to
@@ -66,6 +67,7 @@ AveragerConfig averaging(const BedSpec& b) {
   // surface; this test compares rank counts and restarts, so a thin margin keeps bins valid.
   a.wall_margin_m = 0.25 * a.diameter_mean_m;
   a.min_bulk_fraction = 0.5;
+  a.error_subsectors = 4;  // the spatial error's sums too (subsectors.hpp)
   return a;
 }
 
@@ -120,8 +122,8 @@ double compare(const FieldsFile& ref, const FieldsFile& got, double tol, const c
       continue;
     }
     double scale = max_abs(r.values);
-    if (r.name.ends_with("_stderr"))
-      scale = std::max(scale, max_abs(ref.find(r.name.substr(0, r.name.size() - 7))->values));
+    if (const std::size_t at = r.name.find("_stderr"); at != std::string::npos)
+      scale = std::max(scale, max_abs(ref.find(r.name.substr(0, at))->values));
     for (std::size_t e = 0; e < r.values.size(); ++e) {
       if (std::isnan(r.values[e]) && std::isnan(g->values[e])) continue;  // flagged errors
       const double d = std::fabs(r.values[e] - g->values[e]);

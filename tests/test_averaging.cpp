@@ -534,7 +534,8 @@ TEST(Averaging, FieldsFileLayout) {
                                                                      {"below_surface_fraction", 1},
                                                                      {"bulk_fraction", 1}};
   for (const auto& [name, ncomp] : expected)
-    for (const std::string& n : {name, name + "_stderr", name + "_neff"}) {
+    for (const std::string& n :
+         {name, name + "_stderr", name + "_stderr_time", name + "_stderr_space", name + "_neff"}) {
       const FieldDataset* d = f.find(n);
       ASSERT_NE(d, nullptr) << n;
       std::vector<std::size_t> shape{nr, nz};
@@ -547,12 +548,12 @@ TEST(Averaging, FieldsFileLayout) {
   int n_valid = 0;
   for (const FieldDataset& d : f.fields) {
     const std::size_t ncomp = d.values.size() / f.valid.size();
-    const bool error = d.name.ends_with("_stderr") || d.name.ends_with("_neff");
+    const bool error = d.name.find("_stderr") != std::string::npos || d.name.ends_with("_neff");
     for (std::size_t e = 0; e < d.values.size(); ++e) {
       // An error that cannot be stated is NaN (blocking.hpp), never 0; only in valid bins.
       if (error && f.valid[e / ncomp] && std::isnan(d.values[e])) continue;
       ASSERT_TRUE(std::isfinite(d.values[e])) << d.name << " element " << e;
-      if (error && f.valid[e / ncomp] && d.name.ends_with("_stderr")) {
+      if (error && f.valid[e / ncomp] && d.name.find("_stderr") != std::string::npos) {
         ASSERT_GT(d.values[e], 0.0) << d.name << " element " << e << ": a stated error of 0";
       }
       const bool kept = d.name.find("fraction") != std::string::npos;

@@ -2,7 +2,7 @@
 """Do the stated standard errors of fields.h5 cover the spread of independent seeds?
 
     tools/seed_coverage.py RUN_DIR... [--fields p,mu,nu] [--min-strain 1] [--json OUT]
-                           [--hydrostatic] [--min-stated 3]
+                           [--hydrostatic] [--min-stated 3] [--error stderr]
 
 Each RUN_DIR is one run of the same scene with another [scene] seed (another packing). For
 every bin valid in all runs and every field, the cases (seed, bin) split into those whose
@@ -24,6 +24,10 @@ window length): a time average can only see the fluctuations of a flowing bin; i
 bins the packing-to-packing (quenched) disorder is beyond any time error, which the static
 figures show. "stated" is the fraction of the group's cases with a stated error, "all-stated
 bins" the bins whose error is stated in every seed.
+
+--error picks the error judged: NAME_stderr (the default: the stated error), or since issue 26's
+sub-sectors NAME_stderr_time (blocking of the time series alone) or NAME_stderr_space (the
+jackknife over the wedge's azimuthal sub-sectors alone), so one set of runs compares them.
 
 --hydrostatic also reports p with each seed's own bed height taken out: seeds of the same
 particle count settle to slightly different heights (quenched), and the weight above a bin
@@ -83,7 +87,7 @@ def load(run: Path, grid=None):
     return fields, valid, window, samples, (fr.r, fr.z)
 
 
-def hydrostatic_p(loaded):
+def hydrostatic_p(loaded, error="stderr"):
     """p of each seed with rho g (H_s - mean H) taken out (H: the free surface over the bin's
     column in seed s). Returns the seeds' bed heights and the column heights (S, nr)."""
     H = np.array([f["_bed_height"] for f, _, _, _ in loaded])
@@ -92,7 +96,7 @@ def hydrostatic_p(loaded):
     for (f, _, _, _), col in zip(loaded, cols):
         dH = (col - cols.mean(axis=0))[:, None]
         f["p_hydrostatic"] = f["p"] - rho * f["_g"] * dH
-        f["p_hydrostatic_stderr"] = f["p_stderr"]
+        f["p_hydrostatic_" + error] = f["p_" + error]
     return H, cols
 
 
@@ -136,12 +140,12 @@ def group_figures(xs, es, min_stated):
             "stated_cases": int(ok.sum()), "zero_errors": zero}
 
 
-def coverage(runs, names, min_strain, hydrostatic=False, min_stated=3):
+def coverage(runs, names, min_strain, hydrostatic=False, min_stated=3, error="stderr"):
     first = load(runs[0])
     loaded = [first[:4]] + [load(r, first[4])[:4] for r in runs[1:]]
     heights = columns = None
     if hydrostatic and all("_bed_height" in f for f, _, _, _ in loaded):
-        heights, columns = hydrostatic_p(loaded)
+        heights, columns = hydrostatic_p(loaded, error)
         names = list(names) + ["p_hydrostatic"]
     valid = np.logical_and.reduce([v for _, v, _, _ in loaded])
     window = np.mean([w for _, _, w, _ in loaded])
@@ -150,7 +154,7 @@ def coverage(runs, names, min_strain, hydrostatic=False, min_stated=3):
     groups = {"flowing": valid & (strain > min_strain), "static": valid & (strain <= min_strain)}
     out = {"runs": [str(r) for r in runs], "window_s": window,
            "samples": [s for _, _, _, s in loaded], "min_strain": min_strain,
-           "min_stated": min_stated, "fields": {},
+           "min_stated": min_stated, "error": error, "fields": {},
            "bed_heights_m": heights.tolist() if heights is not None else None,
            "rule": "stated = NAME_stderr finite and > 0 (NaN: flagged by the blocking); var ratio per bin "
                    f"over the seeds with a stated error (at least {min_stated}); case var ratio = mean "
@@ -165,7 +169,7 @@ def coverage(runs, names, min_strain, hydrostatic=False, min_stated=3):
         out["p_column_height_correlation_median"] = corr
     for name in names:
         x = np.array([f[name] for f, _, _, _ in loaded])
-        e = np.array([f[name + "_stderr"] for f, _, _, _ in loaded])
+        e = np.array([f[name + "_" + error] for f, _, _, _ in loaded])
         out["fields"][name] = {label: (group_figures(x[:, mask], e[:, mask], min_stated) if mask.any()
                                        else {"bins": 0})
                                for label, mask in groups.items()}
@@ -180,14 +184,18 @@ def main(argv=None):
     ap.add_argument("--min-stated", type=int, default=3,
                     help="seeds with a stated error a bin needs to enter the var ratio (default 3)")
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--error", default="stderr", choices=["stderr", "stderr_time", "stderr_space"],
+                    help="the error judged: NAME_stderr (default), NAME_stderr_time or NAME_stderr_space")
     ap.add_argument("--hydrostatic", action="store_true",
                     help="also p with each seed's own bed height taken out (rho g dH)")
     a = ap.parse_args(argv)
     if len(a.runs) < 3:
         print("seed_coverage: need at least 3 runs", file=sys.stderr)
         return 2
-    res = coverage(a.runs, a.fields.split(","), a.min_strain, a.hydrostatic, max(3, a.min_stated))
-    print(f"{len(a.runs)} seeds, window {res['window_s']:.3f} s, samples {res['samples']}")
+    res = coverage(a.runs, a.fields.split(","), a.min_strain, a.hydrostatic, max(3, a.min_stated),
+                   a.error)
+    print(f"{len(a.runs)} seeds, window {res['window_s']:.3f} s, samples {res['samples']}, "
+          f"error NAME_{a.error}")
     if res["bed_heights_m"]:
         h = np.array(res["bed_heights_m"]) * 1e3
         c = res["p_column_height_correlation_median"]

@@ -21,6 +21,7 @@
 #include <numbers>
 
 #include "sbdem/app/signals.hpp"
+#include "sbdem/averaging/subsectors.hpp"
 #include "sbdem/core/log.hpp"
 #include "sbdem/core/text.hpp"
 #include "sbdem/domain/collective.hpp"
@@ -434,6 +435,10 @@ void Driver::start_averaging() {
   c.min_bulk_fraction = a.min_bulk_fraction;
   c.gravity_z_m_s2 = std::max(0.0, -ctx_.scene.gravity_m_s2.z);
   c.wall_margin_m = a.wall_margin_m.value_or(0.0);  // 0: one mean diameter
+  c.error_subsectors = a.error_subsectors
+                           ? static_cast<int>(*a.error_subsectors)
+                           : auto_error_subsectors(c.sector_degrees * std::numbers::pi / 180.0,
+                                                   c.r_inner_m, c.r_outer_m, c.diameter_mean_m);
   avg_ = std::make_unique<ToroidalAverager>(c);
   sample_every_ = std::max<std::int64_t>(1, interval_steps(a.interval_s, ctx_.derived.dt_s));
   const bool continued = ctx_.restart != nullptr && !ctx_.restart->extra.empty() &&

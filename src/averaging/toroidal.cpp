@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <variant>
 
+#include "sbdem/averaging/subsectors.hpp"
+
 namespace sbdem {
 
 namespace {
@@ -79,6 +81,9 @@ ToroidalAverager::ToroidalAverager(const AveragerConfig& cfg) : cfg_(cfg) {
   require(cfg.min_bulk_fraction > 0.0 && cfg.min_bulk_fraction <= 1.0,
           "min_bulk_fraction must be in (0, 1]");
   require(cfg.wall_margin_m >= 0.0, "wall_margin must not be negative");
+  require(cfg.error_subsectors <= 1 ||
+              (cfg.error_subsectors >= kMinErrorSubsectors && cfg.error_subsectors <= 64),
+          "error_subsectors must be 0 or 1 (off) or 4 to 64");
   grid_ = ToroidalGrid::from_spacing(cfg.r_inner_m, cfg.r_outer_m, 0.0, cfg.z_top_m, cfg.dr_m,
                                      cfg.dz_m, cfg.sector_degrees * std::numbers::pi / 180.0);
   if (cfg_.ray_spacing_m <= 0.0)
@@ -88,6 +93,20 @@ ToroidalAverager::ToroidalAverager(const AveragerConfig& cfg) : cfg_(cfg) {
   if (cfg_.wall_margin_m <= 0.0) cfg_.wall_margin_m = cfg.diameter_mean_m;
   material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m, cfg_.wall_margin_m);
   n_surface_ = grid_.nr * kSurfaceBinsPerBin;
+  n_sectors_ = cfg.error_subsectors >= kMinErrorSubsectors ? cfg.error_subsectors : 0;
+  sectors_.assign(static_cast<std::size_t>(n_sectors_) * grid_.n_bins() * kSumFields, 0.0);
+}
+
+double* ToroidalAverager::sector_record(Vec3 x) {
+  if (n_sectors_ == 0) return nullptr;
+  const auto s = static_cast<std::size_t>(subsector_of(x, grid_.wedge_rad, n_sectors_));
+  return sectors_.data() + s * static_cast<std::size_t>(grid_.n_bins()) * kSumFields;
+}
+
+double* ToroidalAverager::sector_sample(Vec3 x) {
+  if (n_sectors_ == 0) return nullptr;
+  const auto s = static_cast<std::size_t>(subsector_of(x, grid_.wedge_rad, n_sectors_));
+  return sector_sample_.data() + s * static_cast<std::size_t>(grid_.n_bins()) * kSampleFields;
 }
 
 std::size_t ToroidalAverager::block_size() const {
@@ -126,6 +145,7 @@ void ToroidalAverager::set_walls(const Simulation& sim, MPI_Comm comm,
 void ToroidalAverager::sample(const Simulation& sim, MPI_Comm comm) {
   double* block = open_block();
   std::vector<double> per_sample(static_cast<std::size_t>(grid_.n_bins()) * kSampleFields, 0.0);
+  sector_sample_.assign(static_cast<std::size_t>(n_sectors_) * per_sample.size(), 0.0);
   switch (cfg_.binning) {
     case Binning::volume:
       add_sums<Binning::volume>(sim, block, per_sample.data());
@@ -178,18 +198,22 @@ void ToroidalAverager::add_particles(const Simulation& sim, double* block, doubl
     const double r = std::hypot(x.x, x.y);
     const Vec3 v = CylindricalBasis(x).components(ps.velocity[k]);
     const double omega = r > 0.0 ? v.y / r : 0.0, vp = sphere_volume(a);
-    for (std::size_t e = share_begin_[k]; e < shares_.size(); ++e) {
-      const double w = shares_[e].weight;
-      double* s = block + static_cast<std::ptrdiff_t>(shares_[e].bin) * kSumFields;
+    auto book = [&](double* s, double* q, double w) {
       s[kSumCount] += w;
       s[kSumVolume] += w * vp;
       s[kSumMass] += w * m;
       add_vec(s + kSumMomentum, v, w * m);
       add_outer(s + kSumMvv, v, v, w * m);
       s[kSumOmega] += w * m * omega;
-      double* q = per_sample + static_cast<std::ptrdiff_t>(shares_[e].bin) * kSampleFields;
       q[0] += w * m;
       add_vec(q + 1, v, w * m);
+    };
+    double *sector = sector_record(x), *sector_q = sector_sample(x);
+    for (std::size_t e = share_begin_[k]; e < shares_.size(); ++e) {
+      const auto bin = static_cast<std::ptrdiff_t>(shares_[e].bin);
+      book(block + bin * kSumFields, per_sample + bin * kSampleFields, shares_[e].weight);
+      if (sector != nullptr)
+        book(sector + bin * kSumFields, sector_q + bin * kSampleFields, shares_[e].weight);
     }
   }
   share_begin_[ps.n_owned] = static_cast<std::uint32_t>(shares_.size());
@@ -209,15 +233,19 @@ void ToroidalAverager::add_contact(Vec3 x, double branch, Vec3 n, Vec3 f, std::s
     double t[9] = {};
     add_outer(t, l, f, -1.0);
     segment_shares(grid_, x, c, segment_scratch_);
+    double* sector = sector_record(x);
     for (const SegmentShare& p : segment_scratch_)
-      add_rotated(block + static_cast<std::ptrdiff_t>(p.bin) * kSumFields + kSumContact, t,
-                  CylindricalBasis(p.midpoint_m), p.weight);
+      for (double* to : {block, sector})
+        if (to != nullptr)
+          add_rotated(to + static_cast<std::ptrdiff_t>(p.bin) * kSumFields + kSumContact, t,
+                      CylindricalBasis(p.midpoint_m), p.weight);
   } else {
     double t[9] = {};
     add_outer(t, l, f, -1.0);
-    add_rotated(
-        block + static_cast<std::ptrdiff_t>(grid_.bin_of(c, true)) * kSumFields + kSumContact, t,
-        CylindricalBasis(c), 1.0);
+    const auto bin = static_cast<std::ptrdiff_t>(grid_.bin_of(c, true));
+    for (double* to : {block, sector_record(x)})
+      if (to != nullptr)
+        add_rotated(to + bin * kSumFields + kSumContact, t, CylindricalBasis(c), 1.0);
   }
   add_outer(&particle_fabric_[9 * k], n, n, 1.0);
   particle_contacts_[k] += 1.0;
@@ -268,7 +296,7 @@ void ToroidalAverager::add_wall_contacts(const Simulation& sim, double* block) {
 
 // Through the particle's shares: V_p sum_c n_c n_c and the contact count, and with volume
 // binning its stress moment sum_c -l F (both in the basis at the centre).
-void ToroidalAverager::add_particle_tensors(const Simulation& sim, double* block) const {
+void ToroidalAverager::add_particle_tensors(const Simulation& sim, double* block) {
   const ParticleStore& ps = sim.particles();
   const bool stress = !particle_stress_.empty();
   for (std::size_t k = 0; k < ps.n_owned; ++k) {
@@ -278,13 +306,17 @@ void ToroidalAverager::add_particle_tensors(const Simulation& sim, double* block
     add_rotated(nn, &particle_fabric_[9 * k], e, 1.0);
     if (stress) add_rotated(lf, &particle_stress_[9 * k], e, 1.0);
     const double vp = sphere_volume(ps.radius[k]);
+    double* sector = sector_record(ps.position[k]);
     for (std::uint32_t q = share_begin_[k]; q < share_begin_[k + 1]; ++q) {
       const double w = shares_[q].weight;
-      double* s = block + static_cast<std::ptrdiff_t>(shares_[q].bin) * kSumFields;
-      for (int c = 0; c < 9; ++c) s[kSumFabric + c] += w * vp * nn[c];
-      if (stress)
-        for (int c = 0; c < 9; ++c) s[kSumContact + c] += w * lf[c];
-      s[kSumContacts] += w * particle_contacts_[k];
+      for (double* to : {block, sector}) {
+        if (to == nullptr) continue;
+        double* s = to + static_cast<std::ptrdiff_t>(shares_[q].bin) * kSumFields;
+        for (int c = 0; c < 9; ++c) s[kSumFabric + c] += w * vp * nn[c];
+        if (stress)
+          for (int c = 0; c < 9; ++c) s[kSumContact + c] += w * lf[c];
+        s[kSumContacts] += w * particle_contacts_[k];
+      }
     }
   }
 }
@@ -299,14 +331,24 @@ void ToroidalAverager::add_collective_terms(const Simulation& sim, double* block
   std::vector<double> global(rank == 0 ? per_sample.size() : 0);
   MPI_Reduce(per_sample.data(), global.data(), static_cast<int>(per_sample.size()), MPI_DOUBLE,
              MPI_SUM, 0, comm);
-  if (rank == 0)
+  auto add_mean_flow = [nb](const double* sample, double* sums) {
     for (std::size_t b = 0; b < nb; ++b) {
-      const double* q = &global[b * kSampleFields];
+      const double* q = &sample[b * kSampleFields];
       if (!(q[0] > 0.0)) continue;
-      double* s = block + b * kSumFields + kSumMeanFlow;
+      double* s = sums + b * kSumFields + kSumMeanFlow;
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) s[3 * i + j] += q[1 + i] * q[1 + j] / q[0];
     }
+  };
+  if (rank == 0) add_mean_flow(global.data(), block);
+  if (n_sectors_ > 0) {  // each sub-sector's own mean flow
+    std::vector<double> sectors(rank == 0 ? sector_sample_.size() : 0);
+    MPI_Reduce(sector_sample_.data(), sectors.data(), static_cast<int>(sector_sample_.size()),
+               MPI_DOUBLE, MPI_SUM, 0, comm);
+    if (rank == 0)
+      for (std::size_t k = 0; k < static_cast<std::size_t>(n_sectors_); ++k)
+        add_mean_flow(&sectors[k * nb * kSampleFields], &sectors_[k * nb * kSumFields]);
+  }
   const ParticleStore& ps = sim.particles();
   if (cfg_.free_surface) material_->find_surface(ps, cfg_.probe_radius_m, comm);
   if (rank == 0)

@@ -5,11 +5,15 @@
 //   binning, material-volume settings, block length, samples, window times);
 //   averaging_sum_NAME per raw sum of SBDEM_TOROIDAL_SUMS (toroidal_fields.hpp), blocks x
 //   bins x components; averaging_surface_NAME per surface sum, blocks x surface bins;
-//   averaging_block_counts and averaging_wall_envelopes.
+//   averaging_block_counts and averaging_wall_envelopes; averaging_error_subsectors (K) and,
+//   when K > 0, averaging_subsector_NAME per raw sum, sub-sectors x bins x components (the
+//   spatial error's sums over the whole window, subsectors.hpp).
 // A checkpoint of the positional format 3 (averaging_state read by index, averaging_block_sums
 // with the 47 sums of kFormat3Sums per bin) is first translated into these names, so one
 // reader serves both. A raw sum the checkpoint lacks (added to the table since) refuses the
-// checkpoint's samples naming the sum; without samples the averages start afresh.
+// checkpoint's samples naming the sum; without samples the averages start afresh. A checkpoint
+// without averaging_error_subsectors (older than the spatial error) continues its samples
+// without sub-sectors: the window's fields state the time error alone (error_subsectors = 0).
 #include <algorithm>
 #include <iterator>
 #include <stdexcept>
@@ -123,6 +127,10 @@ std::string sum_name(const char* name) {
 std::string surface_name(const char* name) {
   return kPrefix + "surface_" + name;
 }
+std::string subsector_name(const char* name) {
+  return kPrefix + "subsector_" + name;
+}
+const std::string kSubsectorsName = kPrefix + "error_subsectors";
 
 // Sums of n_blocks blocks of `record` doubles per item (n_items items from `first` in each
 // block) as one array per field group: `components` doubles at `offset` of each item.
@@ -242,7 +250,35 @@ ToroidalAverager::Arrays ToroidalAverager::checkpoint_arrays(MPI_Comm comm) cons
                                             static_cast<std::size_t>(f.offset), 1)});
   out.push_back({kCountsName, block_counts_});
   out.push_back({kEnvelopesName, material_->wall_envelopes()});
+  out.push_back({kSubsectorsName, {static_cast<double>(n_sectors_)}});
+  if (n_sectors_ == 0) return out;
+  std::vector<double> sectors(sectors_.size());
+  MPI_Allreduce(sectors_.data(), sectors.data(), static_cast<int>(sectors_.size()), MPI_DOUBLE,
+                MPI_SUM, comm);
+  for (int k = 0; k < kRawSumCount; ++k)
+    out.push_back({subsector_name(kRawSums[k].name),
+                   split_column(sectors, nb * kSumFields, 0, nb, kSumFields,
+                                static_cast<std::size_t>(raw_sum_offset(k)),
+                                static_cast<std::size_t>(kRawSums[k].components))});
   return out;
+}
+
+// The sub-sector sums of a checkpoint with samples (its K, 0 when it has none), on rank 0;
+// without samples the scene's K and zero sums.
+void ToroidalAverager::restore_subsectors(const Arrays& arrays, double samples, int rank) {
+  if (samples > 0.0) {
+    const std::vector<double>* k = find(arrays, kSubsectorsName);
+    n_sectors_ = k != nullptr && k->size() == 1 ? static_cast<int>((*k)[0]) : 0;
+  }
+  const auto nb = static_cast<std::size_t>(grid_.n_bins());
+  sectors_.assign(static_cast<std::size_t>(n_sectors_) * nb * kSumFields, 0.0);
+  if (samples == 0.0 || n_sectors_ == 0) return;
+  for (int k = 0; k < kRawSumCount; ++k)
+    merge_column(sectors_, nb * kSumFields, 0, nb, kSumFields,
+                 static_cast<std::size_t>(raw_sum_offset(k)),
+                 static_cast<std::size_t>(kRawSums[k].components),
+                 need(arrays, subsector_name(kRawSums[k].name)));
+  if (rank != 0) std::fill(sectors_.begin(), sectors_.end(), 0.0);
 }
 
 // The checkpoint's grid top is adopted: it was chosen from the fill when the averages began,
@@ -264,6 +300,7 @@ bool ToroidalAverager::restore(const Arrays& given, MPI_Comm comm) {
     grid_ = g;
     material_ = std::make_unique<MaterialVolume>(grid_, cfg_.ray_spacing_m, cfg_.wall_margin_m);
     n_surface_ = grid_.nr * kSurfaceBinsPerBin;
+    sectors_.assign(static_cast<std::size_t>(n_sectors_) * grid_.n_bins() * kSumFields, 0.0);
     return false;
   };
   if (format != kFormat) {
@@ -319,6 +356,7 @@ bool ToroidalAverager::restore(const Arrays& given, MPI_Comm comm) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   if (rank != 0) std::fill(blocks.begin(), blocks.end(), 0.0);
+  restore_subsectors(arrays, s.samples, rank);
   blocks_ = std::move(blocks);
   block_counts_ = counts;
   block_length_ = static_cast<std::int64_t>(s.block_length);

@@ -180,4 +180,12 @@ FieldValues derive_fields(const ToroidalGrid& grid, const FieldConstants& c, con
   return f;
 }
 
+void flatten_fields(const FieldValues& f, std::vector<double>& out) {
+  out.clear();
+#define SBDEM_FLATTEN_FIELD(name, nc, unit, doc) \
+  out.insert(out.end(), f.name.begin(), f.name.end());
+  SBDEM_TOROIDAL_FIELDS(SBDEM_FLATTEN_FIELD)
+#undef SBDEM_FLATTEN_FIELD
+}
+
 }  // namespace sbdem

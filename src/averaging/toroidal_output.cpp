@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "sbdem/averaging/blocking.hpp"
+#include "sbdem/averaging/subsectors.hpp"
 #include "sbdem/averaging/toroidal.hpp"
 #include "sbdem/core/error.hpp"
 
@@ -30,6 +31,21 @@ constexpr const char* kErrorNote =
     "that pass the test there come out too small), or a series that does not vary; a time "
     "average does not see the quenched disorder of one packing (static bins): compare "
     "independent seeds for that";
+
+constexpr const char* kCombinedNote =
+    "the larger of the time error (NAME_stderr_time: blocking of the time series) and the "
+    "spatial error (NAME_stderr_space: delete-one jackknife over the error_subsectors azimuthal "
+    "sub-sectors of the wedge, which also sees the quenched structure of the packing) where "
+    "both are stated, the one stated where only one is, NaN where neither is (without "
+    "sub-sectors, error_subsectors = 0, the time error alone); neither sees a global property "
+    "of one packing such as its bed height: compare independent seeds for that";
+
+constexpr const char* kSpaceNote =
+    "spatial standard error: delete-one jackknife over the error_subsectors equal azimuthal "
+    "sub-sectors of the wedge (each particle with all it books in the sub-sector of its centre; "
+    "each leave-one-out field derived from the other sub-sectors' sums over the whole window, "
+    "the material fractions the full wedge's): sqrt((K-1)/K sum (f_(k) - mean)^2); NaN where "
+    "the bin is invalid in a leave-one-out sum, where it does not vary, or with no sub-sectors";
 
 constexpr const char* kNeffNote =
     "effective number of independent samples behind the standard error (the window's variance "
@@ -50,14 +66,6 @@ Layout field_layout(std::size_t nb) {
   SBDEM_TOROIDAL_FIELDS(SBDEM_LAYOUT_FIELD)
 #undef SBDEM_LAYOUT_FIELD
   return l;
-}
-
-void flatten(const FieldValues& f, std::vector<double>& out) {
-  out.clear();
-#define SBDEM_FLATTEN_FIELD(name, nc, unit, doc) \
-  out.insert(out.end(), f.name.begin(), f.name.end());
-  SBDEM_TOROIDAL_FIELDS(SBDEM_FLATTEN_FIELD)
-#undef SBDEM_FLATTEN_FIELD
 }
 
 // Surface profile of one block (or the total): angular velocity and whether it has mass.
@@ -190,7 +198,7 @@ FieldConstants ToroidalAverager::constants() const {
 // window and, with_errors, their standard errors, effective sample numbers and the surface
 // profile's.
 FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<double>& block_counts,
-                                      bool with_errors) const {
+                                      bool with_errors, const double* sectors) const {
   const auto nb = static_cast<std::size_t>(grid_.n_bins());
   const std::size_t bs = block_size(), nblocks = block_counts.size();
   const auto ns = static_cast<std::size_t>(n_surface_);
@@ -202,7 +210,7 @@ FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<do
   const FieldValues fv = derive_fields(grid_, c, total.data(), material_->open_fraction(), n);
   const Layout layout = field_layout(nb);
   std::vector<double> x0, x;
-  flatten(fv, x0);
+  flatten_fields(fv, x0);
   std::vector<double> omega0;
   std::vector<std::uint8_t> surface_ok0;
   surface_values(total.data() + nb * kSumFields, n_surface_, omega0, surface_ok0);
@@ -230,7 +238,7 @@ FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<do
     for (std::size_t j = 0; j < counts.size(); ++j) {
       const FieldValues b =
           derive_fields(grid_, c, &sums[j * bs], material_->open_fraction(), counts[j]);
-      flatten(b, x);
+      flatten_fields(b, x);
       acc.add(x, x0, group_of, b.valid);
       surface_values(&sums[j * bs + nb * kSumFields], n_surface_, omega, sok);
       sacc.add(omega, omega0, surface_group, sok);
@@ -241,36 +249,50 @@ FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<do
   }
   ErrorResult err = choose_levels(levels, group_of, x0, layout.size);
   ErrorResult serr = choose_levels(surface_levels, surface_group, omega0, ns);
+  std::vector<double> err_time = err.stderr_of;
+  std::vector<double> space_err(layout.size, std::numeric_limits<double>::quiet_NaN());
+  if (with_errors && sectors != nullptr && n_sectors_ > 0)
+    space_err = subsector_errors(grid_, c, sectors, n_sectors_, total.data(),
+                                 material_->open_fraction(), n);
+  for (std::size_t e = 0; e < layout.size; ++e)  // the larger where both are stated
+    if (std::isfinite(space_err[e]) && !(err.stderr_of[e] >= space_err[e]))
+      err.stderr_of[e] = space_err[e];
   clear_where_invalid(err, group_of, fv.valid);  // 0 there like every field (NaN in the file)
   clear_where_invalid(serr, surface_group, surface_ok0);
+  for (std::size_t e = 0; e < layout.size; ++e)
+    if (!fv.valid[group_of[e]]) space_err[e] = err_time[e] = 0.0;
 
   FieldsFile f;
   add_grid(grid_, f);
   std::size_t fi = 0;
   std::vector<double> converged(nb, levels.empty() ? 0.0 : 1.0);
-#define SBDEM_OUTPUT_FIELD(name, nc, unit, doc)                                                \
-  {                                                                                            \
-    const std::size_t at = layout.offset[fi++], size = nb * (nc);                              \
-    f.fields.push_back(                                                                        \
-        {#name, shape_of(grid_, nc), fv.name, unit, doc, !kept_in_invalid_bins(#name)});       \
-    f.fields.push_back({#name "_stderr", shape_of(grid_, nc), slice(err.stderr_of, at, size),  \
-                        unit, std::string("standard error of " #name ": ") + kErrorNote});     \
-    f.fields.push_back({#name "_neff", shape_of(grid_, nc), slice(err.n_eff, at, size), "1",   \
-                        std::string(#name "_stderr: ") + kNeffNote});                          \
-    const std::string_view nm(#name);                                                          \
-    if (nm == "nu" || nm == "p" || nm == "mu" || nm == "angular_velocity" || nm == "gammadot") \
-      for (std::size_t b = 0; b < nb; ++b)                                                     \
-        if (err.verdict[at + b] != BlockingVerdict::stated) converged[b] = 0.0;                \
+#define SBDEM_OUTPUT_FIELD(name, nc, unit, doc)                                                    \
+  {                                                                                                \
+    const std::size_t at = layout.offset[fi++], size = nb * (nc);                                  \
+    f.fields.push_back(                                                                            \
+        {#name, shape_of(grid_, nc), fv.name, unit, doc, !kept_in_invalid_bins(#name)});           \
+    f.fields.push_back({#name "_stderr", shape_of(grid_, nc), slice(err.stderr_of, at, size),      \
+                        unit, std::string("standard error of " #name ": ") + kCombinedNote});      \
+    f.fields.push_back({#name "_stderr_time", shape_of(grid_, nc), slice(err_time, at, size),      \
+                        unit, std::string("time standard error of " #name ": ") + kErrorNote});    \
+    f.fields.push_back({#name "_stderr_space", shape_of(grid_, nc), slice(space_err, at, size),    \
+                        unit, std::string("spatial standard error of " #name ": ") + kSpaceNote}); \
+    f.fields.push_back({#name "_neff", shape_of(grid_, nc), slice(err.n_eff, at, size), "1",       \
+                        std::string(#name "_stderr: ") + kNeffNote});                              \
+    const std::string_view nm(#name);                                                              \
+    if (nm == "nu" || nm == "p" || nm == "mu" || nm == "angular_velocity" || nm == "gammadot")     \
+      for (std::size_t b = 0; b < nb; ++b)                                                         \
+        if (!std::isfinite(err.stderr_of[at + b])) converged[b] = 0.0;                             \
   }
   SBDEM_TOROIDAL_FIELDS(SBDEM_OUTPUT_FIELD)
 #undef SBDEM_OUTPUT_FIELD
   for (std::size_t b = 0; b < nb; ++b)
     if (!fv.valid[b]) converged[b] = 0.0;
   f.fields.push_back({"stderr_converged", shape_of(grid_, 1), converged, "1",
-                      "1 where the errors of nu, p, mu, angular_velocity and gammadot are all "
-                      "stated (blocking with a plateau and at least 32 independent samples); 0 "
-                      "where any of them is NaN (the window is short against its correlation "
-                      "time) and in invalid bins"});
+                      "1 where the errors (NAME_stderr) of nu, p, mu, angular_velocity and "
+                      "gammadot are all stated (a time error by blocking with a plateau and at "
+                      "least 32 independent samples, or a spatial error over the sub-sectors); "
+                      "0 where any of them is NaN and in invalid bins"});
   f.valid = fv.valid;
 
   // Surface profile.
@@ -303,6 +325,7 @@ FieldsFile ToroidalAverager::assemble(const double* global, const std::vector<do
   add_attributes(f);
   f.integer_attrs.push_back({"n_error_levels", static_cast<std::int64_t>(levels.size())});
   f.integer_attrs.push_back({"n_blocks", static_cast<std::int64_t>(complete)});
+  f.integer_attrs.push_back({"error_subsectors", static_cast<std::int64_t>(n_sectors_)});
   return f;
 }
 
@@ -354,7 +377,9 @@ void ToroidalAverager::add_attributes(FieldsFile& f) const {
        "weight per area of the free material above the bin's centre (gravity_z_m_s2); elsewhere "
        "all fields but the four volume "
        "fractions are 0 (NaN in the file)"},
-      {"errors", std::string("NAME_stderr: ") + kErrorNote + "; NAME_neff: " + kNeffNote +
+      {"errors", std::string("NAME_stderr: ") + kCombinedNote +
+                     "; NAME_stderr_time: " + kErrorNote + "; NAME_stderr_space: " + kSpaceNote +
+                     "; NAME_neff: " + kNeffNote +
                      "; stderr_converged: 1 where the errors of nu, p, mu, angular_velocity and "
                      "gammadot are all stated"}};
 }
@@ -367,8 +392,13 @@ FieldsFile ToroidalAverager::fields(
   std::vector<double> global(rank == 0 ? blocks_.size() : 0);
   MPI_Reduce(blocks_.data(), global.data(), static_cast<int>(blocks_.size()), MPI_DOUBLE, MPI_SUM,
              0, comm);
+  std::vector<double> sectors(rank == 0 ? sectors_.size() : 0);
+  if (n_sectors_ > 0)
+    MPI_Reduce(sectors_.data(), sectors.data(), static_cast<int>(sectors_.size()), MPI_DOUBLE,
+               MPI_SUM, 0, comm);
   if (rank != 0) return {};
-  FieldsFile f = assemble(global.data(), block_counts_, true);
+  FieldsFile f =
+      assemble(global.data(), block_counts_, true, n_sectors_ > 0 ? sectors.data() : nullptr);
   f.string_attrs.insert(f.string_attrs.end(), string_attrs.begin(), string_attrs.end());
   f.number_attrs.insert(f.number_attrs.end(), number_attrs.begin(), number_attrs.end());
   return f;

@@ -80,7 +80,22 @@ SectionSpec averaging_section() {
                            "and the window it needs, `sbdem info` the window expected. 0: off.",
                 .kinds = U::split_bottom,
                 .default_note = "0 (off)",
-                .on_restart = R::may_change}},
+                .on_restart = R::may_change},
+               {.name = "error_subsectors",
+                .bind = at(&Scene::averaging, &A::error_subsectors),
+                .unit = "1",
+                .range = {.sign = Sign::non_negative, .lo = 0.0, .hi = 64.0},
+                .meaning = "Azimuthal sub-sectors of the wedge whose separate sums give the "
+                           "spatial error of every field (a delete-one jackknife over them): "
+                           "NAME_stderr is the larger of it and the time (blocking) error where "
+                           "both are stated, the one stated otherwise. It sees the quenched "
+                           "structure of the packing that a time error cannot. 0 or 1: off "
+                           "(NAME_stderr is the time error alone). At least 4 when on; a restart "
+                           "keeps the checkpoint's value.",
+                .default_note = "not set: automatic, as many as leave each sub-sector at least "
+                                "3 mean diameters wide at the grid's mid radius, at most 16 "
+                                "(off below 4)",
+                .on_restart = R::free}},
       .present = [](const Scene& s) { return s.averaging.enabled; },
       .check = check_averaging};
 }

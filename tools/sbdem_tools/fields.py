@@ -353,7 +353,7 @@ class Ensemble(Run):
         self.valid = np.logical_and.reduce([m.valid[ir][:, iz] & okr[:, None] & okz[None, :]
                                             for m, ((ir, okr), (iz, okz)) in zip(runs, maps)])
         names = [k for k, a in ref.fields.items() if np.ndim(a) == 2 and not k.endswith(("_stderr", "_neff"))
-                 and all(k in m.fields for m in runs)]
+                 and "_stderr_" not in k and all(k in m.fields for m in runs)]
         self.fields = {}
         for k in names:
             x = [np.asarray(m.fields[k], dtype=float)[ir][:, iz] for m, ((ir, _), (iz, _)) in zip(runs, maps)]

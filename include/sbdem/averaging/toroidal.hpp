@@ -27,6 +27,10 @@
 // would be kept, then neighbouring blocks merge and the length doubles); the fields come from
 // all samples, and each field's standard error from blocking with the level chosen from the
 // data (blocking.hpp), with its effective number of independent samples NAME_neff.
+// With error_subsectors = K >= 4 the particle and contact sums (and each sample's mean flow)
+// are also kept per azimuthal sub-sector over the whole window (a particle and all it books in
+// the sub-sector of its centre); the jackknife over them is the spatial error
+// (subsectors.hpp), and NAME_stderr is the larger of the two where both are stated.
 #pragma once
 #include <mpi.h>
 
@@ -68,6 +72,7 @@ struct AveragerConfig {
   Binning binning = Binning::volume;
   double ray_spacing_m = 0.0;   // material-volume rays (0: a quarter of d, at most dr/4, dz/4)
   double probe_radius_m = 0.0;  // ball that finds the space open to free particles (0: d/2)
+  int error_subsectors = 0;     // sub-sectors of the spatial error (subsectors.hpp; 0, 1: off)
 };
 
 // The samples the averages of a checkpoint's arrays (ToroidalAverager::checkpoint_arrays)
@@ -126,6 +131,7 @@ class ToroidalAverager {
   const ToroidalGrid& grid() const { return grid_; }
   std::int64_t samples() const { return n_samples_; }
   std::int64_t block_samples() const { return block_length_; }
+  int error_subsectors() const { return n_sectors_; }
 
  private:
   std::size_t block_size() const;
@@ -141,14 +147,17 @@ class ToroidalAverager {
   void add_wall_contacts(const Simulation& sim, double* block);
   template <Binning B>
   void add_contact(Vec3 x, double branch, Vec3 n, Vec3 f, std::size_t k, double* block);
-  void add_particle_tensors(const Simulation& sim, double* block) const;
+  void add_particle_tensors(const Simulation& sim, double* block);
   void add_collective_terms(const Simulation& sim, double* block, std::vector<double>& per_sample,
                             MPI_Comm comm);
   FieldsFile assemble(const double* global_blocks, const std::vector<double>& block_counts,
-                      bool with_errors) const;
+                      bool with_errors, const double* sectors = nullptr) const;
   void add_bin_errors(std::vector<double>& bin_block_sums, int bin, BandCentre& bc) const;
   void add_attributes(FieldsFile& f) const;
   FieldConstants constants() const;
+  void restore_subsectors(const Arrays& arrays, double samples, int rank);
+  double* sector_record(Vec3 x);  // the sub-sector sums of the sub-sector of x (null: off)
+  double* sector_sample(Vec3 x);  // its per-sample sums (mass, momentum)
 
   AveragerConfig cfg_;
   ToroidalGrid grid_;
@@ -158,6 +167,9 @@ class ToroidalAverager {
   std::vector<double> block_counts_;  // samples in each block
   std::int64_t block_length_ = 1;     // samples per complete block
   std::int64_t n_samples_ = 0;
+  int n_sectors_ = 0;                        // sub-sectors of the spatial error (0: off)
+  std::vector<double> sectors_;              // sub-sectors x bins x kSumFields, the whole window
+  std::vector<double> sector_sample_;        // per sample: sub-sectors x bins x kSampleFields
   double t_first_s_ = 0.0, t_last_s_ = 0.0;  // simulated times of the first and last sample
   std::string window_note_;                  // how the window began ("" : with the run)
   // Per-sample scratch: each owned free particle's bin shares (CSR) and contact sums.

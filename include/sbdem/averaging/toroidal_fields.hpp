@@ -173,6 +173,9 @@ struct TensorInvariants {
 };
 TensorInvariants tensor_invariants(const double* q);
 
+// Every field's values in list order (fields.h5's order), one after the other, into out.
+void flatten_fields(const FieldValues& f, std::vector<double>& out);
+
 // Fields from raw sums (n_bins x kSumFields) over n_samples samples; open_fraction per bin.
 FieldValues derive_fields(const ToroidalGrid& grid, const FieldConstants& c, const double* sums,
                           const std::vector<double>& open_fraction, double n_samples);

@@ -120,6 +120,9 @@ struct AveragingSpec {
   double min_bulk_fraction = 0.9;  // valid bins: at least this part of the bin is bulk material
   std::optional<double> wall_margin_m;  // m, layered zone at walls and surface (unset: one d)
   double target_rel_error = 0.0;  // 1, end the run once band mu's relative error is this (0: off)
+  // Azimuthal sub-sectors of the wedge for the spatial error (averaging/subsectors.hpp);
+  // unset: automatic (each at least kSubsectorWidthDiameters wide); 0 or 1: off.
+  std::optional<std::int64_t> error_subsectors;
 };
 constexpr auto spellings(AveragingSpec::Binning) {
   using B = AveragingSpec::Binning;

@@ -168,16 +168,18 @@ bool ends_with(const std::string& s, const std::string& tail) {
 
 // CF cell_methods and ancillary_variables of a dataset among those of its group: a window
 // mean (or a function of window means) is "time: mean" and names its NAME_stderr and
-// NAME_neff; the errors, their sample counts and the 0/1 flags are statistics of the window
-// that CF's cell methods do not name (no standard-error method): they get none.
+// NAME_neff (and NAME_stderr_time, NAME_stderr_space); the errors, their sample counts and
+// the 0/1 flags are statistics of the window that CF's cell methods do not name (no
+// standard-error method): they get none.
 void write_cf_methods(const h5::File& file, hid_t dset, const FieldDataset& f,
                       const std::vector<FieldDataset>& group) {
   if (ends_with(f.name, "_stderr") || ends_with(f.name, "_neff") || f.name == "valid" ||
-      f.name == "stderr_converged")
+      f.name == "stderr_converged" || ends_with(f.name, "_stderr_time") ||
+      ends_with(f.name, "_stderr_space"))
     return;
   write_text(file, dset, "cell_methods", "time: mean");
   std::string ancillary;
-  for (const char* tail : {"_stderr", "_neff"})
+  for (const char* tail : {"_stderr", "_stderr_time", "_stderr_space", "_neff"})
     for (const FieldDataset& g : group)
       if (g.name == f.name + tail) ancillary += (ancillary.empty() ? "" : " ") + g.name;
   if (!ancillary.empty()) write_text(file, dset, "ancillary_variables", ancillary);
