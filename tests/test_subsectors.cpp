@@ -8,9 +8,9 @@
 //     variance in T and P: the mean jackknife variance of the ratio over its variance across
 //     the wedges within 10 % of 1;
 //   the averager: a lattice bed with 4 sub-sectors states a spatial error where 12 samples
-//     leave the time error NaN, NAME_stderr is the larger of the two, the checkpoint carries
-//     the sub-sector sums, and a checkpoint without them (an older sbdem) continues with the
-//     time error alone.
+//     leave the time error NaN (not for the mean flow's fields), NAME_stderr is the larger of
+//     the two, the checkpoint carries the sub-sector sums, and a checkpoint without them (an
+//     older sbdem) continues with the time error alone.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -216,6 +216,9 @@ TEST(Subsectors, TheAveragerStatesTheLargerErrorAndCheckpointsItsSums) {
     }
   }
   EXPECT_GT(stated, 0) << "the sub-sectors state errors where the time error cannot";
+  for (const char* name : {"angular_velocity", "gammadot", "velocity"})
+    for (double e : dataset(f, std::string(name) + "_stderr_space").values)
+      EXPECT_TRUE(std::isnan(e) || e == 0.0) << name << ": the mean flow has no spatial error";
   const FieldsFile o = old.fields(MPI_COMM_WORLD, {}, {});
   for (std::size_t bin = 0; bin < o.valid.size(); ++bin)
     if (o.valid[bin]) {

@@ -2,13 +2,20 @@
 // jackknife over the sub-sectors' sums. Each leave-one-out record is the sum of all
 // sub-sectors minus one, with the full wedge's material fractions, derived on a grid of
 // (K-1)/K of the wedge exactly as the full fields are (derive_fields); each element's error
-// is the jackknife spread of its K values.
+// is the jackknife spread of its K values, but for the fields of the mean flow.
 #include "sbdem/averaging/subsectors.hpp"
 
 #include <algorithm>
 #include <limits>
+#include <string_view>
 
 namespace sbdem {
+
+bool of_the_mean_flow(const char* field) {
+  const std::string_view n(field);
+  return n == "velocity" || n == "angular_velocity" || n == "strain_rate" || n == "gammadot" ||
+         n == "I" || n == "I_k" || n == "T_gammadot";
+}
 
 int auto_error_subsectors(double wedge_rad, double r_inner_m, double r_outer_m, double diameter_m) {
   if (!(diameter_m > 0.0) || !(wedge_rad > 0.0)) return 0;
@@ -57,16 +64,21 @@ std::vector<double> subsector_errors(const ToroidalGrid& grid, const FieldConsta
     values.insert(values.end(), x.begin(), x.end());
     for (std::size_t b = 0; b < nb; ++b) valid[b] &= fv.valid[b];
   }
-  // The bin of each element: fields follow one another, nb x components each.
+  // The bin of each element (fields follow one another, nb x components each), and whether
+  // its field is one of the mean flow (no spatial error).
   std::vector<std::size_t> bin_of;
+  std::vector<std::uint8_t> flow;
   bin_of.reserve(elements);
-#define SBDEM_SUBSECTOR_BIN(name, nc, unit, doc) \
-  for (std::size_t e = 0; e < nb * (nc); ++e) bin_of.push_back(e / (nc));
+#define SBDEM_SUBSECTOR_BIN(name, nc, unit, doc)     \
+  for (std::size_t e = 0; e < nb * (nc); ++e) {      \
+    bin_of.push_back(e / (nc));                      \
+    flow.push_back(of_the_mean_flow(#name) ? 1 : 0); \
+  }
   SBDEM_TOROIDAL_FIELDS(SBDEM_SUBSECTOR_BIN)
 #undef SBDEM_SUBSECTOR_BIN
   std::vector<double> out(elements, std::numeric_limits<double>::quiet_NaN());
   for (std::size_t e = 0; e < elements; ++e)
-    if (valid[bin_of[e]]) out[e] = jackknife_stderr(&values[e], k, elements);
+    if (valid[bin_of[e]] && !flow[e]) out[e] = jackknife_stderr(&values[e], k, elements);
   return out;
 }
 

@@ -45,7 +45,10 @@ constexpr const char* kSpaceNote =
     "sub-sectors of the wedge (each particle with all it books in the sub-sector of its centre; "
     "each leave-one-out field derived from the other sub-sectors' sums over the whole window, "
     "the material fractions the full wedge's): sqrt((K-1)/K sum (f_(k) - mean)^2); NaN where "
-    "the bin is invalid in a leave-one-out sum, where it does not vary, or with no sub-sectors";
+    "the bin is invalid in a leave-one-out sum, where it does not vary, with no sub-sectors, "
+    "and for the fields of the mean flow (velocity, angular_velocity, strain_rate, gammadot, "
+    "I, I_k, T_gammadot), which fluctuates coherently over the wedge: their error is the time "
+    "one";
 
 constexpr const char* kNeffNote =
     "effective number of independent samples behind the standard error (the window's variance "

@@ -89,7 +89,9 @@ SectionSpec averaging_section() {
                            "spatial error of every field (a delete-one jackknife over them): "
                            "NAME_stderr is the larger of it and the time (blocking) error where "
                            "both are stated, the one stated otherwise. It sees the quenched "
-                           "structure of the packing that a time error cannot. 0 or 1: off "
+                           "structure of the packing that a time error cannot; the fields of "
+                           "the mean flow (velocity, angular_velocity, strain_rate, gammadot, I, "
+                           "I_k, T_gammadot) keep the time error. 0 or 1: off "
                            "(NAME_stderr is the time error alone). At least 4 when on; a restart "
                            "keeps the checkpoint's value.",
                 .default_note = "not set: automatic, as many as leave each sub-sector at least "

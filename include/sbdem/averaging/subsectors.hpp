@@ -11,6 +11,10 @@
 // diameters wide are nearly independent; a global property of one packing (its bed height)
 // it cannot see. The material fractions (the normaliser) are the full wedge's in every
 // sub-sector, and the mean flow of the kinetic stress each sub-sector's own.
+// The fields of the mean flow (velocity, angular_velocity, strain_rate, gammadot, I, I_k,
+// T_gammadot) get no spatial error: the flow of the band fluctuates coherently over the whole
+// wedge, so its sub-sectors are far from independent (demo, 70 degrees, 8 seeds: the seeds'
+// variance of angular_velocity was 4.4x the jackknife's) and their error stays the time one.
 #pragma once
 #include <cmath>
 #include <cstdint>
@@ -32,6 +36,9 @@ inline constexpr double kSubsectorWidthDiameters = 3.0;  // automatic: at least 
 // kMaxAutoErrorSubsectors; 0 (off) when that is fewer than kMinErrorSubsectors.
 int auto_error_subsectors(double wedge_rad, double r_inner_m, double r_outer_m, double diameter_m);
 
+// Whether a field (SBDEM_TOROIDAL_FIELDS name) is one of the mean flow (no spatial error).
+bool of_the_mean_flow(const char* field);
+
 // The sub-sector (0 .. k-1) of the wedge 0 <= theta < wedge_rad that holds x (clamped).
 inline int subsector_of(Vec3 x, double wedge_rad, int k) {
   double theta = std::atan2(x.y, x.x);
@@ -46,8 +53,8 @@ double jackknife_stderr(const double* leave_one_out, int k, std::size_t stride =
 
 // Per element of the flattened fields (flatten_fields order): the jackknife error over the
 // k sub-sector records (k x bins x kSumFields, summed over the window's samples), NaN where
-// the bin is invalid in the full sum or any leave-one-out sum. total: the full wedge's sums
-// (its material fractions are every sub-sector's).
+// the bin is invalid in the full sum or any leave-one-out sum and for the mean flow's fields.
+// total: the full wedge's sums (its material fractions are every sub-sector's).
 std::vector<double> subsector_errors(const ToroidalGrid& grid, const FieldConstants& c,
                                      const double* sectors, int k, const double* total,
                                      const std::vector<double>& open_fraction, double n_samples);
