@@ -79,12 +79,12 @@ def check_h5(path):
                 check(bool(np.all(np.isfinite(a))), f"{name}: finite in every bin")
                 continue
             check(bool(np.all(np.isnan(a[bad]))), f"{name}: NaN in every invalid bin")
-            if name.endswith("_stderr") or name.endswith("_neff"):
+            if name.endswith(("_stderr", "_stderr_time", "_stderr_space", "_neff")):
                 # an error that cannot be trusted is NaN (flagged), never 0 or a small number
                 ok = a[~bad]
                 check(bool(np.all(np.isnan(ok) | (np.isfinite(ok) & (ok >= 0)))),
                       f"{name}: a finite non-negative error or NaN (flagged) in every valid bin")
-                if name.endswith("_stderr"):
+                if name.endswith(("_stderr", "_stderr_time", "_stderr_space")):
                     check(not bool(np.any(ok == 0.0)), f"{name}: no zero stated error")
                 continue
             check(bool(np.all(np.isfinite(a[~bad]))), f"{name}: finite in every valid bin")
@@ -140,9 +140,12 @@ def check_xarray(run, fields, r, z):
                       f"{engine}: .sel(r=, z=, component='theta')")
                 check(ds["nu"].attrs.get("units") == "1", f"{engine}: nu units")
                 check(ds["density"].attrs.get("cell_methods") == "time: mean"
-                      and ds["density"].attrs.get("ancillary_variables") == "density_stderr density_neff",
+                      and ds["density"].attrs.get("ancillary_variables")
+                      == "density_stderr density_stderr_time density_stderr_space density_neff",
                       f"{engine}: density cell_methods and ancillary_variables")
                 check("cell_methods" not in ds["density_stderr"].attrs, f"{engine}: no CF method claimed for a stderr")
+                check("cell_methods" not in ds["density_stderr_space"].attrs,
+                      f"{engine}: no CF method claimed for a spatial stderr")
                 check(isinstance(ds.attrs.get("scene"), str) and "sbdem_version" in ds.attrs
                       and "gravity_m_s2" in ds.attrs and "omega_rad_s" in ds.attrs,
                       f"{engine}: the run's metadata on the fields group")
