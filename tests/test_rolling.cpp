@@ -167,7 +167,9 @@ TEST(Rolling, SphereOnAPlaneStopsWhereTheRollingFrictionSays) {
       const double tol = zeta == 0.0 ? 0.01 : 0.05;
       EXPECT_NEAR(s.time_s / t, 1.0, tol) << mu_r << " " << zeta;
       EXPECT_NEAR(s.distance_m / d, 1.0, tol) << mu_r << " " << zeta;
-      if (zeta == 0.0) EXPECT_NEAR(b.dissipated_sliding_J / ke, 1.0, 0.01) << mu_r;
+      if (zeta == 0.0) {
+        EXPECT_NEAR(b.dissipated_sliding_J / ke, 1.0, 0.01) << mu_r;
+      }
       EXPECT_NEAR((b.dissipated_sliding_J + b.dissipated_damping_J) / ke, 1.0, 0.01) << mu_r;
       EXPECT_LT(std::fabs(b.relative_error()), 1e-4) << mu_r;
     }

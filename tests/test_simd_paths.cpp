@@ -103,7 +103,9 @@ TEST(SimdPaths, DigestOfTheReferenceCellWithHertzMindlin) {
 void expect_every_width_same_bits(ContactLawKind law, double mu_r = 0.0,
                                   std::size_t more_springs_than = 100) {
   const Result ref = run(reference_level(), true, false, law, mu_r);
-  if (mu_r > 0.0) EXPECT_EQ(ref.springs.rolling.size(), ref.springs.keys.size());
+  if (mu_r > 0.0) {
+    EXPECT_EQ(ref.springs.rolling.size(), ref.springs.keys.size());
+  }
   EXPECT_GT(ref.springs.keys.size(), more_springs_than)
       << "too few frictional contacts to test the springs";
   for (SimdLevel level : {SimdLevel::avx2, SimdLevel::avx512}) {
