@@ -11,8 +11,10 @@ The job, each time it starts (first submission or requeue):
   should the warning signal come late or not at all;
 - `--signal=B:TERM@MARGIN`: Slurm's SIGTERM to the batch shell before the limit becomes
   SIGUSR1 to srun, which forwards it to the ranks (srun would kill the step on SIGTERM); sbdem
-  checkpoints and exits 3. A SIGTERM while much more than the margin is left is no warning of
-  the limit (Slurm 22.05 sent one to a requeued job as it started) and is ignored;
+  checkpoints and exits 3. A SIGTERM while much more than the margin is left, or more than the
+  margin within the first 15 s of a start, is no warning of the limit (Slurm 22.05 sends one to
+  a requeued job as it starts at times; with a 1-minute limit, answered, it killed the ranks
+  before sbdem had its handler) and is ignored;
 - on exit 3 (stopped cleanly, resumable) or 4 (stopped while filling: start again) it requeues
   itself (`scontrol requeue`, at most --max-requeues times) and exits 0, so Slurm shows the
   job requeued rather than FAILED; any other status is the job's.
@@ -62,8 +64,10 @@ stop_run() {
   interrupted=1
   local now
   now=$(seconds_left)
-  if [[ -n $now ]] && (( now > 2 * margin + 60 )); then
-    say "SIGTERM with ${now} s left: not the time limit's warning, ignored"
+  # Not the warning: far more than the margin left, or (a short limit) more than the margin
+  # left within the first seconds of the start; output.wall_limit still stops the run in time.
+  if [[ -n $now ]] && (( now > 2 * margin + 60 || (SECONDS < 15 && now > margin) )); then
+    say "SIGTERM with ${now} s left, ${SECONDS} s into this start: not the time limit's warning, ignored"
     return
   fi
   say "SIGTERM: the time limit is near; asking the run to checkpoint and stop (SIGUSR1 to srun)"
