@@ -23,6 +23,7 @@
 #include "sbdem/contact/laws.hpp"
 #include "sbdem/engine/simulation.hpp"
 #include "sbdem/particles/sphere.hpp"
+#include "support/energy_books.hpp"
 
 namespace {
 
@@ -247,18 +248,9 @@ double two_sphere_balance(double mu, EnergyBalance& b) {
                Motion::free);
   ps.push_back(1, {mat.a + 1e-6, 0, -0.4 * mat.a}, {-0.5 * v, 0, 0}, {}, mat.a, m, Motion::free);
   Simulation sim(MPI_COMM_WORLD, cfg, std::move(ps), {});
-  sim.reset_energy_ledger();
-  double worst = 0.0;
-  for (int n = 0; n < 2000; ++n) {
-    sim.step();
-    worst = std::max(worst, std::fabs(sim.energy_balance().relative_error()));
-  }
-  b = sim.energy_balance();
-  std::printf(
-      "two spheres, mu %.1f: max |rel. error| %.3e  dE %+.4e J  D_damp %.4e J  "
-      "D_slide %.4e J\n",
-      mu, worst, b.now.total() - b.start.total(), b.dissipated_damping_J, b.dissipated_sliding_J);
-  return worst;
+  char label[64];
+  std::snprintf(label, sizeof label, "two spheres, mu %.1f", mu);
+  return sbdem::testing::worst_balance_error(sim, 2000, label, b);
 }
 
 // Frictionless, the books close to the integration error (measured 1.7e-5, asserted 1e-4);

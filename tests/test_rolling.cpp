@@ -21,6 +21,7 @@
 #include "sbdem/contact/laws.hpp"
 #include "sbdem/engine/simulation.hpp"
 #include "sbdem/particles/sphere.hpp"
+#include "support/energy_books.hpp"
 
 namespace {
 
@@ -188,18 +189,9 @@ double two_sphere_balance(double mu_r, EnergyBalance& b) {
                Motion::free);
   ps.push_back(1, {kA + 1e-6, 0, -0.4 * kA}, {-0.5 * v, 0, 0}, {20, 0, 0}, kA, m, Motion::free);
   Simulation sim(MPI_COMM_WORLD, cfg, std::move(ps), {});
-  sim.reset_energy_ledger();
-  double worst = 0.0;
-  for (int n = 0; n < 2000; ++n) {
-    sim.step();
-    worst = std::max(worst, std::fabs(sim.energy_balance().relative_error()));
-  }
-  b = sim.energy_balance();
-  std::printf(
-      "two spheres, mu_r %.2f: max |rel. error| %.3e  dE %+.4e J  D_damp %.4e J  "
-      "D_slide %.4e J\n",
-      mu_r, worst, b.now.total() - b.start.total(), b.dissipated_damping_J, b.dissipated_sliding_J);
-  return worst;
+  char label[64];
+  std::snprintf(label, sizeof label, "two spheres, mu_r %.2f", mu_r);
+  return sbdem::testing::worst_balance_error(sim, 2000, label, b);
 }
 
 TEST(Rolling, TwoSphereEnergyBalance) {
